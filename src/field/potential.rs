@@ -1,0 +1,293 @@
+//! The truncated potential field `F = Σ λ_i · τ_R(D_i)` on the grid, built in
+//! parallel row bands and updated incrementally when gains change.
+//!
+//! Each term is shifted so it falls continuously to zero at the influence radius:
+//! `τ_R(d) = exp(−d) − exp(−R)` for `d < R`, else 0. Then for every cell
+//! `0 ≤ Σ λ_i exp(−D_i) − F ≤ Σ λ_i exp(−R)` ([`PotentialField::truncation_bound`]):
+//! inside the radius a term is low by exactly `λ_i e^{−R}`, outside it the whole
+//! term is below that. A hard cut-off would have the same bound but a step at
+//! the radius, which paths would learn to hug.
+
+use std::ops::Range;
+
+use rayon::prelude::*;
+use thiserror::Error;
+
+use crate::grid::Grid;
+use crate::site::Site;
+
+/// Influence radius when a session names none, metres (see the README's calibration).
+pub const DEFAULT_INFLUENCE_RADIUS: f64 = 0.6;
+
+/// The influence radius was not a finite positive number.
+#[derive(Debug, Clone, PartialEq, Error)]
+#[error("influence_radius must be a finite number > 0, got {0}")]
+pub struct InfluenceRadiusError(pub f64);
+
+/// Distance beyond which an obstacle's repulsive term is cut off; finite, > 0.
+#[derive(Debug, Clone, Copy, PartialEq, PartialOrd, serde::Serialize)]
+pub struct InfluenceRadius(f64);
+
+impl InfluenceRadius {
+    /// Parses a radius.
+    pub fn new(metres: f64) -> Result<Self, InfluenceRadiusError> {
+        if metres.is_finite() && metres > 0.0 {
+            Ok(InfluenceRadius(metres))
+        } else {
+            Err(InfluenceRadiusError(metres))
+        }
+    }
+
+    /// The radius, metres.
+    pub fn get(self) -> f64 {
+        self.0
+    }
+}
+
+impl Default for InfluenceRadius {
+    fn default() -> Self {
+        InfluenceRadius(DEFAULT_INFLUENCE_RADIUS)
+    }
+}
+
+/// The potential and the near-field clearance of a site's grid.
+#[derive(Debug, Clone, PartialEq)]
+pub struct PotentialField {
+    radius: f64,
+    cutoff: f64,
+    gains: Vec<f64>,
+    potential: Vec<f64>,
+    clearance: Vec<f32>,
+}
+
+/// Rows per parallel band: enough work per task to hide scheduling, enough bands
+/// to balance two to sixteen threads.
+const BAND_ROWS: usize = 16;
+
+impl PotentialField {
+    /// Builds the field for `gains[i]` = λ_i of `site.obstacles()[i]`; every gain
+    /// must be finite and ≥ 0 and there must be one per obstacle.
+    pub fn build(grid: &Grid, site: &Site, gains: &[f64], radius: InfluenceRadius) -> Self {
+        assert_eq!(gains.len(), site.obstacles().len(), "one gain per obstacle");
+        let r = radius.get();
+        let cutoff = (-r).exp();
+        let mut potential = vec![0.0; grid.len()];
+        let mut clearance = vec![f32::INFINITY; grid.len()];
+        let near: Vec<Range<usize>> = site
+            .obstacles()
+            .iter()
+            .map(|o| grid.rows_near(&o.footprint, r))
+            .collect();
+        let band = BAND_ROWS * grid.width();
+        potential
+            .par_chunks_mut(band)
+            .zip(clearance.par_chunks_mut(band))
+            .enumerate()
+            .for_each_init(Vec::new, |buf, (b, (pot, clr))| {
+                let rows = b * BAND_ROWS..(b * BAND_ROWS + BAND_ROWS).min(grid.height());
+                let base = rows.start * grid.width();
+                for (i, o) in site.obstacles().iter().enumerate() {
+                    if near[i].start >= rows.end || near[i].end <= rows.start {
+                        continue;
+                    }
+                    let gain = gains[i];
+                    grid.scan_near(&o.footprint, r, rows.clone(), buf, |y, x0, ds| {
+                        let at = grid.index(x0, y) - base;
+                        let cells = pot[at..at + ds.len()]
+                            .iter_mut()
+                            .zip(&mut clr[at..at + ds.len()]);
+                        for ((p, c), &d) in cells.zip(ds.iter()) {
+                            if d < r {
+                                *p += gain * ((-d).exp() - cutoff);
+                                *c = c.min(d as f32);
+                            }
+                        }
+                    });
+                }
+            });
+        PotentialField {
+            radius: r,
+            cutoff,
+            gains: gains.to_vec(),
+            potential,
+            clearance,
+        }
+    }
+
+    /// Changes obstacle `i`'s gain, touching only the cells within the radius of
+    /// its footprint: `F += (λ_new − λ_old) · τ_R(D_i)`. Returns the cells touched.
+    pub fn set_gain(&mut self, grid: &Grid, site: &Site, i: usize, gain: f64) -> usize {
+        let delta = gain - self.gains[i];
+        self.gains[i] = gain;
+        if delta == 0.0 {
+            return 0;
+        }
+        let (r, cutoff) = (self.radius, self.cutoff);
+        let mut touched = 0;
+        let potential = &mut self.potential;
+        grid.scan_near(
+            &site.obstacles()[i].footprint,
+            r,
+            0..grid.height(),
+            &mut Vec::new(),
+            |y, x0, ds| {
+                let at = grid.index(x0, y);
+                for (p, &d) in potential[at..at + ds.len()].iter_mut().zip(ds) {
+                    if d < r {
+                        *p += delta * ((-d).exp() - cutoff);
+                        touched += 1;
+                    }
+                }
+            },
+        );
+        touched
+    }
+
+    /// `F` per cell, flat like the grid.
+    pub fn potential(&self) -> &[f64] {
+        &self.potential
+    }
+
+    /// Current gains λ_i.
+    pub fn gains(&self) -> &[f64] {
+        &self.gains
+    }
+
+    /// The influence radius, metres.
+    pub fn radius(&self) -> f64 {
+        self.radius
+    }
+
+    /// Largest amount by which a cell's `F` falls short of the untruncated sum.
+    pub fn truncation_bound(&self) -> f64 {
+        self.gains.iter().sum::<f64>() * self.cutoff
+    }
+
+    /// Distance from cell `index`'s centre to the nearest footprint, when it is
+    /// below the radius (stored in `f32`, so to about 1e-7 relative).
+    pub fn near_clearance(&self, index: usize) -> Option<f64> {
+        let c = self.clearance[index];
+        c.is_finite().then_some(c as f64)
+    }
+
+    /// Distance from cell `index`'s centre to the nearest footprint of any
+    /// obstacle, solid or zone; +∞ on a site with no obstacles.
+    pub fn clearance(&self, grid: &Grid, site: &Site, index: usize) -> f64 {
+        self.near_clearance(index).unwrap_or_else(|| {
+            let p = grid.center(index);
+            site.obstacles()
+                .iter()
+                .map(|o| o.footprint.distance(p))
+                .fold(f64::INFINITY, f64::min)
+        })
+    }
+
+    /// Bytes held by the per-cell arrays.
+    pub fn heap_bytes(&self) -> usize {
+        self.potential.capacity() * size_of::<f64>() + self.clearance.capacity() * size_of::<f32>()
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::site::{SiteLimits, native};
+    use proptest::prelude::*;
+    use serde_json::json;
+
+    fn random_site(seed: u64, n: usize) -> Site {
+        let mut x = seed | 1;
+        let mut next = move || {
+            x ^= x << 13;
+            x ^= x >> 7;
+            x ^= x << 17;
+            (x >> 11) as f64 / (1u64 << 53) as f64
+        };
+        let obstacles: Vec<_> = (0..n)
+            .map(|i| {
+                let fp = match i % 3 {
+                    0 => json!({"type": "Rectangle", "center": [next() * 10.0, next() * 8.0],
+                                "size": [0.1 + next(), 0.1 + next()], "angle_deg": next() * 90.0}),
+                    1 => json!({"type": "Circle", "center": [next() * 10.0, next() * 8.0], "radius": 0.05 + next() * 0.5}),
+                    _ => {
+                        let (cx, cy) = (next() * 10.0, next() * 8.0);
+                        json!({"type": "Polygon", "coordinates": [[[cx, cy], [cx + 1.0, cy + 0.2], [cx + 0.3, cy + 0.9]]]})
+                    }
+                };
+                json!({"id": format!("o{i}"), "family": "F", "kind": if i % 2 == 0 {"solid"} else {"zone"}, "footprint": fp})
+            })
+            .collect();
+        let v = json!({"resolution": 0.1, "bounds": {"min": [0, 0], "max": [10, 8]}, "obstacles": obstacles});
+        native::parse(&v.to_string(), &SiteLimits::default()).unwrap()
+    }
+
+    proptest! {
+        #![proptest_config(ProptestConfig::with_cases(24))]
+
+        #[test]
+        fn potential_equals_brute_force_within_bound(seed in any::<u64>(), n in 1usize..12, r in 0.3..4.0f64) {
+            let site = random_site(seed, n);
+            let grid = Grid::for_site(&site);
+            let gains: Vec<f64> = (0..n).map(|i| 0.1 + (i as f64 * 0.37) % 1.0).collect();
+            let field = PotentialField::build(&grid, &site, &gains, InfluenceRadius::new(r).unwrap());
+            let bound = field.truncation_bound();
+            for idx in (0..grid.len()).step_by(7) {
+                let p = grid.center(idx);
+                let exact: f64 = site.obstacles().iter().zip(&gains)
+                    .map(|(o, g)| g * (-o.footprint.distance(p)).exp()).sum();
+                let f = field.potential()[idx];
+                prop_assert!(f <= exact + 1e-12, "cell {idx}: {f} > {exact}");
+                prop_assert!(exact - f <= bound + 1e-12, "cell {idx}: {exact} - {f} > {bound}");
+                let nearest = site.obstacles().iter().map(|o| o.footprint.distance(p)).fold(f64::INFINITY, f64::min);
+                prop_assert!((field.clearance(&grid, &site, idx) - nearest).abs() <= 1e-6 * nearest.max(1.0));
+            }
+        }
+
+        #[test]
+        fn incremental_update_equals_rebuild(seed in any::<u64>(), changes in proptest::collection::vec((0usize..8, 0.0..3.0f64), 1..20)) {
+            let site = random_site(seed, 8);
+            let grid = Grid::for_site(&site);
+            let radius = InfluenceRadius::new(2.0).unwrap();
+            let mut gains = vec![1.0; 8];
+            let mut field = PotentialField::build(&grid, &site, &gains, radius);
+            for (i, g) in changes {
+                field.set_gain(&grid, &site, i, g);
+                gains[i] = g;
+            }
+            let fresh = PotentialField::build(&grid, &site, &gains, radius);
+            for (a, b) in field.potential().iter().zip(fresh.potential()) {
+                prop_assert!((a - b).abs() < 1e-12, "{a} vs {b}");
+            }
+        }
+    }
+
+    #[test]
+    fn a_gain_change_touches_only_the_support() {
+        let site = random_site(7, 6);
+        let grid = Grid::for_site(&site);
+        let mut field =
+            PotentialField::build(&grid, &site, &[1.0; 6], InfluenceRadius::new(0.5).unwrap());
+        let before = field.potential().to_vec();
+        let touched = field.set_gain(&grid, &site, 2, 0.25);
+        assert!(touched > 0 && touched < grid.len() / 4, "touched {touched}");
+        let changed = before
+            .iter()
+            .zip(field.potential())
+            .filter(|(a, b)| a != b)
+            .count();
+        assert!(changed <= touched);
+        for (idx, (a, b)) in before.iter().zip(field.potential()).enumerate() {
+            if a != b {
+                assert!(site.obstacles()[2].footprint.distance(grid.center(idx)) < 0.5);
+            }
+        }
+        assert_eq!(field.set_gain(&grid, &site, 2, 0.25), 0);
+    }
+
+    #[test]
+    fn radius_must_be_positive() {
+        for r in [0.0, -1.0, f64::NAN, f64::INFINITY] {
+            assert!(InfluenceRadius::new(r).is_err());
+        }
+    }
+}

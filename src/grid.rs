@@ -1,0 +1,341 @@
+//! The cell grid over a site: world ↔ cell transforms, moves and rasterisation.
+//!
+//! Cells are squares of side `resolution` stored row-major in flat arrays, row 0 at
+//! the south edge (`index = y · width + x`). A cell's value is its centre's. A
+//! cell is blocked when its centre lies within `robot_radius + resolution/2` of a
+//! solid footprint: the half cell makes every wall, however thin, a barrier that
+//! an 8-connected path without corner cutting cannot slip through.
+
+use std::ops::Range;
+
+use crate::site::{Aabb, Footprint, ObstacleKind, Point, Site};
+
+/// Which moves a path may make between cells.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, serde::Serialize, serde::Deserialize)]
+pub enum Connectivity {
+    /// North, south, east, west.
+    #[serde(rename = "4")]
+    Four,
+    /// Also the diagonals, each only when both cells it passes beside are free.
+    #[default]
+    #[serde(rename = "8")]
+    Eight,
+}
+
+/// One move between neighbouring cells.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Move {
+    /// Cells east.
+    pub dx: i32,
+    /// Cells north.
+    pub dy: i32,
+    /// Length, metres.
+    pub length: f64,
+}
+
+impl Connectivity {
+    /// The moves, orthogonal ones first, lengths for cells of side `resolution`.
+    pub fn moves(self, resolution: f64) -> Vec<Move> {
+        let diagonal = resolution * std::f64::consts::SQRT_2;
+        let mut moves: Vec<Move> = [(1, 0), (0, 1), (-1, 0), (0, -1)]
+            .into_iter()
+            .map(|(dx, dy)| Move {
+                dx,
+                dy,
+                length: resolution,
+            })
+            .collect();
+        if self == Connectivity::Eight {
+            moves.extend(
+                [(1, 1), (-1, 1), (-1, -1), (1, -1)]
+                    .into_iter()
+                    .map(|(dx, dy)| Move {
+                        dx,
+                        dy,
+                        length: diagonal,
+                    }),
+            );
+        }
+        moves
+    }
+}
+
+/// Geometry of the grid over a site's bounds.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Grid {
+    origin: Point,
+    resolution: f64,
+    width: usize,
+    height: usize,
+}
+
+impl Grid {
+    /// A grid of `width × height` cells of side `resolution` from `origin`;
+    /// `resolution` must be finite and positive (as a [`Site`]'s always is).
+    pub fn new(origin: Point, resolution: f64, width: usize, height: usize) -> Grid {
+        assert!(
+            resolution.is_finite() && resolution > 0.0,
+            "resolution must be positive"
+        );
+        Grid {
+            origin,
+            resolution,
+            width,
+            height,
+        }
+    }
+
+    /// The grid covering `site`'s bounds at its resolution.
+    pub fn for_site(site: &Site) -> Grid {
+        let (width, height) = site.grid_size();
+        Grid {
+            origin: site.bounds().aabb().min,
+            resolution: site.resolution(),
+            width,
+            height,
+        }
+    }
+
+    /// Cells across.
+    pub fn width(&self) -> usize {
+        self.width
+    }
+
+    /// Cells up.
+    pub fn height(&self) -> usize {
+        self.height
+    }
+
+    /// Number of cells.
+    pub fn len(&self) -> usize {
+        self.width * self.height
+    }
+
+    /// Whether the grid has no cells (never, for a grid of a valid site).
+    pub fn is_empty(&self) -> bool {
+        self.len() == 0
+    }
+
+    /// Cell side, metres.
+    pub fn resolution(&self) -> f64 {
+        self.resolution
+    }
+
+    /// South-west corner of cell 0, metres.
+    pub fn origin(&self) -> Point {
+        self.origin
+    }
+
+    /// Flat index of cell `(x, y)`; both must be in range.
+    #[inline]
+    pub fn index(&self, x: usize, y: usize) -> usize {
+        y * self.width + x
+    }
+
+    /// `(x, y)` of a flat index.
+    #[inline]
+    pub fn coords(&self, index: usize) -> (usize, usize) {
+        (index % self.width, index / self.width)
+    }
+
+    /// Centre of a cell, metres.
+    pub fn center(&self, index: usize) -> Point {
+        let (x, y) = self.coords(index);
+        Point::new(self.center_x(x), self.center_y(y))
+    }
+
+    fn center_x(&self, x: usize) -> f64 {
+        self.origin.x + (x as f64 + 0.5) * self.resolution
+    }
+
+    fn center_y(&self, y: usize) -> f64 {
+        self.origin.y + (y as f64 + 0.5) * self.resolution
+    }
+
+    /// The cell containing `p`, or `None` outside the grid or for a non-finite point.
+    pub fn cell_at(&self, p: Point) -> Option<usize> {
+        let fx = ((p.x - self.origin.x) / self.resolution).floor();
+        let fy = ((p.y - self.origin.y) / self.resolution).floor();
+        let inside = |f: f64, n: usize| f >= 0.0 && f < n as f64;
+        (inside(fx, self.width) && inside(fy, self.height))
+            .then(|| self.index(fx as usize, fy as usize))
+    }
+
+    /// Column and row ranges of the cells whose centres lie in `b`.
+    fn cells_in(&self, b: &Aabb) -> Option<(Range<usize>, Range<usize>)> {
+        let span = |lo: f64, hi: f64, origin: f64, n: usize| {
+            let first = ((lo - origin) / self.resolution - 0.5).ceil().max(0.0);
+            let last = ((hi - origin) / self.resolution - 0.5)
+                .floor()
+                .min(n as f64 - 1.0);
+            (first <= last).then(|| first as usize..last as usize + 1)
+        };
+        Some((
+            span(b.min.x, b.max.x, self.origin.x, self.width)?,
+            span(b.min.y, b.max.y, self.origin.y, self.height)?,
+        ))
+    }
+
+    /// Rows of cells within `margin` of `footprint`'s bounding box.
+    pub fn rows_near(&self, footprint: &Footprint, margin: f64) -> Range<usize> {
+        self.cells_in(&footprint.bbox().inflate(margin))
+            .map_or(0..0, |(_, rows)| rows)
+    }
+
+    /// Calls `visit(row, first_column, distances)` for each row of `rows` that
+    /// holds cells within `margin` of the footprint's bounding box, with the
+    /// distance from each such cell's centre to the footprint. `buf` is scratch.
+    pub fn scan_near(
+        &self,
+        footprint: &Footprint,
+        margin: f64,
+        rows: Range<usize>,
+        buf: &mut Vec<f64>,
+        mut visit: impl FnMut(usize, usize, &[f64]),
+    ) {
+        let Some((cols, near_rows)) = self.cells_in(&footprint.bbox().inflate(margin)) else {
+            return;
+        };
+        buf.resize(cols.len(), 0.0);
+        for y in near_rows.start.max(rows.start)..near_rows.end.min(rows.end) {
+            footprint.distances_along_row(
+                self.center_y(y),
+                self.center_x(cols.start),
+                self.resolution,
+                buf,
+            );
+            visit(y, cols.start, buf);
+        }
+    }
+}
+
+/// Which cells a robot centre may not enter.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Occupancy {
+    blocked: Vec<bool>,
+}
+
+impl Occupancy {
+    /// Blocks every cell whose centre is within `robot_radius + resolution/2` of a
+    /// solid footprint; zones block nothing.
+    pub fn rasterise(grid: &Grid, site: &Site) -> Occupancy {
+        let mut blocked = vec![false; grid.len()];
+        let reach = site.robot_radius() + grid.resolution() / 2.0;
+        let mut buf = Vec::new();
+        for o in site
+            .obstacles()
+            .iter()
+            .filter(|o| o.kind == ObstacleKind::Solid)
+        {
+            grid.scan_near(
+                &o.footprint,
+                reach,
+                0..grid.height(),
+                &mut buf,
+                |y, x0, ds| {
+                    let row = &mut blocked[grid.index(x0, y)..grid.index(x0, y) + ds.len()];
+                    for (cell, d) in row.iter_mut().zip(ds) {
+                        *cell |= *d <= reach;
+                    }
+                },
+            );
+        }
+        Occupancy { blocked }
+    }
+
+    /// Whether cell `index` is blocked.
+    #[inline]
+    pub fn is_blocked(&self, index: usize) -> bool {
+        self.blocked[index]
+    }
+
+    /// The flat blocked mask, one entry per cell.
+    pub fn as_slice(&self) -> &[bool] {
+        &self.blocked
+    }
+
+    /// A mask from raw cells (for tests and synthetic maps); `blocked.len()` must
+    /// equal the grid's cell count where it is used.
+    pub fn from_cells(blocked: Vec<bool>) -> Occupancy {
+        Occupancy { blocked }
+    }
+
+    /// Number of blocked cells.
+    pub fn blocked_count(&self) -> usize {
+        self.blocked.iter().filter(|b| **b).count()
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::site::{SiteLimits, native};
+    use serde_json::json;
+
+    fn site(obstacles: serde_json::Value, radius: f64) -> Site {
+        let v = json!({"resolution": 0.1, "robot_radius": radius,
+                       "bounds": {"min": [0, 0], "max": [4, 3]}, "obstacles": obstacles});
+        native::parse(&v.to_string(), &SiteLimits::default()).unwrap()
+    }
+
+    #[test]
+    fn world_cell_round_trip() {
+        let g = Grid::for_site(&site(json!([]), 0.0));
+        assert_eq!((g.width(), g.height(), g.len()), (40, 30, 1200));
+        for idx in [0, 39, 40, 617, 1199] {
+            assert_eq!(g.cell_at(g.center(idx)), Some(idx));
+        }
+        assert_eq!(g.cell_at(Point::new(0.0, 0.0)), Some(0));
+        assert_eq!(g.cell_at(Point::new(3.99, 2.99)), Some(1199));
+        assert_eq!(g.cell_at(Point::new(4.0, 1.0)), None);
+        assert_eq!(g.cell_at(Point::new(-0.01, 1.0)), None);
+        assert_eq!(g.cell_at(Point::new(f64::NAN, 1.0)), None);
+        let c = g.center(g.index(3, 2));
+        assert!((c.x - 0.35).abs() < 1e-12 && (c.y - 0.25).abs() < 1e-12);
+    }
+
+    #[test]
+    fn solids_are_inflated_and_zones_do_not_block() {
+        let s = site(
+            json!([
+                {"id": "w", "family": "Wall", "footprint": {"type": "Rectangle", "center": [1, 1.5], "size": [0.2, 1.0]}},
+                {"id": "z", "family": "Floor-Cement", "kind": "zone",
+                 "footprint": {"type": "Rectangle", "center": [3, 1.5], "size": [1.0, 1.0]}}
+            ]),
+            0.3,
+        );
+        let g = Grid::for_site(&s);
+        let occ = Occupancy::rasterise(&g, &s);
+        let at = |x: f64, y: f64| occ.is_blocked(g.cell_at(Point::new(x, y)).unwrap());
+        assert!(at(1.0, 1.5));
+        // Blocked within 0.1 + 0.3 + 0.05 = 0.45 of the centre line: the cell
+        // centred 0.35 from it is blocked, the one centred 0.55 from it is free.
+        assert!(at(1.36, 1.5) && !at(1.56, 1.5));
+        assert!(!at(3.0, 1.5));
+        // Everything blocked lies within the reach of the wall, checked brute force.
+        for idx in 0..g.len() {
+            let d = s.obstacles()[0].footprint.distance(g.center(idx));
+            assert_eq!(occ.is_blocked(idx), d <= 0.35, "cell {idx}");
+        }
+    }
+
+    #[test]
+    fn a_wall_thinner_than_a_cell_still_blocks() {
+        let s = site(
+            json!([{"id": "w", "family": "Wall",
+                    "footprint": {"type": "Rectangle", "center": [2, 1.5], "size": [0.01, 3.0], "angle_deg": 37}}]),
+            0.0,
+        );
+        let g = Grid::for_site(&s);
+        let occ = Occupancy::rasterise(&g, &s);
+        assert!(occ.blocked_count() > 20);
+    }
+
+    #[test]
+    fn moves_have_metric_lengths() {
+        let m = Connectivity::Eight.moves(0.05);
+        assert_eq!(m.len(), 8);
+        assert!((m[7].length - 0.05 * 2f64.sqrt()).abs() < 1e-15);
+        assert_eq!(Connectivity::Four.moves(0.05).len(), 4);
+    }
+}

@@ -1,0 +1,25 @@
+//! twinpath: a planning service for construction-site robots.
+//!
+//! A site's BIM geometry becomes a cost field; what people say about the site
+//! becomes evidence about each obstacle's danger; Beta–Bernoulli fusion turns the
+//! evidence into repulsive gains; Multi-Heuristic A* plans on the field. The
+//! method is summarised in `method.md` of the project's shared notes.
+//!
+//! The planning core is pure and synchronous (no I/O, no async, no globals):
+//!
+//! - [`site`]: the site model and its importers;
+//! - [`grid`]: cells, transforms and rasterisation;
+//! - [`field`]: distances and the summed potential field;
+//! - [`belief`]: Beta–Bernoulli beliefs;
+//! - [`planner`]: MHA*, A*, Dijkstra and path metrics;
+//! - [`twin`]: the site, beliefs and field kept together, the core's front door;
+//! - [`scenario`]: the paper's three scenarios, for the demo and golden tests.
+#![deny(missing_docs)]
+
+pub mod belief;
+pub mod field;
+pub mod grid;
+pub mod planner;
+pub mod scenario;
+pub mod site;
+pub mod twin;

@@ -1,0 +1,274 @@
+//! The `twinpath` command line: `demo` reproduces the paper's scenarios, `plan`
+//! plans once offline on a site file.
+
+use std::path::PathBuf;
+use std::process::ExitCode;
+
+use anyhow::{Context, Result, anyhow, bail};
+use clap::{Parser, Subcommand};
+use serde::Serialize;
+
+use twinpath::belief::{Score, Trust};
+use twinpath::field::InfluenceRadius;
+use twinpath::field::potential::DEFAULT_INFLUENCE_RADIUS;
+use twinpath::planner::{
+    Algorithm, CostModel, DEFAULT_GAMMA, DEFAULT_W1, DEFAULT_W2, Gamma, Scratch, SearchParams,
+    Weight,
+};
+use twinpath::scenario;
+use twinpath::site::{Point, SiteLimits, native};
+use twinpath::twin::{BeliefState, Plan, Twin};
+
+#[derive(Parser)]
+#[command(
+    name = "twinpath",
+    version,
+    about = "Danger-aware path planning for construction-site robots"
+)]
+struct Cli {
+    #[command(subcommand)]
+    command: Command,
+}
+
+#[derive(Subcommand)]
+enum Command {
+    /// Run the paper's three scenarios and print their tables.
+    Demo {
+        /// Print JSON instead of tables.
+        #[arg(long)]
+        json: bool,
+    },
+    /// Plan one path on a site file, offline.
+    Plan(PlanArgs),
+}
+
+#[derive(clap::Args)]
+struct PlanArgs {
+    /// Native site JSON.
+    #[arg(long)]
+    site: PathBuf,
+    /// Start, metres: X,Y.
+    #[arg(long, value_parser = parse_point, allow_hyphen_values = true)]
+    start: Point,
+    /// Goal, metres: X,Y.
+    #[arg(long, value_parser = parse_point, allow_hyphen_values = true)]
+    goal: Point,
+    /// Danger scores to fuse first: ID=S,ID=S (S in [0, 1]).
+    #[arg(long, value_delimiter = ',')]
+    scores: Vec<String>,
+    /// Trust N of those scores.
+    #[arg(long, default_value_t = twinpath::belief::DEFAULT_TRUST)]
+    trust: f64,
+    /// Search algorithm.
+    #[arg(long, value_enum, default_value = "mha")]
+    algorithm: AlgorithmArg,
+    /// Weight γ of the potential in the step cost.
+    #[arg(long, default_value_t = DEFAULT_GAMMA)]
+    gamma: f64,
+    /// Heuristic inflation w1 (>= 1).
+    #[arg(long, default_value_t = DEFAULT_W1)]
+    w1: f64,
+    /// Informed-queue factor w2 (>= 1).
+    #[arg(long, default_value_t = DEFAULT_W2)]
+    w2: f64,
+    /// How the potential enters a step's cost.
+    #[arg(long, value_enum, default_value = "per-metre")]
+    cost_model: CostModelArg,
+    /// Cut-off of each repulsive term, metres.
+    #[arg(long, default_value_t = DEFAULT_INFLUENCE_RADIUS)]
+    influence_radius: f64,
+    /// Print JSON (the HTTP contract's field names) instead of a table.
+    #[arg(long)]
+    json: bool,
+}
+
+#[derive(Clone, Copy, clap::ValueEnum)]
+enum AlgorithmArg {
+    Mha,
+    Astar,
+    Dijkstra,
+}
+
+#[derive(Clone, Copy, clap::ValueEnum)]
+enum CostModelArg {
+    PerMetre,
+    PerCell,
+}
+
+fn parse_point(s: &str) -> Result<Point, String> {
+    let parts: Vec<&str> = s.split(',').collect();
+    let [x, y] = parts.as_slice() else {
+        return Err(format!("expected X,Y, got `{s}`"));
+    };
+    let num = |t: &str| {
+        t.trim()
+            .parse::<f64>()
+            .ok()
+            .filter(|v| v.is_finite())
+            .ok_or_else(|| format!("`{t}` is not a finite number"))
+    };
+    Ok(Point::new(num(x)?, num(y)?))
+}
+
+fn main() -> ExitCode {
+    match run(Cli::parse()) {
+        Ok(()) => ExitCode::SUCCESS,
+        Err(e) => {
+            eprintln!("twinpath: {e:#}");
+            ExitCode::from(2)
+        }
+    }
+}
+
+fn run(cli: Cli) -> Result<()> {
+    match cli.command {
+        Command::Demo { json } => demo(json),
+        Command::Plan(args) => plan(args),
+    }
+}
+
+fn demo(json: bool) -> Result<()> {
+    let params = SearchParams::default();
+    let mut all = Vec::new();
+    for s in scenario::scenarios() {
+        let rows = scenario::run(&s, &params, InfluenceRadius::default())?;
+        if json {
+            all.push(serde_json::json!({"scenario": s.name, "rows": rows}));
+        } else {
+            println!("{}", scenario::table(&s, &rows));
+        }
+    }
+    if json {
+        println!("{}", serde_json::to_string_pretty(&all)?);
+    }
+    Ok(())
+}
+
+#[derive(Serialize)]
+struct PlanOutput {
+    path: Vec<[f64; 2]>,
+    metrics: twinpath::planner::metrics::Metrics,
+    baseline: Plan,
+    obstacles: Vec<ObstacleOutput>,
+}
+
+#[derive(Serialize)]
+struct ObstacleOutput {
+    id: String,
+    family: String,
+    #[serde(flatten)]
+    belief: BeliefState,
+}
+
+fn plan(args: PlanArgs) -> Result<()> {
+    let text = std::fs::read_to_string(&args.site)
+        .with_context(|| format!("reading {}", args.site.display()))?;
+    let site = native::parse(&text, &SiteLimits::default())
+        .with_context(|| format!("site {}", args.site.display()))?;
+    let radius = InfluenceRadius::new(args.influence_radius)?;
+    let mut twin = Twin::new(site, radius);
+    let readings = parse_scores(&twin, &args.scores)?;
+    twin.fuse(&readings, Trust::new(args.trust)?);
+    let params = SearchParams {
+        algorithm: match args.algorithm {
+            AlgorithmArg::Mha => Algorithm::Mha,
+            AlgorithmArg::Astar => Algorithm::Astar,
+            AlgorithmArg::Dijkstra => Algorithm::Dijkstra,
+        },
+        gamma: Gamma::new(args.gamma)?,
+        w1: Weight::new("w1", args.w1)?,
+        w2: Weight::new("w2", args.w2)?,
+        cost_model: match args.cost_model {
+            CostModelArg::PerMetre => CostModel::PerMetre,
+            CostModelArg::PerCell => CostModel::PerCell,
+        },
+        ..Default::default()
+    };
+    let mut scratch = Scratch::new();
+    let planned = twin.plan(args.start, args.goal, &params, &mut scratch)?;
+    let baseline = twin.plan(args.start, args.goal, &params.baseline(), &mut scratch)?;
+    let out = PlanOutput {
+        path: planned.path,
+        metrics: planned.metrics,
+        baseline,
+        obstacles: twin
+            .site()
+            .obstacles()
+            .iter()
+            .enumerate()
+            .map(|(i, o)| ObstacleOutput {
+                id: o.id.clone(),
+                family: o.family.clone(),
+                belief: twin.belief_state(i),
+            })
+            .collect(),
+    };
+    if args.json {
+        println!("{}", serde_json::to_string_pretty(&out)?);
+    } else {
+        print_plan(&out);
+    }
+    Ok(())
+}
+
+fn parse_scores(twin: &Twin, raw: &[String]) -> Result<Vec<(usize, Score)>> {
+    raw.iter()
+        .filter(|s| !s.trim().is_empty())
+        .map(|item| {
+            let (id, value) = item
+                .split_once('=')
+                .ok_or_else(|| anyhow!("score `{item}` is not ID=S"))?;
+            let index = twin
+                .site()
+                .index_of(id.trim())
+                .ok_or_else(|| anyhow!("no obstacle has id `{}`", id.trim()))?;
+            let value: f64 = value
+                .trim()
+                .parse()
+                .with_context(|| format!("score of `{id}`"))?;
+            Ok((index, Score::new(value)?))
+        })
+        .collect::<Result<Vec<_>>>()
+        .and_then(|readings| {
+            let mut ids: Vec<usize> = readings.iter().map(|r| r.0).collect();
+            ids.sort_unstable();
+            if ids.windows(2).any(|w| w[0] == w[1]) {
+                bail!("an obstacle is scored twice");
+            }
+            Ok(readings)
+        })
+}
+
+fn print_plan(out: &PlanOutput) {
+    let opt = |v: Option<f64>| v.map_or("-".to_string(), |v| format!("{v:.3}"));
+    println!(
+        "{:<12} {:>8} {:>9} {:>9} {:>10} {:>10} {:>9}",
+        "path", "length", "min clr", "mean clr", "cost", "expanded", "ms"
+    );
+    for (name, m) in [
+        ("planned", &out.metrics),
+        ("A* baseline", &out.baseline.metrics),
+    ] {
+        println!(
+            "{:<12} {:>8.2} {:>9} {:>9} {:>10.3} {:>10} {:>9.2}",
+            name,
+            m.length,
+            opt(m.min_clearance),
+            opt(m.mean_clearance),
+            m.cost,
+            m.expansions,
+            m.millis
+        );
+    }
+    println!(
+        "\n{:<16} {:<20} {:>7} {:>7} {:>6} {:>6}",
+        "obstacle", "family", "alpha", "beta", "mean", "gain"
+    );
+    for o in &out.obstacles {
+        let b = &o.belief;
+        println!(
+            "{:<16} {:<20} {:>7.2} {:>7.2} {:>6.3} {:>6.3}",
+            o.id, o.family, b.alpha, b.beta, b.mean, b.gain
+        );
+    }
+}

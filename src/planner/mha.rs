@@ -1,0 +1,143 @@
+//! Shared Multi-Heuristic A* (Aine, Swaminathan, Narayanan, Hwang & Likhachev,
+//! "Multi-Heuristic A*", IJRR 2016, Alg. 2 "SMHA*"), with one informed queue.
+//!
+//! The anchor queue is keyed `g + w1·h0` with the consistent distance bound
+//! `h0`; the informed queue `g + w1·h1` with `h1(v) = F(v)`, the potential, as the
+//! source paper does. Each step expands from the informed queue while its
+//! minimum key is at most `w2` times the anchor's, otherwise from the anchor;
+//! the search ends when `g(goal)` is at most the chosen queue's minimum key.
+//! One g-value per cell, each cell expanded at most once per queue kind; the
+//! returned cost is at most `w1·w2` times the optimum (the paper's Theorem 3).
+//!
+//! Queues drop entries lazily: an entry is live only if its key still matches
+//! the cell's current g and the cell has not been expanded at that g.
+
+use super::{Entry, PlanError, Route, Scratch, SearchSpace, Weight, flag};
+
+const ANCHOR: usize = 0;
+const INFORMED: usize = 1;
+
+struct Keys<'s, 'a> {
+    space: &'s SearchSpace<'a>,
+    target: (usize, usize),
+    w1: f64,
+}
+
+impl Keys<'_, '_> {
+    #[inline]
+    fn anchor(&self, g: f64, v: usize) -> Entry {
+        let h = self.space.distance_bound(v, self.target);
+        Entry {
+            key: g + self.w1 * h,
+            tie: h as f32,
+            cell: v as u32,
+        }
+    }
+
+    #[inline]
+    fn informed(&self, g: f64, v: usize) -> Entry {
+        Entry {
+            key: g + self.w1 * self.space.potential()[v],
+            tie: self.space.distance_bound(v, self.target) as f32,
+            cell: v as u32,
+        }
+    }
+
+    fn live(&self, s: &Scratch, queue: usize, e: &Entry) -> bool {
+        let v = e.cell as usize;
+        let closed = if queue == ANCHOR {
+            flag::CLOSED_ANCHOR
+        } else {
+            flag::CLOSED_INFORMED
+        };
+        if s.has(v, closed | flag::EXPANDED_AT_G) {
+            return false;
+        }
+        let current = if queue == ANCHOR {
+            self.anchor(s.g[v], v)
+        } else {
+            self.informed(s.g[v], v)
+        };
+        current.key == e.key
+    }
+}
+
+/// Finds a path from `start` to `goal` (free cells of `space`) whose cost is at
+/// most `w1·w2` times the optimum.
+pub fn search(
+    space: &SearchSpace<'_>,
+    start: usize,
+    goal: usize,
+    w1: Weight,
+    w2: Weight,
+    scratch: &mut Scratch,
+) -> Result<Route, PlanError> {
+    let keys = Keys {
+        space,
+        target: space.grid().coords(goal),
+        w1: w1.get(),
+    };
+    let w2 = w2.get();
+    scratch.begin(space.grid().len());
+    scratch.improve(start, 0.0, u8::MAX);
+    scratch.queues[ANCHOR].push(keys.anchor(0.0, start));
+    scratch.queues[INFORMED].push(keys.informed(0.0, start));
+    let mut expansions = 0;
+    loop {
+        let Some(anchor_min) = min_key(&keys, scratch, ANCHOR) else {
+            return Err(PlanError::NoPath);
+        };
+        let informed_min = min_key(&keys, scratch, INFORMED).filter(|k| *k <= w2 * anchor_min);
+        let (queue, min) = match informed_min {
+            Some(k) => (INFORMED, k),
+            None => (ANCHOR, anchor_min),
+        };
+        if scratch.g(goal) <= min {
+            return Ok(scratch.route(space, start, goal, expansions));
+        }
+        let Some(Entry { cell, .. }) = scratch.queues[queue].pop() else {
+            return Err(PlanError::NoPath);
+        };
+        let closed = if queue == ANCHOR {
+            flag::CLOSED_ANCHOR
+        } else {
+            flag::CLOSED_INFORMED
+        };
+        expand(&keys, scratch, cell as usize, closed, w2);
+        expansions += 1;
+    }
+}
+
+/// The smallest live key of a queue, dropping dead entries on the way.
+fn min_key(keys: &Keys<'_, '_>, s: &mut Scratch, queue: usize) -> Option<f64> {
+    while let Some(top) = s.queues[queue].peek() {
+        if keys.live(s, queue, top) {
+            return Some(top.key);
+        }
+        s.queues[queue].pop();
+    }
+    None
+}
+
+fn expand(keys: &Keys<'_, '_>, s: &mut Scratch, u: usize, closed: u32, w2: f64) {
+    // Expanding removes u from every queue: its entries die with this flag.
+    s.set(u, closed | flag::EXPANDED_AT_G);
+    let gu = s.g[u];
+    keys.space.for_each_successor(u, |v, k, cost| {
+        let gv = gu + cost;
+        if gv >= s.g(v) {
+            return;
+        }
+        s.improve(v, gv, k);
+        let anchor = keys.anchor(gv, v);
+        if !s.has(v, flag::CLOSED_ANCHOR) {
+            s.queues[ANCHOR].push(anchor);
+        }
+        if !s.has(v, flag::CLOSED_INFORMED) {
+            let informed = keys.informed(gv, v);
+            if informed.key <= w2 * anchor.key {
+                s.queues[INFORMED].push(informed);
+            }
+        }
+    });
+}

@@ -1,0 +1,423 @@
+//! The site model: obstacles with footprints and semantics, and the plan bounds.
+//!
+//! A [`Site`] that exists is valid (`method.md` §1): every number is finite, ids are
+//! unique, footprints are simple, every obstacle touches the bounds and the grid it
+//! implies fits the cell limit. Importers (native JSON here; GeoJSON and IFC later)
+//! each fill a [`SiteDraft`] and hand it to [`Site::build`], the one place the rules
+//! are checked.
+
+pub mod footprint;
+pub mod native;
+
+use serde::{Deserialize, Serialize};
+use thiserror::Error;
+
+pub use footprint::{Aabb, Footprint, FootprintError, Point};
+
+/// Grid cell size when a site names none, metres (the paper's node spacing).
+pub const DEFAULT_RESOLUTION: f64 = 0.05;
+/// Robot radius when a site names none, metres.
+pub const DEFAULT_ROBOT_RADIUS: f64 = 0.15;
+/// Base repulsive gain λ⁰ when an obstacle names none; see the README's calibration.
+pub const DEFAULT_BASE_GAIN: f64 = 1.0;
+/// Free margin around the obstacles when a site gives no bounds, metres.
+pub const DEFAULT_MARGIN: f64 = 1.0;
+
+/// Whether the robot may drive over an obstacle.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize, Default)]
+#[serde(rename_all = "snake_case")]
+pub enum ObstacleKind {
+    /// Blocks the cells it covers, inflated by the robot radius.
+    #[default]
+    Solid,
+    /// Drivable, but repels (a fresh cement floor, a marked work area).
+    Zone,
+}
+
+/// A Beta(α, β) prior over "this obstacle is dangerous now"; both positive.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+pub struct Prior {
+    /// Pseudo-count of dangerous readings.
+    pub alpha: f64,
+    /// Pseudo-count of safe readings.
+    pub beta: f64,
+}
+
+impl Default for Prior {
+    fn default() -> Self {
+        Prior {
+            alpha: 1.0,
+            beta: 1.0,
+        }
+    }
+}
+
+/// Axis-aligned plan bounds of the site, `min < max` in both axes.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Bounds(Aabb);
+
+impl Bounds {
+    /// Parses bounds; both extents must be positive and finite.
+    pub fn new(min: [f64; 2], max: [f64; 2]) -> Result<Self, SiteError> {
+        if ![min[0], min[1], max[0], max[1]]
+            .iter()
+            .all(|v| v.is_finite())
+        {
+            return Err(SiteError::NonFinite {
+                field: "bounds".into(),
+            });
+        }
+        if max[0] <= min[0] || max[1] <= min[1] {
+            return Err(SiteError::EmptyBounds { min, max });
+        }
+        Ok(Bounds(Aabb {
+            min: Point::new(min[0], min[1]),
+            max: Point::new(max[0], max[1]),
+        }))
+    }
+
+    /// The bounds as a box.
+    pub fn aabb(&self) -> Aabb {
+        self.0
+    }
+}
+
+/// Limits a site must fit; the service sets them from its configuration.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub struct SiteLimits {
+    /// Largest number of grid cells (width × height).
+    pub max_cells: usize,
+    /// Largest number of obstacles.
+    pub max_obstacles: usize,
+}
+
+impl Default for SiteLimits {
+    fn default() -> Self {
+        SiteLimits {
+            max_cells: 4_194_304,
+            max_obstacles: 10_000,
+        }
+    }
+}
+
+/// One obstacle of a valid site.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Obstacle {
+    /// Unique, non-empty id.
+    pub id: String,
+    /// Family or type name from the BIM ("Workstations", "Basic Wall").
+    pub family: String,
+    /// Display name; the id when the source gives none.
+    pub name: String,
+    /// Free-text description, shown to the sensor.
+    pub description: Option<String>,
+    /// Whether it blocks.
+    pub kind: ObstacleKind,
+    /// Design-time base gain λ⁰ ≥ 0.
+    pub base_gain: f64,
+    /// Prior belief about its danger.
+    pub prior: Prior,
+    /// Plan-view region.
+    pub footprint: Footprint,
+}
+
+/// An obstacle as an importer read it, before the site's rules are checked.
+#[derive(Debug, Clone)]
+pub struct ObstacleDraft {
+    /// Id as given.
+    pub id: String,
+    /// Family as given.
+    pub family: String,
+    /// Name, if given.
+    pub name: Option<String>,
+    /// Description, if given.
+    pub description: Option<String>,
+    /// Kind; solid when not given.
+    pub kind: ObstacleKind,
+    /// Base gain, if given.
+    pub gain: Option<f64>,
+    /// Prior, if given.
+    pub prior: Option<Prior>,
+    /// The footprint, or why it could not be built.
+    pub footprint: Result<Footprint, FootprintError>,
+}
+
+/// A whole site as an importer read it.
+#[derive(Debug, Clone, Default)]
+pub struct SiteDraft {
+    /// Site name, if given.
+    pub name: Option<String>,
+    /// Cell size, if given.
+    pub resolution: Option<f64>,
+    /// Robot radius, if given.
+    pub robot_radius: Option<f64>,
+    /// Bounds, if given; else the obstacles' extent plus [`DEFAULT_MARGIN`].
+    pub bounds: Option<([f64; 2], [f64; 2])>,
+    /// Obstacles in source order.
+    pub obstacles: Vec<ObstacleDraft>,
+}
+
+/// Why a site is not valid. Each variant names the offending field or obstacle.
+#[derive(Debug, Clone, PartialEq, Error)]
+pub enum SiteError {
+    /// The document is not the expected JSON; `path` is where it went wrong.
+    #[error("malformed site JSON at `{path}`: {message}")]
+    Malformed {
+        /// JSON path of the fault (`obstacles[2].footprint`).
+        path: String,
+        /// What the parser expected.
+        message: String,
+    },
+    /// A number is NaN or infinite.
+    #[error("`{field}` is not a finite number")]
+    NonFinite {
+        /// The field.
+        field: String,
+    },
+    /// The cell size is zero or negative.
+    #[error("resolution must be positive, got {0}")]
+    Resolution(f64),
+    /// The robot radius is negative.
+    #[error("robot_radius must be zero or positive, got {0}")]
+    RobotRadius(f64),
+    /// Bounds with no area.
+    #[error("bounds are empty: min {min:?}, max {max:?}")]
+    EmptyBounds {
+        /// Given minimum.
+        min: [f64; 2],
+        /// Given maximum.
+        max: [f64; 2],
+    },
+    /// Neither bounds nor obstacles to take them from.
+    #[error("a site with no obstacles needs explicit bounds")]
+    NoBounds,
+    /// An obstacle id is empty.
+    #[error("obstacle #{index} has an empty id")]
+    EmptyId {
+        /// Position in the obstacle list.
+        index: usize,
+    },
+    /// Two obstacles share an id.
+    #[error("obstacle id `{0}` is used twice")]
+    DuplicateId(String),
+    /// An obstacle's footprint is invalid.
+    #[error("obstacle `{obstacle}`: {source}")]
+    Footprint {
+        /// Obstacle id.
+        obstacle: String,
+        /// What is wrong with it.
+        source: FootprintError,
+    },
+    /// An obstacle's gain is negative or not finite.
+    #[error("obstacle `{obstacle}`: gain must be finite and >= 0, got {value}")]
+    Gain {
+        /// Obstacle id.
+        obstacle: String,
+        /// Given gain.
+        value: f64,
+    },
+    /// An obstacle's prior has a non-positive or non-finite count.
+    #[error("obstacle `{obstacle}`: prior alpha and beta must be finite and > 0")]
+    Prior {
+        /// Obstacle id.
+        obstacle: String,
+    },
+    /// An obstacle lies wholly outside the bounds.
+    #[error("obstacle `{0}` lies outside the site bounds")]
+    OutsideBounds(String),
+    /// The grid would have more cells than allowed.
+    #[error("grid of {width} x {height} cells exceeds the limit of {limit} cells")]
+    TooManyCells {
+        /// Cells across.
+        width: usize,
+        /// Cells up.
+        height: usize,
+        /// The limit.
+        limit: usize,
+    },
+    /// More obstacles than allowed.
+    #[error("{count} obstacles exceed the limit of {limit}")]
+    TooManyObstacles {
+        /// Obstacles given.
+        count: usize,
+        /// The limit.
+        limit: usize,
+    },
+}
+
+impl SiteError {
+    /// Stable machine code for this error (the HTTP `code` field).
+    pub fn code(&self) -> &'static str {
+        match self {
+            SiteError::Malformed { .. } => "malformed_site",
+            SiteError::TooManyCells { .. } => "grid_too_large",
+            SiteError::TooManyObstacles { .. } => "too_many_obstacles",
+            _ => "invalid_site",
+        }
+    }
+}
+
+/// A valid site: see the module docs for what that guarantees.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Site {
+    name: String,
+    resolution: f64,
+    robot_radius: f64,
+    bounds: Bounds,
+    obstacles: Vec<Obstacle>,
+}
+
+impl Site {
+    /// Checks a draft against the site rules and `limits`.
+    pub fn build(draft: SiteDraft, limits: &SiteLimits) -> Result<Site, SiteError> {
+        let resolution = draft.resolution.unwrap_or(DEFAULT_RESOLUTION);
+        let robot_radius = draft.robot_radius.unwrap_or(DEFAULT_ROBOT_RADIUS);
+        finite("resolution", resolution)?;
+        finite("robot_radius", robot_radius)?;
+        if resolution <= 0.0 {
+            return Err(SiteError::Resolution(resolution));
+        }
+        if robot_radius < 0.0 {
+            return Err(SiteError::RobotRadius(robot_radius));
+        }
+        if draft.obstacles.len() > limits.max_obstacles {
+            return Err(SiteError::TooManyObstacles {
+                count: draft.obstacles.len(),
+                limit: limits.max_obstacles,
+            });
+        }
+        let obstacles = build_obstacles(draft.obstacles)?;
+        let bounds = match draft.bounds {
+            Some((min, max)) => Bounds::new(min, max)?,
+            None => extent(&obstacles)?,
+        };
+        if let Some(o) = obstacles
+            .iter()
+            .find(|o| !o.footprint.bbox().intersects(&bounds.aabb()))
+        {
+            return Err(SiteError::OutsideBounds(o.id.clone()));
+        }
+        let site = Site {
+            name: draft.name.unwrap_or_else(|| "site".into()),
+            resolution,
+            robot_radius,
+            bounds,
+            obstacles,
+        };
+        let (width, height) = site.grid_size();
+        if width.saturating_mul(height) > limits.max_cells {
+            return Err(SiteError::TooManyCells {
+                width,
+                height,
+                limit: limits.max_cells,
+            });
+        }
+        Ok(site)
+    }
+
+    /// Site name.
+    pub fn name(&self) -> &str {
+        &self.name
+    }
+
+    /// Cell size, metres (> 0).
+    pub fn resolution(&self) -> f64 {
+        self.resolution
+    }
+
+    /// Robot radius, metres (≥ 0).
+    pub fn robot_radius(&self) -> f64 {
+        self.robot_radius
+    }
+
+    /// Plan bounds.
+    pub fn bounds(&self) -> Bounds {
+        self.bounds
+    }
+
+    /// Obstacles in source order; their positions are the obstacle indices used
+    /// by beliefs and fields.
+    pub fn obstacles(&self) -> &[Obstacle] {
+        &self.obstacles
+    }
+
+    /// Index of the obstacle with this id.
+    pub fn index_of(&self, id: &str) -> Option<usize> {
+        self.obstacles.iter().position(|o| o.id == id)
+    }
+
+    /// Cells across and up that cover the bounds.
+    pub fn grid_size(&self) -> (usize, usize) {
+        let b = self.bounds.aabb();
+        let cells = |extent: f64| {
+            let n = (extent / self.resolution - 1e-9).ceil();
+            // Saturating: a huge count is caught by the cell limit, not by overflow.
+            if n >= usize::MAX as f64 {
+                usize::MAX
+            } else {
+                (n as usize).max(1)
+            }
+        };
+        (cells(b.max.x - b.min.x), cells(b.max.y - b.min.y))
+    }
+}
+
+fn finite(field: &str, v: f64) -> Result<(), SiteError> {
+    if v.is_finite() {
+        Ok(())
+    } else {
+        Err(SiteError::NonFinite {
+            field: field.into(),
+        })
+    }
+}
+
+fn build_obstacles(drafts: Vec<ObstacleDraft>) -> Result<Vec<Obstacle>, SiteError> {
+    let mut seen = std::collections::HashSet::new();
+    let mut out = Vec::with_capacity(drafts.len());
+    for (index, d) in drafts.into_iter().enumerate() {
+        if d.id.trim().is_empty() {
+            return Err(SiteError::EmptyId { index });
+        }
+        if !seen.insert(d.id.clone()) {
+            return Err(SiteError::DuplicateId(d.id));
+        }
+        let footprint = d.footprint.map_err(|source| SiteError::Footprint {
+            obstacle: d.id.clone(),
+            source,
+        })?;
+        let base_gain = d.gain.unwrap_or(DEFAULT_BASE_GAIN);
+        if !base_gain.is_finite() || base_gain < 0.0 {
+            return Err(SiteError::Gain {
+                obstacle: d.id,
+                value: base_gain,
+            });
+        }
+        let prior = d.prior.unwrap_or_default();
+        let positive = |v: f64| v.is_finite() && v > 0.0;
+        if !positive(prior.alpha) || !positive(prior.beta) {
+            return Err(SiteError::Prior { obstacle: d.id });
+        }
+        out.push(Obstacle {
+            name: d.name.unwrap_or_else(|| d.id.clone()),
+            id: d.id,
+            family: d.family,
+            description: d.description,
+            kind: d.kind,
+            base_gain,
+            prior,
+            footprint,
+        });
+    }
+    Ok(out)
+}
+
+fn extent(obstacles: &[Obstacle]) -> Result<Bounds, SiteError> {
+    let b = obstacles
+        .iter()
+        .map(|o| o.footprint.bbox())
+        .reduce(|a, b| a.union(&b))
+        .ok_or(SiteError::NoBounds)?
+        .inflate(DEFAULT_MARGIN);
+    Bounds::new([b.min.x, b.min.y], [b.max.x, b.max.y])
+}

@@ -1,0 +1,325 @@
+//! The native site JSON of `design.md` ("Native site JSON"), read into a [`Site`].
+//!
+//! Unknown fields are rejected, so a misspelt `robot_raduis` is an error naming
+//! the field rather than a silently ignored setting.
+
+use serde::Deserialize;
+
+use super::footprint::{Disc, Footprint, FootprintError, OrientedBox, Point, Polygon};
+use super::{ObstacleDraft, ObstacleKind, Prior, Site, SiteDraft, SiteError, SiteLimits};
+
+#[derive(Deserialize)]
+#[serde(deny_unknown_fields)]
+struct RawSite {
+    name: Option<String>,
+    resolution: Option<f64>,
+    robot_radius: Option<f64>,
+    bounds: Option<RawBounds>,
+    obstacles: Vec<RawObstacle>,
+}
+
+#[derive(Deserialize)]
+#[serde(deny_unknown_fields)]
+struct RawBounds {
+    min: [f64; 2],
+    max: [f64; 2],
+}
+
+#[derive(Deserialize)]
+#[serde(deny_unknown_fields)]
+struct RawObstacle {
+    id: String,
+    family: String,
+    name: Option<String>,
+    description: Option<String>,
+    #[serde(default)]
+    kind: ObstacleKind,
+    gain: Option<f64>,
+    prior: Option<Prior>,
+    footprint: RawFootprint,
+}
+
+/// A footprint as JSON: GeoJSON geometry plus two shorthands.
+#[derive(Debug, Clone, Deserialize)]
+#[serde(tag = "type", deny_unknown_fields)]
+pub enum RawFootprint {
+    /// `{"type":"Rectangle","center":[x,y],"size":[w,h],"angle_deg":a}`.
+    Rectangle {
+        /// Centre, metres.
+        center: [f64; 2],
+        /// Width and height, metres.
+        size: [f64; 2],
+        /// Rotation counter-clockwise, degrees (default 0).
+        #[serde(default)]
+        angle_deg: f64,
+    },
+    /// `{"type":"Circle","center":[x,y],"radius":r}`.
+    Circle {
+        /// Centre, metres.
+        center: [f64; 2],
+        /// Radius, metres.
+        radius: f64,
+    },
+    /// GeoJSON Polygon: exterior ring, then holes.
+    Polygon {
+        /// Rings of `[x, y]` positions.
+        coordinates: Vec<Vec<[f64; 2]>>,
+    },
+    /// GeoJSON MultiPolygon.
+    MultiPolygon {
+        /// Polygons, each as in `Polygon`.
+        coordinates: Vec<Vec<Vec<[f64; 2]>>>,
+    },
+}
+
+impl RawFootprint {
+    /// Builds the footprint this JSON describes.
+    pub fn parse(&self) -> Result<Footprint, FootprintError> {
+        match self {
+            RawFootprint::Rectangle {
+                center,
+                size,
+                angle_deg,
+            } => OrientedBox::new(Point::new(center[0], center[1]), *size, *angle_deg)
+                .map(Footprint::Rectangle),
+            RawFootprint::Circle { center, radius } => {
+                Disc::new(Point::new(center[0], center[1]), *radius).map(Footprint::Circle)
+            }
+            RawFootprint::Polygon { coordinates } => {
+                Footprint::polygons(vec![Polygon::new(coordinates)?])
+            }
+            RawFootprint::MultiPolygon { coordinates } => Footprint::polygons(
+                coordinates
+                    .iter()
+                    .map(|rings| Polygon::new(rings))
+                    .collect::<Result<_, _>>()?,
+            ),
+        }
+    }
+}
+
+/// Parses native site JSON and checks it against `limits`.
+pub fn parse(json: &str, limits: &SiteLimits) -> Result<Site, SiteError> {
+    read(&mut serde_json::Deserializer::from_str(json), limits)
+}
+
+/// Parses a native site from an already-parsed JSON value.
+pub fn from_value(value: serde_json::Value, limits: &SiteLimits) -> Result<Site, SiteError> {
+    read(value, limits)
+}
+
+fn read<'de, D: serde::Deserializer<'de>>(de: D, limits: &SiteLimits) -> Result<Site, SiteError> {
+    let raw: RawSite = serde_path_to_error::deserialize(de).map_err(|e| SiteError::Malformed {
+        path: e.path().to_string(),
+        message: e.inner().to_string(),
+    })?;
+    Site::build(raw.into_draft(), limits)
+}
+
+impl RawSite {
+    fn into_draft(self) -> SiteDraft {
+        SiteDraft {
+            name: self.name,
+            resolution: self.resolution,
+            robot_radius: self.robot_radius,
+            bounds: self.bounds.map(|b| (b.min, b.max)),
+            obstacles: self
+                .obstacles
+                .into_iter()
+                .map(|o| ObstacleDraft {
+                    footprint: o.footprint.parse(),
+                    id: o.id,
+                    family: o.family,
+                    name: o.name,
+                    description: o.description,
+                    kind: o.kind,
+                    gain: o.gain,
+                    prior: o.prior,
+                })
+                .collect(),
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use serde_json::json;
+
+    fn site(obstacles: serde_json::Value) -> serde_json::Value {
+        json!({"name": "t", "resolution": 0.05, "bounds": {"min": [0, 0], "max": [8, 5]},
+               "obstacles": obstacles})
+    }
+
+    fn rect(id: &str, cx: f64) -> serde_json::Value {
+        json!({"id": id, "family": "Workstations",
+               "footprint": {"type": "Rectangle", "center": [cx, 2.5], "size": [0.8, 0.8]}})
+    }
+
+    fn err(v: serde_json::Value) -> SiteError {
+        parse(&v.to_string(), &SiteLimits::default()).unwrap_err()
+    }
+
+    #[test]
+    fn design_example_parses_with_defaults() {
+        let v = json!({
+          "name": "work zone", "resolution": 0.05, "robot_radius": 0.15,
+          "bounds": {"min": [0, 0], "max": [8, 5]},
+          "obstacles": [
+            {"id": "ws-1", "family": "Workstations", "name": "Workstation A",
+             "kind": "solid", "gain": 1.0, "prior": {"alpha": 1, "beta": 1},
+             "footprint": {"type": "Rectangle", "center": [4, 2.5], "size": [0.8, 0.8], "angle_deg": 0}},
+            {"id": "cement", "family": "Floor-Cement", "kind": "zone",
+             "footprint": {"type": "Polygon", "coordinates": [[[1,1],[3,1],[3,2],[1,2],[1,1]]]}}
+          ]
+        });
+        let s = parse(&v.to_string(), &SiteLimits::default()).unwrap();
+        assert_eq!(s.grid_size(), (160, 100));
+        assert_eq!(s.obstacles()[1].kind, ObstacleKind::Zone);
+        assert_eq!(s.obstacles()[1].name, "cement");
+        assert_eq!(s.obstacles()[1].base_gain, super::super::DEFAULT_BASE_GAIN);
+        assert!((s.obstacles()[1].footprint.area() - 2.0).abs() < 1e-12);
+        assert_eq!(s.index_of("cement"), Some(1));
+    }
+
+    #[test]
+    fn bounds_default_to_extent_plus_margin() {
+        let v = json!({"obstacles": [rect("a", 4.0)]});
+        let s = parse(&v.to_string(), &SiteLimits::default()).unwrap();
+        let b = s.bounds().aabb();
+        assert!((b.min.x - 2.6).abs() < 1e-12 && (b.max.y - 3.9).abs() < 1e-12);
+        assert_eq!(err(json!({"obstacles": []})), SiteError::NoBounds);
+    }
+
+    #[test]
+    fn malformed_json_names_the_path() {
+        let mut v = site(json!([rect("a", 4.0)]));
+        v["obstacles"][0]["footprint"]["size"] = json!("big");
+        match err(v) {
+            // serde buffers tagged enums, so the path ends at the footprint.
+            SiteError::Malformed { path, message } => {
+                assert_eq!(path, "obstacles[0].footprint");
+                assert!(message.contains("big"), "{message}");
+            }
+            e => panic!("{e:?}"),
+        }
+        let mut v = site(json!([]));
+        v["robot_raduis"] = json!(0.2);
+        assert!(matches!(err(v), SiteError::Malformed { .. }));
+    }
+
+    #[test]
+    fn every_rule_has_its_error() {
+        assert_eq!(
+            err(site(json!([rect("a", 2.0), rect("a", 5.0)]))),
+            SiteError::DuplicateId("a".into())
+        );
+        assert_eq!(
+            err(site(json!([rect(" ", 2.0)]))),
+            SiteError::EmptyId { index: 0 }
+        );
+        assert_eq!(
+            err(site(json!([rect("far", 50.0)]))),
+            SiteError::OutsideBounds("far".into())
+        );
+        let mut v = site(json!([]));
+        v["resolution"] = json!(0);
+        assert_eq!(err(v), SiteError::Resolution(0.0));
+        let mut v = site(json!([]));
+        v["robot_radius"] = json!(-0.1);
+        assert_eq!(err(v), SiteError::RobotRadius(-0.1));
+        let mut v = site(json!([]));
+        v["bounds"] = json!({"min": [0, 0], "max": [0, 5]});
+        assert!(matches!(err(v), SiteError::EmptyBounds { .. }));
+        let mut o = rect("g", 2.0);
+        o["gain"] = json!(-1);
+        assert!(matches!(err(site(json!([o]))), SiteError::Gain { .. }));
+        let mut o = rect("p", 2.0);
+        o["prior"] = json!({"alpha": 0, "beta": 1});
+        assert_eq!(
+            err(site(json!([o]))),
+            SiteError::Prior {
+                obstacle: "p".into()
+            }
+        );
+        let bowtie = json!({"id": "x", "family": "F", "footprint": {"type": "Polygon",
+            "coordinates": [[[1,1],[2,2],[2,1],[1,2]]]}});
+        match err(site(json!([bowtie]))) {
+            SiteError::Footprint { obstacle, source } => {
+                assert_eq!(obstacle, "x");
+                assert!(matches!(source, FootprintError::SelfIntersecting { .. }));
+            }
+            e => panic!("{e:?}"),
+        }
+        let empty = json!({"id": "m", "family": "F", "footprint": {"type": "MultiPolygon", "coordinates": []}});
+        assert!(matches!(
+            err(site(json!([empty]))),
+            SiteError::Footprint { .. }
+        ));
+    }
+
+    #[test]
+    fn non_finite_numbers_are_rejected() {
+        // JSON cannot spell NaN; overflowing literals are the way infinities arrive.
+        let mut v = site(json!([]));
+        v["resolution"] = json!(0.05);
+        let text = v.to_string().replace("0.05", "1e999");
+        assert!(matches!(
+            parse(&text, &SiteLimits::default()),
+            Err(SiteError::Malformed { .. } | SiteError::NonFinite { .. })
+        ));
+        let draft = SiteDraft {
+            resolution: Some(f64::NAN),
+            bounds: Some(([0.0, 0.0], [1.0, 1.0])),
+            ..Default::default()
+        };
+        assert_eq!(
+            Site::build(draft, &SiteLimits::default()),
+            Err(SiteError::NonFinite {
+                field: "resolution".into()
+            })
+        );
+        let draft = SiteDraft {
+            bounds: Some(([0.0, f64::INFINITY], [1.0, 1.0])),
+            ..Default::default()
+        };
+        assert!(matches!(
+            Site::build(draft, &SiteLimits::default()),
+            Err(SiteError::NonFinite { .. })
+        ));
+    }
+
+    #[test]
+    fn limits_are_enforced() {
+        let limits = SiteLimits {
+            max_cells: 1000,
+            max_obstacles: 1,
+        };
+        let e = parse(&site(json!([])).to_string(), &limits).unwrap_err();
+        assert_eq!(
+            e,
+            SiteError::TooManyCells {
+                width: 160,
+                height: 100,
+                limit: 1000
+            }
+        );
+        assert_eq!(e.code(), "grid_too_large");
+        let limits = SiteLimits {
+            max_cells: 1 << 20,
+            max_obstacles: 1,
+        };
+        let e = parse(
+            &site(json!([rect("a", 2.0), rect("b", 5.0)])).to_string(),
+            &limits,
+        )
+        .unwrap_err();
+        assert_eq!(e, SiteError::TooManyObstacles { count: 2, limit: 1 });
+        let mut v = site(json!([]));
+        v["resolution"] = json!(1e-300);
+        assert!(matches!(
+            parse(&v.to_string(), &limits),
+            Err(SiteError::TooManyCells { .. })
+        ));
+    }
+}

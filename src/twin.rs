@@ -1,0 +1,209 @@
+//! A site's digital twin: the site, its grid, the beliefs about each obstacle and
+//! the potential field they weight, kept consistent with each other.
+//!
+//! This is the planning core's front door: the service and the CLI fuse readings
+//! and plan through it. Every change goes through [`Twin::fuse`] or
+//! [`Twin::retract`], which update beliefs and the field's gains together, so the
+//! field always equals a fresh build from the current beliefs.
+
+use std::time::Instant;
+
+use serde::Serialize;
+
+use crate::belief::{Belief, BeliefError, Evidence, Score, Trust};
+use crate::field::{InfluenceRadius, PotentialField};
+use crate::grid::{Grid, Occupancy};
+use crate::planner::metrics::{self, Metrics};
+use crate::planner::{self, PlanError, Scratch, SearchParams, SearchSpace};
+use crate::site::{Point, Site};
+
+/// One obstacle's belief as reported: α, β, posterior mean and gain.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize)]
+pub struct BeliefState {
+    /// α.
+    pub alpha: f64,
+    /// β.
+    pub beta: f64,
+    /// Posterior mean E[p].
+    pub mean: f64,
+    /// Repulsive gain λ = E[p]·λ⁰.
+    pub gain: f64,
+}
+
+/// What one reading did to one obstacle.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize)]
+pub struct Update {
+    /// Obstacle index.
+    pub obstacle: usize,
+    /// The score fused.
+    pub score: f64,
+    /// The counts added (what a retraction subtracts).
+    pub evidence: Evidence,
+    /// Belief before.
+    pub before: BeliefState,
+    /// Belief after.
+    pub after: BeliefState,
+}
+
+/// A planned path with its figures.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct Plan {
+    /// Cell centres from start to goal, metres.
+    pub path: Vec<[f64; 2]>,
+    /// Its figures.
+    pub metrics: Metrics,
+    /// Flat cell indices of the path.
+    #[serde(skip)]
+    pub cells: Vec<usize>,
+}
+
+/// The site with its beliefs and field.
+#[derive(Debug, Clone)]
+pub struct Twin {
+    site: Site,
+    grid: Grid,
+    occupancy: Occupancy,
+    beliefs: Vec<Belief>,
+    field: PotentialField,
+}
+
+impl Twin {
+    /// A twin holding each obstacle's prior, its field cut off at `radius`.
+    pub fn new(site: Site, radius: InfluenceRadius) -> Twin {
+        let grid = Grid::for_site(&site);
+        let occupancy = Occupancy::rasterise(&grid, &site);
+        let beliefs: Vec<Belief> = site
+            .obstacles()
+            .iter()
+            .map(|o| Belief::new(o.prior))
+            .collect();
+        let gains: Vec<f64> = beliefs
+            .iter()
+            .zip(site.obstacles())
+            .map(|(b, o)| b.gain(o.base_gain))
+            .collect();
+        let field = PotentialField::build(&grid, &site, &gains, radius);
+        Twin {
+            site,
+            grid,
+            occupancy,
+            beliefs,
+            field,
+        }
+    }
+
+    /// The site.
+    pub fn site(&self) -> &Site {
+        &self.site
+    }
+
+    /// The grid.
+    pub fn grid(&self) -> &Grid {
+        &self.grid
+    }
+
+    /// Blocked cells.
+    pub fn occupancy(&self) -> &Occupancy {
+        &self.occupancy
+    }
+
+    /// The field.
+    pub fn field(&self) -> &PotentialField {
+        &self.field
+    }
+
+    /// Beliefs, one per obstacle, in site order.
+    pub fn beliefs(&self) -> &[Belief] {
+        &self.beliefs
+    }
+
+    /// The reported state of obstacle `i`.
+    pub fn belief_state(&self, i: usize) -> BeliefState {
+        let b = &self.beliefs[i];
+        BeliefState {
+            alpha: b.alpha(),
+            beta: b.beta(),
+            mean: b.mean(),
+            gain: b.gain(self.site.obstacles()[i].base_gain),
+        }
+    }
+
+    /// Fuses one score per listed obstacle with `trust` and updates the field.
+    /// Indices must be obstacle indices of this site.
+    pub fn fuse(&mut self, readings: &[(usize, Score)], trust: Trust) -> Vec<Update> {
+        let updates = readings
+            .iter()
+            .map(|&(i, score)| {
+                let before = self.belief_state(i);
+                let evidence = self.beliefs[i].observe(score, trust);
+                Update {
+                    obstacle: i,
+                    score: score.get(),
+                    evidence,
+                    before,
+                    after: self.belief_state(i),
+                }
+            })
+            .collect();
+        self.refresh_gains(readings.iter().map(|r| r.0));
+        updates
+    }
+
+    /// Subtracts evidence fused earlier. All or nothing: if any obstacle does
+    /// not hold its part, nothing changes.
+    pub fn retract(&mut self, evidence: &[(usize, Evidence)]) -> Result<(), BeliefError> {
+        let mut next = self.beliefs.clone();
+        for &(i, e) in evidence {
+            next[i].retract(e)?;
+        }
+        self.beliefs = next;
+        self.refresh_gains(evidence.iter().map(|e| e.0));
+        Ok(())
+    }
+
+    fn refresh_gains(&mut self, touched: impl Iterator<Item = usize>) {
+        for i in touched {
+            let gain = self.beliefs[i].gain(self.site.obstacles()[i].base_gain);
+            self.field.set_gain(&self.grid, &self.site, i, gain);
+        }
+    }
+
+    /// Plans from `start` to `goal` (metres) with `params`.
+    pub fn plan(
+        &self,
+        start: Point,
+        goal: Point,
+        params: &SearchParams,
+        scratch: &mut Scratch,
+    ) -> Result<Plan, PlanError> {
+        let space = SearchSpace::new(
+            &self.grid,
+            self.occupancy.as_slice(),
+            self.field.potential(),
+            params,
+        );
+        let (s, g) = space.endpoints(start, goal)?;
+        let clock = Instant::now();
+        let route = planner::search(&space, params, s, g, scratch)?;
+        let elapsed = clock.elapsed();
+        let metrics = metrics::measure(
+            &route,
+            &self.grid,
+            |c| self.field.clearance(&self.grid, &self.site, c),
+            params.suboptimality_bound(),
+            elapsed,
+        );
+        Ok(Plan {
+            path: route
+                .cells
+                .iter()
+                .map(|&c| {
+                    let p = self.grid.center(c);
+                    [p.x, p.y]
+                })
+                .collect(),
+            metrics,
+            cells: route.cells,
+        })
+    }
+}
