@@ -8,7 +8,7 @@
 
 use std::ops::Range;
 
-use crate::site::{Aabb, Footprint, ObstacleKind, Point, Site};
+use crate::site::{Footprint, ObstacleKind, Point, Site};
 
 /// Which moves a path may make between cells.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Default, serde::Serialize, serde::Deserialize)]
@@ -161,51 +161,87 @@ impl Grid {
             .then(|| self.index(fx as usize, fy as usize))
     }
 
-    /// Column and row ranges of the cells whose centres lie in `b`.
-    fn cells_in(&self, b: &Aabb) -> Option<(Range<usize>, Range<usize>)> {
-        let span = |lo: f64, hi: f64, origin: f64, n: usize| {
-            let first = ((lo - origin) / self.resolution - 0.5).ceil().max(0.0);
-            let last = ((hi - origin) / self.resolution - 0.5)
-                .floor()
-                .min(n as f64 - 1.0);
-            (first <= last).then(|| first as usize..last as usize + 1)
-        };
-        Some((
-            span(b.min.x, b.max.x, self.origin.x, self.width)?,
-            span(b.min.y, b.max.y, self.origin.y, self.height)?,
-        ))
+    /// Index range of the cells along one axis whose centres lie in `[lo, hi]`.
+    fn axis_span(&self, lo: f64, hi: f64, origin: f64, n: usize) -> Range<usize> {
+        let first = ((lo - origin) / self.resolution - 0.5).ceil().max(0.0);
+        let last = ((hi - origin) / self.resolution - 0.5)
+            .floor()
+            .min(n as f64 - 1.0);
+        if first <= last {
+            first as usize..last as usize + 1
+        } else {
+            0..0
+        }
     }
 
     /// Rows of cells within `margin` of `footprint`'s bounding box.
     pub fn rows_near(&self, footprint: &Footprint, margin: f64) -> Range<usize> {
-        self.cells_in(&footprint.bbox().inflate(margin))
-            .map_or(0..0, |(_, rows)| rows)
+        let b = footprint.bbox();
+        self.axis_span(
+            b.min.y - margin,
+            b.max.y + margin,
+            self.origin.y,
+            self.height,
+        )
     }
 
-    /// Calls `visit(row, first_column, distances)` for each row of `rows` that
-    /// holds cells within `margin` of the footprint's bounding box, with the
-    /// distance from each such cell's centre to the footprint. `buf` is scratch.
-    pub fn scan_near(
+    /// The runs of cells, one per row of `rows`, whose centres lie within
+    /// `margin` of the footprint's bounding box: a rounded rectangle, so every
+    /// cell within `margin` of the footprint itself is in a span, and the
+    /// box's corners beyond it are not visited.
+    pub fn spans_near(
         &self,
         footprint: &Footprint,
         margin: f64,
         rows: Range<usize>,
-        buf: &mut Vec<f64>,
-        mut visit: impl FnMut(usize, usize, &[f64]),
-    ) {
-        let Some((cols, near_rows)) = self.cells_in(&footprint.bbox().inflate(margin)) else {
-            return;
-        };
-        buf.resize(cols.len(), 0.0);
-        for y in near_rows.start.max(rows.start)..near_rows.end.min(rows.end) {
-            footprint.distances_along_row(
-                self.center_y(y),
-                self.center_x(cols.start),
-                self.resolution,
-                buf,
-            );
-            visit(y, cols.start, buf);
-        }
+    ) -> impl Iterator<Item = RowSpan> + use<> {
+        let b = footprint.bbox();
+        let near = self.rows_near(footprint, margin);
+        let grid = *self;
+        (near.start.max(rows.start)..near.end.min(rows.end)).filter_map(move |y| {
+            let cy = grid.center_y(y);
+            let dy = (b.min.y - cy).max(cy - b.max.y).max(0.0);
+            let reach = (margin * margin - dy * dy).max(0.0).sqrt();
+            let cols = grid.axis_span(b.min.x - reach, b.max.x + reach, grid.origin.x, grid.width);
+            (!cols.is_empty()).then(|| RowSpan {
+                start: grid.index(cols.start, y),
+                len: cols.len(),
+                y: cy,
+                x0: grid.center_x(cols.start),
+                step: grid.resolution,
+            })
+        })
+    }
+}
+
+/// A run of cells along one row: flat indices `start..start + len`, centres at
+/// `(x0 + k·step, y)`.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct RowSpan {
+    /// Flat index of the first cell.
+    pub start: usize,
+    /// Number of cells.
+    pub len: usize,
+    /// Centre y of the row, metres.
+    pub y: f64,
+    /// Centre x of the first cell, metres.
+    pub x0: f64,
+    /// Cell side, metres.
+    pub step: f64,
+}
+
+impl RowSpan {
+    /// The flat index range.
+    pub fn cells(&self) -> Range<usize> {
+        self.start..self.start + self.len
+    }
+
+    /// Fills `buf` with the distance from each cell centre to `footprint`.
+    #[inline]
+    pub fn distances<'b>(&self, footprint: &Footprint, buf: &'b mut Vec<f64>) -> &'b [f64] {
+        buf.resize(self.len, 0.0);
+        footprint.distances_along_row(self.y, self.x0, self.step, buf);
+        buf
     }
 }
 
@@ -227,18 +263,12 @@ impl Occupancy {
             .iter()
             .filter(|o| o.kind == ObstacleKind::Solid)
         {
-            grid.scan_near(
-                &o.footprint,
-                reach,
-                0..grid.height(),
-                &mut buf,
-                |y, x0, ds| {
-                    let row = &mut blocked[grid.index(x0, y)..grid.index(x0, y) + ds.len()];
-                    for (cell, d) in row.iter_mut().zip(ds) {
-                        *cell |= *d <= reach;
-                    }
-                },
-            );
+            for span in grid.spans_near(&o.footprint, reach, 0..grid.height()) {
+                let ds = span.distances(&o.footprint, &mut buf);
+                for (cell, d) in blocked[span.cells()].iter_mut().zip(ds) {
+                    *cell |= *d <= reach;
+                }
+            }
         }
         Occupancy { blocked }
     }

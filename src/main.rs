@@ -43,6 +43,7 @@ enum Command {
 }
 
 #[derive(clap::Args)]
+#[command(allow_negative_numbers = true)]
 struct PlanArgs {
     /// Native site JSON.
     #[arg(long)]

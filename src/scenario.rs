@@ -170,3 +170,159 @@ pub fn table(scenario: &Scenario, rows: &[Row]) -> String {
     }
     out
 }
+
+/// A synthetic room for calibrating defaults away from the fixtures: perimeter
+/// walls, up to two partitions with doorways, clutter, and one target obstacle
+/// (solid or zone) between start and goal.
+#[derive(Debug, Clone)]
+pub struct Room {
+    /// The room.
+    pub site: crate::site::Site,
+    /// Start, metres.
+    pub start: Point,
+    /// Goal, metres.
+    pub goal: Point,
+    /// Index of the target obstacle.
+    pub target: usize,
+}
+
+/// How one room answered a calm and an alarming reading of its target.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Directions {
+    /// Path length with the target scored 0.1.
+    pub calm_length: f64,
+    /// Path length with the target scored 1.0.
+    pub alarmed_length: f64,
+    /// A* baseline length.
+    pub baseline_length: f64,
+    /// Closest approach to the target, calm.
+    pub calm_clearance: f64,
+    /// Closest approach to the target, alarmed.
+    pub alarmed_clearance: f64,
+}
+
+impl Directions {
+    /// The paper's directions: the calm path within 5% of the baseline, the
+    /// alarmed one at least 2% longer and further from the target.
+    pub fn hold(&self) -> bool {
+        self.calm_length <= 1.05 * self.baseline_length
+            && self.alarmed_length >= 1.02 * self.calm_length
+            && self.alarmed_clearance > self.calm_clearance
+    }
+}
+
+/// The room of `seed`; `None` when the draw is not a valid site.
+pub fn room(seed: u64) -> Option<Room> {
+    use serde_json::json;
+    let mut state = seed.wrapping_mul(2_654_435_761).wrapping_add(1) | 1;
+    let mut unit = move || {
+        state ^= state << 13;
+        state ^= state >> 7;
+        state ^= state << 17;
+        (state >> 11) as f64 / (1u64 << 53) as f64
+    };
+    let (w, h) = (6.0 + unit() * 6.0, 4.0 + unit() * 4.0);
+    let rect = |c: [f64; 2], s: [f64; 2]| json!({"type": "Rectangle", "center": c, "size": s});
+    let mut obstacles = Vec::new();
+    let mut wall = |id: String, c, s| {
+        obstacles.push(json!({"id": id, "family": "Walls", "footprint": rect(c, s)}))
+    };
+    wall("s".into(), [w / 2.0, 0.0], [w + 0.12, 0.12]);
+    wall("n".into(), [w / 2.0, h], [w + 0.12, 0.12]);
+    wall("w".into(), [0.0, h / 2.0], [0.12, h]);
+    wall("e".into(), [w, h / 2.0], [0.12, h]);
+    for i in 0..(unit() * 3.0) as usize {
+        let x = if unit() < 0.5 {
+            w * (0.1 + unit() * 0.2)
+        } else {
+            w * (0.7 + unit() * 0.2)
+        };
+        let (door, half) = (0.3 * h + unit() * 0.4 * h, 0.45);
+        wall(
+            format!("p{i}a"),
+            [x, (door - half) / 2.0],
+            [0.12, door - half],
+        );
+        wall(
+            format!("p{i}b"),
+            [x, (h + door + half) / 2.0],
+            [0.12, h - door - half],
+        );
+    }
+    let y = h * (0.3 + unit() * 0.4);
+    let start = [0.4 + unit() * 0.3, y + (unit() - 0.5) * 0.6];
+    let goal = [w - 0.4 - unit() * 0.3, y + (unit() - 0.5) * 0.6];
+    let size = [0.5 + unit() * 0.8, 0.5 + unit() * 0.8];
+    let kind = if unit() < 0.3 { "zone" } else { "solid" };
+    let centre = [
+        w / 2.0 + (unit() - 0.5) * 0.8,
+        (start[1] + goal[1]) / 2.0 + (unit() - 0.5) * 0.4,
+    ];
+    obstacles.push(
+        json!({"id": "target", "family": "Target", "kind": kind, "footprint": rect(centre, size)}),
+    );
+    for i in 0..(unit() * 4.0) as usize {
+        let c = [0.8 + unit() * (w - 1.6), 0.6 + unit() * (h - 1.2)];
+        obstacles.push(json!({"id": format!("c{i}"), "family": "Clutter",
+                              "footprint": rect(c, [0.3 + unit() * 0.5, 0.3 + unit() * 0.5])}));
+    }
+    let v = json!({"resolution": 0.05, "robot_radius": 0.1, "obstacles": obstacles});
+    let site = native::from_value(v, &SiteLimits::default()).ok()?;
+    let target = site.index_of("target")?;
+    Some(Room {
+        site,
+        start: Point::new(start[0], start[1]),
+        goal: Point::new(goal[0], goal[1]),
+        target,
+    })
+}
+
+/// Plans `room` with walls read at 0.2 and the target at 0.1 and at 1.0, and
+/// without the field; `None` when an endpoint is blocked or cut off.
+pub fn directions(
+    room: &Room,
+    params: &SearchParams,
+    radius: InfluenceRadius,
+) -> Option<Directions> {
+    let mut scratch = Scratch::new();
+    let walls: Vec<_> = room
+        .site
+        .obstacles()
+        .iter()
+        .enumerate()
+        .filter(|(_, o)| o.family == "Walls")
+        .map(|(i, _)| (i, Score::new(0.2).expect("0.2 is a score")))
+        .collect();
+    let mut read = |score: f64| {
+        let mut twin = Twin::new(room.site.clone(), radius);
+        twin.fuse(&walls, Trust::default());
+        twin.fuse(&[(room.target, Score::new(score).ok()?)], Trust::default());
+        let plan = twin
+            .plan(room.start, room.goal, params, &mut scratch)
+            .ok()?;
+        let footprint = &room.site.obstacles()[room.target].footprint;
+        let clearance = plan
+            .cells
+            .iter()
+            .map(|&c| footprint.distance(twin.grid().center(c)))
+            .fold(f64::INFINITY, f64::min);
+        Some((plan.metrics.length, clearance))
+    };
+    let (calm_length, calm_clearance) = read(0.1)?;
+    let (alarmed_length, alarmed_clearance) = read(1.0)?;
+    let baseline = Twin::new(room.site.clone(), radius)
+        .plan(
+            room.start,
+            room.goal,
+            &params.baseline(),
+            &mut Scratch::new(),
+        )
+        .ok()?;
+    Some(Directions {
+        calm_length,
+        alarmed_length,
+        baseline_length: baseline.metrics.length,
+        calm_clearance,
+        alarmed_clearance,
+    })
+}

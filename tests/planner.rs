@@ -98,7 +98,7 @@ fn assert_valid(wd: &World, p: &SearchParams, route: &twinpath::planner::Route) 
     assert_eq!(route.cells.last(), Some(&wd.goal));
     for pair in route.cells.windows(2) {
         let mut legal = false;
-        space.for_each_successor(pair[0], |v, _, _| legal |= v == pair[1]);
+        space.for_each_successor(pair[0], |s| legal |= s.cell == pair[1]);
         assert!(legal, "illegal step {pair:?}");
     }
     let cost = space.path_cost(&route.cells);

@@ -5,7 +5,7 @@
 //! optimal; with `w > 1` its cost is within `w` of the optimum. A cell is expanded
 //! at most once: stale queue entries are skipped when popped, never reopened.
 
-use super::{Entry, PlanError, Route, Scratch, SearchSpace, Weight, flag};
+use super::{Entry, PlanError, Route, Scratch, SearchSpace, Successor, Weight, flag};
 
 /// Finds a path from `start` to `goal` (free cells of `space`).
 pub fn search(
@@ -22,7 +22,7 @@ pub fn search(
     let h = space.distance_bound(start, target);
     scratch.queues[0].push(Entry {
         key: w * h,
-        tie: h as f32,
+        g: 0.0,
         cell: start as u32,
     });
     let mut expansions = 0;
@@ -37,18 +37,26 @@ pub fn search(
         scratch.set(u, flag::CLOSED_ANCHOR);
         expansions += 1;
         let gu = scratch.g[u];
-        space.for_each_successor(u, |v, k, cost| {
-            let gv = gu + cost;
-            if gv < scratch.g(v) && !scratch.has(v, flag::CLOSED_ANCHOR) {
-                scratch.improve(v, gv, k);
-                let h = space.distance_bound(v, target);
-                scratch.queues[0].push(Entry {
-                    key: gv + w * h,
-                    tie: h as f32,
-                    cell: v as u32,
-                });
-            }
-        });
+        space.for_each_successor(
+            u,
+            |Successor {
+                 cell: v,
+                 x,
+                 y,
+                 dir,
+                 cost,
+             }| {
+                let gv = gu + cost;
+                if gv < scratch.g(v) && !scratch.has(v, flag::CLOSED_ANCHOR) {
+                    scratch.improve(v, gv, dir);
+                    scratch.queues[0].push(Entry {
+                        key: gv + w * space.distance_bound_at(x, y, target),
+                        g: gv,
+                        cell: v as u32,
+                    });
+                }
+            },
+        );
     }
     Err(PlanError::NoPath)
 }

@@ -41,8 +41,8 @@ pub fn search(space: &SearchSpace<'_>, start: usize, goal: usize) -> Result<Rout
         }
         done[u] = true;
         expansions += 1;
-        space.for_each_successor(u, |v, _, cost| {
-            let d = dist[u] + cost;
+        space.for_each_successor(u, |s| {
+            let (v, d) = (s.cell, dist[u] + s.cost);
             if d < dist[v] {
                 dist[v] = d;
                 parent[v] = u;

@@ -10,9 +10,13 @@
 //! returned cost is at most `w1·w2` times the optimum (the paper's Theorem 3).
 //!
 //! Queues drop entries lazily: an entry is live only if its key still matches
-//! the cell's current g and the cell has not been expanded at that g.
+//! the cell's current g and the cell has not been expanded at that g. A queue
+//! the search rarely pops (the anchor, while the informed queue leads) would
+//! otherwise keep a dead entry for every cell ever generated, so a queue that
+//! doubles in size is swept of dead entries: memory stays on the order of the
+//! open list, at amortised O(1) per push.
 
-use super::{Entry, PlanError, Route, Scratch, SearchSpace, Weight, flag};
+use super::{Entry, PlanError, Route, Scratch, SearchSpace, Successor, Weight, flag};
 
 const ANCHOR: usize = 0;
 const INFORMED: usize = 1;
@@ -25,11 +29,10 @@ struct Keys<'s, 'a> {
 
 impl Keys<'_, '_> {
     #[inline]
-    fn anchor(&self, g: f64, v: usize) -> Entry {
-        let h = self.space.distance_bound(v, self.target);
+    fn anchor(&self, g: f64, x: usize, y: usize, v: usize) -> Entry {
         Entry {
-            key: g + self.w1 * h,
-            tie: h as f32,
+            key: g + self.w1 * self.space.distance_bound_at(x, y, self.target),
+            g,
             cell: v as u32,
         }
     }
@@ -38,11 +41,12 @@ impl Keys<'_, '_> {
     fn informed(&self, g: f64, v: usize) -> Entry {
         Entry {
             key: g + self.w1 * self.space.potential()[v],
-            tie: self.space.distance_bound(v, self.target) as f32,
+            g,
             cell: v as u32,
         }
     }
 
+    #[inline]
     fn live(&self, s: &Scratch, queue: usize, e: &Entry) -> bool {
         let v = e.cell as usize;
         let closed = if queue == ANCHOR {
@@ -50,15 +54,7 @@ impl Keys<'_, '_> {
         } else {
             flag::CLOSED_INFORMED
         };
-        if s.has(v, closed | flag::EXPANDED_AT_G) {
-            return false;
-        }
-        let current = if queue == ANCHOR {
-            self.anchor(s.g[v], v)
-        } else {
-            self.informed(s.g[v], v)
-        };
-        current.key == e.key
+        !s.has(v, closed | flag::EXPANDED_AT_G) && s.g[v] == e.g
     }
 }
 
@@ -80,9 +76,11 @@ pub fn search(
     let w2 = w2.get();
     scratch.begin(space.grid().len());
     scratch.improve(start, 0.0, u8::MAX);
-    scratch.queues[ANCHOR].push(keys.anchor(0.0, start));
+    let (sx, sy) = space.grid().coords(start);
+    scratch.queues[ANCHOR].push(keys.anchor(0.0, sx, sy, start));
     scratch.queues[INFORMED].push(keys.informed(0.0, start));
     let mut expansions = 0;
+    let mut sweep_at = [SWEEP_MIN; 2];
     loop {
         let Some(anchor_min) = min_key(&keys, scratch, ANCHOR) else {
             return Err(PlanError::NoPath);
@@ -105,7 +103,23 @@ pub fn search(
         };
         expand(&keys, scratch, cell as usize, closed, w2);
         expansions += 1;
+        for (queue, at) in sweep_at.iter_mut().enumerate() {
+            if scratch.queues[queue].len() > *at {
+                sweep(&keys, scratch, queue);
+                *at = SWEEP_MIN.max(2 * scratch.queues[queue].len());
+            }
+        }
     }
+}
+
+/// Queue length below which dead entries are left to be popped.
+const SWEEP_MIN: usize = 1 << 14;
+
+/// Drops every dead entry of a queue.
+fn sweep(keys: &Keys<'_, '_>, s: &mut Scratch, queue: usize) {
+    let mut q = std::mem::take(&mut s.queues[queue]);
+    q.retain(|e| keys.live(s, queue, e));
+    s.queues[queue] = q;
 }
 
 /// The smallest live key of a queue, dropping dead entries on the way.
@@ -123,21 +137,30 @@ fn expand(keys: &Keys<'_, '_>, s: &mut Scratch, u: usize, closed: u32, w2: f64) 
     // Expanding removes u from every queue: its entries die with this flag.
     s.set(u, closed | flag::EXPANDED_AT_G);
     let gu = s.g[u];
-    keys.space.for_each_successor(u, |v, k, cost| {
-        let gv = gu + cost;
-        if gv >= s.g(v) {
-            return;
-        }
-        s.improve(v, gv, k);
-        let anchor = keys.anchor(gv, v);
-        if !s.has(v, flag::CLOSED_ANCHOR) {
-            s.queues[ANCHOR].push(anchor);
-        }
-        if !s.has(v, flag::CLOSED_INFORMED) {
-            let informed = keys.informed(gv, v);
-            if informed.key <= w2 * anchor.key {
-                s.queues[INFORMED].push(informed);
+    keys.space.for_each_successor(
+        u,
+        |Successor {
+             cell: v,
+             x,
+             y,
+             dir,
+             cost,
+         }| {
+            let gv = gu + cost;
+            if gv >= s.g(v) {
+                return;
             }
-        }
-    });
+            s.improve(v, gv, dir);
+            let anchor = keys.anchor(gv, x, y, v);
+            if !s.has(v, flag::CLOSED_ANCHOR) {
+                s.queues[ANCHOR].push(anchor);
+            }
+            if !s.has(v, flag::CLOSED_INFORMED) {
+                let informed = keys.informed(gv, v);
+                if informed.key <= w2 * anchor.key {
+                    s.queues[INFORMED].push(informed);
+                }
+            }
+        },
+    );
 }

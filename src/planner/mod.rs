@@ -14,8 +14,8 @@ pub mod dijkstra;
 pub mod metrics;
 pub mod mha;
 
+use dary_heap::QuaternaryHeap;
 use std::cmp::Ordering;
-use std::collections::BinaryHeap;
 
 use serde::{Deserialize, Serialize};
 use thiserror::Error;
@@ -222,6 +222,21 @@ impl PlanError {
     }
 }
 
+/// A free neighbour offered by [`SearchSpace::for_each_successor`].
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Successor {
+    /// Flat index.
+    pub cell: usize,
+    /// Column.
+    pub x: usize,
+    /// Row.
+    pub y: usize,
+    /// Index of the move that reaches it (for back-pointers).
+    pub dir: u8,
+    /// Step cost.
+    pub cost: f64,
+}
+
 /// What a search found: the cells from start to goal and their cost.
 #[derive(Debug, Clone, PartialEq)]
 pub struct Route {
@@ -306,6 +321,12 @@ impl<'a> SearchSpace<'a> {
     #[inline]
     pub fn distance_bound(&self, v: usize, goal: (usize, usize)) -> f64 {
         let (x, y) = self.grid.coords(v);
+        self.distance_bound_at(x, y, goal)
+    }
+
+    /// [`SearchSpace::distance_bound`] of the cell at column `x`, row `y`.
+    #[inline]
+    pub fn distance_bound_at(&self, x: usize, y: usize, goal: (usize, usize)) -> f64 {
         let dx = x.abs_diff(goal.0) as f64;
         let dy = y.abs_diff(goal.1) as f64;
         let r = self.grid.resolution();
@@ -315,10 +336,10 @@ impl<'a> SearchSpace<'a> {
         }
     }
 
-    /// Calls `visit(v, move_index, cost)` for each free neighbour of `u`; a
-    /// diagonal is offered only when both cells beside it are free.
+    /// Calls `visit` for each free neighbour of `u`; a diagonal is offered only
+    /// when both cells beside it are free.
     #[inline]
-    pub fn for_each_successor(&self, u: usize, mut visit: impl FnMut(usize, u8, f64)) {
+    pub fn for_each_successor(&self, u: usize, mut visit: impl FnMut(Successor)) {
         let (x, y) = self.grid.coords(u);
         let (w, h) = (self.grid.width(), self.grid.height());
         for (k, m) in self.moves.iter().enumerate() {
@@ -338,7 +359,13 @@ impl<'a> SearchSpace<'a> {
                     continue;
                 }
             }
-            visit(v, k as u8, self.step_cost(m.length, v));
+            visit(Successor {
+                cell: v,
+                x: nx as usize,
+                y: ny as usize,
+                dir: k as u8,
+                cost: self.step_cost(m.length, v),
+            });
         }
     }
 
@@ -410,11 +437,13 @@ pub fn search(
     }
 }
 
-/// A queue entry: smallest key first, then the one nearer the goal.
+/// A queue entry: smallest key first, then the deeper one (larger g), which
+/// on ties of `g + h` is the one nearer the goal. `g` is the cell's g when
+/// pushed: the entry is stale once the cell's g has moved on.
 #[derive(Debug, Clone, Copy)]
 struct Entry {
     key: f64,
-    tie: f32,
+    g: f64,
     cell: u32,
 }
 
@@ -431,11 +460,11 @@ impl PartialOrd for Entry {
 }
 impl Ord for Entry {
     fn cmp(&self, other: &Self) -> Ordering {
-        // Reversed: BinaryHeap is a max-heap.
+        // The heap is a max-heap: the smaller key must compare greater.
         other
             .key
             .total_cmp(&self.key)
-            .then_with(|| other.tie.total_cmp(&self.tie))
+            .then_with(|| self.g.total_cmp(&other.g))
     }
 }
 
@@ -455,7 +484,7 @@ pub struct Scratch {
     parent: Vec<u8>,
     stamp: Vec<u32>,
     generation: u32,
-    queues: [BinaryHeap<Entry>; 2],
+    queues: [QuaternaryHeap<Entry>; 2],
 }
 
 impl Scratch {

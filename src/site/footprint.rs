@@ -311,11 +311,13 @@ impl Footprint {
     ///
     /// The shape is matched once per row, not once per point, so the per-point
     /// loop stays tight on the field's hot path.
+    #[inline]
     pub fn distances_along_row(&self, y: f64, x0: f64, step: f64, out: &mut [f64]) {
         macro_rules! fill {
             ($shape:expr) => {
                 for (k, d) in out.iter_mut().enumerate() {
-                    *d = $shape.distance(x0 + k as f64 * step, y);
+                    // i32 → f64 converts in vector registers; usize → f64 does not.
+                    *d = $shape.distance(x0 + (k as i32) as f64 * step, y);
                 }
             };
         }

@@ -1,0 +1,159 @@
+//! The command line as a user runs it: the real binary, its output and exit codes.
+
+use std::process::Command;
+
+fn twinpath(args: &[&str]) -> (i32, String, String) {
+    let out = Command::new(env!("CARGO_BIN_EXE_twinpath"))
+        .args(args)
+        .current_dir(env!("CARGO_MANIFEST_DIR"))
+        .output()
+        .expect("the binary runs");
+    (
+        out.status.code().unwrap_or(-1),
+        String::from_utf8_lossy(&out.stdout).into_owned(),
+        String::from_utf8_lossy(&out.stderr).into_owned(),
+    )
+}
+
+const SITE: &str = "fixtures/work-zone.site.json";
+
+#[test]
+fn demo_prints_every_scenario_with_its_baseline() {
+    let (code, out, _) = twinpath(&["demo"]);
+    assert_eq!(code, 0);
+    for name in ["work zone", "MEP", "cement"] {
+        assert!(out.contains(&format!("{name}: start")), "{out}");
+    }
+    assert_eq!(out.matches("A* baseline").count(), 3);
+    let (code, json, _) = twinpath(&["demo", "--json"]);
+    assert_eq!(code, 0);
+    let v: serde_json::Value = serde_json::from_str(&json).unwrap();
+    assert_eq!(v.as_array().unwrap().len(), 3);
+    assert!(
+        v[2]["rows"][1]["metrics"]["length"].as_f64().unwrap()
+            > v[2]["rows"][0]["metrics"]["length"].as_f64().unwrap()
+    );
+}
+
+#[test]
+fn plan_json_has_the_contracts_fields_and_fuses_scores() {
+    let args = [
+        "plan",
+        "--site",
+        SITE,
+        "--start",
+        "7.8,11.25",
+        "--goal",
+        "11.86,11.66",
+        "--json",
+    ];
+    let (code, calm, err) = twinpath(&args);
+    assert_eq!(code, 0, "{err}");
+    let calm: serde_json::Value = serde_json::from_str(&calm).unwrap();
+    for key in [
+        "length",
+        "min_clearance",
+        "mean_clearance",
+        "cost",
+        "expansions",
+        "millis",
+        "suboptimality_bound",
+    ] {
+        assert!(calm["metrics"][key].is_number(), "metrics.{key}");
+        assert!(
+            calm["baseline"]["metrics"][key].is_number(),
+            "baseline.metrics.{key}"
+        );
+    }
+    assert_eq!(calm["metrics"]["suboptimality_bound"], 2.0);
+    let path = calm["path"].as_array().unwrap();
+    assert!((path[0][0].as_f64().unwrap() - 7.8).abs() < 0.05);
+    let mut busy_args = args.to_vec();
+    busy_args.extend(["--scores", "ws-1=1.0", "--trust", "10"]);
+    let (code, busy, err) = twinpath(&busy_args);
+    assert_eq!(code, 0, "{err}");
+    let busy: serde_json::Value = serde_json::from_str(&busy).unwrap();
+    let ws = &busy["obstacles"][0];
+    assert_eq!(
+        (ws["id"].as_str(), ws["alpha"].as_f64(), ws["beta"].as_f64()),
+        (Some("ws-1"), Some(11.0), Some(1.0))
+    );
+    assert!(busy["metrics"]["length"].as_f64() > calm["metrics"]["length"].as_f64());
+}
+
+#[test]
+fn plan_table_names_both_paths() {
+    let (code, out, _) = twinpath(&[
+        "plan",
+        "--site",
+        SITE,
+        "--start",
+        "7.8,11.25",
+        "--goal",
+        "11.86,11.66",
+        "--algorithm",
+        "dijkstra",
+    ]);
+    assert_eq!(code, 0);
+    assert!(
+        out.contains("planned") && out.contains("A* baseline") && out.contains("ws-1"),
+        "{out}"
+    );
+}
+
+#[test]
+fn bad_input_is_a_clear_error_and_exit_2() {
+    let base = [
+        "plan",
+        "--site",
+        SITE,
+        "--start",
+        "7.8,11.25",
+        "--goal",
+        "11.86,11.66",
+    ];
+    let cases: [(&[&str], &str); 7] = [
+        (&["--scores", "nope=1"], "no obstacle has id `nope`"),
+        (&["--scores", "ws-1=1.5"], "score must be"),
+        (&["--scores", "ws-1=0.5,ws-1=0.2"], "scored twice"),
+        (&["--trust", "0"], "trust must be"),
+        (&["--w1", "0.5"], "`w1` must be"),
+        (&["--gamma", "-1"], "gamma must be"),
+        (&["--influence-radius", "0"], "influence_radius must be"),
+    ];
+    for (extra, message) in cases {
+        let mut args = base.to_vec();
+        args.extend(extra);
+        let (code, _, err) = twinpath(&args);
+        assert_eq!(code, 2, "{extra:?}");
+        assert!(err.contains(message), "{extra:?}: {err}");
+    }
+    let (code, _, err) = twinpath(&[
+        "plan",
+        "--site",
+        SITE,
+        "--start",
+        "9.8,11.23",
+        "--goal",
+        "11.86,11.66",
+    ]);
+    assert_eq!(code, 2);
+    assert!(
+        err.contains("start (9.8, 11.23) is inside an obstacle"),
+        "{err}"
+    );
+    let (code, _, err) = twinpath(&["plan", "--site", SITE, "--start", "x,1", "--goal", "1,1"]);
+    assert_eq!(code, 2);
+    assert!(err.contains("not a finite number"), "{err}");
+    let (code, _, err) = twinpath(&[
+        "plan",
+        "--site",
+        "missing.json",
+        "--start",
+        "1,1",
+        "--goal",
+        "2,2",
+    ]);
+    assert_eq!(code, 2);
+    assert!(err.contains("reading missing.json"), "{err}");
+}
