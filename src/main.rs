@@ -11,6 +11,7 @@ use serde::Serialize;
 use twinpath::belief::{Score, Trust};
 use twinpath::field::InfluenceRadius;
 use twinpath::field::potential::DEFAULT_INFLUENCE_RADIUS;
+use twinpath::grid::Connectivity;
 use twinpath::planner::{
     Algorithm, CostModel, DEFAULT_GAMMA, DEFAULT_W1, DEFAULT_W2, Gamma, Scratch, SearchParams,
     Weight,
@@ -75,6 +76,9 @@ struct PlanArgs {
     /// How the potential enters a step's cost.
     #[arg(long, value_enum, default_value = "per-metre")]
     cost_model: CostModelArg,
+    /// Moves between cells: 8 (with diagonals, no corner cutting) or 4.
+    #[arg(long, value_parser = ["4", "8"], default_value = "8")]
+    connectivity: String,
     /// Cut-off of each repulsive term, metres.
     #[arg(long, default_value_t = DEFAULT_INFLUENCE_RADIUS)]
     influence_radius: f64,
@@ -183,7 +187,11 @@ fn plan(args: PlanArgs) -> Result<()> {
             CostModelArg::PerMetre => CostModel::PerMetre,
             CostModelArg::PerCell => CostModel::PerCell,
         },
-        ..Default::default()
+        connectivity: if args.connectivity == "4" {
+            Connectivity::Four
+        } else {
+            Connectivity::Eight
+        },
     };
     let mut scratch = Scratch::new();
     let planned = twin.plan(args.start, args.goal, &params, &mut scratch)?;

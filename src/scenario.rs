@@ -65,7 +65,8 @@ pub struct Row {
     pub variant: String,
     /// The plan's figures.
     pub metrics: Metrics,
-    /// Posterior mean per family after the variant's scores.
+    /// Posterior mean per family after the variant's scores; empty for the
+    /// baseline, which ignores the field.
     pub posteriors: BTreeMap<String, f64>,
     /// The path, metres.
     pub path: Vec<[f64; 2]>,
@@ -117,7 +118,10 @@ pub fn run(
     }
     let twin = twin(scenario, radius);
     let plan = twin.plan(start, goal, &params.baseline(), &mut scratch)?;
-    rows.push(row("A* baseline", &twin, plan));
+    rows.push(Row {
+        posteriors: BTreeMap::new(),
+        ..row("A* baseline", &twin, plan)
+    });
     Ok(rows)
 }
 
@@ -164,7 +168,10 @@ pub fn table(scenario: &Scenario, rows: &[Row]) -> String {
             m.expansions
         );
         for f in &families {
-            out += &format!(" {:>16.2}", r.posteriors[*f]);
+            match r.posteriors.get(*f) {
+                Some(p) => out += &format!(" {p:>16.2}"),
+                None => out += &format!(" {:>16}", "-"),
+            }
         }
         out += "\n";
     }

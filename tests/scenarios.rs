@@ -54,6 +54,7 @@ fn posteriors_are_the_papers() {
     // (1 + 5s) / 7 for each scored family; unscored families keep the prior 0.5.
     for s in scenario::scenarios() {
         let rows = scenario::run(&s, &SearchParams::default(), InfluenceRadius::default()).unwrap();
+        assert!(rows.last().unwrap().posteriors.is_empty());
         for (v, row) in s.variants.iter().zip(&rows) {
             for (family, mean) in &row.posteriors {
                 let expected = v.scores.get(family).map_or(0.5, |s| (1.0 + 5.0 * s) / 7.0);
@@ -127,9 +128,9 @@ fn assert_close(golden: &serde_json::Value, now: &serde_json::Value, at: &str) {
 
 #[test]
 fn defaults_hold_the_directions_on_synthetic_rooms() {
-    // The README's calibration: on 60 seeded rooms the defaults held the
-    // directions in 41 of 55 valid rooms; a change that loses more than a few
-    // is a change of behaviour, not of numbers.
+    // The README's calibration: on 60 seeded rooms the defaults hold the
+    // directions in 44 of the 56 valid ones; a change that loses more than a
+    // few is a change of behaviour, not of numbers.
     let params = SearchParams {
         algorithm: twinpath::planner::Algorithm::Astar,
         ..Default::default()
