@@ -48,12 +48,7 @@ fn search_corner_to_corner(c: &mut Criterion) {
             },
         ),
     ] {
-        let space = SearchSpace::new(
-            twin.grid(),
-            twin.occupancy().as_slice(),
-            twin.field().potential(),
-            &params,
-        );
+        let space = twin.space(&params);
         let (s, t) = space.endpoints(start, goal).unwrap();
         let mut scratch = Scratch::new();
         let expansions = search(&space, &params, s, t, &mut scratch)
@@ -71,12 +66,7 @@ fn baseline_vs_pathfinding(c: &mut Criterion) {
     let twin = common::big_twin();
     let (start, goal) = common::corners();
     let params = SearchParams::default().baseline();
-    let space = SearchSpace::new(
-        twin.grid(),
-        twin.occupancy().as_slice(),
-        twin.field().potential(),
-        &params,
-    );
+    let space = twin.space(&params);
     let (s, t) = space.endpoints(start, goal).unwrap();
     let mut scratch = Scratch::new();
     let ours = search(&space, &params, s, t, &mut scratch).unwrap();

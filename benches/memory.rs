@@ -8,7 +8,7 @@ mod common;
 use std::alloc::{GlobalAlloc, Layout, System};
 use std::sync::atomic::{AtomicUsize, Ordering};
 
-use twinpath::planner::{Scratch, SearchParams, SearchSpace, search};
+use twinpath::planner::{Scratch, SearchParams, search};
 
 struct Counting;
 
@@ -38,12 +38,7 @@ fn main() {
     let twin = twinpath::twin::Twin::new(site, twinpath::field::InfluenceRadius::new(3.0).unwrap());
     let cells = twin.grid().len();
     let params = SearchParams::default();
-    let space = SearchSpace::new(
-        twin.grid(),
-        twin.occupancy().as_slice(),
-        twin.field().potential(),
-        &params,
-    );
+    let space = twin.space(&params);
     let (start, goal) = common::corners();
     let (s, t) = space.endpoints(start, goal).unwrap();
     let mut scratch = Scratch::new();

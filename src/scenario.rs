@@ -178,6 +178,26 @@ pub fn table(scenario: &Scenario, rows: &[Row]) -> String {
     out
 }
 
+/// xorshift64 (Marsaglia 2003): a tiny, fixed stream so seeded layouts are the
+/// same on every machine and in every test.
+#[derive(Debug, Clone)]
+pub struct Xorshift(u64);
+
+impl Xorshift {
+    /// A stream from `seed` (any value; zero is mapped away).
+    pub fn new(seed: u64) -> Self {
+        Xorshift(seed.wrapping_mul(2_654_435_761).wrapping_add(1) | 1)
+    }
+
+    /// The next number, uniform in [0, 1).
+    pub fn unit(&mut self) -> f64 {
+        self.0 ^= self.0 << 13;
+        self.0 ^= self.0 >> 7;
+        self.0 ^= self.0 << 17;
+        (self.0 >> 11) as f64 / (1u64 << 53) as f64
+    }
+}
+
 /// A synthetic room for calibrating defaults away from the fixtures: perimeter
 /// walls, up to two partitions with doorways, clutter, and one target obstacle
 /// (solid or zone) between start and goal.
@@ -221,13 +241,8 @@ impl Directions {
 /// The room of `seed`; `None` when the draw is not a valid site.
 pub fn room(seed: u64) -> Option<Room> {
     use serde_json::json;
-    let mut state = seed.wrapping_mul(2_654_435_761).wrapping_add(1) | 1;
-    let mut unit = move || {
-        state ^= state << 13;
-        state ^= state >> 7;
-        state ^= state << 17;
-        (state >> 11) as f64 / (1u64 << 53) as f64
-    };
+    let mut rng = Xorshift::new(seed);
+    let mut unit = move || rng.unit();
     let (w, h) = (6.0 + unit() * 6.0, 4.0 + unit() * 4.0);
     let rect = |c: [f64; 2], s: [f64; 2]| json!({"type": "Rectangle", "center": c, "size": s});
     let mut obstacles = Vec::new();

@@ -168,6 +168,16 @@ impl Twin {
         }
     }
 
+    /// The search graph of this twin's grid, blocked cells and field.
+    pub fn space(&self, params: &SearchParams) -> SearchSpace<'_> {
+        SearchSpace::new(
+            &self.grid,
+            self.occupancy.as_slice(),
+            self.field.potential(),
+            params,
+        )
+    }
+
     /// Plans from `start` to `goal` (metres) with `params`.
     pub fn plan(
         &self,
@@ -176,12 +186,7 @@ impl Twin {
         params: &SearchParams,
         scratch: &mut Scratch,
     ) -> Result<Plan, PlanError> {
-        let space = SearchSpace::new(
-            &self.grid,
-            self.occupancy.as_slice(),
-            self.field.potential(),
-            params,
-        );
+        let space = self.space(params);
         let (s, g) = space.endpoints(start, goal)?;
         let clock = Instant::now();
         let route = planner::search(&space, params, s, g, scratch)?;

@@ -17,6 +17,21 @@ fn twinpath(args: &[&str]) -> (i32, String, String) {
 
 const SITE: &str = "fixtures/work-zone.site.json";
 
+/// `plan` on the work zone from the scenario's start to its goal, then `extra`.
+fn plan(extra: &[&str]) -> (i32, String, String) {
+    let mut args = vec![
+        "plan",
+        "--site",
+        SITE,
+        "--start",
+        "7.8,11.25",
+        "--goal",
+        "11.86,11.66",
+    ];
+    args.extend(extra);
+    twinpath(&args)
+}
+
 #[test]
 fn demo_prints_every_scenario_with_its_baseline() {
     let (code, out, _) = twinpath(&["demo"]);
@@ -35,22 +50,16 @@ fn demo_prints_every_scenario_with_its_baseline() {
     );
 }
 
+fn json(out: &str) -> serde_json::Value {
+    serde_json::from_str(out).expect("plan --json prints JSON")
+}
+
 #[test]
 fn plan_json_has_the_contracts_fields_and_fuses_scores() {
-    let args = [
-        "plan",
-        "--site",
-        SITE,
-        "--start",
-        "7.8,11.25",
-        "--goal",
-        "11.86,11.66",
-        "--json",
-    ];
-    let (code, calm, err) = twinpath(&args);
+    let (code, calm, err) = plan(&["--json"]);
     assert_eq!(code, 0, "{err}");
-    let calm: serde_json::Value = serde_json::from_str(&calm).unwrap();
-    for key in [
+    let calm = json(&calm);
+    let keys = [
         "length",
         "min_clearance",
         "mean_clearance",
@@ -58,7 +67,8 @@ fn plan_json_has_the_contracts_fields_and_fuses_scores() {
         "expansions",
         "millis",
         "suboptimality_bound",
-    ] {
+    ];
+    for key in keys {
         assert!(calm["metrics"][key].is_number(), "metrics.{key}");
         assert!(
             calm["baseline"]["metrics"][key].is_number(),
@@ -68,11 +78,9 @@ fn plan_json_has_the_contracts_fields_and_fuses_scores() {
     assert_eq!(calm["metrics"]["suboptimality_bound"], 2.0);
     let path = calm["path"].as_array().unwrap();
     assert!((path[0][0].as_f64().unwrap() - 7.8).abs() < 0.05);
-    let mut busy_args = args.to_vec();
-    busy_args.extend(["--scores", "ws-1=1.0", "--trust", "10"]);
-    let (code, busy, err) = twinpath(&busy_args);
+    let (code, busy, err) = plan(&["--json", "--scores", "ws-1=1.0", "--trust", "10"]);
     assert_eq!(code, 0, "{err}");
-    let busy: serde_json::Value = serde_json::from_str(&busy).unwrap();
+    let busy = json(&busy);
     let ws = &busy["obstacles"][0];
     assert_eq!(
         (ws["id"].as_str(), ws["alpha"].as_f64(), ws["beta"].as_f64()),
@@ -82,36 +90,26 @@ fn plan_json_has_the_contracts_fields_and_fuses_scores() {
 }
 
 #[test]
-fn plan_table_names_both_paths() {
-    let (code, out, _) = twinpath(&[
-        "plan",
-        "--site",
-        SITE,
-        "--start",
-        "7.8,11.25",
-        "--goal",
-        "11.86,11.66",
-        "--algorithm",
-        "dijkstra",
-    ]);
+fn plan_table_names_both_paths_and_options_apply() {
+    let (code, out, _) = plan(&["--algorithm", "dijkstra"]);
     assert_eq!(code, 0);
     assert!(
         out.contains("planned") && out.contains("A* baseline") && out.contains("ws-1"),
         "{out}"
     );
+    // Four-connected shortest paths are longer: no diagonal steps.
+    let length = |extra: &[&str]| {
+        let mut args = vec!["--json"];
+        args.extend(extra);
+        json(&plan(&args).1)["baseline"]["metrics"]["length"]
+            .as_f64()
+            .unwrap()
+    };
+    assert!(length(&["--connectivity", "4"]) > length(&[]) + 0.3);
 }
 
 #[test]
 fn bad_input_is_a_clear_error_and_exit_2() {
-    let base = [
-        "plan",
-        "--site",
-        SITE,
-        "--start",
-        "7.8,11.25",
-        "--goal",
-        "11.86,11.66",
-    ];
     let cases: [(&[&str], &str); 7] = [
         (&["--scores", "nope=1"], "no obstacle has id `nope`"),
         (&["--scores", "ws-1=1.5"], "score must be"),
@@ -122,38 +120,31 @@ fn bad_input_is_a_clear_error_and_exit_2() {
         (&["--influence-radius", "0"], "influence_radius must be"),
     ];
     for (extra, message) in cases {
-        let mut args = base.to_vec();
-        args.extend(extra);
-        let (code, _, err) = twinpath(&args);
+        let (code, _, err) = plan(extra);
         assert_eq!(code, 2, "{extra:?}");
         assert!(err.contains(message), "{extra:?}: {err}");
     }
-    let (code, _, err) = twinpath(&[
-        "plan",
-        "--site",
-        SITE,
-        "--start",
-        "9.8,11.23",
-        "--goal",
-        "11.86,11.66",
-    ]);
+    let run = |site: &str, start: &str| {
+        twinpath(&[
+            "plan",
+            "--site",
+            site,
+            "--start",
+            start,
+            "--goal",
+            "11.86,11.66",
+        ])
+    };
+    let (code, _, err) = run(SITE, "9.8,11.23");
     assert_eq!(code, 2);
     assert!(
         err.contains("start (9.8, 11.23) is inside an obstacle"),
         "{err}"
     );
-    let (code, _, err) = twinpath(&["plan", "--site", SITE, "--start", "x,1", "--goal", "1,1"]);
+    let (code, _, err) = run(SITE, "x,1");
     assert_eq!(code, 2);
     assert!(err.contains("not a finite number"), "{err}");
-    let (code, _, err) = twinpath(&[
-        "plan",
-        "--site",
-        "missing.json",
-        "--start",
-        "1,1",
-        "--goal",
-        "2,2",
-    ]);
+    let (code, _, err) = run("missing.json", "1,1");
     assert_eq!(code, 2);
     assert!(err.contains("reading missing.json"), "{err}");
 }

@@ -19,13 +19,8 @@ struct World {
 
 fn world() -> impl Strategy<Value = World> {
     (4usize..40, 4usize..40, 0.0..0.4f64, any::<u64>()).prop_map(|(w, h, density, seed)| {
-        let mut x = seed | 1;
-        let mut next = move || {
-            x ^= x << 13;
-            x ^= x >> 7;
-            x ^= x << 17;
-            (x >> 11) as f64 / (1u64 << 53) as f64
-        };
+        let mut rng = twinpath::scenario::Xorshift::new(seed);
+        let mut next = move || rng.unit();
         let grid = Grid::new(Point::new(0.0, 0.0), 0.05, w, h);
         let mut blocked: Vec<bool> = (0..w * h).map(|_| next() < density).collect();
         // A few smooth bumps, like obstacles' repulsive terms.

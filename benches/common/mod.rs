@@ -5,26 +5,15 @@
 #![allow(dead_code)]
 
 use twinpath::field::InfluenceRadius;
+use twinpath::scenario::Xorshift;
 use twinpath::site::footprint::OrientedBox;
 use twinpath::site::{Footprint, ObstacleDraft, ObstacleKind, Point, Site, SiteDraft, SiteLimits};
 use twinpath::twin::Twin;
 
-/// xorshift64: a fixed, dependency-free stream for reproducible layouts.
-pub struct Rng(pub u64);
-
-impl Rng {
-    pub fn unit(&mut self) -> f64 {
-        self.0 ^= self.0 << 13;
-        self.0 ^= self.0 >> 7;
-        self.0 ^= self.0 << 17;
-        (self.0 >> 11) as f64 / (1u64 << 53) as f64
-    }
-}
-
 /// `n` rectangles of 0.2–2 m sides, any rotation, every third one a zone,
 /// kept clear of the two corners the searches run between.
 pub fn big_site(n: usize) -> Site {
-    let mut rng = Rng(0x5eed_1234_abcd_0001);
+    let mut rng = Xorshift::new(0x5eed_1234_abcd_0001);
     let mut obstacles = Vec::with_capacity(n);
     while obstacles.len() < n {
         let c = Point::new(rng.unit() * 100.0, rng.unit() * 100.0);

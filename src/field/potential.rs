@@ -276,13 +276,8 @@ mod tests {
     use serde_json::json;
 
     fn random_site(seed: u64, n: usize) -> Site {
-        let mut x = seed | 1;
-        let mut next = move || {
-            x ^= x << 13;
-            x ^= x >> 7;
-            x ^= x << 17;
-            (x >> 11) as f64 / (1u64 << 53) as f64
-        };
+        let mut rng = crate::scenario::Xorshift::new(seed);
+        let mut next = move || rng.unit();
         let obstacles: Vec<_> = (0..n)
             .map(|i| {
                 let fp = match i % 3 {
