@@ -12,14 +12,34 @@ use crate::site::{Footprint, ObstacleKind, Point, Site};
 
 /// Which moves a path may make between cells.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Default, serde::Serialize, serde::Deserialize)]
+#[serde(try_from = "u8", into = "u8")]
 pub enum Connectivity {
     /// North, south, east, west.
-    #[serde(rename = "4")]
     Four,
     /// Also the diagonals, each only when both cells it passes beside are free.
     #[default]
-    #[serde(rename = "8")]
     Eight,
+}
+
+impl TryFrom<u8> for Connectivity {
+    type Error = String;
+
+    fn try_from(n: u8) -> Result<Self, String> {
+        match n {
+            4 => Ok(Connectivity::Four),
+            8 => Ok(Connectivity::Eight),
+            _ => Err(format!("connectivity must be 4 or 8, got {n}")),
+        }
+    }
+}
+
+impl From<Connectivity> for u8 {
+    fn from(c: Connectivity) -> u8 {
+        match c {
+            Connectivity::Four => 4,
+            Connectivity::Eight => 8,
+        }
+    }
 }
 
 /// One move between neighbouring cells.

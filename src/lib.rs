@@ -13,13 +13,22 @@
 //! - [`belief`]: Beta–Bernoulli beliefs;
 //! - [`planner`]: MHA*, A*, Dijkstra and path metrics;
 //! - [`twin`]: the site, beliefs and field kept together, the core's front door;
-//! - [`scenario`]: the paper's three scenarios, for the demo and golden tests.
+//! - [`scenario`]: the paper's three scenarios, for the demo and golden tests;
+//! - [`render`]: cost-map PNGs.
+//!
+//! Around it, the service: [`config`] (settings), [`store`] (sessions in
+//! memory), [`sensor`] (danger sensors) and [`api`] (the axum layer).
 #![deny(missing_docs)]
 
+pub mod api;
 pub mod belief;
+pub mod config;
 pub mod field;
 pub mod grid;
 pub mod planner;
+pub mod render;
 pub mod scenario;
+pub mod sensor;
 pub mod site;
+pub mod store;
 pub mod twin;

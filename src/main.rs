@@ -1,5 +1,6 @@
-//! The `twinpath` command line: `demo` reproduces the paper's scenarios, `plan`
-//! plans once offline on a site file.
+//! The `twinpath` command line: `serve` runs the HTTP service, `healthcheck`
+//! probes it (for container health checks), `demo` reproduces the paper's
+//! scenarios, `plan` plans once offline on a site file.
 
 use std::path::PathBuf;
 use std::process::ExitCode;
@@ -33,6 +34,17 @@ struct Cli {
 
 #[derive(Subcommand)]
 enum Command {
+    /// Run the HTTP service.
+    Serve(Box<twinpath::config::ServeConfig>),
+    /// Exit 0 when the service at --url answers /healthz, else 1.
+    Healthcheck {
+        /// Base URL of the service; by default the address `serve` would bind.
+        #[arg(long, env = "TWINPATH_HEALTHCHECK_URL")]
+        url: Option<String>,
+        /// Address `serve` binds, to derive the URL from.
+        #[arg(long, env = "TWINPATH_BIND", default_value = "127.0.0.1:8080")]
+        bind: std::net::SocketAddr,
+    },
     /// Run the paper's three scenarios and print their tables.
     Demo {
         /// Print JSON instead of tables.
@@ -127,8 +139,48 @@ fn main() -> ExitCode {
 
 fn run(cli: Cli) -> Result<()> {
     match cli.command {
+        Command::Serve(config) => serve(*config),
+        Command::Healthcheck { url, bind } => healthcheck(url, bind),
         Command::Demo { json } => demo(json),
         Command::Plan(args) => plan(args),
+    }
+}
+
+fn serve(config: twinpath::config::ServeConfig) -> Result<()> {
+    init_logging(config.log_format);
+    tokio::runtime::Runtime::new()?.block_on(twinpath::api::serve(config))
+}
+
+fn init_logging(format: twinpath::config::LogFormat) {
+    use tracing_subscriber::EnvFilter;
+    let filter = EnvFilter::try_from_default_env().unwrap_or_else(|_| EnvFilter::new("info"));
+    let builder = tracing_subscriber::fmt().with_env_filter(filter).with_writer(std::io::stderr);
+    match format {
+        twinpath::config::LogFormat::Json => builder.json().init(),
+        twinpath::config::LogFormat::Text => builder.init(),
+    }
+}
+
+fn healthcheck(url: Option<String>, bind: std::net::SocketAddr) -> Result<()> {
+    let url = url.unwrap_or_else(|| {
+        // A wildcard bind is reached on loopback.
+        let ip = if bind.ip().is_unspecified() { "127.0.0.1".parse().expect("loopback") } else { bind.ip() };
+        format!("http://{}", std::net::SocketAddr::new(ip, bind.port()))
+    });
+    let probe = async {
+        let client = reqwest::Client::builder().timeout(std::time::Duration::from_secs(3)).build()?;
+        let r = client.get(format!("{}/healthz", url.trim_end_matches('/'))).send().await?;
+        anyhow::ensure!(r.status().is_success(), "{url}/healthz answered {}", r.status());
+        let body: serde_json::Value = r.json().await?;
+        anyhow::ensure!(body["status"] == "ok", "{url}/healthz said {body}");
+        Ok(())
+    };
+    match tokio::runtime::Runtime::new()?.block_on(probe) {
+        Ok(()) => Ok(()),
+        Err(e) => {
+            eprintln!("twinpath: unhealthy: {e:#}");
+            std::process::exit(1)
+        }
     }
 }
 

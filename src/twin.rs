@@ -15,7 +15,7 @@ use crate::field::{InfluenceRadius, PotentialField};
 use crate::grid::{Grid, Occupancy};
 use crate::planner::metrics::{self, Metrics};
 use crate::planner::{self, PlanError, Scratch, SearchParams, SearchSpace};
-use crate::site::{Point, Site};
+use crate::site::{Point, Prior, Site};
 
 /// One obstacle's belief as reported: α, β, posterior mean and gain.
 #[derive(Debug, Clone, Copy, PartialEq, Serialize)]
@@ -68,14 +68,21 @@ pub struct Twin {
 }
 
 impl Twin {
-    /// A twin holding each obstacle's prior, its field cut off at `radius`.
+    /// A twin holding each obstacle's prior (Beta(1, 1) where the site gives
+    /// none), its field cut off at `radius`.
     pub fn new(site: Site, radius: InfluenceRadius) -> Twin {
+        Twin::with_prior(site, radius, Prior::default())
+    }
+
+    /// As [`Twin::new`], with `prior` for obstacles whose site gives none; it
+    /// must be [`Prior::is_valid`].
+    pub fn with_prior(site: Site, radius: InfluenceRadius, prior: Prior) -> Twin {
         let grid = Grid::for_site(&site);
         let occupancy = Occupancy::rasterise(&grid, &site);
         let beliefs: Vec<Belief> = site
             .obstacles()
             .iter()
-            .map(|o| Belief::new(o.prior))
+            .map(|o| Belief::new(o.prior.unwrap_or(prior)))
             .collect();
         let gains: Vec<f64> = beliefs
             .iter()
@@ -147,6 +154,14 @@ impl Twin {
             .collect();
         self.refresh_gains(readings.iter().map(|r| r.0));
         updates
+    }
+
+    /// Adds evidence again, as recorded (replaying a history onto a new site).
+    pub fn add_evidence(&mut self, evidence: &[(usize, Evidence)]) {
+        for &(i, e) in evidence {
+            self.beliefs[i].add(e);
+        }
+        self.refresh_gains(evidence.iter().map(|e| e.0));
     }
 
     /// Subtracts evidence fused earlier. All or nothing: if any obstacle does

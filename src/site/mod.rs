@@ -43,6 +43,14 @@ pub struct Prior {
     pub beta: f64,
 }
 
+impl Prior {
+    /// Whether both counts are finite and positive, as a Beta prior needs.
+    pub fn is_valid(&self) -> bool {
+        let positive = |v: f64| v.is_finite() && v > 0.0;
+        positive(self.alpha) && positive(self.beta)
+    }
+}
+
 impl Default for Prior {
     fn default() -> Self {
         Prior {
@@ -115,8 +123,9 @@ pub struct Obstacle {
     pub kind: ObstacleKind,
     /// Design-time base gain λ⁰ ≥ 0.
     pub base_gain: f64,
-    /// Prior belief about its danger.
-    pub prior: Prior,
+    /// Prior belief about its danger, when the site gives one; otherwise the
+    /// session's default prior applies.
+    pub prior: Option<Prior>,
     /// Plan-view region.
     pub footprint: Footprint,
 }
@@ -393,11 +402,10 @@ fn build_obstacles(drafts: Vec<ObstacleDraft>) -> Result<Vec<Obstacle>, SiteErro
                 value: base_gain,
             });
         }
-        let prior = d.prior.unwrap_or_default();
-        let positive = |v: f64| v.is_finite() && v > 0.0;
-        if !positive(prior.alpha) || !positive(prior.beta) {
+        if d.prior.is_some_and(|p| !p.is_valid()) {
             return Err(SiteError::Prior { obstacle: d.id });
         }
+        let prior = d.prior;
         out.push(Obstacle {
             name: d.name.unwrap_or_else(|| d.id.clone()),
             id: d.id,

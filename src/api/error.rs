@@ -1,0 +1,193 @@
+//! Every failure as RFC 9457 `application/problem+json` with a stable `code`.
+//!
+//! Handlers return `Result<_, ApiError>` and use `?`: core errors convert with
+//! `From`, each to its status and code. Internal errors are logged with their
+//! cause and shown only as "internal error".
+
+use axum::http::{HeaderValue, StatusCode, header};
+use axum::response::{IntoResponse, Response};
+use serde::Serialize;
+
+use crate::planner::PlanError;
+use crate::render::ImageTooLarge;
+use crate::sensor::SensorError;
+use crate::site::SiteError;
+use crate::store::{SessionError, SessionLimit, SettingError};
+
+/// The media type of every error body.
+pub const PROBLEM_JSON: &str = "application/problem+json";
+
+/// An error answer: status, stable code and a human explanation.
+#[derive(Debug, Clone, PartialEq)]
+pub struct ApiError {
+    /// HTTP status.
+    pub status: StatusCode,
+    /// Stable machine code.
+    pub code: &'static str,
+    /// What went wrong, for a person.
+    pub detail: String,
+    /// JSON path of the fault in the request body, when known.
+    pub pointer: Option<String>,
+}
+
+#[derive(Serialize)]
+struct Problem<'a> {
+    #[serde(rename = "type")]
+    kind: String,
+    title: &'a str,
+    status: u16,
+    detail: &'a str,
+    code: &'a str,
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pointer: Option<&'a str>,
+}
+
+impl ApiError {
+    /// An error with this status, code and detail.
+    pub fn new(status: StatusCode, code: &'static str, detail: impl Into<String>) -> Self {
+        ApiError {
+            status,
+            code,
+            detail: detail.into(),
+            pointer: None,
+        }
+    }
+
+    /// 400 `malformed_json`: the body is not the JSON this endpoint takes.
+    pub fn malformed(path: String, message: String) -> Self {
+        let pointer = (!path.is_empty() && path != ".").then_some(path);
+        ApiError {
+            pointer,
+            ..ApiError::new(StatusCode::BAD_REQUEST, "malformed_json", message)
+        }
+    }
+
+    /// The same error for a body nested under field `field` of the request.
+    pub fn under(self, field: &str) -> Self {
+        if self.code != "malformed_json" {
+            return self;
+        }
+        let pointer = Some(match &self.pointer {
+            Some(p) => format!("{field}.{p}"),
+            None => field.to_string(),
+        });
+        ApiError { pointer, ..self }
+    }
+
+    /// 422 `invalid_value`: well-formed, out of range.
+    pub fn invalid(detail: impl Into<String>) -> Self {
+        ApiError::new(StatusCode::UNPROCESSABLE_ENTITY, "invalid_value", detail)
+    }
+
+    /// 404 `unknown_session`.
+    pub fn unknown_session(id: &str) -> Self {
+        ApiError::new(StatusCode::NOT_FOUND, "unknown_session", format!("no session has id `{id}`"))
+    }
+
+    /// 500 `internal`: logged with its cause, shown without it.
+    pub fn internal(cause: impl std::fmt::Display) -> Self {
+        tracing::error!(%cause, "internal error");
+        ApiError::new(StatusCode::INTERNAL_SERVER_ERROR, "internal", "internal error")
+    }
+
+    /// The body for a bare status from a middleware layer (timeout, panic).
+    pub fn for_status(status: StatusCode) -> Self {
+        let (code, detail) = match status {
+            StatusCode::PAYLOAD_TOO_LARGE => ("payload_too_large", "the request body is larger than the server accepts"),
+            StatusCode::SERVICE_UNAVAILABLE | StatusCode::REQUEST_TIMEOUT => ("timeout", "the request took longer than the server allows"),
+            StatusCode::NOT_FOUND => ("not_found", "no such route"),
+            StatusCode::METHOD_NOT_ALLOWED => ("method_not_allowed", "this route does not take that method"),
+            StatusCode::UNSUPPORTED_MEDIA_TYPE => ("unsupported_media_type", "unsupported content type"),
+            s if s.is_client_error() => ("bad_request", "the request was not understood"),
+            _ => ("internal", "internal error"),
+        };
+        ApiError::new(status, code, detail)
+    }
+}
+
+impl IntoResponse for ApiError {
+    fn into_response(self) -> Response {
+        let title = self.status.canonical_reason().unwrap_or("Error");
+        let detail = match &self.pointer {
+            Some(p) => format!("at `{p}`: {}", self.detail),
+            None => self.detail.clone(),
+        };
+        let body = Problem {
+            kind: format!("https://twinpath.dev/problems/{}", self.code),
+            title,
+            status: self.status.as_u16(),
+            detail: &detail,
+            code: self.code,
+            pointer: self.pointer.as_deref(),
+        };
+        let json = serde_json::to_vec(&body).unwrap_or_else(|_| b"{}".to_vec());
+        let mut response = (self.status, json).into_response();
+        response
+            .headers_mut()
+            .insert(header::CONTENT_TYPE, HeaderValue::from_static(PROBLEM_JSON));
+        if self.status == StatusCode::UNAUTHORIZED {
+            response
+                .headers_mut()
+                .insert(header::WWW_AUTHENTICATE, HeaderValue::from_static("Bearer"));
+        }
+        response
+    }
+}
+
+impl From<SiteError> for ApiError {
+    fn from(e: SiteError) -> Self {
+        match &e {
+            SiteError::Malformed { path, message } => ApiError::malformed(path.clone(), message.clone()),
+            _ => ApiError::new(StatusCode::UNPROCESSABLE_ENTITY, e.code(), e.to_string()),
+        }
+    }
+}
+
+impl From<PlanError> for ApiError {
+    fn from(e: PlanError) -> Self {
+        ApiError::new(StatusCode::UNPROCESSABLE_ENTITY, e.code(), e.to_string())
+    }
+}
+
+impl From<SessionError> for ApiError {
+    fn from(e: SessionError) -> Self {
+        let (status, code) = match e {
+            SessionError::NoSite => (StatusCode::CONFLICT, "no_site"),
+            SessionError::UnknownObstacle(_) => (StatusCode::UNPROCESSABLE_ENTITY, "unknown_obstacle"),
+            SessionError::UnknownObservation(_) => (StatusCode::NOT_FOUND, "unknown_observation"),
+        };
+        ApiError::new(status, code, e.to_string())
+    }
+}
+
+impl From<SessionLimit> for ApiError {
+    fn from(e: SessionLimit) -> Self {
+        ApiError::new(StatusCode::INSUFFICIENT_STORAGE, "session_limit", e.to_string())
+    }
+}
+
+impl From<SettingError> for ApiError {
+    fn from(e: SettingError) -> Self {
+        ApiError::invalid(e.to_string())
+    }
+}
+
+impl From<SensorError> for ApiError {
+    fn from(e: SensorError) -> Self {
+        match e {
+            SensorError::Unavailable { .. } => ApiError::new(StatusCode::BAD_GATEWAY, "sensor_unavailable", e.to_string()),
+        }
+    }
+}
+
+impl From<ImageTooLarge> for ApiError {
+    fn from(e: ImageTooLarge) -> Self {
+        ApiError::new(StatusCode::UNPROCESSABLE_ENTITY, "image_too_large", e.to_string())
+    }
+}
+
+impl From<tokio::task::JoinError> for ApiError {
+    fn from(e: tokio::task::JoinError) -> Self {
+        ApiError::internal(format!("blocking task failed: {e}"))
+    }
+}

@@ -1,0 +1,257 @@
+//! The HTTP layer: the router, its middleware stack, and the server.
+//!
+//! A thin translation of HTTP to core calls (`design.md`, "HTTP contract (v1)"):
+//! one file per resource, errors as problem+json (`error.rs`), and CPU-heavy
+//! work (site builds, searches, renders) on `spawn_blocking` carrying the
+//! request's tracing span, never on the async executor.
+
+pub mod costmap;
+pub mod error;
+pub mod extract;
+pub mod observations;
+pub mod ops;
+pub mod plans;
+pub mod prompts;
+pub mod sessions;
+pub mod site;
+
+use std::sync::{Arc, OnceLock};
+use std::time::{Duration, Instant};
+
+use axum::Router;
+use axum::extract::{MatchedPath, Request, State};
+use axum::http::{HeaderValue, StatusCode, header};
+use axum::middleware::{self, Next};
+use axum::response::{IntoResponse, Response};
+use axum::routing::{delete, get, post};
+use metrics_exporter_prometheus::{PrometheusBuilder, PrometheusHandle};
+use subtle::ConstantTimeEq;
+use tower_http::catch_panic::CatchPanicLayer;
+use tower_http::compression::CompressionLayer;
+use tower_http::cors::{AllowOrigin, CorsLayer};
+use tower_http::request_id::{MakeRequestUuid, PropagateRequestIdLayer, SetRequestIdLayer};
+use tower_http::timeout::TimeoutLayer;
+use tower_http::trace::TraceLayer;
+
+use crate::config::{SensorKind, ServeConfig};
+use crate::sensor::{DangerSensor, Lexicon, Unbuilt};
+use crate::store::Store;
+use error::{ApiError, PROBLEM_JSON};
+
+/// What every handler shares.
+pub struct AppState {
+    /// The settings the server started with.
+    pub config: ServeConfig,
+    /// Sessions.
+    pub store: Store,
+    /// The embedded sensor.
+    pub lexicon: Box<dyn DangerSensor>,
+    /// The language-model sensor.
+    pub llm: Box<dyn DangerSensor>,
+    /// Renders `/metrics`.
+    pub metrics: PrometheusHandle,
+}
+
+impl AppState {
+    /// State for `config`, with an empty store.
+    pub fn new(config: ServeConfig) -> Arc<AppState> {
+        Arc::new(AppState {
+            store: Store::new(config.max_sessions),
+            lexicon: Box::new(Lexicon),
+            llm: Box::new(Unbuilt),
+            metrics: metrics_handle(),
+            config,
+        })
+    }
+
+    /// The sensor a request names, or the server's default.
+    pub fn sensor(&self, name: Option<SensorKind>) -> &dyn DangerSensor {
+        match name.unwrap_or(self.config.sensor) {
+            SensorKind::Lexicon => self.lexicon.as_ref(),
+            SensorKind::Llm => self.llm.as_ref(),
+        }
+    }
+}
+
+/// The process-wide Prometheus recorder; installed once, shared by every app
+/// (tests start several in one process).
+fn metrics_handle() -> PrometheusHandle {
+    static HANDLE: OnceLock<PrometheusHandle> = OnceLock::new();
+    HANDLE
+        .get_or_init(|| {
+            let buckets = [0.0005, 0.001, 0.0025, 0.005, 0.01, 0.025, 0.05, 0.1, 0.25, 0.5, 1.0, 2.5, 10.0];
+            PrometheusBuilder::new()
+                .set_buckets(&buckets)
+                .expect("buckets are non-empty")
+                .install_recorder()
+                .expect("no other metrics recorder is installed")
+        })
+        .clone()
+}
+
+/// The whole application: routes and middleware, ordered in this one place.
+pub fn app(state: Arc<AppState>) -> Router {
+    let v1 = Router::new()
+        .route("/sessions", post(sessions::create))
+        .route("/sessions/{id}", get(sessions::read).delete(sessions::remove))
+        .route("/sessions/{id}/site", axum::routing::put(site::upload))
+        .route("/sessions/{id}/obstacles", get(site::obstacles))
+        .route("/sessions/{id}/observations", post(observations::create).get(observations::list))
+        .route("/sessions/{id}/observations/{oid}", delete(observations::retract))
+        .route("/sessions/{id}/prompts", post(prompts::create))
+        .route("/sessions/{id}/plans", post(plans::create))
+        .route("/sessions/{id}/costmap.png", get(costmap::render))
+        .route_layer(middleware::from_fn_with_state(state.clone(), require_key));
+    let cors = cors(&state.config);
+    Router::new()
+        .route("/healthz", get(ops::healthz))
+        .route("/openapi.yaml", get(ops::openapi))
+        .route("/metrics", get(ops::metrics))
+        .nest("/v1", v1)
+        .fallback(|| async { ApiError::for_status(StatusCode::NOT_FOUND) })
+        .method_not_allowed_fallback(|| async { ApiError::for_status(StatusCode::METHOD_NOT_ALLOWED) })
+        .layer(axum::extract::DefaultBodyLimit::max(state.config.max_body_bytes))
+        // Outermost last: request id → trace → panic → problem bodies → timeout → metrics.
+        .layer(middleware::from_fn(record_metrics))
+        .layer(TimeoutLayer::with_status_code(StatusCode::SERVICE_UNAVAILABLE, state.config.request_timeout()))
+        .layer(middleware::from_fn(problem_bodies))
+        .layer(CatchPanicLayer::custom(|_| ApiError::internal("a handler panicked").into_response()))
+        .layer(CompressionLayer::new())
+        .layer(cors)
+        .layer(TraceLayer::new_for_http().make_span_with(|req: &Request| {
+            let id = req.headers().get("x-request-id").and_then(|v| v.to_str().ok()).unwrap_or("-");
+            tracing::info_span!("request", method = %req.method(), uri = %req.uri().path(), request_id = %id)
+        }))
+        .layer(PropagateRequestIdLayer::x_request_id())
+        .layer(SetRequestIdLayer::x_request_id(MakeRequestUuid))
+        .with_state(state)
+}
+
+fn cors(config: &ServeConfig) -> CorsLayer {
+    let origins: Vec<HeaderValue> = config.cors_origins.iter().filter_map(|o| o.trim().parse().ok()).collect();
+    let base = CorsLayer::new()
+        .allow_methods(tower_http::cors::Any)
+        .allow_headers([header::AUTHORIZATION, header::CONTENT_TYPE, "idempotency-key".parse().expect("header name")]);
+    if config.cors_origins.iter().any(|o| o.trim() == "*") {
+        base.allow_origin(AllowOrigin::any())
+    } else {
+        base.allow_origin(AllowOrigin::list(origins))
+    }
+}
+
+/// `/v1/*` needs `Authorization: Bearer <key>` when keys are configured; keys
+/// are compared in constant time and never logged.
+async fn require_key(State(state): State<Arc<AppState>>, req: Request, next: Next) -> Result<Response, ApiError> {
+    let keys = state.config.keys();
+    if keys.is_empty() {
+        return Ok(next.run(req).await);
+    }
+    let given = req
+        .headers()
+        .get(header::AUTHORIZATION)
+        .and_then(|v| v.to_str().ok())
+        .and_then(|v| v.strip_prefix("Bearer "))
+        .map(str::trim);
+    let Some(given) = given else {
+        return Err(ApiError::new(StatusCode::UNAUTHORIZED, "unauthorized", "this server needs `Authorization: Bearer <key>`"));
+    };
+    // Every key is compared, so the time taken does not say which one matched.
+    let ok = keys
+        .iter()
+        .fold(subtle::Choice::from(0), |acc, k| acc | k.as_bytes().ct_eq(given.as_bytes()));
+    if bool::from(ok) {
+        Ok(next.run(req).await)
+    } else {
+        Err(ApiError::new(StatusCode::UNAUTHORIZED, "unauthorized", "the API key is not valid"))
+    }
+}
+
+/// Gives bare error statuses from layers (timeout, body limit) a problem body.
+async fn problem_bodies(req: Request, next: Next) -> Response {
+    let response = next.run(req).await;
+    let status = response.status();
+    let is_problem = response
+        .headers()
+        .get(header::CONTENT_TYPE)
+        .is_some_and(|v| v.as_bytes().starts_with(PROBLEM_JSON.as_bytes()));
+    if (status.is_client_error() || status.is_server_error()) && !is_problem {
+        return ApiError::for_status(status).into_response();
+    }
+    response
+}
+
+/// Request count and latency per route and status.
+async fn record_metrics(req: Request, next: Next) -> Response {
+    let route = req
+        .extensions()
+        .get::<MatchedPath>()
+        .map_or_else(|| "unmatched".to_string(), |p| p.as_str().to_string());
+    let method = req.method().to_string();
+    let start = Instant::now();
+    let response = next.run(req).await;
+    let status = response.status().as_u16().to_string();
+    let labels = [("method", method), ("route", route), ("status", status)];
+    metrics::counter!("twinpath_http_requests_total", &labels).increment(1);
+    metrics::histogram!("twinpath_http_request_duration_seconds", &labels[..2]).record(start.elapsed().as_secs_f64());
+    response
+}
+
+/// Runs `f` on the blocking pool inside the current tracing span.
+pub async fn blocking<T: Send + 'static>(f: impl FnOnce() -> T + Send + 'static) -> Result<T, ApiError> {
+    let span = tracing::Span::current();
+    Ok(tokio::task::spawn_blocking(move || span.in_scope(f)).await?)
+}
+
+/// Serves until SIGINT or SIGTERM, then finishes the requests in flight.
+pub async fn serve(config: ServeConfig) -> anyhow::Result<()> {
+    let listener = tokio::net::TcpListener::bind(config.bind).await?;
+    tracing::info!(addr = %listener.local_addr()?, sensor = ?config.sensor, "twinpath listening");
+    if config.keys().is_empty() {
+        tracing::warn!("no API keys configured (TWINPATH_API_KEYS): /v1 is open to anyone who can reach it");
+    }
+    tracing::info!("sessions live in memory only: a restart loses them");
+    let state = AppState::new(config);
+    spawn_expiry(state.clone());
+    axum::serve(listener, app(state)).with_graceful_shutdown(shutdown_signal()).await?;
+    tracing::info!("shut down");
+    Ok(())
+}
+
+/// Drops idle sessions once a minute (or each idle period, if shorter).
+pub fn spawn_expiry(state: Arc<AppState>) {
+    let idle = state.config.session_idle();
+    let every = idle.min(Duration::from_secs(60));
+    tokio::spawn(async move {
+        let mut tick = tokio::time::interval(every);
+        loop {
+            tick.tick().await;
+            let dropped = state.store.expire(idle);
+            if dropped > 0 {
+                tracing::info!(dropped, "expired idle sessions");
+            }
+            metrics::gauge!("twinpath_sessions").set(state.store.len() as f64);
+        }
+    });
+}
+
+async fn shutdown_signal() {
+    let ctrl_c = async {
+        let _ = tokio::signal::ctrl_c().await;
+    };
+    #[cfg(unix)]
+    let terminate = async {
+        match tokio::signal::unix::signal(tokio::signal::unix::SignalKind::terminate()) {
+            Ok(mut s) => {
+                s.recv().await;
+            }
+            Err(_) => std::future::pending::<()>().await,
+        }
+    };
+    #[cfg(not(unix))]
+    let terminate = std::future::pending::<()>();
+    tokio::select! {
+        () = ctrl_c => {},
+        () = terminate => {},
+    }
+    tracing::info!("shutdown signal received");
+}

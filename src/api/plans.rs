@@ -1,0 +1,98 @@
+//! `POST /v1/sessions/{id}/plans`: a path with its metrics, and optionally the
+//! A* baseline beside it.
+
+use std::cell::RefCell;
+use std::sync::Arc;
+
+use axum::Json;
+use axum::extract::{Path, State};
+use serde::{Deserialize, Serialize};
+
+use super::error::ApiError;
+use super::extract::JsonBody;
+use super::sessions::slot;
+use super::{AppState, blocking};
+use crate::grid::Connectivity;
+use crate::planner::{Algorithm, CostModel, Gamma, Scratch, SearchParams, Weight};
+use crate::site::Point;
+use crate::store::SessionError;
+use crate::twin::{Plan, Twin};
+
+/// Body of `POST .../plans`: endpoints, and overrides of the session's settings.
+#[derive(Debug, Clone, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct PlanRequest {
+    /// Start, metres.
+    pub start: [f64; 2],
+    /// Goal, metres.
+    pub goal: [f64; 2],
+    algorithm: Option<Algorithm>,
+    gamma: Option<f64>,
+    w1: Option<f64>,
+    w2: Option<f64>,
+    cost_model: Option<CostModel>,
+    connectivity: Option<Connectivity>,
+    #[serde(default)]
+    baseline: bool,
+}
+
+impl PlanRequest {
+    /// The search this request asks for, on top of the session's defaults.
+    pub fn params(&self, base: SearchParams) -> Result<SearchParams, ApiError> {
+        let invalid = |e: crate::planner::ParamError| ApiError::invalid(e.to_string());
+        Ok(SearchParams {
+            algorithm: self.algorithm.unwrap_or(base.algorithm),
+            gamma: self.gamma.map(Gamma::new).transpose().map_err(invalid)?.unwrap_or(base.gamma),
+            w1: self.w1.map(|w| Weight::new("w1", w)).transpose().map_err(invalid)?.unwrap_or(base.w1),
+            w2: self.w2.map(|w| Weight::new("w2", w)).transpose().map_err(invalid)?.unwrap_or(base.w2),
+            cost_model: self.cost_model.unwrap_or(base.cost_model),
+            connectivity: self.connectivity.unwrap_or(base.connectivity),
+        })
+    }
+}
+
+/// A plan's answer.
+#[derive(Debug, Serialize)]
+pub struct PlanAnswer {
+    #[serde(flatten)]
+    plan: Plan,
+    algorithm: Algorithm,
+    #[serde(skip_serializing_if = "Option::is_none")]
+    baseline: Option<Plan>,
+}
+
+thread_local! {
+    // Blocking-pool threads are reused: one scratch each, sized to the largest
+    // grid they have searched, spares an allocation per plan.
+    static SCRATCH: RefCell<Scratch> = RefCell::new(Scratch::new());
+}
+
+/// Plans on `twin` with `params` from `start` to `goal`, on this thread's scratch.
+pub fn plan_on(twin: &Twin, start: Point, goal: Point, params: &SearchParams) -> Result<Plan, crate::planner::PlanError> {
+    let plan = SCRATCH.with(|s| twin.plan(start, goal, params, &mut s.borrow_mut()))?;
+    metrics::counter!("twinpath_plans_total", "algorithm" => format!("{:?}", params.algorithm).to_lowercase()).increment(1);
+    metrics::histogram!("twinpath_plan_expansions").record(plan.metrics.expansions as f64);
+    Ok(plan)
+}
+
+/// `POST .../plans`.
+pub async fn create(State(state): State<Arc<AppState>>, Path(id): Path<String>, JsonBody(body): JsonBody<PlanRequest>) -> Result<Json<PlanAnswer>, ApiError> {
+    let slot = slot(&state, &id)?;
+    let (twin, defaults) = {
+        let session = slot.state.read().await;
+        (session.twin().cloned().ok_or(SessionError::NoSite)?, session.settings.search)
+    };
+    let params = body.params(defaults)?;
+    let (start, goal) = (Point::new(body.start[0], body.start[1]), Point::new(body.goal[0], body.goal[1]));
+    let answer = blocking(move || -> Result<PlanAnswer, ApiError> {
+        let plan = plan_on(&twin, start, goal, &params)?;
+        let baseline = body.baseline.then(|| plan_on(&twin, start, goal, &params.baseline())).transpose()?;
+        Ok(PlanAnswer {
+            plan,
+            algorithm: params.algorithm,
+            baseline,
+        })
+    })
+    .await??;
+    Ok(Json(answer))
+}

@@ -1,0 +1,101 @@
+//! `POST /v1/sessions/{id}/prompts`: ask a danger sensor about a site prompt and
+//! fuse what it reads. The sensor is called with no lock held; a sensor that
+//! fails changes no belief.
+
+use std::collections::BTreeMap;
+use std::sync::Arc;
+
+use axum::extract::{Path, State};
+use axum::http::StatusCode;
+use axum::response::IntoResponse;
+use serde::Deserialize;
+
+use super::error::ApiError;
+use super::extract::JsonBody;
+use super::observations::{fuse, trust};
+use super::sessions::slot;
+use super::AppState;
+use crate::belief::Score;
+use crate::config::SensorKind;
+use crate::sensor::ObstacleBrief;
+use crate::store::{ObservationKind, Reading};
+
+/// Most repeated reads one prompt may ask for.
+pub const MAX_SAMPLES: u32 = 16;
+
+/// Body of `POST .../prompts`.
+#[derive(Debug, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct Prompt {
+    text: String,
+    trust: Option<f64>,
+    sensor: Option<SensorKind>,
+    samples: Option<u32>,
+    source: Option<String>,
+}
+
+/// `POST .../prompts` → 201 with the observation.
+pub async fn create(State(state): State<Arc<AppState>>, Path(id): Path<String>, JsonBody(body): JsonBody<Prompt>) -> Result<impl IntoResponse, ApiError> {
+    let text = body.text.trim().to_string();
+    if text.is_empty() {
+        return Err(ApiError::new(StatusCode::UNPROCESSABLE_ENTITY, "empty_prompt", "the prompt `text` is empty"));
+    }
+    let limit = state.config.max_prompt_bytes;
+    if text.len() > limit {
+        return Err(ApiError::new(
+            StatusCode::PAYLOAD_TOO_LARGE,
+            "prompt_too_long",
+            format!("the prompt is {} bytes; the limit is {limit}", text.len()),
+        ));
+    }
+    let samples = body.samples.unwrap_or(1);
+    if !(1..=MAX_SAMPLES).contains(&samples) {
+        return Err(ApiError::invalid(format!("`samples` must be 1 to {MAX_SAMPLES}, got {samples}")));
+    }
+    let trust = trust(body.trust)?;
+    let briefs = {
+        let slot = slot(&state, &id)?;
+        let session = slot.state.read().await;
+        let twin = session.twin().ok_or(crate::store::SessionError::NoSite)?;
+        twin.site()
+            .obstacles()
+            .iter()
+            .map(|o| ObstacleBrief {
+                id: o.id.clone(),
+                family: o.family.clone(),
+                name: o.name.clone(),
+                kind: o.kind,
+                description: o.description.clone(),
+            })
+            .collect::<Vec<_>>()
+    };
+    let sensor = state.sensor(body.sensor);
+    metrics::counter!("twinpath_sensor_calls_total", "sensor" => sensor.name().to_string()).increment(1);
+    let read = sensor.read(&text, &briefs, samples).await.inspect_err(|_| {
+        metrics::counter!("twinpath_sensor_failures_total", "sensor" => sensor.name().to_string()).increment(1);
+    })?;
+    let known: std::collections::BTreeSet<&str> = briefs.iter().map(|b| b.id.as_str()).collect();
+    let mut scores = BTreeMap::new();
+    let mut ignored = Vec::new();
+    for (name, value) in read.scores {
+        if !known.contains(name.as_str()) {
+            ignored.push(name);
+        } else if let Ok(score) = Score::new(value) {
+            scores.insert(name, score);
+        } else {
+            ignored.push(name);
+        }
+    }
+    let reading = Reading {
+        kind: ObservationKind::Prompt,
+        text: Some(text),
+        sensor: sensor.name().to_string(),
+        source: body.source,
+        trust,
+        scores,
+        score_sd: read.score_sd,
+        ignored,
+        note: read.note,
+    };
+    fuse(&state, &id, reading).await
+}

@@ -1,0 +1,130 @@
+//! Settings of `twinpath serve`, from flags and their `TWINPATH_*` environment
+//! twins (flags win), with the defaults of `design.md` ("Configuration").
+
+use std::net::SocketAddr;
+use std::time::Duration;
+
+use clap::{Args, ValueEnum};
+
+use crate::site::SiteLimits;
+
+/// Which danger sensor reads prompts when a request names none.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, ValueEnum, serde::Serialize, serde::Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum SensorKind {
+    /// The embedded, offline sensor.
+    Lexicon,
+    /// An OpenAI-compatible language model.
+    Llm,
+}
+
+/// Log line format.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, ValueEnum)]
+pub enum LogFormat {
+    /// Human-readable lines.
+    Text,
+    /// One JSON object per line.
+    Json,
+}
+
+/// Everything `serve` is configured by.
+#[derive(Debug, Clone, Args)]
+pub struct ServeConfig {
+    /// Address to listen on.
+    #[arg(long, env = "TWINPATH_BIND", default_value = "127.0.0.1:8080")]
+    pub bind: SocketAddr,
+    /// Default danger sensor for prompts.
+    #[arg(long, env = "TWINPATH_SENSOR", value_enum, default_value = "lexicon")]
+    pub sensor: SensorKind,
+    /// OpenAI-compatible base URL, the part before `/chat/completions`.
+    #[arg(long, env = "TWINPATH_LLM_BASE_URL")]
+    pub llm_base_url: Option<String>,
+    /// Model name sent to the language model.
+    #[arg(long, env = "TWINPATH_LLM_MODEL")]
+    pub llm_model: Option<String>,
+    /// API key of the language model (else `OPENAI_API_KEY`); never logged.
+    #[arg(long, env = "TWINPATH_LLM_API_KEY", hide_env_values = true)]
+    pub llm_api_key: Option<String>,
+    /// Sampling temperature of the language model.
+    #[arg(long, env = "TWINPATH_LLM_TEMPERATURE", default_value_t = 1.0)]
+    pub llm_temperature: f64,
+    /// Time limit of one language-model call, seconds.
+    #[arg(long, env = "TWINPATH_LLM_TIMEOUT_SECS", default_value_t = 20)]
+    pub llm_timeout_secs: u64,
+    /// Retries of a failed language-model call.
+    #[arg(long, env = "TWINPATH_LLM_RETRIES", default_value_t = 2)]
+    pub llm_retries: u32,
+    /// Bearer keys that may call `/v1/*`, comma-separated; none leaves the API open.
+    #[arg(long, env = "TWINPATH_API_KEYS", value_delimiter = ',', hide_env_values = true)]
+    pub api_keys: Vec<String>,
+    /// Browser origins allowed by CORS, comma-separated (`*` for any); none sends no CORS headers.
+    #[arg(long, env = "TWINPATH_CORS_ORIGINS", value_delimiter = ',')]
+    pub cors_origins: Vec<String>,
+    /// Largest request body, bytes.
+    #[arg(long, env = "TWINPATH_MAX_BODY_BYTES", default_value_t = 16 * 1024 * 1024)]
+    pub max_body_bytes: usize,
+    /// Largest site grid, cells.
+    #[arg(long, env = "TWINPATH_MAX_CELLS", default_value_t = SiteLimits::default().max_cells)]
+    pub max_cells: usize,
+    /// Most obstacles in one site.
+    #[arg(long, env = "TWINPATH_MAX_OBSTACLES", default_value_t = SiteLimits::default().max_obstacles)]
+    pub max_obstacles: usize,
+    /// Most sessions held at once.
+    #[arg(long, env = "TWINPATH_MAX_SESSIONS", default_value_t = 100)]
+    pub max_sessions: usize,
+    /// A session unused this long is dropped, seconds.
+    #[arg(long, env = "TWINPATH_SESSION_IDLE_SECS", default_value_t = 3600)]
+    pub session_idle_secs: u64,
+    /// Longest prompt text, bytes.
+    #[arg(long, env = "TWINPATH_MAX_PROMPT_BYTES", default_value_t = 4096)]
+    pub max_prompt_bytes: usize,
+    /// A request running longer is answered 503 `timeout`, seconds.
+    #[arg(long, env = "TWINPATH_REQUEST_TIMEOUT_SECS", default_value_t = 30)]
+    pub request_timeout_secs: u64,
+    /// Log format; the level comes from `RUST_LOG` (default `info`).
+    #[arg(long, env = "TWINPATH_LOG_FORMAT", value_enum, default_value = "text")]
+    pub log_format: LogFormat,
+}
+
+impl ServeConfig {
+    /// The site limits these settings impose.
+    pub fn site_limits(&self) -> SiteLimits {
+        SiteLimits {
+            max_cells: self.max_cells,
+            max_obstacles: self.max_obstacles,
+        }
+    }
+
+    /// The request time limit.
+    pub fn request_timeout(&self) -> Duration {
+        Duration::from_secs(self.request_timeout_secs.max(1))
+    }
+
+    /// The idle time after which a session is dropped.
+    pub fn session_idle(&self) -> Duration {
+        Duration::from_secs(self.session_idle_secs.max(1))
+    }
+
+    /// The API keys, empty entries dropped.
+    pub fn keys(&self) -> Vec<String> {
+        self.api_keys
+            .iter()
+            .map(|k| k.trim().to_string())
+            .filter(|k| !k.is_empty())
+            .collect()
+    }
+
+    /// The defaults, as if no flags were given (`TWINPATH_*` variables still
+    /// apply), bound to port 0 on loopback: for tests and embedding.
+    pub fn for_tests() -> ServeConfig {
+        use clap::Parser;
+        #[derive(Parser)]
+        struct Wrap {
+            #[command(flatten)]
+            config: ServeConfig,
+        }
+        let mut config = Wrap::parse_from(["twinpath"]).config;
+        config.bind = SocketAddr::from(([127, 0, 0, 1], 0));
+        config
+    }
+}
