@@ -1,0 +1,760 @@
+openapi: 3.1.0
+info:
+  title: twinpath
+  version: 0.1.0
+  summary: Danger-aware path planning for construction-site robots.
+  description: |
+    Sessions hold a site (BIM geometry as obstacles), per-obstacle Beta beliefs
+    about danger, and the potential field they weight. Post direct danger scores
+    or prompts to fuse evidence; plan with Multi-Heuristic A* and compare with the
+    A* baseline; render cost maps.
+
+    Every error is RFC 9457 `application/problem+json` with a stable `code`.
+    When the server has API keys (`TWINPATH_API_KEYS`), `/v1/*` needs
+    `Authorization: Bearer <key>`; `/healthz`, `/openapi.yaml` and `/metrics`
+    stay open.
+  license:
+    name: MIT OR Apache-2.0
+servers:
+  - url: http://127.0.0.1:8080
+security:
+  - {}
+  - bearer: []
+tags:
+  - name: operations
+  - name: sessions
+  - name: evidence
+  - name: planning
+
+paths:
+  /healthz:
+    get:
+      tags: [operations]
+      operationId: healthz
+      summary: Liveness.
+      security: [{}]
+      responses:
+        "200":
+          description: The service is up.
+          content:
+            application/json:
+              schema:
+                type: object
+                required: [status]
+                properties:
+                  status: {const: ok}
+  /openapi.yaml:
+    get:
+      tags: [operations]
+      operationId: openapi
+      summary: This document.
+      security: [{}]
+      responses:
+        "200":
+          description: The contract.
+          content:
+            application/yaml:
+              schema: {type: string}
+  /metrics:
+    get:
+      tags: [operations]
+      operationId: metrics
+      summary: Prometheus metrics.
+      description: |
+        `twinpath_http_requests_total{method,route,status}`,
+        `twinpath_http_request_duration_seconds{method,route}`,
+        `twinpath_plans_total{algorithm}`, `twinpath_plan_expansions`,
+        `twinpath_sensor_calls_total{sensor}`, `twinpath_sensor_failures_total{sensor}`,
+        `twinpath_sessions`.
+      security: [{}]
+      responses:
+        "200":
+          description: Prometheus text exposition format.
+          content:
+            text/plain:
+              schema: {type: string}
+
+  /v1/sessions:
+    post:
+      tags: [sessions]
+      operationId: createSession
+      summary: Create a session, optionally with settings and a site.
+      requestBody:
+        required: false
+        content:
+          application/json:
+            schema: {$ref: "#/components/schemas/SessionCreate"}
+      responses:
+        "201":
+          description: Created.
+          headers:
+            Location:
+              schema: {type: string}
+              description: The session's URL.
+          content:
+            application/json:
+              schema: {$ref: "#/components/schemas/Session"}
+        "400": {$ref: "#/components/responses/Malformed"}
+        "401": {$ref: "#/components/responses/Unauthorized"}
+        "413": {$ref: "#/components/responses/TooLarge"}
+        "422": {$ref: "#/components/responses/Invalid"}
+        "503": {$ref: "#/components/responses/Timeout"}
+        "507":
+          description: "`session_limit`: the server holds its limit of sessions (`TWINPATH_MAX_SESSIONS`)."
+          content:
+            application/problem+json:
+              schema: {$ref: "#/components/schemas/Problem"}
+
+  /v1/sessions/{id}:
+    parameters:
+      - $ref: "#/components/parameters/SessionId"
+    get:
+      tags: [sessions]
+      operationId: readSession
+      summary: Read a session.
+      responses:
+        "200":
+          description: The session.
+          content:
+            application/json:
+              schema: {$ref: "#/components/schemas/Session"}
+        "401": {$ref: "#/components/responses/Unauthorized"}
+        "404": {$ref: "#/components/responses/NotFound"}
+        "503": {$ref: "#/components/responses/Timeout"}
+    delete:
+      tags: [sessions]
+      operationId: deleteSession
+      summary: Delete a session.
+      responses:
+        "204": {description: Deleted.}
+        "401": {$ref: "#/components/responses/Unauthorized"}
+        "404": {$ref: "#/components/responses/NotFound"}
+        "503": {$ref: "#/components/responses/Timeout"}
+
+  /v1/sessions/{id}/site:
+    parameters:
+      - $ref: "#/components/parameters/SessionId"
+    put:
+      tags: [sessions]
+      operationId: uploadSite
+      summary: Upload or replace the site.
+      description: |
+        Native site JSON. The observation history is kept and replayed onto the
+        new site for every obstacle id the new site still has.
+      requestBody:
+        required: true
+        content:
+          application/json:
+            schema: {$ref: "#/components/schemas/Site"}
+      responses:
+        "200":
+          description: The site as read.
+          content:
+            application/json:
+              schema: {$ref: "#/components/schemas/SiteUploaded"}
+        "400": {$ref: "#/components/responses/Malformed"}
+        "401": {$ref: "#/components/responses/Unauthorized"}
+        "404": {$ref: "#/components/responses/NotFound"}
+        "413": {$ref: "#/components/responses/TooLarge"}
+        "415":
+          description: "`unsupported_media_type`: not `application/json`."
+          content:
+            application/problem+json:
+              schema: {$ref: "#/components/schemas/Problem"}
+        "422": {$ref: "#/components/responses/Invalid"}
+        "503": {$ref: "#/components/responses/Timeout"}
+
+  /v1/sessions/{id}/obstacles:
+    parameters:
+      - $ref: "#/components/parameters/SessionId"
+    get:
+      tags: [evidence]
+      operationId: listObstacles
+      summary: Every obstacle with its belief and gain.
+      responses:
+        "200":
+          description: The obstacles, in site order.
+          content:
+            application/json:
+              schema:
+                type: object
+                required: [obstacles]
+                properties:
+                  obstacles:
+                    type: array
+                    items: {$ref: "#/components/schemas/Obstacle"}
+        "401": {$ref: "#/components/responses/Unauthorized"}
+        "404": {$ref: "#/components/responses/NotFound"}
+        "409": {$ref: "#/components/responses/NoSite"}
+        "503": {$ref: "#/components/responses/Timeout"}
+
+  /v1/sessions/{id}/observations:
+    parameters:
+      - $ref: "#/components/parameters/SessionId"
+    post:
+      tags: [evidence]
+      operationId: postScores
+      summary: Fuse direct danger scores.
+      requestBody:
+        required: true
+        content:
+          application/json:
+            schema: {$ref: "#/components/schemas/DirectScores"}
+      responses:
+        "201":
+          description: Fused.
+          headers:
+            Location:
+              schema: {type: string}
+          content:
+            application/json:
+              schema: {$ref: "#/components/schemas/Observation"}
+        "400": {$ref: "#/components/responses/Malformed"}
+        "401": {$ref: "#/components/responses/Unauthorized"}
+        "404": {$ref: "#/components/responses/NotFound"}
+        "409": {$ref: "#/components/responses/NoSite"}
+        "413": {$ref: "#/components/responses/TooLarge"}
+        "422": {$ref: "#/components/responses/Invalid"}
+        "503": {$ref: "#/components/responses/Timeout"}
+    get:
+      tags: [evidence]
+      operationId: listObservations
+      summary: The history, oldest first, prompts and direct scores alike.
+      responses:
+        "200":
+          description: The history.
+          content:
+            application/json:
+              schema:
+                type: object
+                required: [observations]
+                properties:
+                  observations:
+                    type: array
+                    items: {$ref: "#/components/schemas/Observation"}
+        "401": {$ref: "#/components/responses/Unauthorized"}
+        "404": {$ref: "#/components/responses/NotFound"}
+        "503": {$ref: "#/components/responses/Timeout"}
+
+  /v1/sessions/{id}/observations/{oid}:
+    parameters:
+      - $ref: "#/components/parameters/SessionId"
+      - name: oid
+        in: path
+        required: true
+        schema: {type: string}
+        description: Observation id (an integer).
+    delete:
+      tags: [evidence]
+      operationId: retractObservation
+      summary: Retract one observation exactly.
+      responses:
+        "204": {description: Retracted; every belief is as if it had never been fused.}
+        "401": {$ref: "#/components/responses/Unauthorized"}
+        "404": {$ref: "#/components/responses/NotFound"}
+        "503": {$ref: "#/components/responses/Timeout"}
+
+  /v1/sessions/{id}/prompts:
+    parameters:
+      - $ref: "#/components/parameters/SessionId"
+    post:
+      tags: [evidence]
+      operationId: postPrompt
+      summary: Ask a danger sensor about a site prompt and fuse its reading.
+      requestBody:
+        required: true
+        content:
+          application/json:
+            schema: {$ref: "#/components/schemas/PromptRequest"}
+      responses:
+        "201":
+          description: Read and fused.
+          headers:
+            Location:
+              schema: {type: string}
+          content:
+            application/json:
+              schema: {$ref: "#/components/schemas/Observation"}
+        "400": {$ref: "#/components/responses/Malformed"}
+        "401": {$ref: "#/components/responses/Unauthorized"}
+        "404": {$ref: "#/components/responses/NotFound"}
+        "409": {$ref: "#/components/responses/NoSite"}
+        "413": {$ref: "#/components/responses/TooLarge"}
+        "422": {$ref: "#/components/responses/Invalid"}
+        "502":
+          description: "`sensor_unavailable`: the sensor gave no reading; no belief changed."
+          content:
+            application/problem+json:
+              schema: {$ref: "#/components/schemas/Problem"}
+        "503": {$ref: "#/components/responses/Timeout"}
+
+  /v1/sessions/{id}/plans:
+    parameters:
+      - $ref: "#/components/parameters/SessionId"
+    post:
+      tags: [planning]
+      operationId: plan
+      summary: Plan a path, with its metrics and optionally the A* baseline.
+      requestBody:
+        required: true
+        content:
+          application/json:
+            schema: {$ref: "#/components/schemas/PlanRequest"}
+      responses:
+        "200":
+          description: The path.
+          content:
+            application/json:
+              schema: {$ref: "#/components/schemas/PlanAnswer"}
+        "400": {$ref: "#/components/responses/Malformed"}
+        "401": {$ref: "#/components/responses/Unauthorized"}
+        "404": {$ref: "#/components/responses/NotFound"}
+        "409": {$ref: "#/components/responses/NoSite"}
+        "413": {$ref: "#/components/responses/TooLarge"}
+        "422": {$ref: "#/components/responses/Invalid"}
+        "503": {$ref: "#/components/responses/Timeout"}
+
+  /v1/sessions/{id}/costmap.png:
+    parameters:
+      - $ref: "#/components/parameters/SessionId"
+    get:
+      tags: [planning]
+      operationId: costmap
+      summary: A cost-map layer as PNG, north up, optionally with paths drawn.
+      description: |
+        One pixel per cell times `scale`. With `start` and `goal`, the planned
+        path (blue) and the A* baseline (black) are drawn. The colour scale's
+        ends are in the `X-Twinpath-Scale-Min`/`-Max` headers and the PNG's text
+        chunks `twinpath:scale_min`/`twinpath:scale_max`.
+      parameters:
+        - name: layer
+          in: query
+          schema: {type: string, enum: [occupancy, distance, repulsive, combined], default: combined}
+        - name: scale
+          in: query
+          schema: {type: integer, minimum: 1, maximum: 32, default: 1}
+        - name: start
+          in: query
+          schema: {type: string, examples: ["7.8,11.25"]}
+          description: "X,Y in metres; with `goal`."
+        - name: goal
+          in: query
+          schema: {type: string, examples: ["11.86,11.66"]}
+          description: "X,Y in metres; with `start`."
+      responses:
+        "200":
+          description: The image.
+          headers:
+            X-Twinpath-Scale-Min: {schema: {type: string}}
+            X-Twinpath-Scale-Max: {schema: {type: string}}
+          content:
+            image/png:
+              schema: {type: string, contentEncoding: binary}
+        "400": {$ref: "#/components/responses/Malformed"}
+        "401": {$ref: "#/components/responses/Unauthorized"}
+        "404": {$ref: "#/components/responses/NotFound"}
+        "409": {$ref: "#/components/responses/NoSite"}
+        "422": {$ref: "#/components/responses/Invalid"}
+        "503": {$ref: "#/components/responses/Timeout"}
+
+components:
+  securitySchemes:
+    bearer:
+      type: http
+      scheme: bearer
+
+  parameters:
+    SessionId:
+      name: id
+      in: path
+      required: true
+      schema: {type: string}
+      description: Session id.
+
+  responses:
+    Malformed:
+      description: "`malformed_json` (the body is not the JSON this route takes; `pointer` names the field) or `malformed_query`."
+      content:
+        application/problem+json:
+          schema: {$ref: "#/components/schemas/Problem"}
+    Unauthorized:
+      description: "`unauthorized`: missing or wrong API key."
+      content:
+        application/problem+json:
+          schema: {$ref: "#/components/schemas/Problem"}
+    NotFound:
+      description: "`unknown_session`, `unknown_observation` or `not_found`."
+      content:
+        application/problem+json:
+          schema: {$ref: "#/components/schemas/Problem"}
+    NoSite:
+      description: "`no_site`: the session has no site yet."
+      content:
+        application/problem+json:
+          schema: {$ref: "#/components/schemas/Problem"}
+    TooLarge:
+      description: "`payload_too_large` (body over `TWINPATH_MAX_BODY_BYTES`) or `prompt_too_long` (over `TWINPATH_MAX_PROMPT_BYTES`)."
+      content:
+        application/problem+json:
+          schema: {$ref: "#/components/schemas/Problem"}
+    Invalid:
+      description: |
+        Well-formed but not acceptable: `invalid_value` (a score of 1.5, trust −1,
+        w1 < 1), `invalid_site` (naming the obstacle or field), `grid_too_large`,
+        `too_many_obstacles`, `unknown_obstacle`, `start_outside`, `goal_outside`,
+        `start_blocked`, `goal_blocked`, `no_path`, `empty_prompt`, `image_too_large`.
+      content:
+        application/problem+json:
+          schema: {$ref: "#/components/schemas/Problem"}
+    Timeout:
+      description: "`timeout`: the request took longer than `TWINPATH_REQUEST_TIMEOUT_SECS`."
+      content:
+        application/problem+json:
+          schema: {$ref: "#/components/schemas/Problem"}
+
+  schemas:
+    Problem:
+      type: object
+      description: RFC 9457 problem details.
+      required: [type, title, status, detail, code]
+      properties:
+        type: {type: string}
+        title: {type: string}
+        status: {type: integer}
+        detail: {type: string}
+        code:
+          type: string
+          description: Stable machine code.
+        pointer:
+          type: string
+          description: JSON path of the fault in the request body.
+
+    Prior:
+      type: object
+      required: [alpha, beta]
+      additionalProperties: false
+      properties:
+        alpha: {type: number, exclusiveMinimum: 0}
+        beta: {type: number, exclusiveMinimum: 0}
+
+    Algorithm:
+      type: string
+      enum: [mha, astar, dijkstra]
+    CostModel:
+      type: string
+      enum: [per_metre, per_cell]
+    Connectivity:
+      type: integer
+      enum: [4, 8]
+
+    Settings:
+      type: object
+      required: [trust, prior, algorithm, gamma, w1, w2, cost_model, connectivity, influence_radius]
+      properties:
+        trust: {type: number, exclusiveMinimum: 0, maximum: 1000000}
+        prior: {$ref: "#/components/schemas/Prior"}
+        algorithm: {$ref: "#/components/schemas/Algorithm"}
+        gamma: {type: number, minimum: 0}
+        w1: {type: number, minimum: 1}
+        w2: {type: number, minimum: 1}
+        cost_model: {$ref: "#/components/schemas/CostModel"}
+        connectivity: {$ref: "#/components/schemas/Connectivity"}
+        influence_radius: {type: number, exclusiveMinimum: 0}
+
+    SettingsPatch:
+      type: object
+      additionalProperties: false
+      description: "Defaults: trust 5, prior Beta(1,1), algorithm mha, gamma 3, w1 1, w2 2, cost_model per_metre, connectivity 8, influence_radius 0.6."
+      properties:
+        trust: {type: number, exclusiveMinimum: 0, maximum: 1000000}
+        prior: {$ref: "#/components/schemas/Prior"}
+        algorithm: {$ref: "#/components/schemas/Algorithm"}
+        gamma: {type: number, minimum: 0}
+        w1: {type: number, minimum: 1}
+        w2: {type: number, minimum: 1}
+        cost_model: {$ref: "#/components/schemas/CostModel"}
+        connectivity: {$ref: "#/components/schemas/Connectivity"}
+        influence_radius: {type: number, exclusiveMinimum: 0}
+
+    SessionCreate:
+      type: object
+      additionalProperties: false
+      properties:
+        name: {type: string}
+        settings: {$ref: "#/components/schemas/SettingsPatch"}
+        site: {$ref: "#/components/schemas/Site"}
+
+    Session:
+      type: object
+      required: [id, name, created_at, settings, site, observations]
+      properties:
+        id: {type: string}
+        name: {type: [string, "null"]}
+        created_at: {type: string, format: date-time}
+        settings: {$ref: "#/components/schemas/Settings"}
+        site:
+          oneOf:
+            - type: "null"
+            - $ref: "#/components/schemas/SiteSummary"
+        observations:
+          type: integer
+          minimum: 0
+          description: Observations in the history.
+
+    Position:
+      type: array
+      items: {type: number}
+      minItems: 2
+      maxItems: 2
+    Ring:
+      type: array
+      items: {$ref: "#/components/schemas/Position"}
+      minItems: 3
+
+    Footprint:
+      description: GeoJSON Polygon/MultiPolygon in site metres, or a Rectangle or Circle shorthand.
+      oneOf:
+        - type: object
+          required: [type, center, size]
+          additionalProperties: false
+          properties:
+            type: {const: Rectangle}
+            center: {$ref: "#/components/schemas/Position"}
+            size: {$ref: "#/components/schemas/Position"}
+            angle_deg: {type: number, default: 0}
+        - type: object
+          required: [type, center, radius]
+          additionalProperties: false
+          properties:
+            type: {const: Circle}
+            center: {$ref: "#/components/schemas/Position"}
+            radius: {type: number, exclusiveMinimum: 0}
+        - type: object
+          required: [type, coordinates]
+          additionalProperties: false
+          properties:
+            type: {const: Polygon}
+            coordinates:
+              type: array
+              minItems: 1
+              items: {$ref: "#/components/schemas/Ring"}
+        - type: object
+          required: [type, coordinates]
+          additionalProperties: false
+          properties:
+            type: {const: MultiPolygon}
+            coordinates:
+              type: array
+              minItems: 1
+              items:
+                type: array
+                minItems: 1
+                items: {$ref: "#/components/schemas/Ring"}
+
+    ObstacleInput:
+      type: object
+      required: [id, family, footprint]
+      additionalProperties: false
+      properties:
+        id: {type: string, minLength: 1}
+        family: {type: string}
+        name: {type: string}
+        description: {type: string}
+        kind: {type: string, enum: [solid, zone], default: solid}
+        gain: {type: number, minimum: 0, default: 1}
+        prior: {$ref: "#/components/schemas/Prior"}
+        footprint: {$ref: "#/components/schemas/Footprint"}
+
+    Site:
+      type: object
+      description: Native site JSON (design.md). `bounds` defaults to the obstacles' extent plus 1 m.
+      required: [obstacles]
+      additionalProperties: false
+      properties:
+        name: {type: string}
+        resolution: {type: number, exclusiveMinimum: 0, default: 0.05}
+        robot_radius: {type: number, minimum: 0, default: 0.15}
+        bounds:
+          type: object
+          required: [min, max]
+          additionalProperties: false
+          properties:
+            min: {$ref: "#/components/schemas/Position"}
+            max: {$ref: "#/components/schemas/Position"}
+        obstacles:
+          type: array
+          items: {$ref: "#/components/schemas/ObstacleInput"}
+
+    SiteSummary:
+      type: object
+      required: [name, resolution, robot_radius, bounds, grid, obstacles, blocked_cells]
+      properties:
+        name: {type: string}
+        resolution: {type: number}
+        robot_radius: {type: number}
+        bounds:
+          type: object
+          required: [min, max]
+          properties:
+            min: {$ref: "#/components/schemas/Position"}
+            max: {$ref: "#/components/schemas/Position"}
+        grid:
+          type: object
+          required: [width, height, cells]
+          properties:
+            width: {type: integer, minimum: 1}
+            height: {type: integer, minimum: 1}
+            cells: {type: integer, minimum: 1}
+        obstacles: {type: integer, minimum: 0}
+        blocked_cells: {type: integer, minimum: 0}
+
+    SiteUploaded:
+      allOf:
+        - $ref: "#/components/schemas/SiteSummary"
+        - type: object
+          required: [replayed]
+          properties:
+            replayed:
+              type: integer
+              minimum: 0
+              description: Observations replayed onto the new site.
+
+    Obstacle:
+      type: object
+      required: [id, family, name, description, kind, base_gain, alpha, beta, mean, variance, credible_interval_90, gain]
+      properties:
+        id: {type: string}
+        family: {type: string}
+        name: {type: string}
+        description: {type: [string, "null"]}
+        kind: {type: string, enum: [solid, zone]}
+        base_gain: {type: number, minimum: 0}
+        alpha: {type: number, exclusiveMinimum: 0}
+        beta: {type: number, exclusiveMinimum: 0}
+        mean: {type: number, minimum: 0, maximum: 1}
+        variance: {type: number, minimum: 0}
+        credible_interval_90:
+          type: array
+          items: {type: number, minimum: 0, maximum: 1}
+          minItems: 2
+          maxItems: 2
+        gain: {type: number, minimum: 0, description: "λ = mean · base_gain"}
+
+    DirectScores:
+      type: object
+      required: [scores]
+      additionalProperties: false
+      properties:
+        scores:
+          type: object
+          description: Danger score in [0, 1] per obstacle id.
+          minProperties: 1
+          additionalProperties: {type: number, minimum: 0, maximum: 1}
+        trust: {type: number, exclusiveMinimum: 0, maximum: 1000000}
+        source: {type: string}
+
+    PromptRequest:
+      type: object
+      required: [text]
+      additionalProperties: false
+      properties:
+        text: {type: string, minLength: 1}
+        trust: {type: number, exclusiveMinimum: 0, maximum: 1000000}
+        sensor: {type: string, enum: [lexicon, llm]}
+        samples: {type: integer, minimum: 1, maximum: 16}
+        source: {type: string}
+
+    BeliefSnapshot:
+      type: object
+      required: [alpha, beta, mean]
+      properties:
+        alpha: {type: number}
+        beta: {type: number}
+        mean: {type: number, minimum: 0, maximum: 1}
+
+    Observation:
+      type: object
+      required: [id, kind, text, sensor, source, trust, scores, updates, ignored, missing, created_at]
+      properties:
+        id: {type: integer, minimum: 1}
+        kind: {type: string, enum: [scores, prompt]}
+        text: {type: [string, "null"]}
+        sensor: {type: string, description: "`direct` for posted scores, else the sensor's name."}
+        source: {type: [string, "null"]}
+        trust: {type: number}
+        scores:
+          type: object
+          additionalProperties: {type: number, minimum: 0, maximum: 1}
+        score_sd:
+          type: object
+          additionalProperties: {type: number, minimum: 0}
+        updates:
+          type: array
+          items:
+            type: object
+            required: [obstacle, score, before, after]
+            properties:
+              obstacle: {type: string}
+              score: {type: number, minimum: 0, maximum: 1}
+              before: {$ref: "#/components/schemas/BeliefSnapshot"}
+              after: {$ref: "#/components/schemas/BeliefSnapshot"}
+        ignored:
+          type: array
+          items: {type: string}
+          description: Ids the sensor named that the site does not have.
+        missing:
+          type: array
+          items: {type: string}
+          description: Obstacles given no score; left as they were.
+        note: {type: string}
+        created_at: {type: string, format: date-time}
+
+    PlanRequest:
+      type: object
+      required: [start, goal]
+      additionalProperties: false
+      properties:
+        start: {$ref: "#/components/schemas/Position"}
+        goal: {$ref: "#/components/schemas/Position"}
+        algorithm: {$ref: "#/components/schemas/Algorithm"}
+        gamma: {type: number, minimum: 0}
+        w1: {type: number, minimum: 1}
+        w2: {type: number, minimum: 1}
+        cost_model: {$ref: "#/components/schemas/CostModel"}
+        connectivity: {$ref: "#/components/schemas/Connectivity"}
+        baseline:
+          type: boolean
+          default: false
+          description: Also plan the A* baseline (γ = 0, w1 = w2 = 1).
+
+    Metrics:
+      type: object
+      required: [length, min_clearance, mean_clearance, cost, expansions, millis, suboptimality_bound]
+      properties:
+        length: {type: number, minimum: 0, description: metres}
+        min_clearance: {type: [number, "null"], description: "metres to the nearest footprint; null without obstacles"}
+        mean_clearance: {type: [number, "null"]}
+        cost: {type: number, minimum: 0}
+        expansions: {type: integer, minimum: 0}
+        millis: {type: number, minimum: 0}
+        suboptimality_bound: {type: number, minimum: 1}
+
+    Path:
+      type: object
+      required: [path, metrics]
+      properties:
+        path:
+          type: array
+          minItems: 1
+          items: {$ref: "#/components/schemas/Position"}
+          description: Cell centres from start to goal, metres.
+        metrics: {$ref: "#/components/schemas/Metrics"}
+
+    PlanAnswer:
+      allOf:
+        - $ref: "#/components/schemas/Path"
+        - type: object
+          required: [algorithm]
+          properties:
+            algorithm: {$ref: "#/components/schemas/Algorithm"}
+            baseline: {$ref: "#/components/schemas/Path"}

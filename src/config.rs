@@ -55,7 +55,12 @@ pub struct ServeConfig {
     #[arg(long, env = "TWINPATH_LLM_RETRIES", default_value_t = 2)]
     pub llm_retries: u32,
     /// Bearer keys that may call `/v1/*`, comma-separated; none leaves the API open.
-    #[arg(long, env = "TWINPATH_API_KEYS", value_delimiter = ',', hide_env_values = true)]
+    #[arg(
+        long,
+        env = "TWINPATH_API_KEYS",
+        value_delimiter = ',',
+        hide_env_values = true
+    )]
     pub api_keys: Vec<String>,
     /// Browser origins allowed by CORS, comma-separated (`*` for any); none sends no CORS headers.
     #[arg(long, env = "TWINPATH_CORS_ORIGINS", value_delimiter = ',')]

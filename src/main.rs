@@ -154,7 +154,9 @@ fn serve(config: twinpath::config::ServeConfig) -> Result<()> {
 fn init_logging(format: twinpath::config::LogFormat) {
     use tracing_subscriber::EnvFilter;
     let filter = EnvFilter::try_from_default_env().unwrap_or_else(|_| EnvFilter::new("info"));
-    let builder = tracing_subscriber::fmt().with_env_filter(filter).with_writer(std::io::stderr);
+    let builder = tracing_subscriber::fmt()
+        .with_env_filter(filter)
+        .with_writer(std::io::stderr);
     match format {
         twinpath::config::LogFormat::Json => builder.json().init(),
         twinpath::config::LogFormat::Text => builder.init(),
@@ -164,13 +166,26 @@ fn init_logging(format: twinpath::config::LogFormat) {
 fn healthcheck(url: Option<String>, bind: std::net::SocketAddr) -> Result<()> {
     let url = url.unwrap_or_else(|| {
         // A wildcard bind is reached on loopback.
-        let ip = if bind.ip().is_unspecified() { "127.0.0.1".parse().expect("loopback") } else { bind.ip() };
+        let ip = if bind.ip().is_unspecified() {
+            "127.0.0.1".parse().expect("loopback")
+        } else {
+            bind.ip()
+        };
         format!("http://{}", std::net::SocketAddr::new(ip, bind.port()))
     });
     let probe = async {
-        let client = reqwest::Client::builder().timeout(std::time::Duration::from_secs(3)).build()?;
-        let r = client.get(format!("{}/healthz", url.trim_end_matches('/'))).send().await?;
-        anyhow::ensure!(r.status().is_success(), "{url}/healthz answered {}", r.status());
+        let client = reqwest::Client::builder()
+            .timeout(std::time::Duration::from_secs(3))
+            .build()?;
+        let r = client
+            .get(format!("{}/healthz", url.trim_end_matches('/')))
+            .send()
+            .await?;
+        anyhow::ensure!(
+            r.status().is_success(),
+            "{url}/healthz answered {}",
+            r.status()
+        );
         let body: serde_json::Value = r.json().await?;
         anyhow::ensure!(body["status"] == "ok", "{url}/healthz said {body}");
         Ok(())

@@ -66,12 +66,22 @@ pub struct Image {
 }
 
 /// Renders `layer` of `twin` at `scale` pixels per cell with `overlays` on top.
-pub fn render(twin: &Twin, layer: Layer, gamma: f64, scale: u32, overlays: &[Overlay<'_>]) -> Result<Image, ImageTooLarge> {
+pub fn render(
+    twin: &Twin,
+    layer: Layer,
+    gamma: f64,
+    scale: u32,
+    overlays: &[Overlay<'_>],
+) -> Result<Image, ImageTooLarge> {
     let grid = twin.grid();
     let scale = scale.max(1) as u64;
     let (w, h) = (grid.width() as u64 * scale, grid.height() as u64 * scale);
     if w.saturating_mul(h) > MAX_PIXELS || w > u32::MAX as u64 || h > u32::MAX as u64 {
-        return Err(ImageTooLarge { width: w, height: h, limit: MAX_PIXELS });
+        return Err(ImageTooLarge {
+            width: w,
+            height: h,
+            limit: MAX_PIXELS,
+        });
     }
     let (cells, scale_min, scale_max) = colour_cells(twin, layer, gamma);
     let mut cells = cells;
@@ -110,13 +120,20 @@ fn colour_cells(twin: &Twin, layer: Layer, gamma: f64) -> (Vec<[u8; 3]>, f64, f6
         [c.r, c.g, c.b]
     };
     let shade = |value: &dyn Fn(usize) -> [u8; 3]| -> Vec<[u8; 3]> {
-        (0..grid.len()).map(|i| if blocked[i] { BLOCKED } else { value(i) }).collect()
+        (0..grid.len())
+            .map(|i| if blocked[i] { BLOCKED } else { value(i) })
+            .collect()
     };
     match layer {
         Layer::Occupancy => {
             let mut cells = shade(&|_| [255, 255, 255]);
             let mut buf = Vec::new();
-            for o in twin.site().obstacles().iter().filter(|o| o.kind == ObstacleKind::Zone) {
+            for o in twin
+                .site()
+                .obstacles()
+                .iter()
+                .filter(|o| o.kind == ObstacleKind::Zone)
+            {
                 for span in grid.spans_near(&o.footprint, 0.0, 0..grid.height()) {
                     paint_inside(&span, &o.footprint, &mut buf, &mut cells, blocked);
                 }
@@ -130,22 +147,37 @@ fn colour_cells(twin: &Twin, layer: Layer, gamma: f64) -> (Vec<[u8; 3]>, f64, f6
         }
         Layer::Distance => {
             let r = field.radius();
-            let cells = shade(&|i| ramp(colorous::VIRIDIS, field.near_clearance(i).unwrap_or(r) / r));
+            let cells =
+                shade(&|i| ramp(colorous::VIRIDIS, field.near_clearance(i).unwrap_or(r) / r));
             (cells, 0.0, r)
         }
         Layer::Repulsive => {
             let top = if max_f > 0.0 { max_f } else { 1.0 };
-            (shade(&|i| ramp(colorous::YELLOW_ORANGE_RED, potential[i] / top)), 0.0, max_f)
+            (
+                shade(&|i| ramp(colorous::YELLOW_ORANGE_RED, potential[i] / top)),
+                0.0,
+                max_f,
+            )
         }
         Layer::Combined => {
             let top = 1.0 + gamma * max_f;
             let span = (top - 1.0).max(f64::MIN_POSITIVE);
-            (shade(&|i| ramp(colorous::YELLOW_ORANGE_RED, gamma * potential[i] / span)), 1.0, top)
+            (
+                shade(&|i| ramp(colorous::YELLOW_ORANGE_RED, gamma * potential[i] / span)),
+                1.0,
+                top,
+            )
         }
     }
 }
 
-fn paint_inside(span: &RowSpan, footprint: &crate::site::Footprint, buf: &mut Vec<f64>, cells: &mut [[u8; 3]], blocked: &[bool]) {
+fn paint_inside(
+    span: &RowSpan,
+    footprint: &crate::site::Footprint,
+    buf: &mut Vec<f64>,
+    cells: &mut [[u8; 3]],
+    blocked: &[bool],
+) {
     let ds = span.distances(footprint, buf);
     for (k, d) in ds.iter().enumerate() {
         let i = span.start + k;
@@ -160,9 +192,16 @@ fn encode(rgb: &[u8], w: u32, h: u32, layer: Layer, lo: f64, hi: f64) -> Vec<u8>
     let mut enc = png::Encoder::new(&mut out, w, h);
     enc.set_color(png::ColorType::Rgb);
     enc.set_depth(png::BitDepth::Eight);
-    let name = serde_json::to_value(layer).ok().and_then(|v| v.as_str().map(str::to_string)).unwrap_or_default();
+    let name = serde_json::to_value(layer)
+        .ok()
+        .and_then(|v| v.as_str().map(str::to_string))
+        .unwrap_or_default();
     // Text chunks and image data into a Vec cannot fail but for a bug in png.
-    let texts = [("twinpath:layer", name), ("twinpath:scale_min", lo.to_string()), ("twinpath:scale_max", hi.to_string())];
+    let texts = [
+        ("twinpath:layer", name),
+        ("twinpath:scale_min", lo.to_string()),
+        ("twinpath:scale_max", hi.to_string()),
+    ];
     for (k, v) in texts {
         enc.add_text_chunk(k.into(), v).expect("valid text chunk");
     }
@@ -182,7 +221,12 @@ mod tests {
         let mut reader = dec.read_info().unwrap();
         let mut buf = vec![0; reader.output_buffer_size().unwrap()];
         let info = reader.next_frame(&mut buf).unwrap();
-        let texts = reader.info().uncompressed_latin1_text.iter().map(|t| (t.keyword.clone(), t.text.clone())).collect();
+        let texts = reader
+            .info()
+            .uncompressed_latin1_text
+            .iter()
+            .map(|t| (t.keyword.clone(), t.text.clone()))
+            .collect();
         (info, buf, texts)
     }
 
@@ -192,10 +236,25 @@ mod tests {
         let twin = scenario::twin(s, Default::default());
         let grid = twin.grid();
         // A path along the top row, drawn red, must land in the image's first row.
-        let top: Vec<usize> = (0..grid.width()).map(|x| grid.index(x, grid.height() - 1)).collect();
-        let img = render(&twin, Layer::Occupancy, 3.0, 2, &[Overlay { cells: &top, colour: [255, 0, 0] }]).unwrap();
+        let top: Vec<usize> = (0..grid.width())
+            .map(|x| grid.index(x, grid.height() - 1))
+            .collect();
+        let img = render(
+            &twin,
+            Layer::Occupancy,
+            3.0,
+            2,
+            &[Overlay {
+                cells: &top,
+                colour: [255, 0, 0],
+            }],
+        )
+        .unwrap();
         let (info, rgb, texts) = decode(&img.png);
-        assert_eq!((info.width as usize, info.height as usize), (grid.width() * 2, grid.height() * 2));
+        assert_eq!(
+            (info.width as usize, info.height as usize),
+            (grid.width() * 2, grid.height() * 2)
+        );
         assert_eq!(&rgb[0..3], &[255, 0, 0]);
         let last_row = rgb.len() - info.line_size;
         assert_ne!(&rgb[last_row..last_row + 3], &[255, 0, 0]);
@@ -205,7 +264,12 @@ mod tests {
     #[test]
     fn every_layer_renders_and_reports_its_scale() {
         let twin = scenario::twin(&scenario::scenarios()[0], Default::default());
-        for layer in [Layer::Occupancy, Layer::Distance, Layer::Repulsive, Layer::Combined] {
+        for layer in [
+            Layer::Occupancy,
+            Layer::Distance,
+            Layer::Repulsive,
+            Layer::Combined,
+        ] {
             let img = render(&twin, layer, 3.0, 1, &[]).unwrap();
             assert!(img.scale_max > img.scale_min, "{layer:?}");
             let (info, _, _) = decode(&img.png);
@@ -214,6 +278,9 @@ mod tests {
         let max_f = twin.field().potential().iter().copied().fold(0.0, f64::max);
         let img = render(&twin, Layer::Combined, 3.0, 1, &[]).unwrap();
         assert!((img.scale_max - (1.0 + 3.0 * max_f)).abs() < 1e-12);
-        assert!(matches!(render(&twin, Layer::Combined, 3.0, 10_000, &[]), Err(ImageTooLarge { .. })));
+        assert!(matches!(
+            render(&twin, Layer::Combined, 3.0, 10_000, &[]),
+            Err(ImageTooLarge { .. })
+        ));
     }
 }

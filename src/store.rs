@@ -19,13 +19,13 @@ use serde::Serialize;
 
 use crate::belief::{Evidence, Score, Trust};
 use crate::field::InfluenceRadius;
-use crate::planner::{CostModel, Gamma, SearchParams, Weight};
 use crate::grid::Connectivity;
+use crate::planner::{CostModel, Gamma, SearchParams, Weight};
 use crate::site::{Prior, Site};
 use crate::twin::Twin;
 
 /// Validated per-session settings (`design.md`, "Session settings").
-#[derive(Debug, Clone, Copy, PartialEq, Serialize)]
+#[derive(Debug, Clone, Copy, PartialEq, Default, Serialize)]
 pub struct Settings {
     /// Trust N of a reading that names none.
     pub trust: Trust,
@@ -36,17 +36,6 @@ pub struct Settings {
     pub search: SearchParams,
     /// Cut-off of each repulsive term, metres.
     pub influence_radius: InfluenceRadius,
-}
-
-impl Default for Settings {
-    fn default() -> Self {
-        Settings {
-            trust: Trust::default(),
-            prior: Prior::default(),
-            search: SearchParams::default(),
-            influence_radius: InfluenceRadius::default(),
-        }
-    }
 }
 
 /// Where an observation came from.
@@ -234,7 +223,11 @@ impl Session {
             sensor: reading.sensor,
             source: reading.source,
             trust: trust.get(),
-            scores: reading.scores.iter().map(|(k, v)| (k.clone(), v.get())).collect(),
+            scores: reading
+                .scores
+                .iter()
+                .map(|(k, v)| (k.clone(), v.get()))
+                .collect(),
             score_sd: reading.score_sd,
             updates: updates
                 .iter()
@@ -374,7 +367,10 @@ impl Store {
 
     /// Number of sessions.
     pub fn len(&self) -> usize {
-        self.sessions.read().unwrap_or_else(|e| e.into_inner()).len()
+        self.sessions
+            .read()
+            .unwrap_or_else(|e| e.into_inner())
+            .len()
     }
 
     /// Whether there are none.
@@ -430,7 +426,12 @@ pub struct SettingError {
 impl SettingsPatch {
     /// `base` with this patch applied, every value checked.
     pub fn apply(&self, base: Settings) -> Result<Settings, SettingError> {
-        let bad = |field: &'static str| move |e: &dyn std::fmt::Display| SettingError { field, message: e.to_string() };
+        let bad = |field: &'static str| {
+            move |e: &dyn std::fmt::Display| SettingError {
+                field,
+                message: e.to_string(),
+            }
+        };
         let mut s = base;
         if let Some(v) = self.trust {
             s.trust = Trust::new(v).map_err(|e| bad("trust")(&e))?;
@@ -451,7 +452,8 @@ impl SettingsPatch {
             s.search.w2 = Weight::new("w2", v).map_err(|e| bad("w2")(&e))?;
         }
         if let Some(v) = self.influence_radius {
-            s.influence_radius = InfluenceRadius::new(v).map_err(|e| bad("influence_radius")(&e))?;
+            s.influence_radius =
+                InfluenceRadius::new(v).map_err(|e| bad("influence_radius")(&e))?;
         }
         if let Some(m) = self.cost_model {
             s.search.cost_model = m;

@@ -30,10 +30,16 @@ pub struct CostmapQuery {
 }
 
 fn point(name: &str, text: &str) -> Result<Point, ApiError> {
-    let parts: Vec<f64> = text.split(',').map(|t| t.trim().parse::<f64>()).collect::<Result<_, _>>().map_err(|_| ApiError::invalid(format!("`{name}` must be X,Y in metres, got `{text}`")))?;
+    let parts: Vec<f64> = text
+        .split(',')
+        .map(|t| t.trim().parse::<f64>())
+        .collect::<Result<_, _>>()
+        .map_err(|_| ApiError::invalid(format!("`{name}` must be X,Y in metres, got `{text}`")))?;
     match parts.as_slice() {
         [x, y] if x.is_finite() && y.is_finite() => Ok(Point::new(*x, *y)),
-        _ => Err(ApiError::invalid(format!("`{name}` must be X,Y in metres, got `{text}`"))),
+        _ => Err(ApiError::invalid(format!(
+            "`{name}` must be X,Y in metres, got `{text}`"
+        ))),
     }
 }
 
@@ -46,43 +52,77 @@ pub const BASELINE: [u8; 3] = [0, 0, 0];
 pub const MAX_SCALE: u32 = 32;
 
 /// `GET .../costmap.png?layer=combined&scale=1&start=x,y&goal=x,y`.
-pub async fn render(State(state): State<Arc<AppState>>, Path(id): Path<String>, QueryParams(q): QueryParams<CostmapQuery>) -> Result<Response, ApiError> {
+pub async fn render(
+    State(state): State<Arc<AppState>>,
+    Path(id): Path<String>,
+    QueryParams(q): QueryParams<CostmapQuery>,
+) -> Result<Response, ApiError> {
     let scale = q.scale.unwrap_or(1);
     if !(1..=MAX_SCALE).contains(&scale) {
-        return Err(ApiError::invalid(format!("`scale` must be 1 to {MAX_SCALE}, got {scale}")));
+        return Err(ApiError::invalid(format!(
+            "`scale` must be 1 to {MAX_SCALE}, got {scale}"
+        )));
     }
     let endpoints = match (&q.start, &q.goal) {
         (Some(s), Some(g)) => Some((point("start", s)?, point("goal", g)?)),
         (None, None) => None,
-        _ => return Err(ApiError::invalid("give both `start` and `goal` to draw a path, or neither")),
+        _ => {
+            return Err(ApiError::invalid(
+                "give both `start` and `goal` to draw a path, or neither",
+            ));
+        }
     };
     let slot = slot(&state, &id)?;
     let (twin, params) = {
         let session = slot.state.read().await;
-        (session.twin().cloned().ok_or(SessionError::NoSite)?, session.settings.search)
+        (
+            session.twin().cloned().ok_or(SessionError::NoSite)?,
+            session.settings.search,
+        )
     };
     let image = blocking(move || -> Result<render::Image, ApiError> {
         let paths = match endpoints {
-            Some((s, g)) => Some((plan_on(&twin, s, g, &params)?, plan_on(&twin, s, g, &params.baseline())?)),
+            Some((s, g)) => Some((
+                plan_on(&twin, s, g, &params)?,
+                plan_on(&twin, s, g, &params.baseline())?,
+            )),
             None => None,
         };
         let overlays: Vec<Overlay<'_>> = paths
             .iter()
             .flat_map(|(planned, baseline)| {
                 [
-                    Overlay { cells: &baseline.cells, colour: BASELINE },
-                    Overlay { cells: &planned.cells, colour: PLANNED },
+                    Overlay {
+                        cells: &baseline.cells,
+                        colour: BASELINE,
+                    },
+                    Overlay {
+                        cells: &planned.cells,
+                        colour: PLANNED,
+                    },
                 ]
             })
             .collect();
-        Ok(render::render(&twin, q.layer, params.gamma.get(), scale, &overlays)?)
+        Ok(render::render(
+            &twin,
+            q.layer,
+            params.gamma.get(),
+            scale,
+            &overlays,
+        )?)
     })
     .await??;
     let mut response = image.png.into_response();
     let headers = response.headers_mut();
     headers.insert(header::CONTENT_TYPE, HeaderValue::from_static("image/png"));
-    for (name, value) in [("x-twinpath-scale-min", image.scale_min), ("x-twinpath-scale-max", image.scale_max)] {
-        headers.insert(name, HeaderValue::from_str(&value.to_string()).map_err(ApiError::internal)?);
+    for (name, value) in [
+        ("x-twinpath-scale-min", image.scale_min),
+        ("x-twinpath-scale-max", image.scale_max),
+    ] {
+        headers.insert(
+            name,
+            HeaderValue::from_str(&value.to_string()).map_err(ApiError::internal)?,
+        );
     }
     Ok(response)
 }

@@ -81,23 +81,40 @@ impl ApiError {
 
     /// 404 `unknown_session`.
     pub fn unknown_session(id: &str) -> Self {
-        ApiError::new(StatusCode::NOT_FOUND, "unknown_session", format!("no session has id `{id}`"))
+        ApiError::new(
+            StatusCode::NOT_FOUND,
+            "unknown_session",
+            format!("no session has id `{id}`"),
+        )
     }
 
     /// 500 `internal`: logged with its cause, shown without it.
     pub fn internal(cause: impl std::fmt::Display) -> Self {
         tracing::error!(%cause, "internal error");
-        ApiError::new(StatusCode::INTERNAL_SERVER_ERROR, "internal", "internal error")
+        ApiError::new(
+            StatusCode::INTERNAL_SERVER_ERROR,
+            "internal",
+            "internal error",
+        )
     }
 
     /// The body for a bare status from a middleware layer (timeout, panic).
     pub fn for_status(status: StatusCode) -> Self {
         let (code, detail) = match status {
-            StatusCode::PAYLOAD_TOO_LARGE => ("payload_too_large", "the request body is larger than the server accepts"),
-            StatusCode::SERVICE_UNAVAILABLE | StatusCode::REQUEST_TIMEOUT => ("timeout", "the request took longer than the server allows"),
+            StatusCode::PAYLOAD_TOO_LARGE => (
+                "payload_too_large",
+                "the request body is larger than the server accepts",
+            ),
+            StatusCode::SERVICE_UNAVAILABLE | StatusCode::REQUEST_TIMEOUT => {
+                ("timeout", "the request took longer than the server allows")
+            }
             StatusCode::NOT_FOUND => ("not_found", "no such route"),
-            StatusCode::METHOD_NOT_ALLOWED => ("method_not_allowed", "this route does not take that method"),
-            StatusCode::UNSUPPORTED_MEDIA_TYPE => ("unsupported_media_type", "unsupported content type"),
+            StatusCode::METHOD_NOT_ALLOWED => {
+                ("method_not_allowed", "this route does not take that method")
+            }
+            StatusCode::UNSUPPORTED_MEDIA_TYPE => {
+                ("unsupported_media_type", "unsupported content type")
+            }
             s if s.is_client_error() => ("bad_request", "the request was not understood"),
             _ => ("internal", "internal error"),
         };
@@ -137,7 +154,9 @@ impl IntoResponse for ApiError {
 impl From<SiteError> for ApiError {
     fn from(e: SiteError) -> Self {
         match &e {
-            SiteError::Malformed { path, message } => ApiError::malformed(path.clone(), message.clone()),
+            SiteError::Malformed { path, message } => {
+                ApiError::malformed(path.clone(), message.clone())
+            }
             _ => ApiError::new(StatusCode::UNPROCESSABLE_ENTITY, e.code(), e.to_string()),
         }
     }
@@ -153,7 +172,9 @@ impl From<SessionError> for ApiError {
     fn from(e: SessionError) -> Self {
         let (status, code) = match e {
             SessionError::NoSite => (StatusCode::CONFLICT, "no_site"),
-            SessionError::UnknownObstacle(_) => (StatusCode::UNPROCESSABLE_ENTITY, "unknown_obstacle"),
+            SessionError::UnknownObstacle(_) => {
+                (StatusCode::UNPROCESSABLE_ENTITY, "unknown_obstacle")
+            }
             SessionError::UnknownObservation(_) => (StatusCode::NOT_FOUND, "unknown_observation"),
         };
         ApiError::new(status, code, e.to_string())
@@ -162,7 +183,11 @@ impl From<SessionError> for ApiError {
 
 impl From<SessionLimit> for ApiError {
     fn from(e: SessionLimit) -> Self {
-        ApiError::new(StatusCode::INSUFFICIENT_STORAGE, "session_limit", e.to_string())
+        ApiError::new(
+            StatusCode::INSUFFICIENT_STORAGE,
+            "session_limit",
+            e.to_string(),
+        )
     }
 }
 
@@ -175,14 +200,20 @@ impl From<SettingError> for ApiError {
 impl From<SensorError> for ApiError {
     fn from(e: SensorError) -> Self {
         match e {
-            SensorError::Unavailable { .. } => ApiError::new(StatusCode::BAD_GATEWAY, "sensor_unavailable", e.to_string()),
+            SensorError::Unavailable { .. } => {
+                ApiError::new(StatusCode::BAD_GATEWAY, "sensor_unavailable", e.to_string())
+            }
         }
     }
 }
 
 impl From<ImageTooLarge> for ApiError {
     fn from(e: ImageTooLarge) -> Self {
-        ApiError::new(StatusCode::UNPROCESSABLE_ENTITY, "image_too_large", e.to_string())
+        ApiError::new(
+            StatusCode::UNPROCESSABLE_ENTITY,
+            "image_too_large",
+            e.to_string(),
+        )
     }
 }
 

@@ -79,7 +79,9 @@ fn metrics_handle() -> PrometheusHandle {
     static HANDLE: OnceLock<PrometheusHandle> = OnceLock::new();
     HANDLE
         .get_or_init(|| {
-            let buckets = [0.0005, 0.001, 0.0025, 0.005, 0.01, 0.025, 0.05, 0.1, 0.25, 0.5, 1.0, 2.5, 10.0];
+            let buckets = [
+                0.0005, 0.001, 0.0025, 0.005, 0.01, 0.025, 0.05, 0.1, 0.25, 0.5, 1.0, 2.5, 10.0,
+            ];
             PrometheusBuilder::new()
                 .set_buckets(&buckets)
                 .expect("buckets are non-empty")
@@ -93,11 +95,20 @@ fn metrics_handle() -> PrometheusHandle {
 pub fn app(state: Arc<AppState>) -> Router {
     let v1 = Router::new()
         .route("/sessions", post(sessions::create))
-        .route("/sessions/{id}", get(sessions::read).delete(sessions::remove))
+        .route(
+            "/sessions/{id}",
+            get(sessions::read).delete(sessions::remove),
+        )
         .route("/sessions/{id}/site", axum::routing::put(site::upload))
         .route("/sessions/{id}/obstacles", get(site::obstacles))
-        .route("/sessions/{id}/observations", post(observations::create).get(observations::list))
-        .route("/sessions/{id}/observations/{oid}", delete(observations::retract))
+        .route(
+            "/sessions/{id}/observations",
+            post(observations::create).get(observations::list),
+        )
+        .route(
+            "/sessions/{id}/observations/{oid}",
+            delete(observations::retract),
+        )
         .route("/sessions/{id}/prompts", post(prompts::create))
         .route("/sessions/{id}/plans", post(plans::create))
         .route("/sessions/{id}/costmap.png", get(costmap::render))
@@ -128,10 +139,18 @@ pub fn app(state: Arc<AppState>) -> Router {
 }
 
 fn cors(config: &ServeConfig) -> CorsLayer {
-    let origins: Vec<HeaderValue> = config.cors_origins.iter().filter_map(|o| o.trim().parse().ok()).collect();
+    let origins: Vec<HeaderValue> = config
+        .cors_origins
+        .iter()
+        .filter_map(|o| o.trim().parse().ok())
+        .collect();
     let base = CorsLayer::new()
         .allow_methods(tower_http::cors::Any)
-        .allow_headers([header::AUTHORIZATION, header::CONTENT_TYPE, "idempotency-key".parse().expect("header name")]);
+        .allow_headers([
+            header::AUTHORIZATION,
+            header::CONTENT_TYPE,
+            "idempotency-key".parse().expect("header name"),
+        ]);
     if config.cors_origins.iter().any(|o| o.trim() == "*") {
         base.allow_origin(AllowOrigin::any())
     } else {
@@ -141,7 +160,11 @@ fn cors(config: &ServeConfig) -> CorsLayer {
 
 /// `/v1/*` needs `Authorization: Bearer <key>` when keys are configured; keys
 /// are compared in constant time and never logged.
-async fn require_key(State(state): State<Arc<AppState>>, req: Request, next: Next) -> Result<Response, ApiError> {
+async fn require_key(
+    State(state): State<Arc<AppState>>,
+    req: Request,
+    next: Next,
+) -> Result<Response, ApiError> {
     let keys = state.config.keys();
     if keys.is_empty() {
         return Ok(next.run(req).await);
@@ -153,16 +176,24 @@ async fn require_key(State(state): State<Arc<AppState>>, req: Request, next: Nex
         .and_then(|v| v.strip_prefix("Bearer "))
         .map(str::trim);
     let Some(given) = given else {
-        return Err(ApiError::new(StatusCode::UNAUTHORIZED, "unauthorized", "this server needs `Authorization: Bearer <key>`"));
+        return Err(ApiError::new(
+            StatusCode::UNAUTHORIZED,
+            "unauthorized",
+            "this server needs `Authorization: Bearer <key>`",
+        ));
     };
     // Every key is compared, so the time taken does not say which one matched.
-    let ok = keys
-        .iter()
-        .fold(subtle::Choice::from(0), |acc, k| acc | k.as_bytes().ct_eq(given.as_bytes()));
+    let ok = keys.iter().fold(subtle::Choice::from(0), |acc, k| {
+        acc | k.as_bytes().ct_eq(given.as_bytes())
+    });
     if bool::from(ok) {
         Ok(next.run(req).await)
     } else {
-        Err(ApiError::new(StatusCode::UNAUTHORIZED, "unauthorized", "the API key is not valid"))
+        Err(ApiError::new(
+            StatusCode::UNAUTHORIZED,
+            "unauthorized",
+            "the API key is not valid",
+        ))
     }
 }
 
@@ -192,12 +223,15 @@ async fn record_metrics(req: Request, next: Next) -> Response {
     let status = response.status().as_u16().to_string();
     let labels = [("method", method), ("route", route), ("status", status)];
     metrics::counter!("twinpath_http_requests_total", &labels).increment(1);
-    metrics::histogram!("twinpath_http_request_duration_seconds", &labels[..2]).record(start.elapsed().as_secs_f64());
+    metrics::histogram!("twinpath_http_request_duration_seconds", &labels[..2])
+        .record(start.elapsed().as_secs_f64());
     response
 }
 
 /// Runs `f` on the blocking pool inside the current tracing span.
-pub async fn blocking<T: Send + 'static>(f: impl FnOnce() -> T + Send + 'static) -> Result<T, ApiError> {
+pub async fn blocking<T: Send + 'static>(
+    f: impl FnOnce() -> T + Send + 'static,
+) -> Result<T, ApiError> {
     let span = tracing::Span::current();
     Ok(tokio::task::spawn_blocking(move || span.in_scope(f)).await?)
 }
@@ -207,12 +241,16 @@ pub async fn serve(config: ServeConfig) -> anyhow::Result<()> {
     let listener = tokio::net::TcpListener::bind(config.bind).await?;
     tracing::info!(addr = %listener.local_addr()?, sensor = ?config.sensor, "twinpath listening");
     if config.keys().is_empty() {
-        tracing::warn!("no API keys configured (TWINPATH_API_KEYS): /v1 is open to anyone who can reach it");
+        tracing::warn!(
+            "no API keys configured (TWINPATH_API_KEYS): /v1 is open to anyone who can reach it"
+        );
     }
     tracing::info!("sessions live in memory only: a restart loses them");
     let state = AppState::new(config);
     spawn_expiry(state.clone());
-    axum::serve(listener, app(state)).with_graceful_shutdown(shutdown_signal()).await?;
+    axum::serve(listener, app(state))
+        .with_graceful_shutdown(shutdown_signal())
+        .await?;
     tracing::info!("shut down");
     Ok(())
 }

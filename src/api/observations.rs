@@ -28,18 +28,28 @@ pub struct DirectScores {
 
 /// Parses a trust from a request; 422 when out of range.
 pub fn trust(value: Option<f64>) -> Result<Option<Trust>, ApiError> {
-    value.map(|t| Trust::new(t).map_err(|e| ApiError::invalid(e.to_string()))).transpose()
+    value
+        .map(|t| Trust::new(t).map_err(|e| ApiError::invalid(e.to_string())))
+        .transpose()
 }
 
 /// `POST .../observations` → 201 with the observation.
-pub async fn create(State(state): State<Arc<AppState>>, Path(id): Path<String>, JsonBody(body): JsonBody<DirectScores>) -> Result<impl IntoResponse, ApiError> {
+pub async fn create(
+    State(state): State<Arc<AppState>>,
+    Path(id): Path<String>,
+    JsonBody(body): JsonBody<DirectScores>,
+) -> Result<impl IntoResponse, ApiError> {
     if body.scores.is_empty() {
         return Err(ApiError::invalid("`scores` names no obstacle"));
     }
     let scores = body
         .scores
         .iter()
-        .map(|(k, v)| Score::new(*v).map(|s| (k.clone(), s)).map_err(|e| ApiError::invalid(format!("score of `{k}`: {e}"))))
+        .map(|(k, v)| {
+            Score::new(*v)
+                .map(|s| (k.clone(), s))
+                .map_err(|e| ApiError::invalid(format!("score of `{k}`: {e}")))
+        })
         .collect::<Result<BTreeMap<_, _>, _>>()?;
     let reading = Reading {
         kind: ObservationKind::Scores,
@@ -56,13 +66,20 @@ pub async fn create(State(state): State<Arc<AppState>>, Path(id): Path<String>, 
 }
 
 /// Fuses `reading` into session `id` under its write lock; 201 with the record.
-pub async fn fuse(state: &AppState, id: &str, reading: Reading) -> Result<(StatusCode, HeaderMap, Json<Observation>), ApiError> {
+pub async fn fuse(
+    state: &AppState,
+    id: &str,
+    reading: Reading,
+) -> Result<(StatusCode, HeaderMap, Json<Observation>), ApiError> {
     let slot = slot(state, id)?;
     let mut session = slot.state.clone().write_owned().await;
     let observation = blocking(move || session.observe(reading).cloned()).await??;
     let mut headers = HeaderMap::new();
     let location = format!("/v1/sessions/{id}/observations/{}", observation.id);
-    headers.insert(header::LOCATION, HeaderValue::from_str(&location).map_err(ApiError::internal)?);
+    headers.insert(
+        header::LOCATION,
+        HeaderValue::from_str(&location).map_err(ApiError::internal)?,
+    );
     Ok((StatusCode::CREATED, headers, Json(observation)))
 }
 
@@ -73,16 +90,28 @@ pub struct History {
 }
 
 /// `GET .../observations`: oldest first.
-pub async fn list(State(state): State<Arc<AppState>>, Path(id): Path<String>) -> Result<Json<History>, ApiError> {
+pub async fn list(
+    State(state): State<Arc<AppState>>,
+    Path(id): Path<String>,
+) -> Result<Json<History>, ApiError> {
     let slot = slot(&state, &id)?;
     let observations = slot.state.read().await.observations().to_vec();
     Ok(Json(History { observations }))
 }
 
 /// `DELETE .../observations/{oid}` → 204; the beliefs are as if it never happened.
-pub async fn retract(State(state): State<Arc<AppState>>, Path((id, oid)): Path<(String, String)>) -> Result<StatusCode, ApiError> {
+pub async fn retract(
+    State(state): State<Arc<AppState>>,
+    Path((id, oid)): Path<(String, String)>,
+) -> Result<StatusCode, ApiError> {
     let slot = slot(&state, &id)?;
-    let oid: u64 = oid.parse().map_err(|_| ApiError::new(StatusCode::NOT_FOUND, "unknown_observation", format!("no observation {oid} in this session")))?;
+    let oid: u64 = oid.parse().map_err(|_| {
+        ApiError::new(
+            StatusCode::NOT_FOUND,
+            "unknown_observation",
+            format!("no observation {oid} in this session"),
+        )
+    })?;
     let mut session = slot.state.clone().write_owned().await;
     blocking(move || session.retract(oid)).await??;
     Ok(StatusCode::NO_CONTENT)

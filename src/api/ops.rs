@@ -21,7 +21,10 @@ pub async fn healthz() -> Json<serde_json::Value> {
 /// `GET /openapi.yaml`.
 pub async fn openapi() -> Response {
     let mut r = OPENAPI.into_response();
-    r.headers_mut().insert(header::CONTENT_TYPE, HeaderValue::from_static("application/yaml"));
+    r.headers_mut().insert(
+        header::CONTENT_TYPE,
+        HeaderValue::from_static("application/yaml"),
+    );
     r
 }
 
@@ -29,6 +32,9 @@ pub async fn openapi() -> Response {
 pub async fn metrics(State(state): State<Arc<AppState>>) -> Response {
     metrics::gauge!("twinpath_sessions").set(state.store.len() as f64);
     let mut r = state.metrics.render().into_response();
-    r.headers_mut().insert(header::CONTENT_TYPE, HeaderValue::from_static("text/plain; version=0.0.4"));
+    r.headers_mut().insert(
+        header::CONTENT_TYPE,
+        HeaderValue::from_static("text/plain; version=0.0.4"),
+    );
     r
 }

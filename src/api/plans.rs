@@ -42,9 +42,24 @@ impl PlanRequest {
         let invalid = |e: crate::planner::ParamError| ApiError::invalid(e.to_string());
         Ok(SearchParams {
             algorithm: self.algorithm.unwrap_or(base.algorithm),
-            gamma: self.gamma.map(Gamma::new).transpose().map_err(invalid)?.unwrap_or(base.gamma),
-            w1: self.w1.map(|w| Weight::new("w1", w)).transpose().map_err(invalid)?.unwrap_or(base.w1),
-            w2: self.w2.map(|w| Weight::new("w2", w)).transpose().map_err(invalid)?.unwrap_or(base.w2),
+            gamma: self
+                .gamma
+                .map(Gamma::new)
+                .transpose()
+                .map_err(invalid)?
+                .unwrap_or(base.gamma),
+            w1: self
+                .w1
+                .map(|w| Weight::new("w1", w))
+                .transpose()
+                .map_err(invalid)?
+                .unwrap_or(base.w1),
+            w2: self
+                .w2
+                .map(|w| Weight::new("w2", w))
+                .transpose()
+                .map_err(invalid)?
+                .unwrap_or(base.w2),
             cost_model: self.cost_model.unwrap_or(base.cost_model),
             connectivity: self.connectivity.unwrap_or(base.connectivity),
         })
@@ -68,7 +83,12 @@ thread_local! {
 }
 
 /// Plans on `twin` with `params` from `start` to `goal`, on this thread's scratch.
-pub fn plan_on(twin: &Twin, start: Point, goal: Point, params: &SearchParams) -> Result<Plan, crate::planner::PlanError> {
+pub fn plan_on(
+    twin: &Twin,
+    start: Point,
+    goal: Point,
+    params: &SearchParams,
+) -> Result<Plan, crate::planner::PlanError> {
     let plan = SCRATCH.with(|s| twin.plan(start, goal, params, &mut s.borrow_mut()))?;
     metrics::counter!("twinpath_plans_total", "algorithm" => format!("{:?}", params.algorithm).to_lowercase()).increment(1);
     metrics::histogram!("twinpath_plan_expansions").record(plan.metrics.expansions as f64);
@@ -76,17 +96,30 @@ pub fn plan_on(twin: &Twin, start: Point, goal: Point, params: &SearchParams) ->
 }
 
 /// `POST .../plans`.
-pub async fn create(State(state): State<Arc<AppState>>, Path(id): Path<String>, JsonBody(body): JsonBody<PlanRequest>) -> Result<Json<PlanAnswer>, ApiError> {
+pub async fn create(
+    State(state): State<Arc<AppState>>,
+    Path(id): Path<String>,
+    JsonBody(body): JsonBody<PlanRequest>,
+) -> Result<Json<PlanAnswer>, ApiError> {
     let slot = slot(&state, &id)?;
     let (twin, defaults) = {
         let session = slot.state.read().await;
-        (session.twin().cloned().ok_or(SessionError::NoSite)?, session.settings.search)
+        (
+            session.twin().cloned().ok_or(SessionError::NoSite)?,
+            session.settings.search,
+        )
     };
     let params = body.params(defaults)?;
-    let (start, goal) = (Point::new(body.start[0], body.start[1]), Point::new(body.goal[0], body.goal[1]));
+    let (start, goal) = (
+        Point::new(body.start[0], body.start[1]),
+        Point::new(body.goal[0], body.goal[1]),
+    );
     let answer = blocking(move || -> Result<PlanAnswer, ApiError> {
         let plan = plan_on(&twin, start, goal, &params)?;
-        let baseline = body.baseline.then(|| plan_on(&twin, start, goal, &params.baseline())).transpose()?;
+        let baseline = body
+            .baseline
+            .then(|| plan_on(&twin, start, goal, &params.baseline()))
+            .transpose()?;
         Ok(PlanAnswer {
             plan,
             algorithm: params.algorithm,

@@ -10,11 +10,11 @@ use axum::http::StatusCode;
 use axum::response::IntoResponse;
 use serde::Deserialize;
 
+use super::AppState;
 use super::error::ApiError;
 use super::extract::JsonBody;
 use super::observations::{fuse, trust};
 use super::sessions::slot;
-use super::AppState;
 use crate::belief::Score;
 use crate::config::SensorKind;
 use crate::sensor::ObstacleBrief;
@@ -35,10 +35,18 @@ pub struct Prompt {
 }
 
 /// `POST .../prompts` → 201 with the observation.
-pub async fn create(State(state): State<Arc<AppState>>, Path(id): Path<String>, JsonBody(body): JsonBody<Prompt>) -> Result<impl IntoResponse, ApiError> {
+pub async fn create(
+    State(state): State<Arc<AppState>>,
+    Path(id): Path<String>,
+    JsonBody(body): JsonBody<Prompt>,
+) -> Result<impl IntoResponse, ApiError> {
     let text = body.text.trim().to_string();
     if text.is_empty() {
-        return Err(ApiError::new(StatusCode::UNPROCESSABLE_ENTITY, "empty_prompt", "the prompt `text` is empty"));
+        return Err(ApiError::new(
+            StatusCode::UNPROCESSABLE_ENTITY,
+            "empty_prompt",
+            "the prompt `text` is empty",
+        ));
     }
     let limit = state.config.max_prompt_bytes;
     if text.len() > limit {
@@ -50,7 +58,9 @@ pub async fn create(State(state): State<Arc<AppState>>, Path(id): Path<String>, 
     }
     let samples = body.samples.unwrap_or(1);
     if !(1..=MAX_SAMPLES).contains(&samples) {
-        return Err(ApiError::invalid(format!("`samples` must be 1 to {MAX_SAMPLES}, got {samples}")));
+        return Err(ApiError::invalid(format!(
+            "`samples` must be 1 to {MAX_SAMPLES}, got {samples}"
+        )));
     }
     let trust = trust(body.trust)?;
     let briefs = {
@@ -70,7 +80,8 @@ pub async fn create(State(state): State<Arc<AppState>>, Path(id): Path<String>, 
             .collect::<Vec<_>>()
     };
     let sensor = state.sensor(body.sensor);
-    metrics::counter!("twinpath_sensor_calls_total", "sensor" => sensor.name().to_string()).increment(1);
+    metrics::counter!("twinpath_sensor_calls_total", "sensor" => sensor.name().to_string())
+        .increment(1);
     let read = sensor.read(&text, &briefs, samples).await.inspect_err(|_| {
         metrics::counter!("twinpath_sensor_failures_total", "sensor" => sensor.name().to_string()).increment(1);
     })?;

@@ -98,17 +98,24 @@ fn view(slot: &Slot, session: &Session) -> SessionView {
 
 /// The session `id`, or 404.
 pub fn slot(state: &AppState, id: &str) -> Result<Arc<Slot>, ApiError> {
-    state.store.get(id).ok_or_else(|| ApiError::unknown_session(id))
+    state
+        .store
+        .get(id)
+        .ok_or_else(|| ApiError::unknown_session(id))
 }
 
 /// `POST /v1/sessions` → 201 with the session and its `Location`.
-pub async fn create(State(state): State<Arc<AppState>>, JsonBody(body): JsonBody<CreateSession>) -> Result<impl IntoResponse, ApiError> {
+pub async fn create(
+    State(state): State<Arc<AppState>>,
+    JsonBody(body): JsonBody<CreateSession>,
+) -> Result<impl IntoResponse, ApiError> {
     let settings = body.settings.apply(Settings::default())?;
     let mut session = Session::new(body.name, settings);
     if let Some(site) = body.site {
         let limits = state.config.site_limits();
         session = blocking(move || -> Result<Session, ApiError> {
-            let site = native::from_value(site, &limits).map_err(|e| ApiError::from(e).under("site"))?;
+            let site =
+                native::from_value(site, &limits).map_err(|e| ApiError::from(e).under("site"))?;
             session.set_site(site);
             Ok(session)
         })
@@ -119,19 +126,28 @@ pub async fn create(State(state): State<Arc<AppState>>, JsonBody(body): JsonBody
     metrics::gauge!("twinpath_sessions").set(state.store.len() as f64);
     let mut headers = HeaderMap::new();
     let location = format!("/v1/sessions/{}", slot.id);
-    headers.insert(header::LOCATION, HeaderValue::from_str(&location).map_err(ApiError::internal)?);
+    headers.insert(
+        header::LOCATION,
+        HeaderValue::from_str(&location).map_err(ApiError::internal)?,
+    );
     Ok((StatusCode::CREATED, headers, Json(view(&slot, &snapshot))))
 }
 
 /// `GET /v1/sessions/{id}`.
-pub async fn read(State(state): State<Arc<AppState>>, Path(id): Path<String>) -> Result<Json<SessionView>, ApiError> {
+pub async fn read(
+    State(state): State<Arc<AppState>>,
+    Path(id): Path<String>,
+) -> Result<Json<SessionView>, ApiError> {
     let slot = slot(&state, &id)?;
     let session = slot.state.read().await;
     Ok(Json(view(&slot, &session)))
 }
 
 /// `DELETE /v1/sessions/{id}` → 204.
-pub async fn remove(State(state): State<Arc<AppState>>, Path(id): Path<String>) -> Result<StatusCode, ApiError> {
+pub async fn remove(
+    State(state): State<Arc<AppState>>,
+    Path(id): Path<String>,
+) -> Result<StatusCode, ApiError> {
     if !state.store.remove(&id) {
         return Err(ApiError::unknown_session(&id));
     }

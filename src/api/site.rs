@@ -24,18 +24,30 @@ pub struct Uploaded {
 
 /// `PUT /v1/sessions/{id}/site`: native site JSON. The history is kept and
 /// replayed onto the new site by obstacle id.
-pub async fn upload(State(state): State<Arc<AppState>>, Path(id): Path<String>, req: Request) -> Result<Json<Uploaded>, ApiError> {
+pub async fn upload(
+    State(state): State<Arc<AppState>>,
+    Path(id): Path<String>,
+    req: Request,
+) -> Result<Json<Uploaded>, ApiError> {
     let slot = slot(&state, &id)?;
     let media = req
         .headers()
         .get(header::CONTENT_TYPE)
         .and_then(|v| v.to_str().ok())
-        .map(|v| v.split(';').next().unwrap_or("").trim().to_ascii_lowercase());
+        .map(|v| {
+            v.split(';')
+                .next()
+                .unwrap_or("")
+                .trim()
+                .to_ascii_lowercase()
+        });
     if let Some(media) = media.filter(|m| m != "application/json") {
         return Err(ApiError::new(
             StatusCode::UNSUPPORTED_MEDIA_TYPE,
             "unsupported_media_type",
-            format!("sites are read from application/json (native site JSON); `{media}` is not supported yet"),
+            format!(
+                "sites are read from application/json (native site JSON); `{media}` is not supported yet"
+            ),
         ));
     }
     let bytes = body_bytes(req, &()).await?;
@@ -45,10 +57,16 @@ pub async fn upload(State(state): State<Arc<AppState>>, Path(id): Path<String>, 
     let mut session = slot.state.clone().write_owned().await;
     let (replayed, summary) = blocking(move || {
         let replayed = session.set_site(site);
-        (replayed, SiteSummary::of(session.twin().expect("site just set")))
+        (
+            replayed,
+            SiteSummary::of(session.twin().expect("site just set")),
+        )
     })
     .await?;
-    Ok(Json(Uploaded { site: summary, replayed }))
+    Ok(Json(Uploaded {
+        site: summary,
+        replayed,
+    }))
 }
 
 /// One obstacle with its belief.
@@ -75,9 +93,18 @@ pub struct Obstacles {
 }
 
 /// `GET /v1/sessions/{id}/obstacles`.
-pub async fn obstacles(State(state): State<Arc<AppState>>, Path(id): Path<String>) -> Result<Json<Obstacles>, ApiError> {
+pub async fn obstacles(
+    State(state): State<Arc<AppState>>,
+    Path(id): Path<String>,
+) -> Result<Json<Obstacles>, ApiError> {
     let slot = slot(&state, &id)?;
-    let twin = slot.state.read().await.twin().cloned().ok_or(crate::store::SessionError::NoSite)?;
+    let twin = slot
+        .state
+        .read()
+        .await
+        .twin()
+        .cloned()
+        .ok_or(crate::store::SessionError::NoSite)?;
     let obstacles = twin
         .site()
         .obstacles()

@@ -51,7 +51,8 @@ pub enum SensorError {
 }
 
 /// A boxed future, so sensors can sit behind `dyn`.
-pub type SensorFuture<'a> = Pin<Box<dyn Future<Output = Result<SensorReading, SensorError>> + Send + 'a>>;
+pub type SensorFuture<'a> =
+    Pin<Box<dyn Future<Output = Result<SensorReading, SensorError>> + Send + 'a>>;
 
 /// Reads danger from a prompt.
 pub trait DangerSensor: Send + Sync {
@@ -59,7 +60,12 @@ pub trait DangerSensor: Send + Sync {
     fn name(&self) -> &str;
 
     /// Scores `obstacles` under `prompt`; `samples ≥ 1` asks for repeated reads.
-    fn read<'a>(&'a self, prompt: &'a str, obstacles: &'a [ObstacleBrief], samples: u32) -> SensorFuture<'a>;
+    fn read<'a>(
+        &'a self,
+        prompt: &'a str,
+        obstacles: &'a [ObstacleBrief],
+        samples: u32,
+    ) -> SensorFuture<'a>;
 }
 
 /// The embedded default sensor, for now a placeholder that reads nothing.
@@ -71,7 +77,12 @@ impl DangerSensor for Lexicon {
         "lexicon"
     }
 
-    fn read<'a>(&'a self, _prompt: &'a str, _obstacles: &'a [ObstacleBrief], _samples: u32) -> SensorFuture<'a> {
+    fn read<'a>(
+        &'a self,
+        _prompt: &'a str,
+        _obstacles: &'a [ObstacleBrief],
+        _samples: u32,
+    ) -> SensorFuture<'a> {
         Box::pin(async {
             Ok(SensorReading {
                 note: Some(
@@ -94,7 +105,12 @@ impl DangerSensor for Unbuilt {
         "llm"
     }
 
-    fn read<'a>(&'a self, _prompt: &'a str, _obstacles: &'a [ObstacleBrief], _samples: u32) -> SensorFuture<'a> {
+    fn read<'a>(
+        &'a self,
+        _prompt: &'a str,
+        _obstacles: &'a [ObstacleBrief],
+        _samples: u32,
+    ) -> SensorFuture<'a> {
         Box::pin(async {
             Err(SensorError::Unavailable {
                 sensor: "llm".into(),

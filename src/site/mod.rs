@@ -22,6 +22,11 @@ pub const DEFAULT_ROBOT_RADIUS: f64 = 0.15;
 pub const DEFAULT_BASE_GAIN: f64 = 1.0;
 /// Free margin around the obstacles when a site gives no bounds, metres.
 pub const DEFAULT_MARGIN: f64 = 1.0;
+/// Largest coordinate magnitude accepted, metres: far beyond any site, and small
+/// enough that no distance or area computed from coordinates overflows.
+pub const MAX_COORDINATE: f64 = 1e7;
+/// Largest base gain and prior count accepted, for the same reason.
+pub const MAX_GAIN: f64 = 1e6;
 
 /// Whether the robot may drive over an obstacle.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize, Default)]
@@ -44,9 +49,9 @@ pub struct Prior {
 }
 
 impl Prior {
-    /// Whether both counts are finite and positive, as a Beta prior needs.
+    /// Whether both counts are in (0, [`MAX_GAIN`]], as a Beta prior needs.
     pub fn is_valid(&self) -> bool {
-        let positive = |v: f64| v.is_finite() && v > 0.0;
+        let positive = |v: f64| v.is_finite() && v > 0.0 && v <= MAX_GAIN;
         positive(self.alpha) && positive(self.beta)
     }
 }
@@ -217,19 +222,25 @@ pub enum SiteError {
         /// What is wrong with it.
         source: FootprintError,
     },
-    /// An obstacle's gain is negative or not finite.
-    #[error("obstacle `{obstacle}`: gain must be finite and >= 0, got {value}")]
+    /// An obstacle's gain is negative, not finite or above [`MAX_GAIN`].
+    #[error("obstacle `{obstacle}`: gain must be in [0, 1e6], got {value}")]
     Gain {
         /// Obstacle id.
         obstacle: String,
         /// Given gain.
         value: f64,
     },
-    /// An obstacle's prior has a non-positive or non-finite count.
-    #[error("obstacle `{obstacle}`: prior alpha and beta must be finite and > 0")]
+    /// An obstacle's prior has a count outside (0, [`MAX_GAIN`]].
+    #[error("obstacle `{obstacle}`: prior alpha and beta must be in (0, 1e6]")]
     Prior {
         /// Obstacle id.
         obstacle: String,
+    },
+    /// A coordinate beyond ±[`MAX_COORDINATE`].
+    #[error("`{field}` has a coordinate beyond ±1e7 m")]
+    FarAway {
+        /// The field or obstacle.
+        field: String,
     },
     /// An obstacle lies wholly outside the bounds.
     #[error("obstacle `{0}` lies outside the site bounds")]
@@ -300,6 +311,11 @@ impl Site {
             Some((min, max)) => Bounds::new(min, max)?,
             None => extent(&obstacles)?,
         };
+        if !near(&bounds.aabb()) {
+            return Err(SiteError::FarAway {
+                field: "bounds".into(),
+            });
+        }
         if let Some(o) = obstacles
             .iter()
             .find(|o| !o.footprint.bbox().intersects(&bounds.aabb()))
@@ -395,8 +411,13 @@ fn build_obstacles(drafts: Vec<ObstacleDraft>) -> Result<Vec<Obstacle>, SiteErro
             obstacle: d.id.clone(),
             source,
         })?;
+        if !near(&footprint.bbox()) {
+            return Err(SiteError::FarAway {
+                field: format!("obstacle `{}`", d.id),
+            });
+        }
         let base_gain = d.gain.unwrap_or(DEFAULT_BASE_GAIN);
-        if !base_gain.is_finite() || base_gain < 0.0 {
+        if !base_gain.is_finite() || !(0.0..=MAX_GAIN).contains(&base_gain) {
             return Err(SiteError::Gain {
                 obstacle: d.id,
                 value: base_gain,
@@ -418,6 +439,12 @@ fn build_obstacles(drafts: Vec<ObstacleDraft>) -> Result<Vec<Obstacle>, SiteErro
         });
     }
     Ok(out)
+}
+
+fn near(b: &Aabb) -> bool {
+    [b.min.x, b.min.y, b.max.x, b.max.y]
+        .iter()
+        .all(|v| v.abs() <= MAX_COORDINATE)
 }
 
 fn extent(obstacles: &[Obstacle]) -> Result<Bounds, SiteError> {

@@ -1,0 +1,707 @@
+//! The HTTP service end to end: a real server on port 0, a real client, every
+//! response body checked against `openapi.yaml`.
+
+mod common;
+
+use common::{Server, fixture};
+use reqwest::{Method, StatusCode};
+use serde_json::{Value, json};
+
+const SESSION: &str = "/v1/sessions/{id}";
+const SITE: &str = "/v1/sessions/{id}/site";
+const OBSTACLES: &str = "/v1/sessions/{id}/obstacles";
+const OBSERVATIONS: &str = "/v1/sessions/{id}/observations";
+const OBSERVATION: &str = "/v1/sessions/{id}/observations/{oid}";
+const PROMPTS: &str = "/v1/sessions/{id}/prompts";
+const PLANS: &str = "/v1/sessions/{id}/plans";
+const COSTMAP: &str = "/v1/sessions/{id}/costmap.png";
+
+fn route(id: &str, tail: &str) -> String {
+    format!("/v1/sessions/{id}{tail}")
+}
+
+fn work_zone_plan() -> Value {
+    json!({"start": [7.8, 11.25], "goal": [11.86, 11.66], "baseline": true})
+}
+
+async fn obstacle(server: &Server, id: &str, obstacle: &str) -> Value {
+    let (status, body) = server.get(OBSTACLES, &route(id, "/obstacles")).await;
+    assert_eq!(status, StatusCode::OK);
+    body["obstacles"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .find(|o| o["id"] == obstacle)
+        .unwrap()
+        .clone()
+}
+
+fn code(body: &Value) -> &str {
+    body["code"].as_str().unwrap_or("")
+}
+
+#[tokio::test]
+async fn operations_routes_answer() {
+    let s = Server::start().await;
+    assert_eq!(
+        s.get("/healthz", "/healthz").await,
+        (StatusCode::OK, json!({"status": "ok"}))
+    );
+    let (status, headers, _) = s
+        .send(Method::GET, "/openapi.yaml", "/openapi.yaml", None)
+        .await;
+    assert_eq!(status, StatusCode::OK);
+    assert_eq!(headers["content-type"], "application/yaml");
+    let id = s.session_with(fixture("work-zone.site.json")).await;
+    s.post(PLANS, &route(&id, "/plans"), work_zone_plan()).await;
+    let text = s
+        .client
+        .get(format!("{}/metrics", s.base))
+        .send()
+        .await
+        .unwrap()
+        .text()
+        .await
+        .unwrap();
+    for metric in [
+        "twinpath_http_requests_total",
+        "twinpath_http_request_duration_seconds",
+        "twinpath_plans_total",
+        "twinpath_plan_expansions",
+    ] {
+        assert!(text.contains(metric), "{metric} missing from /metrics");
+    }
+    assert!(
+        text.contains(r#"route="/v1/sessions/{id}/plans""#),
+        "per-route labels"
+    );
+}
+
+#[tokio::test]
+async fn the_busy_scenario_end_to_end() {
+    let s = Server::start().await;
+    let (status, headers, created) = s
+        .send(
+            Method::POST,
+            "/v1/sessions",
+            "/v1/sessions",
+            Some(json!({"name": "lab", "settings": {"trust": 5}})),
+        )
+        .await;
+    assert_eq!(status, StatusCode::CREATED);
+    let id = created["id"].as_str().unwrap().to_string();
+    assert_eq!(headers["location"], format!("/v1/sessions/{id}").as_str());
+    assert!(created["site"].is_null());
+    let (status, _, uploaded) = s
+        .send(
+            Method::PUT,
+            SITE,
+            &route(&id, "/site"),
+            Some(fixture("work-zone.site.json")),
+        )
+        .await;
+    assert_eq!(status, StatusCode::OK, "{uploaded}");
+    assert_eq!(uploaded["obstacles"], 15);
+
+    let (_, prior) = s.post(PLANS, &route(&id, "/plans"), work_zone_plan()).await;
+    let walls: Vec<String> = (2..=16)
+        .filter(|k| *k != 15 && *k != 1)
+        .map(|k| format!("wall-{k}"))
+        .collect();
+    let reading = |ws: f64| {
+        let mut scores: serde_json::Map<String, Value> =
+            walls.iter().map(|w| (w.clone(), json!(0.2))).collect();
+        scores.insert("ws-1".into(), json!(ws));
+        json!({"scores": scores, "source": "foreman"})
+    };
+    // "The work zone is empty today": workstation 0.1, walls 0.2.
+    let (status, empty) = s
+        .post(OBSERVATIONS, &route(&id, "/observations"), reading(0.1))
+        .await;
+    assert_eq!(status, StatusCode::CREATED, "{empty}");
+    let (_, calm) = s.post(PLANS, &route(&id, "/plans"), work_zone_plan()).await;
+    let (status, _, _) = s
+        .send(
+            Method::DELETE,
+            OBSERVATION,
+            &route(&id, "/observations/1"),
+            None,
+        )
+        .await;
+    assert_eq!(status, StatusCode::NO_CONTENT);
+    // "The work zone is busy today": workstation 1.0.
+    let (status, obs) = s
+        .post(OBSERVATIONS, &route(&id, "/observations"), reading(1.0))
+        .await;
+    assert_eq!(status, StatusCode::CREATED, "{obs}");
+    let ws_update = obs["updates"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .find(|u| u["obstacle"] == "ws-1")
+        .unwrap();
+    assert_eq!(
+        ws_update["before"],
+        json!({"alpha": 1.0, "beta": 1.0, "mean": 0.5}),
+        "the empty reading was retracted exactly"
+    );
+    assert_eq!(ws_update["after"]["alpha"], 6.0);
+    assert!(obs["missing"].as_array().unwrap().is_empty());
+    let ws = obstacle(&s, &id, "ws-1").await;
+    assert!((ws["mean"].as_f64().unwrap() - 6.0 / 7.0).abs() < 1e-12);
+    assert!((ws["gain"].as_f64().unwrap() - 6.0 / 7.0).abs() < 1e-12);
+
+    let (status, busy) = s.post(PLANS, &route(&id, "/plans"), work_zone_plan()).await;
+    assert_eq!(status, StatusCode::OK, "{busy}");
+    let len = |v: &Value| v["metrics"]["length"].as_f64().unwrap();
+    let mean_clearance = |v: &Value| v["metrics"]["mean_clearance"].as_f64().unwrap();
+    assert!(
+        len(&busy) > 1.02 * len(&calm),
+        "the busy path detours: {} vs {}",
+        len(&busy),
+        len(&calm)
+    );
+    assert!(mean_clearance(&busy) > mean_clearance(&calm));
+    assert!(
+        len(&calm) <= 1.05 * len(&calm["baseline"]),
+        "the empty path stays near the baseline"
+    );
+    assert_eq!(busy["baseline"]["metrics"]["suboptimality_bound"], 1.0);
+    assert_eq!(
+        calm["baseline"]["path"], busy["baseline"]["path"],
+        "the baseline ignores beliefs"
+    );
+
+    let (status, headers, _) = s
+        .send(
+            Method::GET,
+            COSTMAP,
+            &route(
+                &id,
+                "/costmap.png?layer=combined&scale=2&start=7.8,11.25&goal=11.86,11.66",
+            ),
+            None,
+        )
+        .await;
+    assert_eq!(status, StatusCode::OK);
+    assert_eq!(headers["content-type"], "image/png");
+    let png = s
+        .client
+        .get(format!(
+            "{}{}",
+            s.base,
+            route(&id, "/costmap.png?layer=occupancy")
+        ))
+        .send()
+        .await
+        .unwrap()
+        .bytes()
+        .await
+        .unwrap();
+    let info = png::Decoder::new(std::io::Cursor::new(png))
+        .read_info()
+        .unwrap()
+        .info()
+        .clone();
+    assert_eq!((info.width, info.height), (251, 159), "one pixel per cell");
+
+    let (_, history) = s.get(OBSERVATIONS, &route(&id, "/observations")).await;
+    assert_eq!(history["observations"].as_array().unwrap().len(), 1);
+    assert_eq!(history["observations"][0]["id"], 2);
+    let (status, _, _) = s
+        .send(
+            Method::DELETE,
+            OBSERVATION,
+            &route(&id, "/observations/2"),
+            None,
+        )
+        .await;
+    assert_eq!(status, StatusCode::NO_CONTENT);
+    let ws = obstacle(&s, &id, "ws-1").await;
+    assert_eq!(
+        (ws["alpha"].as_f64(), ws["beta"].as_f64()),
+        (Some(1.0), Some(1.0)),
+        "retraction is exact"
+    );
+    let (_, again) = s.post(PLANS, &route(&id, "/plans"), work_zone_plan()).await;
+    assert_eq!(again["path"], prior["path"]);
+
+    let (status, _, _) = s.send(Method::DELETE, SESSION, &route(&id, ""), None).await;
+    assert_eq!(status, StatusCode::NO_CONTENT);
+    let (status, body) = s.get(SESSION, &route(&id, "")).await;
+    assert_eq!(
+        (status, code(&body)),
+        (StatusCode::NOT_FOUND, "unknown_session")
+    );
+}
+
+#[tokio::test]
+async fn concurrent_observations_all_count_exactly_once() {
+    let s = std::sync::Arc::new(Server::start().await);
+    let id = s.session_with(fixture("work-zone.site.json")).await;
+    let tasks: Vec<_> = (0..50)
+        .map(|k| {
+            let (s, id) = (s.clone(), id.clone());
+            tokio::spawn(async move {
+                let score = (k % 11) as f64 / 10.0;
+                let (status, _) = s
+                    .post(
+                        OBSERVATIONS,
+                        &route(&id, "/observations"),
+                        json!({"scores": {"ws-1": score}, "trust": 2}),
+                    )
+                    .await;
+                assert_eq!(status, StatusCode::CREATED);
+                score
+            })
+        })
+        .collect();
+    let mut sum = 0.0;
+    for t in tasks {
+        sum += t.await.unwrap();
+    }
+    let ws = obstacle(&s, &id, "ws-1").await;
+    assert!((ws["alpha"].as_f64().unwrap() - (1.0 + 2.0 * sum)).abs() < 1e-9);
+    assert!((ws["beta"].as_f64().unwrap() - (1.0 + 2.0 * (50.0 - sum))).abs() < 1e-9);
+    let (_, history) = s.get(OBSERVATIONS, &route(&id, "/observations")).await;
+    let ids: std::collections::BTreeSet<u64> = history["observations"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .map(|o| o["id"].as_u64().unwrap())
+        .collect();
+    assert_eq!(ids, (1..=50).collect());
+}
+
+#[tokio::test]
+async fn bad_input_gets_the_documented_problem_and_changes_nothing() {
+    let s = Server::start().await;
+    let id = s.session_with(fixture("work-zone.site.json")).await;
+    let obs = route(&id, "/observations");
+    let cases = [
+        (
+            json!({"scores": {"ws-1": "high"}}),
+            StatusCode::BAD_REQUEST,
+            "malformed_json",
+        ),
+        (
+            json!({"scores": {"ws-1": 1.5}}),
+            StatusCode::UNPROCESSABLE_ENTITY,
+            "invalid_value",
+        ),
+        (
+            json!({"scores": {"ws-1": 0.5}, "trust": -1}),
+            StatusCode::UNPROCESSABLE_ENTITY,
+            "invalid_value",
+        ),
+        (
+            json!({"scores": {"ws-1": 0.5, "nope": 0.5}}),
+            StatusCode::UNPROCESSABLE_ENTITY,
+            "unknown_obstacle",
+        ),
+        (
+            json!({"scores": {}}),
+            StatusCode::UNPROCESSABLE_ENTITY,
+            "invalid_value",
+        ),
+        (
+            json!({"scores": {"ws-1": 0.5}, "extra": 1}),
+            StatusCode::BAD_REQUEST,
+            "malformed_json",
+        ),
+    ];
+    for (body, status, expected) in cases {
+        let (got, problem) = s.post(OBSERVATIONS, &obs, body.clone()).await;
+        assert_eq!((got, code(&problem)), (status, expected), "{body}");
+    }
+    let (_, problem) = s
+        .post(OBSERVATIONS, &obs, json!({"scores": {"ws-1": "high"}}))
+        .await;
+    assert_eq!(problem["pointer"], "scores.ws-1");
+    let ws = obstacle(&s, &id, "ws-1").await;
+    assert_eq!(
+        (ws["alpha"].as_f64(), ws["beta"].as_f64()),
+        (Some(1.0), Some(1.0)),
+        "nothing was half-applied"
+    );
+    let (_, history) = s.get(OBSERVATIONS, &route(&id, "/observations")).await;
+    assert!(history["observations"].as_array().unwrap().is_empty());
+
+    // Raw bytes that are not JSON at all.
+    let res = s
+        .client
+        .post(format!("{}{obs}", s.base))
+        .header("content-type", "application/json")
+        .body("{not json")
+        .send()
+        .await
+        .unwrap();
+    let (status, _, problem) = s.judge(Method::POST, OBSERVATIONS, res).await;
+    assert_eq!(
+        (status, code(&problem)),
+        (StatusCode::BAD_REQUEST, "malformed_json")
+    );
+
+    let plans = route(&id, "/plans");
+    let plan_cases = [
+        (
+            json!({"start": [-50, 0], "goal": [11.86, 11.66]}),
+            "start_outside",
+        ),
+        (
+            json!({"start": [7.8, 11.25], "goal": [500, 0]}),
+            "goal_outside",
+        ),
+        (
+            json!({"start": [9.8, 11.23], "goal": [11.86, 11.66]}),
+            "start_blocked",
+        ),
+        (
+            json!({"start": [7.8, 11.25], "goal": [9.8, 11.23]}),
+            "goal_blocked",
+        ),
+        (
+            json!({"start": [7.8, 11.25], "goal": [11.86, 11.66], "w1": 0.5}),
+            "invalid_value",
+        ),
+        (
+            json!({"start": [7.8, 11.25], "goal": [11.86, 11.66], "gamma": -1}),
+            "invalid_value",
+        ),
+    ];
+    for (body, expected) in plan_cases {
+        let (status, problem) = s.post(PLANS, &plans, body.clone()).await;
+        assert_eq!(
+            (status, code(&problem)),
+            (StatusCode::UNPROCESSABLE_ENTITY, expected),
+            "{body}"
+        );
+    }
+    let (status, problem) = s
+        .post(
+            PLANS,
+            &plans,
+            json!({"start": [7.8, 11.25], "goal": [11.86, 11.66], "connectivity": 6}),
+        )
+        .await;
+    assert_eq!(
+        (status, code(&problem)),
+        (StatusCode::BAD_REQUEST, "malformed_json")
+    );
+
+    let res = s
+        .client
+        .get(format!("{}{}", s.base, route(&id, "/observations/99")))
+        .send()
+        .await
+        .unwrap();
+    assert_eq!(res.status(), StatusCode::METHOD_NOT_ALLOWED);
+    assert_eq!(res.headers()["content-type"], "application/problem+json");
+    let res = s
+        .client
+        .get(format!("{}/v2/nothing", s.base))
+        .send()
+        .await
+        .unwrap();
+    assert_eq!(res.status(), StatusCode::NOT_FOUND);
+    assert_eq!(code(&res.json::<Value>().await.unwrap()), "not_found");
+    let (status, _, problem) = s
+        .send(
+            Method::DELETE,
+            OBSERVATION,
+            &route(&id, "/observations/99"),
+            None,
+        )
+        .await;
+    assert_eq!(
+        (status, code(&problem)),
+        (StatusCode::NOT_FOUND, "unknown_observation")
+    );
+    let (status, problem) = s.get(COSTMAP, &route(&id, "/costmap.png?layer=heat")).await;
+    assert_eq!(
+        (status, code(&problem)),
+        (StatusCode::BAD_REQUEST, "malformed_query")
+    );
+    let (status, problem) = s.get(COSTMAP, &route(&id, "/costmap.png?start=1,1")).await;
+    assert_eq!(
+        (status, code(&problem)),
+        (StatusCode::UNPROCESSABLE_ENTITY, "invalid_value")
+    );
+}
+
+#[tokio::test]
+async fn a_site_cut_in_two_has_no_path() {
+    let s = Server::start().await;
+    let site = json!({"resolution": 0.1, "bounds": {"min": [0, 0], "max": [4, 3]},
+        "obstacles": [{"id": "w", "family": "Walls", "footprint": {"type": "Rectangle", "center": [2, 1.5], "size": [0.1, 3.2]}}]});
+    let id = s.session_with(site).await;
+    let (status, problem) = s
+        .post(
+            PLANS,
+            &route(&id, "/plans"),
+            json!({"start": [0.5, 1.5], "goal": [3.5, 1.5]}),
+        )
+        .await;
+    assert_eq!(
+        (status, code(&problem)),
+        (StatusCode::UNPROCESSABLE_ENTITY, "no_path")
+    );
+}
+
+#[tokio::test]
+async fn invalid_sites_are_refused_naming_the_fault() {
+    let s = Server::with(|c| c.max_cells = 100_000).await;
+    let (_, created) = s.post("/v1/sessions", "/v1/sessions", json!({})).await;
+    let id = created["id"].as_str().unwrap().to_string();
+    let put = |body: Value| {
+        let (s, path) = (&s, route(&id, "/site"));
+        async move { s.send(Method::PUT, SITE, &path, Some(body)).await }
+    };
+    let rect = |id: &str| json!({"id": id, "family": "F", "footprint": {"type": "Rectangle", "center": [1, 1], "size": [1, 1]}});
+    let (status, _, problem) = put(json!({"obstacles": [rect("a"), rect("a")]})).await;
+    assert_eq!(
+        (status, code(&problem)),
+        (StatusCode::UNPROCESSABLE_ENTITY, "invalid_site")
+    );
+    assert!(problem["detail"].as_str().unwrap().contains("`a`"));
+    let (status, _, problem) = put(json!({"resolution": 0, "obstacles": [rect("a")]})).await;
+    assert_eq!(
+        (status, code(&problem)),
+        (StatusCode::UNPROCESSABLE_ENTITY, "invalid_site")
+    );
+    let (status, _, problem) = put(json!({"resolution": 0.001, "obstacles": [rect("a")]})).await;
+    assert_eq!(
+        (status, code(&problem)),
+        (StatusCode::UNPROCESSABLE_ENTITY, "grid_too_large")
+    );
+    let (status, _, problem) = put(json!({"obstacles": [{"id": "b", "family": "F", "footprint": {"type": "Polygon", "coordinates": [[[0,0],[1,1],[1,0],[0,1]]]}}]})).await;
+    assert_eq!(
+        (status, code(&problem)),
+        (StatusCode::UNPROCESSABLE_ENTITY, "invalid_site")
+    );
+    assert!(
+        problem["detail"]
+            .as_str()
+            .unwrap()
+            .contains("crosses itself")
+    );
+    let (status, _, problem) =
+        put(json!({"obstacles": [{"id": "c", "family": "F", "footprint": {"type": "Hexagon"}}]}))
+            .await;
+    assert_eq!(
+        (status, code(&problem)),
+        (StatusCode::BAD_REQUEST, "malformed_json")
+    );
+    assert_eq!(problem["pointer"], "obstacles[0].footprint.type");
+    let res = s
+        .client
+        .put(format!("{}{}", s.base, route(&id, "/site")))
+        .header("content-type", "application/geo+json")
+        .body("{}")
+        .send()
+        .await
+        .unwrap();
+    let (status, _, problem) = s.judge(Method::PUT, SITE, res).await;
+    assert_eq!(
+        (status, code(&problem)),
+        (StatusCode::UNSUPPORTED_MEDIA_TYPE, "unsupported_media_type")
+    );
+    // A nested site on create names its path under `site`.
+    let (status, problem) = s
+        .post(
+            "/v1/sessions",
+            "/v1/sessions",
+            json!({"site": {"obstacles": [{"id": 3}]}}),
+        )
+        .await;
+    assert_eq!(
+        (status, code(&problem)),
+        (StatusCode::BAD_REQUEST, "malformed_json")
+    );
+    assert!(
+        problem["pointer"]
+            .as_str()
+            .unwrap()
+            .starts_with("site.obstacles[0]"),
+        "{problem}"
+    );
+    let (status, problem) = s
+        .post(
+            "/v1/sessions",
+            "/v1/sessions",
+            json!({"settings": {"w1": 0.2}}),
+        )
+        .await;
+    assert_eq!(
+        (status, code(&problem)),
+        (StatusCode::UNPROCESSABLE_ENTITY, "invalid_value")
+    );
+    // Nothing above touched the session.
+    let (_, session) = s.get(SESSION, &route(&id, "")).await;
+    assert!(session["site"].is_null());
+    let (status, problem) = s.get(OBSTACLES, &route(&id, "/obstacles")).await;
+    assert_eq!((status, code(&problem)), (StatusCode::CONFLICT, "no_site"));
+}
+
+#[tokio::test]
+async fn limits_are_enforced() {
+    let s = Server::with(|c| {
+        c.max_body_bytes = 2048;
+        c.max_sessions = 2;
+        c.max_prompt_bytes = 32;
+    })
+    .await;
+    let big = json!({"name": "x".repeat(4096)});
+    let (status, problem) = s.post("/v1/sessions", "/v1/sessions", big).await;
+    assert_eq!(
+        (status, code(&problem)),
+        (StatusCode::PAYLOAD_TOO_LARGE, "payload_too_large")
+    );
+    let site =
+        json!({"resolution": 0.1, "bounds": {"min": [0, 0], "max": [2, 2]}, "obstacles": []});
+    let id = s.session_with(site.clone()).await;
+    s.session_with(site.clone()).await;
+    let (status, problem) = s.post("/v1/sessions", "/v1/sessions", json!({})).await;
+    assert_eq!(
+        (status, code(&problem)),
+        (StatusCode::INSUFFICIENT_STORAGE, "session_limit")
+    );
+    let (status, problem) = s
+        .post(
+            PROMPTS,
+            &route(&id, "/prompts"),
+            json!({"text": "the site is very busy today, keep away from everything"}),
+        )
+        .await;
+    assert_eq!(
+        (status, code(&problem)),
+        (StatusCode::PAYLOAD_TOO_LARGE, "prompt_too_long")
+    );
+    let (status, problem) = s
+        .post(PROMPTS, &route(&id, "/prompts"), json!({"text": "   "}))
+        .await;
+    assert_eq!(
+        (status, code(&problem)),
+        (StatusCode::UNPROCESSABLE_ENTITY, "empty_prompt")
+    );
+    let (status, problem) = s
+        .post(
+            PROMPTS,
+            &route(&id, "/prompts"),
+            json!({"text": "busy", "samples": 0}),
+        )
+        .await;
+    assert_eq!(
+        (status, code(&problem)),
+        (StatusCode::UNPROCESSABLE_ENTITY, "invalid_value")
+    );
+}
+
+#[tokio::test]
+async fn prompts_through_the_placeholder_and_the_unbuilt_sensor_change_nothing() {
+    let s = Server::start().await;
+    let id = s.session_with(fixture("work-zone.site.json")).await;
+    let (status, obs) = s
+        .post(
+            PROMPTS,
+            &route(&id, "/prompts"),
+            json!({"text": "The work zone is busy today"}),
+        )
+        .await;
+    assert_eq!(status, StatusCode::CREATED, "{obs}");
+    assert_eq!(
+        (obs["kind"].as_str(), obs["sensor"].as_str()),
+        (Some("prompt"), Some("lexicon"))
+    );
+    assert!(
+        obs["updates"].as_array().unwrap().is_empty(),
+        "a placeholder invents no numbers"
+    );
+    assert_eq!(obs["missing"].as_array().unwrap().len(), 15);
+    assert!(obs["note"].as_str().unwrap().contains("placeholder"));
+    let (status, problem) = s
+        .post(
+            PROMPTS,
+            &route(&id, "/prompts"),
+            json!({"text": "busy", "sensor": "llm"}),
+        )
+        .await;
+    assert_eq!(
+        (status, code(&problem)),
+        (StatusCode::BAD_GATEWAY, "sensor_unavailable")
+    );
+    let ws = obstacle(&s, &id, "ws-1").await;
+    assert_eq!(ws["alpha"], 1.0);
+}
+
+#[tokio::test]
+async fn api_keys_guard_v1_only() {
+    let s = Server::with(|c| c.api_keys = vec!["s3cret".into(), "other".into()]).await;
+    let url = |p: &str| format!("{}{p}", s.base);
+    for (auth, expected) in [
+        (None, StatusCode::UNAUTHORIZED),
+        (Some("Bearer wrong"), StatusCode::UNAUTHORIZED),
+        (Some("Bearer other"), StatusCode::CREATED),
+    ] {
+        let mut req = s.client.post(url("/v1/sessions")).json(&json!({}));
+        if let Some(a) = auth {
+            req = req.header("authorization", a);
+        }
+        let res = req.send().await.unwrap();
+        if expected == StatusCode::UNAUTHORIZED {
+            assert_eq!(res.headers()["www-authenticate"], "Bearer");
+        }
+        let (status, _, body) = s.judge(Method::POST, "/v1/sessions", res).await;
+        assert_eq!(status, expected, "{auth:?}: {body}");
+        if status == StatusCode::UNAUTHORIZED {
+            assert_eq!(code(&body), "unauthorized");
+            assert!(
+                !body.to_string().contains("s3cret"),
+                "keys never appear in answers"
+            );
+        }
+    }
+    for open in ["/healthz", "/openapi.yaml", "/metrics"] {
+        assert_eq!(
+            s.client.get(url(open)).send().await.unwrap().status(),
+            StatusCode::OK,
+            "{open}"
+        );
+    }
+}
+
+#[tokio::test]
+async fn a_new_site_keeps_the_history_by_obstacle_id() {
+    let s = Server::start().await;
+    let id = s.session_with(fixture("work-zone.site.json")).await;
+    s.post(
+        OBSERVATIONS,
+        &route(&id, "/observations"),
+        json!({"scores": {"ws-1": 1.0, "wall-2": 0.0}}),
+    )
+    .await;
+    // The same layout without wall 2.
+    let mut site = fixture("work-zone.site.json");
+    site["obstacles"]
+        .as_array_mut()
+        .unwrap()
+        .retain(|o| o["id"] != "wall-2");
+    let (status, _, uploaded) = s
+        .send(Method::PUT, SITE, &route(&id, "/site"), Some(site))
+        .await;
+    assert_eq!(
+        (status, uploaded["replayed"].as_u64()),
+        (StatusCode::OK, Some(1))
+    );
+    assert_eq!(obstacle(&s, &id, "ws-1").await["alpha"], 6.0);
+    let (status, _, _) = s
+        .send(
+            Method::DELETE,
+            OBSERVATION,
+            &route(&id, "/observations/1"),
+            None,
+        )
+        .await;
+    assert_eq!(status, StatusCode::NO_CONTENT);
+    assert_eq!(obstacle(&s, &id, "ws-1").await["alpha"], 1.0);
+}

@@ -1,0 +1,206 @@
+//! A real server on port 0, a real HTTP client, and the OpenAPI document as the
+//! judge of every response body.
+
+// Each test binary uses part of this module.
+#![allow(dead_code)]
+
+use std::collections::HashMap;
+use std::sync::Arc;
+
+use reqwest::{Method, StatusCode};
+use serde_json::Value;
+use twinpath::api::{AppState, app};
+use twinpath::config::ServeConfig;
+
+/// A running server and a client for it.
+pub struct Server {
+    pub base: String,
+    pub client: reqwest::Client,
+    pub key: Option<String>,
+    contract: Arc<Contract>,
+}
+
+impl Server {
+    /// Starts the app with default settings.
+    pub async fn start() -> Server {
+        Server::with(|_| {}).await
+    }
+
+    /// Starts the app with settings changed by `f`.
+    pub async fn with(f: impl FnOnce(&mut ServeConfig)) -> Server {
+        let mut config = ServeConfig::for_tests();
+        f(&mut config);
+        let key = config.keys().first().cloned();
+        let listener = tokio::net::TcpListener::bind(config.bind).await.unwrap();
+        let base = format!("http://{}", listener.local_addr().unwrap());
+        let state = AppState::new(config);
+        tokio::spawn(async move { axum::serve(listener, app(state)).await.unwrap() });
+        Server {
+            base,
+            client: reqwest::Client::new(),
+            key,
+            contract: Arc::new(Contract::load()),
+        }
+    }
+
+    /// Sends a request and checks the answer against the contract for
+    /// `template` (the OpenAPI path); returns status, headers and JSON body
+    /// (`Value::Null` when the body is not JSON).
+    pub async fn send(
+        &self,
+        method: Method,
+        template: &str,
+        path: &str,
+        body: Option<Value>,
+    ) -> (StatusCode, reqwest::header::HeaderMap, Value) {
+        let mut req = self
+            .client
+            .request(method.clone(), format!("{}{path}", self.base));
+        if let Some(key) = &self.key {
+            req = req.bearer_auth(key);
+        }
+        if let Some(body) = body {
+            req = req.json(&body);
+        }
+        let res = req.send().await.unwrap();
+        self.judge(method, template, res).await
+    }
+
+    /// Checks a response against the contract.
+    pub async fn judge(
+        &self,
+        method: Method,
+        template: &str,
+        res: reqwest::Response,
+    ) -> (StatusCode, reqwest::header::HeaderMap, Value) {
+        let status = res.status();
+        let headers = res.headers().clone();
+        let media = headers
+            .get("content-type")
+            .and_then(|v| v.to_str().ok())
+            .unwrap_or("")
+            .to_string();
+        let bytes = res.bytes().await.unwrap();
+        let body = if media.contains("json") {
+            serde_json::from_slice(&bytes).unwrap()
+        } else {
+            Value::Null
+        };
+        self.contract
+            .check(&method, template, status, &media, &body);
+        (status, headers, body)
+    }
+
+    pub async fn get(&self, template: &str, path: &str) -> (StatusCode, Value) {
+        let (s, _, b) = self.send(Method::GET, template, path, None).await;
+        (s, b)
+    }
+
+    pub async fn post(&self, template: &str, path: &str, body: Value) -> (StatusCode, Value) {
+        let (s, _, b) = self.send(Method::POST, template, path, Some(body)).await;
+        (s, b)
+    }
+
+    /// Creates a session holding `site`; returns its id.
+    pub async fn session_with(&self, site: Value) -> String {
+        let (status, body) = self
+            .post(
+                "/v1/sessions",
+                "/v1/sessions",
+                serde_json::json!({"site": site}),
+            )
+            .await;
+        assert_eq!(status, StatusCode::CREATED, "{body}");
+        body["id"].as_str().unwrap().to_string()
+    }
+}
+
+/// A fixture site as JSON.
+pub fn fixture(name: &str) -> Value {
+    let path = format!("{}/fixtures/{name}", env!("CARGO_MANIFEST_DIR"));
+    serde_json::from_str(&std::fs::read_to_string(path).unwrap()).unwrap()
+}
+
+/// The OpenAPI document, compiled per response schema on first use.
+pub struct Contract {
+    doc: Value,
+    validators: std::sync::Mutex<HashMap<String, Arc<jsonschema::Validator>>>,
+}
+
+impl Contract {
+    pub fn load() -> Contract {
+        let text = include_str!("../../openapi.yaml");
+        let doc: Value = serde_yaml::from_str(text).expect("openapi.yaml parses");
+        Contract {
+            doc,
+            validators: Default::default(),
+        }
+    }
+
+    fn resolve<'a>(&'a self, v: &'a Value) -> &'a Value {
+        match v.get("$ref").and_then(Value::as_str) {
+            Some(r) => self
+                .doc
+                .pointer(r.trim_start_matches('#'))
+                .unwrap_or_else(|| panic!("dangling {r}")),
+            None => v,
+        }
+    }
+
+    /// Panics unless `status` is documented for the operation and `body`
+    /// matches its schema for `media`.
+    pub fn check(
+        &self,
+        method: &Method,
+        template: &str,
+        status: StatusCode,
+        media: &str,
+        body: &Value,
+    ) {
+        let op = &self.doc["paths"][template][method.as_str().to_lowercase()];
+        assert!(op.is_object(), "{method} {template} is not in openapi.yaml");
+        let response = op["responses"]
+            .get(status.as_str())
+            .map(|r| self.resolve(r))
+            .unwrap_or_else(|| {
+                panic!("{method} {template}: status {status} is not documented; body {body}")
+            });
+        let Some(content) = response.get("content") else {
+            assert!(
+                body.is_null(),
+                "{method} {template} {status}: body where none is documented"
+            );
+            return;
+        };
+        let media = media.split(';').next().unwrap_or("").trim();
+        let documented = content.get(media).unwrap_or_else(|| {
+            panic!("{method} {template} {status}: media `{media}` not documented")
+        });
+        if !media.contains("json") {
+            return;
+        }
+        let key = format!("{method} {template} {status}");
+        let validator = {
+            let mut cache = self.validators.lock().unwrap();
+            cache
+                .entry(key.clone())
+                .or_insert_with(|| {
+                    let mut schema = documented["schema"].clone();
+                    // Refs inside point into the document: carry its components along.
+                    if let Value::Object(m) = &mut schema {
+                        m.insert("components".into(), self.doc["components"].clone());
+                    }
+                    Arc::new(jsonschema::draft202012::new(&schema).expect("schema compiles"))
+                })
+                .clone()
+        };
+        let errors: Vec<String> = validator
+            .iter_errors(body)
+            .map(|e| format!("{} at {}", e, e.instance_path()))
+            .collect();
+        assert!(
+            errors.is_empty(),
+            "{key}: body does not match the contract: {errors:?}\n{body}"
+        );
+    }
+}
