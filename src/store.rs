@@ -467,3 +467,116 @@ impl SettingsPatch {
         Ok(s)
     }
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::scenario;
+
+    fn session() -> Session {
+        Session::new(None, Settings::default())
+    }
+
+    #[test]
+    fn the_store_holds_its_limit_and_expires_idle_sessions() {
+        let store = Store::new(2);
+        let a = store.insert(session()).unwrap();
+        store.insert(session()).unwrap();
+        assert_eq!(store.insert(session()).unwrap_err(), SessionLimit(2));
+        assert!(store.get(&a.id).is_some());
+        assert_eq!(store.expire(Duration::from_secs(3600)), 0);
+        std::thread::sleep(Duration::from_millis(5));
+        assert_eq!(store.expire(Duration::ZERO), 2);
+        assert!(store.is_empty() && store.get(&a.id).is_none());
+        assert!(!store.remove(&a.id));
+    }
+
+    #[test]
+    fn a_failed_observation_changes_nothing() {
+        let mut s = session();
+        assert_eq!(
+            s.observe(reading(&[("ws-1", 1.0)])).unwrap_err(),
+            SessionError::NoSite
+        );
+        s.set_site(
+            scenario::twin(&scenario::scenarios()[0], Default::default())
+                .site()
+                .clone(),
+        );
+        let before = s.twin().unwrap().beliefs().to_vec();
+        let err = s
+            .observe(reading(&[("ws-1", 1.0), ("nope", 0.2)]))
+            .unwrap_err();
+        assert_eq!(err, SessionError::UnknownObstacle("nope".into()));
+        assert_eq!(s.twin().unwrap().beliefs(), &before[..]);
+        assert!(s.observations().is_empty());
+        let id = s.observe(reading(&[("ws-1", 1.0)])).unwrap().id;
+        assert_eq!(
+            s.retract(id + 1).unwrap_err(),
+            SessionError::UnknownObservation(id + 1)
+        );
+        s.retract(id).unwrap();
+        assert_eq!(s.twin().unwrap().beliefs(), &before[..]);
+    }
+
+    #[test]
+    fn settings_patches_are_checked() {
+        let base = Settings::default();
+        let bad = |p: SettingsPatch| p.apply(base).unwrap_err().field;
+        assert_eq!(
+            bad(SettingsPatch {
+                trust: Some(0.0),
+                ..Default::default()
+            }),
+            "trust"
+        );
+        assert_eq!(
+            bad(SettingsPatch {
+                w2: Some(0.5),
+                ..Default::default()
+            }),
+            "w2"
+        );
+        assert_eq!(
+            bad(SettingsPatch {
+                influence_radius: Some(-1.0),
+                ..Default::default()
+            }),
+            "influence_radius"
+        );
+        assert_eq!(
+            bad(SettingsPatch {
+                prior: Some(Prior {
+                    alpha: 0.0,
+                    beta: 1.0
+                }),
+                ..Default::default()
+            }),
+            "prior"
+        );
+        let s = SettingsPatch {
+            gamma: Some(0.0),
+            ..Default::default()
+        }
+        .apply(base)
+        .unwrap();
+        assert_eq!(s.search.gamma.get(), 0.0);
+    }
+
+    fn reading(scores: &[(&str, f64)]) -> Reading {
+        Reading {
+            kind: ObservationKind::Scores,
+            text: None,
+            sensor: "direct".into(),
+            source: None,
+            trust: None,
+            scores: scores
+                .iter()
+                .map(|(k, v)| (k.to_string(), Score::new(*v).unwrap()))
+                .collect(),
+            score_sd: None,
+            ignored: Vec::new(),
+            note: None,
+        }
+    }
+}

@@ -705,3 +705,48 @@ async fn a_new_site_keeps_the_history_by_obstacle_id() {
     assert_eq!(status, StatusCode::NO_CONTENT);
     assert_eq!(obstacle(&s, &id, "ws-1").await["alpha"], 1.0);
 }
+
+#[tokio::test]
+async fn session_settings_apply_to_beliefs_and_plans() {
+    let s = Server::start().await;
+    let settings = json!({"prior": {"alpha": 2, "beta": 3}, "trust": 10, "gamma": 0, "algorithm": "dijkstra", "connectivity": 4});
+    let (status, created) = s
+        .post(
+            "/v1/sessions",
+            "/v1/sessions",
+            json!({"settings": settings, "site": fixture("work-zone.site.json")}),
+        )
+        .await;
+    assert_eq!(status, StatusCode::CREATED, "{created}");
+    assert_eq!(created["settings"]["connectivity"], 4);
+    assert_eq!(created["settings"]["algorithm"], "dijkstra");
+    let id = created["id"].as_str().unwrap().to_string();
+    assert_eq!(
+        (obstacle(&s, &id, "ws-1").await["alpha"].as_f64()),
+        Some(2.0)
+    );
+    let (_, obs) = s
+        .post(
+            OBSERVATIONS,
+            &route(&id, "/observations"),
+            json!({"scores": {"ws-1": 1.0}}),
+        )
+        .await;
+    assert_eq!(obs["trust"], 10.0);
+    assert_eq!(obs["updates"][0]["after"]["alpha"], 12.0);
+    let (_, plan) = s
+        .post(
+            PLANS,
+            &route(&id, "/plans"),
+            json!({"start": [7.8, 11.25], "goal": [11.86, 11.66], "baseline": true}),
+        )
+        .await;
+    assert_eq!(plan["algorithm"], "dijkstra");
+    // γ = 0 on a 4-connected grid: the plan is the (4-connected) shortest path.
+    assert!(
+        (plan["metrics"]["length"].as_f64().unwrap()
+            - plan["baseline"]["metrics"]["length"].as_f64().unwrap())
+        .abs()
+            < 1e-9
+    );
+}

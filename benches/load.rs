@@ -1,0 +1,181 @@
+//! Load run on loopback against the real binary: plans per second and latency
+//! percentiles at 1, 8 and 64 concurrent clients, and the same for posting
+//! observations, on the work-zone fixture. Bounded in time and count.
+//!
+//! `cargo bench --bench load` (add `-- --seconds 5` to change the run length).
+
+use std::process::{Child, Command, Stdio};
+use std::time::{Duration, Instant};
+
+use serde_json::{Value, json};
+
+struct ServerProcess(Child);
+
+impl Drop for ServerProcess {
+    fn drop(&mut self) {
+        let _ = self.0.kill();
+        let _ = self.0.wait();
+    }
+}
+
+fn free_port() -> u16 {
+    std::net::TcpListener::bind("127.0.0.1:0")
+        .unwrap()
+        .local_addr()
+        .unwrap()
+        .port()
+}
+
+async fn wait_healthy(client: &reqwest::Client, base: &str) {
+    for _ in 0..200 {
+        if client
+            .get(format!("{base}/healthz"))
+            .send()
+            .await
+            .is_ok_and(|r| r.status().is_success())
+        {
+            return;
+        }
+        tokio::time::sleep(Duration::from_millis(25)).await;
+    }
+    panic!("server did not come up");
+}
+
+struct Run {
+    requests: usize,
+    errors: usize,
+    elapsed: Duration,
+    latencies: Vec<Duration>,
+}
+
+async fn run(
+    client: &reqwest::Client,
+    url: &str,
+    body: &Value,
+    clients: usize,
+    seconds: f64,
+    max_requests: usize,
+) -> Run {
+    let deadline = Instant::now() + Duration::from_secs_f64(seconds);
+    let start = Instant::now();
+    let per_client = max_requests / clients;
+    let tasks: Vec<_> = (0..clients)
+        .map(|_| {
+            let (client, url, body) = (client.clone(), url.to_string(), body.clone());
+            tokio::spawn(async move {
+                let (mut lat, mut errors) = (Vec::new(), 0);
+                while Instant::now() < deadline && lat.len() < per_client {
+                    let t = Instant::now();
+                    let ok = client
+                        .post(&url)
+                        .json(&body)
+                        .send()
+                        .await
+                        .is_ok_and(|r| r.status().is_success());
+                    lat.push(t.elapsed());
+                    errors += usize::from(!ok);
+                }
+                (lat, errors)
+            })
+        })
+        .collect();
+    let (mut latencies, mut errors) = (Vec::new(), 0);
+    for t in tasks {
+        let (l, e) = t.await.unwrap();
+        latencies.extend(l);
+        errors += e;
+    }
+    latencies.sort();
+    Run {
+        requests: latencies.len(),
+        errors,
+        elapsed: start.elapsed(),
+        latencies,
+    }
+}
+
+fn pct(l: &[Duration], p: f64) -> f64 {
+    l[((l.len() as f64 - 1.0) * p).round() as usize].as_secs_f64() * 1e3
+}
+
+#[tokio::main(flavor = "multi_thread", worker_threads = 2)]
+async fn main() {
+    let seconds: f64 = std::env::args()
+        .skip_while(|a| a != "--seconds")
+        .nth(1)
+        .and_then(|s| s.parse().ok())
+        .unwrap_or(4.0);
+    let port = free_port();
+    let _server = ServerProcess(
+        Command::new(env!("CARGO_BIN_EXE_twinpath"))
+            .args(["serve", "--bind", &format!("127.0.0.1:{port}")])
+            .env("RUST_LOG", "warn")
+            .env("TWINPATH_MAX_SESSIONS", "1000")
+            .stdout(Stdio::null())
+            .stderr(Stdio::inherit())
+            .spawn()
+            .expect("the twinpath binary starts"),
+    );
+    let base = format!("http://127.0.0.1:{port}");
+    let client = reqwest::Client::builder()
+        .pool_max_idle_per_host(128)
+        .build()
+        .unwrap();
+    wait_healthy(&client, &base).await;
+    let site: Value =
+        serde_json::from_str(include_str!("../fixtures/work-zone.site.json")).unwrap();
+    let session: Value = client
+        .post(format!("{base}/v1/sessions"))
+        .json(&json!({"site": site}))
+        .send()
+        .await
+        .unwrap()
+        .json()
+        .await
+        .unwrap();
+    let id = session["id"].as_str().unwrap();
+    client
+        .post(format!("{base}/v1/sessions/{id}/observations"))
+        .json(&json!({"scores": {"ws-1": 1.0}}))
+        .send()
+        .await
+        .unwrap();
+    let plan = json!({"start": [7.8, 11.25], "goal": [11.86, 11.66]});
+    println!(
+        "load: work-zone fixture (251 x 159 cells), {seconds} s per row, client and server on the same 2 cores"
+    );
+    println!(
+        "{:<24} {:>7} {:>9} {:>10} {:>9} {:>9} {:>7}",
+        "request", "clients", "requests", "per second", "p50 ms", "p99 ms", "errors"
+    );
+    let cases = [
+        (
+            "plan (mha, default)",
+            format!("{base}/v1/sessions/{id}/plans"),
+            plan.clone(),
+        ),
+        (
+            "plan (astar)",
+            format!("{base}/v1/sessions/{id}/plans"),
+            json!({"start": [7.8, 11.25], "goal": [11.86, 11.66], "algorithm": "astar"}),
+        ),
+        (
+            "observation",
+            format!("{base}/v1/sessions/{id}/observations"),
+            json!({"scores": {"ws-1": 0.5}, "trust": 0.001}),
+        ),
+    ];
+    for (name, url, body) in &cases {
+        for clients in [1, 8, 64] {
+            let r = run(&client, url, body, clients, seconds, 200_000).await;
+            println!(
+                "{name:<24} {clients:>7} {:>9} {:>10.0} {:>9.2} {:>9.2} {:>7}",
+                r.requests,
+                r.requests as f64 / r.elapsed.as_secs_f64(),
+                pct(&r.latencies, 0.5),
+                pct(&r.latencies, 0.99),
+                r.errors
+            );
+        }
+    }
+}

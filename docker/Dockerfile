@@ -1,0 +1,28 @@
+# twinpath service image: multi-stage, dependencies cached in their own layer,
+# distroless runtime as a non-root user. Build from the repository root:
+#   docker build -f docker/Dockerfile -t twinpath .
+FROM rust:1.95-bookworm AS build
+WORKDIR /src
+# Dependencies first: this layer is rebuilt only when Cargo.toml/Cargo.lock change.
+COPY Cargo.toml Cargo.lock ./
+RUN mkdir -p src benches examples \
+ && echo 'fn main() {}' > src/main.rs && touch src/lib.rs \
+ && for b in core memory; do echo 'fn main() {}' > benches/$b.rs; done \
+ && echo 'fn main() {}' > examples/calibrate.rs \
+ && cargo build --release --locked \
+ && rm -rf src benches examples
+COPY . .
+# The stub build left fresh timestamps on stub sources; touch the real ones.
+RUN touch src/main.rs src/lib.rs && cargo build --release --locked --bin twinpath
+
+FROM gcr.io/distroless/cc-debian12:nonroot
+COPY --from=build /src/target/release/twinpath /usr/local/bin/twinpath
+ENV TWINPATH_BIND=0.0.0.0:8080 \
+    RUST_LOG=info \
+    TWINPATH_LOG_FORMAT=json
+EXPOSE 8080
+USER nonroot:nonroot
+HEALTHCHECK --interval=10s --timeout=3s --start-period=5s --retries=3 \
+  CMD ["/usr/local/bin/twinpath", "healthcheck"]
+ENTRYPOINT ["/usr/local/bin/twinpath"]
+CMD ["serve"]
