@@ -83,13 +83,38 @@ impl Default for Trust {
     }
 }
 
-/// The pseudo-counts one reading added; keep it to retract the reading.
+/// The pseudo-counts one reading added; keep it to retract the reading. Both
+/// counts lie in [0, [`MAX_TRUST`]]; deserialising checks that again.
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+#[serde(try_from = "RawEvidence")]
 pub struct Evidence {
-    /// Added to α: `N·s`.
-    pub dangerous: f64,
-    /// Added to β: `N·(1−s)`.
-    pub safe: f64,
+    dangerous: f64,
+    safe: f64,
+}
+
+#[derive(Deserialize)]
+struct RawEvidence {
+    dangerous: f64,
+    safe: f64,
+}
+
+impl TryFrom<RawEvidence> for Evidence {
+    type Error = String;
+
+    fn try_from(r: RawEvidence) -> Result<Self, String> {
+        let ok = |v: f64| v.is_finite() && (0.0..=MAX_TRUST).contains(&v);
+        if ok(r.dangerous) && ok(r.safe) {
+            Ok(Evidence {
+                dangerous: r.dangerous,
+                safe: r.safe,
+            })
+        } else {
+            Err(format!(
+                "evidence counts must be in [0, 1e6], got {} and {}",
+                r.dangerous, r.safe
+            ))
+        }
+    }
 }
 
 impl Evidence {
@@ -99,6 +124,16 @@ impl Evidence {
             dangerous: trust.0 * score.0,
             safe: trust.0 * (1.0 - score.0),
         }
+    }
+
+    /// Added to α: `N·s`.
+    pub fn dangerous(&self) -> f64 {
+        self.dangerous
+    }
+
+    /// Added to β: `N·(1−s)`.
+    pub fn safe(&self) -> f64 {
+        self.safe
     }
 }
 
@@ -181,8 +216,21 @@ impl Belief {
     }
 
     /// Equal-tailed 90% credible interval (5% and 95% quantiles).
+    ///
+    /// Exact (statrs) while α + β ≤ 10⁴; beyond, where the exact quantile's
+    /// continued fractions slow to seconds, the normal approximation, whose
+    /// error there is below 10⁻³ of the interval's width's scale.
     pub fn credible_interval_90(&self) -> (f64, f64) {
-        match Beta::new(self.alpha(), self.beta()) {
+        const Z95: f64 = 1.644_853_626_951_472_2;
+        let (a, b) = (self.alpha(), self.beta());
+        if a + b > 1e4 {
+            let (m, sd) = (self.mean(), self.variance().sqrt());
+            return (
+                (m - Z95 * sd).clamp(0.0, 1.0),
+                (m + Z95 * sd).clamp(0.0, 1.0),
+            );
+        }
+        match Beta::new(a, b) {
             Ok(d) => (d.inverse_cdf(0.05), d.inverse_cdf(0.95)),
             // Unreachable for positive counts; the whole range is the honest answer.
             Err(_) => (0.0, 1.0),
@@ -247,6 +295,41 @@ mod tests {
         };
         assert_eq!(b.retract(e), Err(BeliefError::NotHeld));
         assert_eq!(b, before);
+    }
+
+    #[test]
+    fn the_interval_of_a_huge_belief_is_quick_and_ordered() {
+        let mut b = Belief::new(Prior::default());
+        for _ in 0..10 {
+            b.observe(Score::new(1.0).unwrap(), Trust::new(MAX_TRUST).unwrap());
+        }
+        let clock = std::time::Instant::now();
+        let (lo, hi) = b.credible_interval_90();
+        assert!(lo <= b.mean() && b.mean() <= hi && hi <= 1.0);
+        // Not a timing assertion on speed: a hang (seconds) would be the bug.
+        assert!(clock.elapsed() < std::time::Duration::from_secs(5));
+        let edge = Belief::new(Prior {
+            alpha: 9_999.0,
+            beta: 1.0,
+        });
+        let (lo, hi) = edge.credible_interval_90();
+        // Beta(9999, 1) has CDF x^9999.
+        assert!(
+            (lo - 0.05f64.powf(1.0 / 9999.0)).abs() < 1e-6
+                && (hi - 0.95f64.powf(1.0 / 9999.0)).abs() < 1e-6
+        );
+    }
+
+    #[test]
+    fn evidence_round_trips_through_json_exactly() {
+        let mut b = Belief::new(Prior::default());
+        let e = b.observe(Score::new(0.1).unwrap(), Trust::new(1.4).unwrap());
+        let back: Evidence = serde_json::from_str(&serde_json::to_string(&e).unwrap()).unwrap();
+        assert_eq!(back, e);
+        b.retract(back).unwrap();
+        assert_eq!(b, Belief::new(Prior::default()));
+        assert!(serde_json::from_str::<Evidence>(r#"{"dangerous": -5, "safe": 0}"#).is_err());
+        assert!(serde_json::from_str::<Evidence>(r#"{"dangerous": 1e30, "safe": 0}"#).is_err());
     }
 
     #[test]

@@ -205,10 +205,10 @@ impl Grid {
         )
     }
 
-    /// The runs of cells, one per row of `rows`, whose centres lie within
-    /// `margin` of the footprint's bounding box: a rounded rectangle, so every
-    /// cell within `margin` of the footprint itself is in a span, and the
-    /// box's corners beyond it are not visited.
+    /// The runs of cells, one per row of `rows`, that hold every cell whose
+    /// centre lies within `margin` of the footprint: a rounded rectangle around
+    /// its bounding box, padded by one cell so rounding at the edge never drops
+    /// a cell. Callers decide each cell by its exact distance.
     pub fn spans_near(
         &self,
         footprint: &Footprint,
@@ -216,6 +216,7 @@ impl Grid {
         rows: Range<usize>,
     ) -> impl Iterator<Item = RowSpan> + use<> {
         let b = footprint.bbox();
+        let margin = margin + self.resolution;
         let near = self.rows_near(footprint, margin);
         let grid = *self;
         (near.start.max(rows.start)..near.end.min(rows.end)).filter_map(move |y| {
@@ -225,27 +226,30 @@ impl Grid {
             let cols = grid.axis_span(b.min.x - reach, b.max.x + reach, grid.origin.x, grid.width);
             (!cols.is_empty()).then(|| RowSpan {
                 start: grid.index(cols.start, y),
+                first: cols.start,
                 len: cols.len(),
                 y: cy,
-                x0: grid.center_x(cols.start),
+                origin_x: grid.origin.x,
                 step: grid.resolution,
             })
         })
     }
 }
 
-/// A run of cells along one row: flat indices `start..start + len`, centres at
-/// `(x0 + k·step, y)`.
+/// A run of cells along one row: flat indices `start..start + len`, columns
+/// `first..first + len`, centres at `(origin_x + (column + ½)·step, y)`.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct RowSpan {
     /// Flat index of the first cell.
     pub start: usize,
+    /// Column of the first cell.
+    pub first: usize,
     /// Number of cells.
     pub len: usize,
     /// Centre y of the row, metres.
     pub y: f64,
-    /// Centre x of the first cell, metres.
-    pub x0: f64,
+    /// West edge of the grid, metres.
+    pub origin_x: f64,
     /// Cell side, metres.
     pub step: f64,
 }
@@ -260,7 +264,7 @@ impl RowSpan {
     #[inline]
     pub fn distances<'b>(&self, footprint: &Footprint, buf: &'b mut Vec<f64>) -> &'b [f64] {
         buf.resize(self.len, 0.0);
-        footprint.distances_along_row(self.y, self.x0, self.step, buf);
+        footprint.distances_along_row(self.y, self.origin_x, self.first, self.step, buf);
         buf
     }
 }

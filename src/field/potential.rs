@@ -18,10 +18,13 @@ use crate::site::{Footprint, Site};
 
 /// Influence radius when a session names none, metres (see the README's calibration).
 pub const DEFAULT_INFLUENCE_RADIUS: f64 = 0.6;
+/// Largest influence radius, metres: beyond it a term is below e^(−10) ≈ 4.5e-5
+/// of its gain, and every field build and gain change would cost the radius squared.
+pub const MAX_INFLUENCE_RADIUS: f64 = 10.0;
 
-/// The influence radius was not a finite positive number.
+/// The influence radius was not in (0, [`MAX_INFLUENCE_RADIUS`]].
 #[derive(Debug, Clone, PartialEq, Error)]
-#[error("influence_radius must be a finite number > 0, got {0}")]
+#[error("influence_radius must be a number in (0, 10] metres, got {0}")]
 pub struct InfluenceRadiusError(pub f64);
 
 /// Distance beyond which an obstacle's repulsive term is cut off; finite, > 0.
@@ -31,7 +34,7 @@ pub struct InfluenceRadius(f64);
 impl InfluenceRadius {
     /// Parses a radius.
     pub fn new(metres: f64) -> Result<Self, InfluenceRadiusError> {
-        if metres.is_finite() && metres > 0.0 {
+        if metres.is_finite() && metres > 0.0 && metres <= MAX_INFLUENCE_RADIUS {
             Ok(InfluenceRadius(metres))
         } else {
             Err(InfluenceRadiusError(metres))
@@ -86,7 +89,8 @@ fn deposit(
     let ds = span.distances(k.footprint, buf);
     let (r, cutoff, gain) = (k.radius, k.cutoff, k.gain);
     for (p, &d) in pot.iter_mut().zip(ds.iter()) {
-        let t = exp_neg(d) - cutoff;
+        // Clamped: at d just below R rounding could make the term -1e-16.
+        let t = (exp_neg(d) - cutoff).max(0.0);
         *p += if d < r { gain * t } else { 0.0 };
     }
     if let Some(clr) = clearance {
@@ -147,7 +151,7 @@ impl PotentialField {
     pub fn build(grid: &Grid, site: &Site, gains: &[f64], radius: InfluenceRadius) -> Self {
         assert_eq!(gains.len(), site.obstacles().len(), "one gain per obstacle");
         let r = radius.get();
-        let cutoff = (-r).exp();
+        let cutoff = exp_neg(r);
         let mut potential = vec![0.0; grid.len()];
         let mut clearance = vec![f32::INFINITY; grid.len()];
         let near: Vec<Range<usize>> = site
@@ -374,7 +378,7 @@ mod tests {
 
     #[test]
     fn radius_must_be_positive() {
-        for r in [0.0, -1.0, f64::NAN, f64::INFINITY] {
+        for r in [0.0, -1.0, 10.5, f64::NAN, f64::INFINITY] {
             assert!(InfluenceRadius::new(r).is_err());
         }
     }

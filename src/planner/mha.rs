@@ -151,10 +151,12 @@ fn expand(keys: &Keys<'_, '_>, s: &mut Scratch, u: usize, closed: u32, w2: f64) 
                 return;
             }
             s.improve(v, gv, dir);
-            let anchor = keys.anchor(gv, x, y, v);
-            if !s.has(v, flag::CLOSED_ANCHOR) {
-                s.queues[ANCHOR].push(anchor);
+            // As SMHA*'s ExpandState: a cell the anchor has closed enters no queue.
+            if s.has(v, flag::CLOSED_ANCHOR) {
+                return;
             }
+            let anchor = keys.anchor(gv, x, y, v);
+            s.queues[ANCHOR].push(anchor);
             if !s.has(v, flag::CLOSED_INFORMED) {
                 let informed = keys.informed(gv, v);
                 if informed.key <= w2 * anchor.key {

@@ -25,10 +25,14 @@ use crate::site::Point;
 
 /// γ when a session names none.
 pub const DEFAULT_GAMMA: f64 = 3.0;
+/// Largest γ: with gains at most 1e6 it keeps every step cost finite.
+pub const MAX_GAMMA: f64 = 1e6;
 /// w1 when a session names none (the authors' code).
 pub const DEFAULT_W1: f64 = 1.0;
 /// w2 when a session names none (the authors' code).
 pub const DEFAULT_W2: f64 = 2.0;
+/// Largest w1 or w2: far past any useful inflation.
+pub const MAX_WEIGHT: f64 = 1e3;
 
 /// Which search runs.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize, Deserialize)]
@@ -57,16 +61,16 @@ pub enum CostModel {
 /// A search parameter was out of range.
 #[derive(Debug, Clone, PartialEq, Error)]
 pub enum ParamError {
-    /// w1 or w2 below 1 or not finite.
-    #[error("`{name}` must be a finite number >= 1, got {value}")]
+    /// w1 or w2 below 1, not finite or above [`MAX_WEIGHT`].
+    #[error("`{name}` must be a number in [1, 1e3], got {value}")]
     Weight {
         /// `w1` or `w2`.
         name: &'static str,
         /// The value given.
         value: f64,
     },
-    /// γ negative or not finite.
-    #[error("gamma must be a finite number >= 0, got {0}")]
+    /// γ negative, not finite or above [`MAX_GAMMA`].
+    #[error("gamma must be a number in [0, 1e6], got {0}")]
     Gamma(f64),
 }
 
@@ -77,7 +81,7 @@ pub struct Weight(f64);
 impl Weight {
     /// Parses a weight named `name` (for the error).
     pub fn new(name: &'static str, value: f64) -> Result<Self, ParamError> {
-        if value.is_finite() && value >= 1.0 {
+        if value.is_finite() && (1.0..=MAX_WEIGHT).contains(&value) {
             Ok(Weight(value))
         } else {
             Err(ParamError::Weight { name, value })
@@ -100,7 +104,7 @@ pub struct Gamma(f64);
 impl Gamma {
     /// Parses γ.
     pub fn new(value: f64) -> Result<Self, ParamError> {
-        if value.is_finite() && value >= 0.0 {
+        if value.is_finite() && (0.0..=MAX_GAMMA).contains(&value) {
             Ok(Gamma(value))
         } else {
             Err(ParamError::Gamma(value))
@@ -310,7 +314,8 @@ impl<'a> SearchSpace<'a> {
     /// Cost of a step of `length` metres into cell `v`.
     #[inline]
     pub fn step_cost(&self, length: f64, v: usize) -> f64 {
-        let f = self.potential[v];
+        // Incremental gain updates can leave a last-bit negative residue.
+        let f = self.potential[v].max(0.0);
         match self.cost_model {
             CostModel::PerCell => length + self.gamma * f,
             CostModel::PerMetre => length * (1.0 + self.gamma * f),

@@ -12,6 +12,10 @@ use thiserror::Error;
 /// A point in the site plane, metres.
 pub type Point = Point2<f64>;
 
+/// Most vertices in one ring: the simplicity check compares edge pairs, so the
+/// bound keeps a hostile upload from costing seconds.
+pub const MAX_RING_VERTICES: usize = 8192;
+
 /// Why a footprint could not be built.
 #[derive(Debug, Clone, PartialEq, Error)]
 pub enum FootprintError {
@@ -30,7 +34,21 @@ pub enum FootprintError {
         /// Ring index within its polygon (0 = exterior).
         ring: usize,
     },
-    /// A ring encloses no area (all vertices on one line).
+    /// A ring has more vertices than [`MAX_RING_VERTICES`].
+    #[error("ring {ring} has {count} vertices; the limit is {MAX_RING_VERTICES}")]
+    TooManyVertices {
+        /// Ring index within its polygon.
+        ring: usize,
+        /// Vertices given.
+        count: usize,
+    },
+    /// A hole lies outside the exterior or crosses another ring.
+    #[error("hole {ring} is not inside the exterior, or crosses another ring")]
+    HoleOutside {
+        /// Ring index within its polygon.
+        ring: usize,
+    },
+    /// A ring encloses no area (a sliver below rounding).
     #[error("ring {ring} encloses no area")]
     ZeroArea {
         /// Ring index within its polygon.
@@ -221,6 +239,16 @@ impl Polygon {
             .enumerate()
             .map(|(i, ring)| parse_ring(i, ring))
             .collect::<Result<Vec<_>, _>>()?;
+        for (i, hole) in rings.iter().enumerate().skip(1) {
+            let inside = ring_contains(&rings[0], hole[0]);
+            let crossing = rings
+                .iter()
+                .enumerate()
+                .any(|(j, other)| j != i && rings_meet(hole, other));
+            if !inside || crossing {
+                return Err(FootprintError::HoleOutside { ring: i });
+            }
+        }
         let edges = rings
             .iter()
             .flat_map(|ring| {
@@ -307,17 +335,28 @@ impl Footprint {
         }
     }
 
-    /// Fills `out[k]` with the distance from `(x0 + k·step, y)`.
+    /// Fills `out[k]` with the distance from `(origin_x + (first + k + ½)·step, y)`:
+    /// the centres of cells `first..` of a grid row, computed exactly as
+    /// [`crate::grid::Grid::center`] computes them, so a tie at a distance
+    /// threshold is decided the same way everywhere.
     ///
     /// The shape is matched once per row, not once per point, so the per-point
     /// loop stays tight on the field's hot path.
     #[inline]
-    pub fn distances_along_row(&self, y: f64, x0: f64, step: f64, out: &mut [f64]) {
+    pub fn distances_along_row(
+        &self,
+        y: f64,
+        origin_x: f64,
+        first: usize,
+        step: f64,
+        out: &mut [f64],
+    ) {
         macro_rules! fill {
             ($shape:expr) => {
                 for (k, d) in out.iter_mut().enumerate() {
                     // i32 → f64 converts in vector registers; usize → f64 does not.
-                    *d = $shape.distance(x0 + (k as i32) as f64 * step, y);
+                    let column = (first as i32).wrapping_add(k as i32) as f64;
+                    *d = $shape.distance(origin_x + (column + 0.5) * step, y);
                 }
             };
         }
@@ -337,6 +376,14 @@ impl Footprint {
                 max: Point::new(c.center.x + c.radius, c.center.y + c.radius),
             },
             Footprint::Polygons(ps) => Aabb::of_points(ps.iter().flat_map(|p| &p.rings[0])),
+        }
+    }
+
+    /// Polygon vertices held (0 for the rectangle and circle shorthands).
+    pub fn vertex_count(&self) -> usize {
+        match self {
+            Footprint::Polygons(ps) => ps.iter().flat_map(|p| &p.rings).map(Vec::len).sum(),
+            _ => 0,
         }
     }
 
@@ -371,6 +418,12 @@ fn finite(values: &[f64]) -> Result<(), FootprintError> {
 }
 
 fn parse_ring(index: usize, raw: &[[f64; 2]]) -> Result<Vec<Point>, FootprintError> {
+    if raw.len() > MAX_RING_VERTICES + 1 {
+        return Err(FootprintError::TooManyVertices {
+            ring: index,
+            count: raw.len(),
+        });
+    }
     finite(&raw.iter().flatten().copied().collect::<Vec<_>>())?;
     let mut ring: Vec<Point> = raw.iter().map(|&[x, y]| Point::new(x, y)).collect();
     ring.dedup();
@@ -397,14 +450,44 @@ fn parse_ring(index: usize, raw: &[[f64; 2]]) -> Result<Vec<Point>, FootprintErr
 }
 
 fn signed_area(ring: &[Point]) -> f64 {
+    // Relative to the first vertex: map-grid coordinates (10⁶ m and up) would
+    // otherwise cancel away a small ring's area.
+    let o = ring[0];
     let n = ring.len();
-    (0..n)
-        .map(|k| {
-            let (a, b) = (ring[k], ring[(k + 1) % n]);
-            a.x * b.y - b.x * a.y
-        })
+    (1..n - 1)
+        .map(|k| (ring[k] - o).perp(&(ring[k + 1] - o)))
         .sum::<f64>()
         / 2.0
+}
+
+/// Whether `p` lies inside `ring` (even-odd rule).
+fn ring_contains(ring: &[Point], p: Point) -> bool {
+    let n = ring.len();
+    (0..n).fold(false, |inside, k| {
+        let (a, b) = (ring[k], ring[(k + 1) % n]);
+        let crosses =
+            (a.y > p.y) != (b.y > p.y) && p.x < a.x + (p.y - a.y) / (b.y - a.y) * (b.x - a.x);
+        inside ^ crosses
+    })
+}
+
+/// Whether any edge of `a` meets any edge of `b`.
+fn rings_meet(a: &[Point], b: &[Point]) -> bool {
+    let edges = |r: &[Point]| -> Vec<(Point, Point)> {
+        (0..r.len()).map(|k| (r[k], r[(k + 1) % r.len()])).collect()
+    };
+    let (ea, eb) = (edges(a), edges(b));
+    ea.iter().any(|&(p, q)| {
+        eb.iter()
+            .any(|&(r, t)| boxes_overlap(p, q, r, t) && segments_meet(p, q, r, t))
+    })
+}
+
+fn boxes_overlap(a: Point, b: Point, c: Point, d: Point) -> bool {
+    a.x.min(b.x) <= c.x.max(d.x)
+        && c.x.min(d.x) <= a.x.max(b.x)
+        && a.y.min(b.y) <= c.y.max(d.y)
+        && c.y.min(d.y) <= a.y.max(b.y)
 }
 
 /// The first vertex of a pair of non-adjacent edges that meet, if any.
@@ -423,7 +506,7 @@ fn self_crossing(ring: &[Point]) -> Option<Point> {
                 if cross(shared, u, v).abs() <= 1e-15 && (u - shared).dot(&(v - shared)) > 0.0 {
                     return Some(shared);
                 }
-            } else if segments_meet(a, b, c, d) {
+            } else if boxes_overlap(a, b, c, d) && segments_meet(a, b, c, d) {
                 return Some(a);
             }
         }
@@ -510,6 +593,36 @@ mod tests {
     }
 
     #[test]
+    fn holes_must_lie_inside_and_not_cross() {
+        let outside = Polygon::new(&[square(0.0, 0.0, 4.0), square(10.0, 10.0, 1.0)]);
+        assert_eq!(outside, Err(FootprintError::HoleOutside { ring: 1 }));
+        let crossing = Polygon::new(&[square(0.0, 0.0, 4.0), square(3.0, 1.0, 2.0)]);
+        assert_eq!(crossing, Err(FootprintError::HoleOutside { ring: 1 }));
+        let overlapping = Polygon::new(&[
+            square(0.0, 0.0, 4.0),
+            square(1.0, 1.0, 1.0),
+            square(1.5, 1.5, 1.0),
+        ]);
+        assert!(matches!(
+            overlapping,
+            Err(FootprintError::HoleOutside { .. })
+        ));
+        let big = vec![[0.0, 0.0]; MAX_RING_VERTICES + 2];
+        assert!(matches!(
+            Polygon::new(&[big]),
+            Err(FootprintError::TooManyVertices { .. })
+        ));
+    }
+
+    #[test]
+    fn small_rings_far_from_the_origin_keep_their_area() {
+        // Map-grid coordinates: 700 km east, 9300 km north.
+        let (x, y) = (700_000.0, 9_300_000.0);
+        let p = Polygon::new(&[vec![[x, y], [x + 0.02, y], [x, y + 0.02]]]).unwrap();
+        assert!((p.area() - 0.0002).abs() < 1e-9, "{}", p.area());
+    }
+
+    #[test]
     fn bad_rings_are_typed_errors() {
         assert_eq!(
             Polygon::new(&[vec![[0.0, 0.0], [1.0, 0.0], [0.0, 0.0]]]),
@@ -562,9 +675,10 @@ mod tests {
         ];
         let mut row = vec![0.0; 64];
         for s in &shapes {
-            s.distances_along_row(0.7, -1.0, 0.05, &mut row);
+            s.distances_along_row(0.7, -1.0, 3, 0.05, &mut row);
             for (k, d) in row.iter().enumerate() {
-                assert_eq!(*d, s.distance(Point::new(-1.0 + k as f64 * 0.05, 0.7)));
+                let x = -1.0 + ((3 + k) as f64 + 0.5) * 0.05;
+                assert_eq!(*d, s.distance(Point::new(x, 0.7)));
             }
         }
     }

@@ -27,6 +27,8 @@ pub const DEFAULT_MARGIN: f64 = 1.0;
 pub const MAX_COORDINATE: f64 = 1e7;
 /// Largest base gain and prior count accepted, for the same reason.
 pub const MAX_GAIN: f64 = 1e6;
+/// Most polygon vertices in one site, over all obstacles.
+pub const MAX_SITE_VERTICES: usize = 262_144;
 
 /// Whether the robot may drive over an obstacle.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize, Default)]
@@ -255,6 +257,9 @@ pub enum SiteError {
         /// The limit.
         limit: usize,
     },
+    /// More polygon vertices than [`MAX_SITE_VERTICES`].
+    #[error("{0} polygon vertices exceed the limit of 262144")]
+    TooManyVertices(usize),
     /// More obstacles than allowed.
     #[error("{count} obstacles exceed the limit of {limit}")]
     TooManyObstacles {
@@ -271,7 +276,9 @@ impl SiteError {
         match self {
             SiteError::Malformed { .. } => "malformed_site",
             SiteError::TooManyCells { .. } => "grid_too_large",
-            SiteError::TooManyObstacles { .. } => "too_many_obstacles",
+            SiteError::TooManyObstacles { .. } | SiteError::TooManyVertices(_) => {
+                "too_many_obstacles"
+            }
             _ => "invalid_site",
         }
     }
@@ -306,6 +313,15 @@ impl Site {
                 limit: limits.max_obstacles,
             });
         }
+        let vertices: usize = draft
+            .obstacles
+            .iter()
+            .filter_map(|o| o.footprint.as_ref().ok())
+            .map(Footprint::vertex_count)
+            .sum();
+        if vertices > MAX_SITE_VERTICES {
+            return Err(SiteError::TooManyVertices(vertices));
+        }
         let obstacles = build_obstacles(draft.obstacles)?;
         let bounds = match draft.bounds {
             Some((min, max)) => Bounds::new(min, max)?,
@@ -330,7 +346,8 @@ impl Site {
             obstacles,
         };
         let (width, height) = site.grid_size();
-        if width.saturating_mul(height) > limits.max_cells {
+        // Searches index cells with u32.
+        if width.saturating_mul(height) > limits.max_cells.min(u32::MAX as usize) {
             return Err(SiteError::TooManyCells {
                 width,
                 height,
