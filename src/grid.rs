@@ -261,7 +261,7 @@ impl RowSpan {
     }
 
     /// Fills `buf` with the distance from each cell centre to `footprint`.
-    #[inline]
+    #[inline(always)]
     pub fn distances<'b>(&self, footprint: &Footprint, buf: &'b mut Vec<f64>) -> &'b [f64] {
         buf.resize(self.len, 0.0);
         footprint.distances_along_row(self.y, self.origin_x, self.first, self.step, buf);

@@ -82,13 +82,25 @@ pub fn search(
     let mut expansions = 0;
     let mut sweep_at = [SWEEP_MIN; 2];
     loop {
-        let Some(anchor_min) = min_key(&keys, scratch, ANCHOR) else {
-            return Err(PlanError::NoPath);
-        };
-        let informed_min = min_key(&keys, scratch, INFORMED).filter(|k| *k <= w2 * anchor_min);
-        let (queue, min) = match informed_min {
+        let informed_min = min_key(&keys, scratch, INFORMED);
+        // The anchor's top entry, live or dead, bounds its live minimum from
+        // below; if the informed queue passes the w2 test against that bound it
+        // passes against the minimum too, so the anchor is cleaned only when the
+        // decision needs its exact minimum. The choices are SMHA*'s, without
+        // popping a dead anchor entry per cell the informed queue expands.
+        let bound = scratch.queues[ANCHOR].peek().map(|e| e.key);
+        let informed_wins = |anchor: f64| informed_min.filter(|k| *k <= w2 * anchor);
+        let (queue, min) = match bound.and_then(informed_wins) {
             Some(k) => (INFORMED, k),
-            None => (ANCHOR, anchor_min),
+            None => {
+                let Some(anchor_min) = min_key(&keys, scratch, ANCHOR) else {
+                    return Err(PlanError::NoPath);
+                };
+                match informed_wins(anchor_min) {
+                    Some(k) => (INFORMED, k),
+                    None => (ANCHOR, anchor_min),
+                }
+            }
         };
         if scratch.g(goal) <= min {
             return Ok(scratch.route(space, start, goal, expansions));

@@ -166,7 +166,7 @@ impl OrientedBox {
         })
     }
 
-    #[inline]
+    #[inline(always)]
     fn distance(&self, x: f64, y: f64) -> f64 {
         let (px, py) = (x - self.center.x, y - self.center.y);
         // Into the box's own frame, where the distance is separable.
@@ -342,7 +342,9 @@ impl Footprint {
     ///
     /// The shape is matched once per row, not once per point, so the per-point
     /// loop stays tight on the field's hot path.
-    #[inline]
+    // Always inlined, so the field's AVX2 build of its row kernel compiles
+    // this loop with AVX2 too.
+    #[inline(always)]
     pub fn distances_along_row(
         &self,
         y: f64,
