@@ -120,14 +120,7 @@ async fn the_busy_scenario_end_to_end() {
         .await;
     assert_eq!(status, StatusCode::CREATED, "{empty}");
     let (_, calm) = s.post(PLANS, &route(&id, "/plans"), work_zone_plan()).await;
-    let (status, _, _) = s
-        .send(
-            Method::DELETE,
-            OBSERVATION,
-            &route(&id, "/observations/1"),
-            None,
-        )
-        .await;
+    let (status, _) = s.delete(OBSERVATION, &route(&id, "/observations/1")).await;
     assert_eq!(status, StatusCode::NO_CONTENT);
     // "The work zone is busy today": workstation 1.0.
     let (status, obs) = s
@@ -208,14 +201,7 @@ async fn the_busy_scenario_end_to_end() {
     let (_, history) = s.get(OBSERVATIONS, &route(&id, "/observations")).await;
     assert_eq!(history["observations"].as_array().unwrap().len(), 1);
     assert_eq!(history["observations"][0]["id"], 2);
-    let (status, _, _) = s
-        .send(
-            Method::DELETE,
-            OBSERVATION,
-            &route(&id, "/observations/2"),
-            None,
-        )
-        .await;
+    let (status, _) = s.delete(OBSERVATION, &route(&id, "/observations/2")).await;
     assert_eq!(status, StatusCode::NO_CONTENT);
     let ws = obstacle(&s, &id, "ws-1").await;
     assert_eq!(
@@ -226,7 +212,7 @@ async fn the_busy_scenario_end_to_end() {
     let (_, again) = s.post(PLANS, &route(&id, "/plans"), work_zone_plan()).await;
     assert_eq!(again["path"], prior["path"]);
 
-    let (status, _, _) = s.send(Method::DELETE, SESSION, &route(&id, ""), None).await;
+    let (status, _) = s.delete(SESSION, &route(&id, "")).await;
     assert_eq!(status, StatusCode::NO_CONTENT);
     let (status, body) = s.get(SESSION, &route(&id, "")).await;
     assert_eq!(
@@ -405,14 +391,7 @@ async fn bad_input_gets_the_documented_problem_and_changes_nothing() {
         .unwrap();
     assert_eq!(res.status(), StatusCode::NOT_FOUND);
     assert_eq!(code(&res.json::<Value>().await.unwrap()), "not_found");
-    let (status, _, problem) = s
-        .send(
-            Method::DELETE,
-            OBSERVATION,
-            &route(&id, "/observations/99"),
-            None,
-        )
-        .await;
+    let (status, problem) = s.delete(OBSERVATION, &route(&id, "/observations/99")).await;
     assert_eq!(
         (status, code(&problem)),
         (StatusCode::NOT_FOUND, "unknown_observation")
@@ -694,14 +673,7 @@ async fn a_new_site_keeps_the_history_by_obstacle_id() {
         (StatusCode::OK, Some(1))
     );
     assert_eq!(obstacle(&s, &id, "ws-1").await["alpha"], 6.0);
-    let (status, _, _) = s
-        .send(
-            Method::DELETE,
-            OBSERVATION,
-            &route(&id, "/observations/1"),
-            None,
-        )
-        .await;
+    let (status, _) = s.delete(OBSERVATION, &route(&id, "/observations/1")).await;
     assert_eq!(status, StatusCode::NO_CONTENT);
     assert_eq!(obstacle(&s, &id, "ws-1").await["alpha"], 1.0);
 }

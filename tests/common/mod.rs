@@ -101,6 +101,11 @@ impl Server {
         (s, b)
     }
 
+    pub async fn delete(&self, template: &str, path: &str) -> (StatusCode, Value) {
+        let (s, _, b) = self.send(Method::DELETE, template, path, None).await;
+        (s, b)
+    }
+
     /// Creates a session holding `site`; returns its id.
     pub async fn session_with(&self, site: Value) -> String {
         let (status, body) = self
