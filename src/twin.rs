@@ -4,7 +4,8 @@
 //! This is the planning core's front door: the service and the CLI fuse readings
 //! and plan through it. Every change goes through [`Twin::fuse`] or
 //! [`Twin::retract`], which update beliefs and the field's gains together, so the
-//! field always equals a fresh build from the current beliefs.
+//! field always equals a fresh build from the current beliefs (to rounding:
+//! tested at 1e-12).
 
 use std::time::Instant;
 

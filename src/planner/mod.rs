@@ -176,16 +176,16 @@ impl SearchParams {
 /// Why no path was returned.
 #[derive(Debug, Clone, PartialEq, Error)]
 pub enum PlanError {
-    /// The start lies outside the grid.
-    #[error("start ({x}, {y}) lies outside the site bounds")]
+    /// The start lies outside the grid (the bounds rounded up to whole cells).
+    #[error("start ({x}, {y}) lies outside the site's grid")]
     StartOutside {
         /// Start x.
         x: f64,
         /// Start y.
         y: f64,
     },
-    /// The goal lies outside the grid.
-    #[error("goal ({x}, {y}) lies outside the site bounds")]
+    /// The goal lies outside the grid (the bounds rounded up to whole cells).
+    #[error("goal ({x}, {y}) lies outside the site's grid")]
     GoalOutside {
         /// Goal x.
         x: f64,
