@@ -1,8 +1,8 @@
 //! The site model: obstacles with footprints and semantics, and the plan bounds.
 //!
 //! A [`Site`] that exists is valid (`method.md` §1): every number is finite, ids are
-//! unique, footprints are simple, every obstacle touches the bounds and the grid it
-//! implies fits the cell limit. Importers (native JSON here; GeoJSON and IFC later)
+//! unique, footprints are simple, every obstacle's bounding box touches the bounds,
+//! and the grid it implies fits the cell limit. Importers (native JSON here; GeoJSON and IFC later)
 //! each fill a [`SiteDraft`] and hand it to [`Site::build`], the one place the rules
 //! are checked.
 
