@@ -148,3 +148,55 @@ fn bad_input_is_a_clear_error_and_exit_2() {
     assert_eq!(code, 2);
     assert!(err.contains("reading missing.json"), "{err}");
 }
+
+/// `serve` as a container runs it: JSON logs, a health check that says so,
+/// and a clean exit on SIGTERM.
+#[test]
+fn serve_logs_json_answers_healthcheck_and_stops_on_sigterm() {
+    use std::io::{BufRead, BufReader};
+    let port = std::net::TcpListener::bind("127.0.0.1:0")
+        .unwrap()
+        .local_addr()
+        .unwrap()
+        .port();
+    let url = format!("http://127.0.0.1:{port}");
+    let mut server = Command::new(env!("CARGO_BIN_EXE_twinpath"))
+        .args([
+            "serve",
+            "--bind",
+            &format!("127.0.0.1:{port}"),
+            "--api-keys",
+            "topsecret",
+        ])
+        .env("TWINPATH_LOG_FORMAT", "json")
+        .env("RUST_LOG", "info")
+        .stderr(std::process::Stdio::piped())
+        .spawn()
+        .unwrap();
+    let mut lines = BufReader::new(server.stderr.take().unwrap()).lines();
+    let first = lines.next().unwrap().unwrap();
+    let record: serde_json::Value = serde_json::from_str(&first).expect("a JSON log line");
+    assert_eq!(record["level"], "INFO");
+    let healthy = (0..100).any(|_| {
+        std::thread::sleep(std::time::Duration::from_millis(30));
+        twinpath(&["healthcheck", "--url", &url]).0 == 0
+    });
+    assert!(healthy, "healthcheck never passed");
+    // SIGTERM: graceful shutdown, exit status 0.
+    let status = Command::new("kill")
+        .args(["-TERM", &server.id().to_string()])
+        .status()
+        .unwrap();
+    assert!(status.success());
+    let rest: Vec<String> = lines.map_while(Result::ok).collect();
+    assert!(server.wait().unwrap().success());
+    assert!(rest.iter().any(|l| l.contains("shut down")), "{rest:?}");
+    assert!(
+        !rest.iter().chain([&first]).any(|l| l.contains("topsecret")),
+        "keys never logged"
+    );
+    // Nothing listens any more: unhealthy, exit 1.
+    let (code, _, err) = twinpath(&["healthcheck", "--url", &url]);
+    assert_eq!(code, 1);
+    assert!(err.contains("unhealthy"), "{err}");
+}
