@@ -65,15 +65,8 @@ pub struct Image {
     pub scale_max: f64,
 }
 
-/// Renders `layer` of `twin` at `scale` pixels per cell with `overlays` on top.
-pub fn render(
-    twin: &Twin,
-    layer: Layer,
-    gamma: f64,
-    scale: u32,
-    overlays: &[Overlay<'_>],
-) -> Result<Image, ImageTooLarge> {
-    let grid = twin.grid();
+/// The image size of `grid` at `scale`, or why it is too large.
+pub fn check_size(grid: &crate::grid::Grid, scale: u32) -> Result<(u64, u64), ImageTooLarge> {
     let scale = scale.max(1) as u64;
     let (w, h) = (grid.width() as u64 * scale, grid.height() as u64 * scale);
     if w.saturating_mul(h) > MAX_PIXELS || w > u32::MAX as u64 || h > u32::MAX as u64 {
@@ -83,6 +76,20 @@ pub fn render(
             limit: MAX_PIXELS,
         });
     }
+    Ok((w, h))
+}
+
+/// Renders `layer` of `twin` at `scale` pixels per cell with `overlays` on top.
+pub fn render(
+    twin: &Twin,
+    layer: Layer,
+    gamma: f64,
+    scale: u32,
+    overlays: &[Overlay<'_>],
+) -> Result<Image, ImageTooLarge> {
+    let grid = twin.grid();
+    let (w, h) = check_size(grid, scale)?;
+    let scale = scale.max(1) as u64;
     let (cells, scale_min, scale_max) = colour_cells(twin, layer, gamma);
     let mut cells = cells;
     for o in overlays {

@@ -38,6 +38,14 @@ pub struct Settings {
     pub influence_radius: InfluenceRadius,
 }
 
+impl Settings {
+    /// The twin `site` has under these settings, before any history: the slow
+    /// part of [`Session::set_site`], which needs no session lock.
+    pub fn twin(&self, site: Site) -> Twin {
+        Twin::with_prior(site, self.influence_radius, self.prior)
+    }
+}
+
 /// Where an observation came from.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize)]
 #[serde(rename_all = "snake_case")]
@@ -183,7 +191,13 @@ impl Session {
     /// for every obstacle id it still has; returns how many observations
     /// touched at least one obstacle of the new site.
     pub fn set_site(&mut self, site: Site) -> usize {
-        let mut twin = Twin::with_prior(site, self.settings.influence_radius, self.settings.prior);
+        let twin = self.settings.twin(site);
+        self.set_twin(twin)
+    }
+
+    /// Installs a twin built by [`Settings::twin`], replaying the history
+    /// onto it as [`Session::set_site`] does; returns the observations replayed.
+    pub fn set_twin(&mut self, mut twin: Twin) -> usize {
         let mut replayed = 0;
         for o in &self.observations {
             let evidence = indexed(&twin, &o.evidence);

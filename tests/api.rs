@@ -722,3 +722,87 @@ async fn session_settings_apply_to_beliefs_and_plans() {
             < 1e-9
     );
 }
+
+#[tokio::test]
+async fn a_site_upload_that_times_out_changes_nothing() {
+    let s = Server::with(|c| c.request_timeout_secs = 1).await;
+    let (_, created) = s
+        .post(
+            "/v1/sessions",
+            "/v1/sessions",
+            json!({"settings": {"influence_radius": 10}}),
+        )
+        .await;
+    let id = created["id"].as_str().unwrap().to_string();
+    // 6,000 obstacles, each touching a 20 m wide square of 0.05 m cells: seconds of work.
+    let obstacles: Vec<Value> = (0..6000)
+        .map(|i| {
+            let (x, y) = (5.0 + (i % 90) as f64, 5.0 + (i / 90) as f64);
+            json!({"id": format!("o{i}"), "family": "F", "footprint": {"type": "Rectangle", "center": [x, y], "size": [0.5, 0.5]}})
+        })
+        .collect();
+    let site = json!({"resolution": 0.05, "bounds": {"min": [0, 0], "max": [100, 100]}, "obstacles": obstacles});
+    let (status, _, problem) = s
+        .send(Method::PUT, SITE, &route(&id, "/site"), Some(site))
+        .await;
+    assert_eq!(
+        (status, code(&problem)),
+        (StatusCode::SERVICE_UNAVAILABLE, "timeout")
+    );
+    // Long after the build would have finished, the session still has no site.
+    tokio::time::sleep(std::time::Duration::from_secs(4)).await;
+    let (_, session) = s.get(SESSION, &route(&id, "")).await;
+    assert!(session["site"].is_null(), "a timed-out upload was applied");
+    let metrics = s
+        .client
+        .get(format!("{}/metrics", s.base))
+        .send()
+        .await
+        .unwrap()
+        .text()
+        .await
+        .unwrap();
+    assert!(metrics.contains(r#"status="503""#), "timeouts are counted");
+}
+
+#[tokio::test]
+async fn cors_answers_only_for_configured_origins_and_the_scheme_is_case_insensitive() {
+    let preflight = |s: &Server| {
+        s.client
+            .request(Method::OPTIONS, format!("{}/v1/sessions", s.base))
+            .header("origin", "https://dash.example")
+            .header("access-control-request-method", "POST")
+            .send()
+    };
+    let closed = Server::start().await;
+    let res = preflight(&closed).await.unwrap();
+    assert!(res.headers().get("access-control-allow-origin").is_none());
+    let open = Server::with(|c| {
+        c.cors_origins = vec!["https://dash.example".into()];
+        c.api_keys = vec!["k1".into()];
+    })
+    .await;
+    let res = preflight(&open).await.unwrap();
+    assert_eq!(
+        res.headers()["access-control-allow-origin"],
+        "https://dash.example"
+    );
+    let res = open
+        .client
+        .post(format!("{}/v1/sessions", open.base))
+        .header("origin", "https://dash.example")
+        .header("authorization", "bearer k1")
+        .json(&json!({}))
+        .send()
+        .await
+        .unwrap();
+    assert_eq!(res.status(), StatusCode::CREATED);
+    let exposed = res.headers()["access-control-expose-headers"]
+        .to_str()
+        .unwrap()
+        .to_string();
+    assert!(
+        exposed.contains("location") && exposed.contains("x-request-id"),
+        "{exposed}"
+    );
+}

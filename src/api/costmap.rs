@@ -80,6 +80,8 @@ pub async fn render(
             session.settings.search,
         )
     };
+    // An image too large is refused before any path is planned for it.
+    render::check_size(twin.grid(), scale)?;
     let image = blocking(move || -> Result<render::Image, ApiError> {
         let paths = match endpoints {
             Some((s, g)) => Some((

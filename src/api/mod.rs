@@ -30,7 +30,6 @@ use tower_http::catch_panic::CatchPanicLayer;
 use tower_http::compression::CompressionLayer;
 use tower_http::cors::{AllowOrigin, CorsLayer};
 use tower_http::request_id::{MakeRequestUuid, PropagateRequestIdLayer, SetRequestIdLayer};
-use tower_http::timeout::TimeoutLayer;
 use tower_http::trace::TraceLayer;
 
 use crate::config::{SensorKind, ServeConfig};
@@ -122,13 +121,15 @@ pub fn app(state: Arc<AppState>) -> Router {
         .fallback(|| async { ApiError::for_status(StatusCode::NOT_FOUND) })
         .method_not_allowed_fallback(|| async { ApiError::for_status(StatusCode::METHOD_NOT_ALLOWED) })
         .layer(axum::extract::DefaultBodyLimit::max(state.config.max_body_bytes))
-        // Outermost last: request id → trace → panic → problem bodies → timeout → metrics.
-        .layer(middleware::from_fn(record_metrics))
-        .layer(TimeoutLayer::with_status_code(StatusCode::SERVICE_UNAVAILABLE, state.config.request_timeout()))
+        // Innermost first: timeout of reads → problem bodies → panics → metrics
+        // (outside the two, so timeouts and panics are counted) → gzip → CORS
+        // → trace → request id.
+        .layer(middleware::from_fn_with_state(state.clone(), timeout_reads))
         .layer(middleware::from_fn(problem_bodies))
         .layer(CatchPanicLayer::custom(|_| ApiError::internal("a handler panicked").into_response()))
+        .layer(middleware::from_fn(record_metrics))
         .layer(CompressionLayer::new())
-        .layer(cors)
+        .layer(tower::util::option_layer(cors))
         .layer(TraceLayer::new_for_http().make_span_with(|req: &Request| {
             let id = req.headers().get("x-request-id").and_then(|v| v.to_str().ok()).unwrap_or("-");
             tracing::info_span!("request", method = %req.method(), uri = %req.uri().path(), request_id = %id)
@@ -138,24 +139,64 @@ pub fn app(state: Arc<AppState>) -> Router {
         .with_state(state)
 }
 
-fn cors(config: &ServeConfig) -> CorsLayer {
-    let origins: Vec<HeaderValue> = config
+/// CORS for the configured origins; none configured, no CORS layer at all.
+fn cors(config: &ServeConfig) -> Option<CorsLayer> {
+    let origins: Vec<&str> = config
         .cors_origins
         .iter()
-        .filter_map(|o| o.trim().parse().ok())
+        .map(|o| o.trim())
+        .filter(|o| !o.is_empty())
         .collect();
+    if origins.is_empty() {
+        return None;
+    }
+    let expose = [
+        "location",
+        "x-request-id",
+        "x-twinpath-scale-min",
+        "x-twinpath-scale-max",
+    ]
+    .map(|h| axum::http::HeaderName::from_static(h));
     let base = CorsLayer::new()
         .allow_methods(tower_http::cors::Any)
-        .allow_headers([
-            header::AUTHORIZATION,
-            header::CONTENT_TYPE,
-            "idempotency-key".parse().expect("header name"),
-        ]);
-    if config.cors_origins.iter().any(|o| o.trim() == "*") {
+        .allow_headers([header::AUTHORIZATION, header::CONTENT_TYPE])
+        .expose_headers(expose);
+    Some(if origins.contains(&"*") {
         base.allow_origin(AllowOrigin::any())
     } else {
-        base.allow_origin(AllowOrigin::list(origins))
+        base.allow_origin(AllowOrigin::list(
+            origins.iter().filter_map(|o| o.parse::<HeaderValue>().ok()),
+        ))
+    })
+}
+
+/// Reads (GET, and plans, which change nothing) are cut off after the request
+/// timeout with 503 `timeout`. Writes are not: a write cut off mid-commit would
+/// answer 503 for a change that was made. Their one slow step, building a new
+/// site's twin, is bounded in its handler before anything is committed.
+async fn timeout_reads(State(state): State<Arc<AppState>>, req: Request, next: Next) -> Response {
+    let read_only = req.method() == axum::http::Method::GET
+        || req
+            .extensions()
+            .get::<MatchedPath>()
+            .is_some_and(|p| p.as_str().ends_with("/plans"));
+    if !read_only {
+        return next.run(req).await;
     }
+    match tokio::time::timeout(state.config.request_timeout(), next.run(req)).await {
+        Ok(response) => response,
+        Err(_) => ApiError::for_status(StatusCode::SERVICE_UNAVAILABLE).into_response(),
+    }
+}
+
+/// Runs a blocking job that commits nothing, bounded by the request timeout.
+pub async fn bounded<T: Send + 'static>(
+    state: &AppState,
+    f: impl FnOnce() -> T + Send + 'static,
+) -> Result<T, ApiError> {
+    tokio::time::timeout(state.config.request_timeout(), blocking(f))
+        .await
+        .map_err(|_| ApiError::for_status(StatusCode::SERVICE_UNAVAILABLE))?
 }
 
 /// `/v1/*` needs `Authorization: Bearer <key>` when keys are configured; keys
@@ -169,12 +210,14 @@ async fn require_key(
     if keys.is_empty() {
         return Ok(next.run(req).await);
     }
+    // The scheme is case-insensitive (RFC 9110 §11.1).
     let given = req
         .headers()
         .get(header::AUTHORIZATION)
         .and_then(|v| v.to_str().ok())
-        .and_then(|v| v.strip_prefix("Bearer "))
-        .map(str::trim);
+        .and_then(|v| v.split_once(' '))
+        .filter(|(scheme, _)| scheme.eq_ignore_ascii_case("bearer"))
+        .map(|(_, key)| key.trim());
     let Some(given) = given else {
         return Err(ApiError::new(
             StatusCode::UNAUTHORIZED,

@@ -10,7 +10,7 @@ use serde::{Deserialize, Serialize};
 
 use super::error::ApiError;
 use super::extract::JsonBody;
-use super::{AppState, blocking};
+use super::{AppState, bounded};
 use crate::site::native;
 use crate::store::{Session, Settings, SettingsPatch, Slot};
 use crate::twin::Twin;
@@ -111,9 +111,13 @@ pub async fn create(
 ) -> Result<impl IntoResponse, ApiError> {
     let settings = body.settings.apply(Settings::default())?;
     let mut session = Session::new(body.name, settings);
+    if state.store.len() >= state.config.max_sessions {
+        // Checked again on insert; this spares a site build that cannot be kept.
+        return Err(crate::store::SessionLimit(state.config.max_sessions).into());
+    }
     if let Some(site) = body.site {
         let limits = state.config.site_limits();
-        session = blocking(move || -> Result<Session, ApiError> {
+        session = bounded(&state, move || -> Result<Session, ApiError> {
             let site =
                 native::from_value(site, &limits).map_err(|e| ApiError::from(e).under("site"))?;
             session.set_site(site);

@@ -10,7 +10,7 @@ use serde::Serialize;
 use super::error::ApiError;
 use super::extract::{body_bytes, parse_json};
 use super::sessions::{SiteSummary, slot};
-use super::{AppState, blocking};
+use super::{AppState, blocking, bounded};
 use crate::site::{ObstacleKind, native};
 
 /// Answer of a site upload.
@@ -53,10 +53,15 @@ pub async fn upload(
     let bytes = body_bytes(req, &()).await?;
     let value: serde_json::Value = parse_json(&bytes)?;
     let limits = state.config.site_limits();
-    let site = blocking(move || native::from_value(value, &limits)).await??;
+    // Built with no lock held and bounded in time: nothing is committed yet.
+    let settings = slot.state.read().await.settings;
+    let twin = bounded(&state, move || {
+        native::from_value(value, &limits).map(|site| settings.twin(site))
+    })
+    .await??;
     let mut session = slot.state.clone().write_owned().await;
     let (replayed, summary) = blocking(move || {
-        let replayed = session.set_site(site);
+        let replayed = session.set_twin(twin);
         (
             replayed,
             SiteSummary::of(session.twin().expect("site just set")),
