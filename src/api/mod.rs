@@ -156,7 +156,7 @@ fn cors(config: &ServeConfig) -> Option<CorsLayer> {
         "x-twinpath-scale-min",
         "x-twinpath-scale-max",
     ]
-    .map(|h| axum::http::HeaderName::from_static(h));
+    .map(axum::http::HeaderName::from_static);
     let base = CorsLayer::new()
         .allow_methods(tower_http::cors::Any)
         .allow_headers([header::AUTHORIZATION, header::CONTENT_TYPE])
