@@ -99,8 +99,8 @@ paths:
         "413": {$ref: "#/components/responses/TooLarge"}
         "422": {$ref: "#/components/responses/Invalid"}
         "503": {$ref: "#/components/responses/Timeout"}
-        "507":
-          description: "`session_limit`: the server holds its limit of sessions (`TWINPATH_MAX_SESSIONS`)."
+        "429":
+          description: "`session_limit`: the server holds its limit of sessions (`TWINPATH_MAX_SESSIONS`); delete one or wait for idle ones to expire."
           content:
             application/problem+json:
               schema: {$ref: "#/components/schemas/Problem"}
@@ -402,7 +402,8 @@ components:
         Well-formed but not acceptable: `invalid_value` (a score of 1.5, trust −1,
         w1 < 1), `invalid_site` (naming the obstacle or field), `grid_too_large`,
         `too_many_obstacles`, `unknown_obstacle`, `start_outside`, `goal_outside`,
-        `start_blocked`, `goal_blocked`, `no_path`, `empty_prompt`, `image_too_large`.
+        `start_blocked`, `goal_blocked`, `no_path`, `empty_prompt`, `image_too_large`,
+        `sensor_not_configured`.
       content:
         application/problem+json:
           schema: {$ref: "#/components/schemas/Problem"}
@@ -434,8 +435,8 @@ components:
       required: [alpha, beta]
       additionalProperties: false
       properties:
-        alpha: {type: number, exclusiveMinimum: 0}
-        beta: {type: number, exclusiveMinimum: 0}
+        alpha: {type: number, minimum: 0.001, maximum: 1000000}
+        beta: {type: number, minimum: 0.001, maximum: 1000000}
 
     Algorithm:
       type: string

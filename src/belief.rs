@@ -321,6 +321,18 @@ mod tests {
     }
 
     #[test]
+    fn the_interval_of_the_smallest_priors_is_computable() {
+        use crate::site::MIN_PRIOR;
+        for (a, b) in [(MIN_PRIOR, MIN_PRIOR), (MIN_PRIOR, 1e6), (1e6, MIN_PRIOR)] {
+            let (lo, hi) = Belief::new(Prior { alpha: a, beta: b }).credible_interval_90();
+            assert!(
+                (0.0..=1.0).contains(&lo) && lo <= hi && hi <= 1.0,
+                "({a}, {b}): {lo}, {hi}"
+            );
+        }
+    }
+
+    #[test]
     fn evidence_round_trips_through_json_exactly() {
         let mut b = Belief::new(Prior::default());
         let e = b.observe(Score::new(0.1).unwrap(), Trust::new(1.4).unwrap());

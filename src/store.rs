@@ -452,7 +452,7 @@ impl SettingsPatch {
         }
         if let Some(p) = self.prior {
             if !p.is_valid() {
-                return Err(bad("prior")(&"alpha and beta must be finite and > 0"));
+                return Err(bad("prior")(&"alpha and beta must be in [0.001, 1e6]"));
             }
             s.prior = p;
         }

@@ -543,7 +543,7 @@ async fn limits_are_enforced() {
     let (status, problem) = s.post("/v1/sessions", "/v1/sessions", json!({})).await;
     assert_eq!(
         (status, code(&problem)),
-        (StatusCode::INSUFFICIENT_STORAGE, "session_limit")
+        (StatusCode::TOO_MANY_REQUESTS, "session_limit")
     );
     let (status, problem) = s
         .post(
@@ -607,7 +607,7 @@ async fn prompts_through_the_placeholder_and_the_unbuilt_sensor_change_nothing()
         .await;
     assert_eq!(
         (status, code(&problem)),
-        (StatusCode::BAD_GATEWAY, "sensor_unavailable")
+        (StatusCode::UNPROCESSABLE_ENTITY, "sensor_not_configured")
     );
     let ws = obstacle(&s, &id, "ws-1").await;
     assert_eq!(ws["alpha"], 1.0);

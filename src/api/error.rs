@@ -184,7 +184,7 @@ impl From<SessionError> for ApiError {
 impl From<SessionLimit> for ApiError {
     fn from(e: SessionLimit) -> Self {
         ApiError::new(
-            StatusCode::INSUFFICIENT_STORAGE,
+            StatusCode::TOO_MANY_REQUESTS,
             "session_limit",
             e.to_string(),
         )
@@ -200,6 +200,11 @@ impl From<SettingError> for ApiError {
 impl From<SensorError> for ApiError {
     fn from(e: SensorError) -> Self {
         match e {
+            SensorError::NotConfigured { .. } => ApiError::new(
+                StatusCode::UNPROCESSABLE_ENTITY,
+                "sensor_not_configured",
+                e.to_string(),
+            ),
             SensorError::Unavailable { .. } => {
                 ApiError::new(StatusCode::BAD_GATEWAY, "sensor_unavailable", e.to_string())
             }

@@ -5,7 +5,7 @@
 //!
 //! The embedded `lexicon` sensor is, until the sensor issue lands, a
 //! placeholder that reads no scores and says so: it never invents numbers.
-//! The `llm` sensor is not built yet and answers `sensor_unavailable`.
+//! The `llm` sensor is not built yet and answers `sensor_not_configured`.
 
 use std::collections::BTreeMap;
 use std::future::Future;
@@ -40,6 +40,14 @@ pub struct SensorReading {
 /// Why a sensor gave no reading.
 #[derive(Debug, Clone, PartialEq, thiserror::Error)]
 pub enum SensorError {
+    /// The server has no such sensor set up: a request the client can change.
+    #[error("sensor `{sensor}` is not configured on this server: {reason}")]
+    NotConfigured {
+        /// Sensor name.
+        sensor: String,
+        /// Why.
+        reason: String,
+    },
     /// The sensor cannot be reached or is not configured.
     #[error("sensor `{sensor}` is unavailable: {reason}")]
     Unavailable {
@@ -112,7 +120,7 @@ impl DangerSensor for Unbuilt {
         _samples: u32,
     ) -> SensorFuture<'a> {
         Box::pin(async {
-            Err(SensorError::Unavailable {
+            Err(SensorError::NotConfigured {
                 sensor: "llm".into(),
                 reason: "the language-model sensor is not part of this version".into(),
             })

@@ -27,6 +27,9 @@ pub const DEFAULT_MARGIN: f64 = 1.0;
 pub const MAX_COORDINATE: f64 = 1e7;
 /// Largest base gain and prior count accepted, for the same reason.
 pub const MAX_GAIN: f64 = 1e6;
+/// Smallest prior count accepted: below it the Beta function underflows and
+/// its quantiles are not computable.
+pub const MIN_PRIOR: f64 = 1e-3;
 /// Most polygon vertices in one site, over all obstacles.
 pub const MAX_SITE_VERTICES: usize = 262_144;
 
@@ -51,9 +54,9 @@ pub struct Prior {
 }
 
 impl Prior {
-    /// Whether both counts are in (0, [`MAX_GAIN`]], as a Beta prior needs.
+    /// Whether both counts are in [[`MIN_PRIOR`], [`MAX_GAIN`]].
     pub fn is_valid(&self) -> bool {
-        let positive = |v: f64| v.is_finite() && v > 0.0 && v <= MAX_GAIN;
+        let positive = |v: f64| v.is_finite() && (MIN_PRIOR..=MAX_GAIN).contains(&v);
         positive(self.alpha) && positive(self.beta)
     }
 }
@@ -232,8 +235,8 @@ pub enum SiteError {
         /// Given gain.
         value: f64,
     },
-    /// An obstacle's prior has a count outside (0, [`MAX_GAIN`]].
-    #[error("obstacle `{obstacle}`: prior alpha and beta must be in (0, 1e6]")]
+    /// An obstacle's prior has a count outside [[`MIN_PRIOR`], [`MAX_GAIN`]].
+    #[error("obstacle `{obstacle}`: prior alpha and beta must be in [0.001, 1e6]")]
     Prior {
         /// Obstacle id.
         obstacle: String,
