@@ -308,12 +308,6 @@ impl Occupancy {
         &self.blocked
     }
 
-    /// A mask from raw cells (for tests and synthetic maps); `blocked.len()` must
-    /// equal the grid's cell count where it is used.
-    pub fn from_cells(blocked: Vec<bool>) -> Occupancy {
-        Occupancy { blocked }
-    }
-
     /// Number of blocked cells.
     pub fn blocked_count(&self) -> usize {
         self.blocked.iter().filter(|b| **b).count()

@@ -54,15 +54,7 @@ async fn operations_routes_answer() {
     assert_eq!(headers["content-type"], "application/yaml");
     let id = s.session_with(fixture("work-zone.site.json")).await;
     s.post(PLANS, &route(&id, "/plans"), work_zone_plan()).await;
-    let text = s
-        .client
-        .get(format!("{}/metrics", s.base))
-        .send()
-        .await
-        .unwrap()
-        .text()
-        .await
-        .unwrap();
+    let text = s.text("/metrics").await;
     for metric in [
         "twinpath_http_requests_total",
         "twinpath_http_request_duration_seconds",
@@ -753,15 +745,7 @@ async fn a_site_upload_that_times_out_changes_nothing() {
     tokio::time::sleep(std::time::Duration::from_secs(4)).await;
     let (_, session) = s.get(SESSION, &route(&id, "")).await;
     assert!(session["site"].is_null(), "a timed-out upload was applied");
-    let metrics = s
-        .client
-        .get(format!("{}/metrics", s.base))
-        .send()
-        .await
-        .unwrap()
-        .text()
-        .await
-        .unwrap();
+    let metrics = s.text("/metrics").await;
     assert!(metrics.contains(r#"status="503""#), "timeouts are counted");
 }
 

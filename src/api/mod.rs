@@ -310,7 +310,6 @@ pub fn spawn_expiry(state: Arc<AppState>) {
             if dropped > 0 {
                 tracing::info!(dropped, "expired idle sessions");
             }
-            metrics::gauge!("twinpath_sessions").set(state.store.len() as f64);
         }
     });
 }

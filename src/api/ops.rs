@@ -30,6 +30,7 @@ pub async fn openapi() -> Response {
 
 /// `GET /metrics`: Prometheus text format.
 pub async fn metrics(State(state): State<Arc<AppState>>) -> Response {
+    // The session count is read when scraped rather than kept up to date.
     metrics::gauge!("twinpath_sessions").set(state.store.len() as f64);
     let mut r = state.metrics.render().into_response();
     r.headers_mut().insert(

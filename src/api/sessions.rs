@@ -127,7 +127,6 @@ pub async fn create(
     }
     let snapshot = session.clone();
     let slot = state.store.insert(session)?;
-    metrics::gauge!("twinpath_sessions").set(state.store.len() as f64);
     let mut headers = HeaderMap::new();
     let location = format!("/v1/sessions/{}", slot.id);
     headers.insert(
@@ -155,6 +154,5 @@ pub async fn remove(
     if !state.store.remove(&id) {
         return Err(ApiError::unknown_session(&id));
     }
-    metrics::gauge!("twinpath_sessions").set(state.store.len() as f64);
     Ok(StatusCode::NO_CONTENT)
 }

@@ -265,11 +265,6 @@ impl PotentialField {
                 .fold(f64::INFINITY, f64::min)
         })
     }
-
-    /// Bytes held by the per-cell arrays.
-    pub fn heap_bytes(&self) -> usize {
-        self.potential.capacity() * size_of::<f64>() + self.clearance.capacity() * size_of::<f32>()
-    }
 }
 
 #[cfg(test)]

@@ -20,11 +20,7 @@ pub fn search(
     scratch.begin(space.grid().len());
     scratch.improve(start, 0.0, u8::MAX);
     let h = space.distance_bound(start, target);
-    scratch.queues[0].push(Entry {
-        key: w * h,
-        g: 0.0,
-        cell: start as u32,
-    });
+    scratch.queues[0].push(Entry::keyed(0.0, w, h, start));
     let mut expansions = 0;
     while let Some(Entry { cell, .. }) = scratch.queues[0].pop() {
         let u = cell as usize;
@@ -49,11 +45,8 @@ pub fn search(
                 let gv = gu + cost;
                 if gv < scratch.g(v) && !scratch.has(v, flag::CLOSED_ANCHOR) {
                     scratch.improve(v, gv, dir);
-                    scratch.queues[0].push(Entry {
-                        key: gv + w * space.distance_bound_at(x, y, target),
-                        g: gv,
-                        cell: v as u32,
-                    });
+                    let h = space.distance_bound_at(x, y, target);
+                    scratch.queues[0].push(Entry::keyed(gv, w, h, v));
                 }
             },
         );

@@ -30,20 +30,17 @@ struct Keys<'s, 'a> {
 impl Keys<'_, '_> {
     #[inline]
     fn anchor(&self, g: f64, x: usize, y: usize, v: usize) -> Entry {
-        Entry {
-            key: g + self.w1 * self.space.distance_bound_at(x, y, self.target),
+        Entry::keyed(
             g,
-            cell: v as u32,
-        }
+            self.w1,
+            self.space.distance_bound_at(x, y, self.target),
+            v,
+        )
     }
 
     #[inline]
     fn informed(&self, g: f64, v: usize) -> Entry {
-        Entry {
-            key: g + self.w1 * self.space.potential()[v],
-            g,
-            cell: v as u32,
-        }
+        Entry::keyed(g, self.w1, self.space.potential()[v], v)
     }
 
     #[inline]

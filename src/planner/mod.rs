@@ -452,6 +452,18 @@ struct Entry {
     cell: u32,
 }
 
+impl Entry {
+    /// The entry of `cell` at `g`, keyed `g + w·h`.
+    #[inline]
+    fn keyed(g: f64, w: f64, h: f64, cell: usize) -> Entry {
+        Entry {
+            key: g + w * h,
+            g,
+            cell: cell as u32,
+        }
+    }
+}
+
 impl PartialEq for Entry {
     fn eq(&self, other: &Self) -> bool {
         self.cmp(other) == Ordering::Equal
@@ -566,17 +578,5 @@ impl Scratch {
             cells,
             expansions,
         }
-    }
-
-    /// Bytes held, for the memory benchmark.
-    pub fn heap_bytes(&self) -> usize {
-        self.g.capacity() * size_of::<f64>()
-            + self.parent.capacity()
-            + self.stamp.capacity() * size_of::<u32>()
-            + self
-                .queues
-                .iter()
-                .map(|q| q.capacity() * size_of::<Entry>())
-                .sum::<usize>()
     }
 }

@@ -73,6 +73,17 @@ pub enum RawFootprint {
 }
 
 impl RawFootprint {
+    /// Positions given, before any is checked.
+    fn vertex_count(&self) -> usize {
+        match self {
+            RawFootprint::Polygon { coordinates } => coordinates.iter().map(Vec::len).sum(),
+            RawFootprint::MultiPolygon { coordinates } => {
+                coordinates.iter().flatten().map(Vec::len).sum()
+            }
+            _ => 0,
+        }
+    }
+
     /// Builds the footprint this JSON describes.
     pub fn parse(&self) -> Result<Footprint, FootprintError> {
         match self {
@@ -113,6 +124,16 @@ fn read<'de, D: serde::Deserializer<'de>>(de: D, limits: &SiteLimits) -> Result<
         path: e.path().to_string(),
         message: e.inner().to_string(),
     })?;
+    // Counted before any ring is checked: the simplicity check is what the
+    // limit protects, so it must not run first.
+    let vertices: usize = raw
+        .obstacles
+        .iter()
+        .map(|o| o.footprint.vertex_count())
+        .sum();
+    if vertices > super::MAX_SITE_VERTICES {
+        return Err(SiteError::TooManyVertices(vertices));
+    }
     Site::build(raw.into_draft(), limits)
 }
 
@@ -315,6 +336,15 @@ mod tests {
         )
         .unwrap_err();
         assert_eq!(e, SiteError::TooManyObstacles { count: 2, limit: 1 });
+        let ring: Vec<[f64; 2]> = (0..140_000).map(|k| [k as f64 * 1e-3, 0.0]).collect();
+        let poly = |id: &str| json!({"id": id, "family": "F", "footprint": {"type": "Polygon", "coordinates": [ring.clone()]}});
+        let e = parse(
+            &site(json!([poly("a"), poly("b")])).to_string(),
+            &SiteLimits::default(),
+        )
+        .unwrap_err();
+        assert_eq!(e, SiteError::TooManyVertices(280_000));
+        assert_eq!(e.code(), "too_many_obstacles");
         let mut v = site(json!([]));
         v["resolution"] = json!(1e-300);
         assert!(matches!(

@@ -101,6 +101,17 @@ impl Server {
         (s, b)
     }
 
+    /// The body of an unauthenticated GET as text (`/metrics`).
+    pub async fn text(&self, path: &str) -> String {
+        let res = self
+            .client
+            .get(format!("{}{path}", self.base))
+            .send()
+            .await
+            .unwrap();
+        res.text().await.unwrap()
+    }
+
     pub async fn delete(&self, template: &str, path: &str) -> (StatusCode, Value) {
         let (s, _, b) = self.send(Method::DELETE, template, path, None).await;
         (s, b)
