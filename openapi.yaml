@@ -444,13 +444,17 @@ components:
     CostModel:
       type: string
       enum: [per_metre, per_cell]
+    Heuristic:
+      type: string
+      enum: [guided, potential]
+      description: "MHA*'s informed heuristic: guided h1 = h0 + F (goal-directed, the default) or potential h1 = F (the paper's). Either keeps the w1·w2 bound."
     Connectivity:
       type: integer
       enum: [4, 8]
 
     Settings:
       type: object
-      required: [trust, prior, algorithm, gamma, w1, w2, cost_model, connectivity, influence_radius]
+      required: [trust, prior, algorithm, gamma, w1, w2, heuristic, cost_model, connectivity, influence_radius]
       properties:
         trust: {type: number, exclusiveMinimum: 0, maximum: 1000000}
         prior: {$ref: "#/components/schemas/Prior"}
@@ -458,6 +462,7 @@ components:
         gamma: {type: number, minimum: 0}
         w1: {type: number, minimum: 1}
         w2: {type: number, minimum: 1}
+        heuristic: {$ref: "#/components/schemas/Heuristic"}
         cost_model: {$ref: "#/components/schemas/CostModel"}
         connectivity: {$ref: "#/components/schemas/Connectivity"}
         influence_radius: {type: number, exclusiveMinimum: 0}
@@ -465,7 +470,7 @@ components:
     SettingsPatch:
       type: object
       additionalProperties: false
-      description: "Defaults: trust 5, prior Beta(1,1), algorithm mha, gamma 3, w1 1, w2 2, cost_model per_metre, connectivity 8, influence_radius 0.6."
+      description: "Defaults: trust 5, prior Beta(1,1), algorithm mha, gamma 3, w1 1, w2 2, heuristic guided, cost_model per_metre, connectivity 8, influence_radius 0.6."
       properties:
         trust: {type: number, exclusiveMinimum: 0, maximum: 1000000}
         prior: {$ref: "#/components/schemas/Prior"}
@@ -473,6 +478,7 @@ components:
         gamma: {type: number, minimum: 0}
         w1: {type: number, minimum: 1}
         w2: {type: number, minimum: 1}
+        heuristic: {$ref: "#/components/schemas/Heuristic"}
         cost_model: {$ref: "#/components/schemas/CostModel"}
         connectivity: {$ref: "#/components/schemas/Connectivity"}
         influence_radius: {type: number, exclusiveMinimum: 0}
@@ -721,6 +727,7 @@ components:
         gamma: {type: number, minimum: 0}
         w1: {type: number, minimum: 1}
         w2: {type: number, minimum: 1}
+        heuristic: {$ref: "#/components/schemas/Heuristic"}
         cost_model: {$ref: "#/components/schemas/CostModel"}
         connectivity: {$ref: "#/components/schemas/Connectivity"}
         baseline:

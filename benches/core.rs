@@ -9,7 +9,7 @@ use std::hint::black_box;
 use criterion::{Criterion, Throughput, criterion_group, criterion_main};
 use ordered_float::OrderedFloat;
 use twinpath::field::{InfluenceRadius, PotentialField};
-use twinpath::planner::{Algorithm, Scratch, SearchParams, SearchSpace, search};
+use twinpath::planner::{Algorithm, Heuristic, Scratch, SearchParams, SearchSpace, search};
 
 fn field(c: &mut Criterion) {
     let twin = common::big_twin();
@@ -40,6 +40,13 @@ fn search_corner_to_corner(c: &mut Criterion) {
     g.sample_size(10);
     for (name, params) in [
         ("mha_corner_to_corner", SearchParams::default()),
+        (
+            "mha_potential_corner_to_corner",
+            SearchParams {
+                heuristic: Heuristic::Potential,
+                ..Default::default()
+            },
+        ),
         (
             "dijkstra_corner_to_corner",
             SearchParams {

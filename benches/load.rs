@@ -155,6 +155,11 @@ async fn main() {
             plan.clone(),
         ),
         (
+            "plan (mha, potential)",
+            format!("{base}/v1/sessions/{id}/plans"),
+            json!({"start": [7.8, 11.25], "goal": [11.86, 11.66], "heuristic": "potential"}),
+        ),
+        (
             "plan (astar)",
             format!("{base}/v1/sessions/{id}/plans"),
             json!({"start": [7.8, 11.25], "goal": [11.86, 11.66], "algorithm": "astar"}),

@@ -14,8 +14,8 @@ use twinpath::field::InfluenceRadius;
 use twinpath::field::potential::DEFAULT_INFLUENCE_RADIUS;
 use twinpath::grid::Connectivity;
 use twinpath::planner::{
-    Algorithm, CostModel, DEFAULT_GAMMA, DEFAULT_W1, DEFAULT_W2, Gamma, Scratch, SearchParams,
-    Weight,
+    Algorithm, CostModel, DEFAULT_GAMMA, DEFAULT_W1, DEFAULT_W2, Gamma, Heuristic, Scratch,
+    SearchParams, Weight,
 };
 use twinpath::scenario;
 use twinpath::site::{Point, SiteLimits, native};
@@ -85,6 +85,10 @@ struct PlanArgs {
     /// Informed-queue factor w2 (>= 1).
     #[arg(long, default_value_t = DEFAULT_W2)]
     w2: f64,
+    /// The informed queue's heuristic (MHA* only): guided (the distance left,
+    /// priced at each cell's cost rate) or potential (the paper's h1 = F).
+    #[arg(long, value_enum, default_value = "guided")]
+    heuristic: HeuristicArg,
     /// How the potential enters a step's cost.
     #[arg(long, value_enum, default_value = "per-metre")]
     cost_model: CostModelArg,
@@ -104,6 +108,12 @@ enum AlgorithmArg {
     Mha,
     Astar,
     Dijkstra,
+}
+
+#[derive(Clone, Copy, clap::ValueEnum)]
+enum HeuristicArg {
+    Guided,
+    Potential,
 }
 
 #[derive(Clone, Copy, clap::ValueEnum)]
@@ -250,6 +260,10 @@ fn plan(args: PlanArgs) -> Result<()> {
         gamma: Gamma::new(args.gamma)?,
         w1: Weight::new("w1", args.w1)?,
         w2: Weight::new("w2", args.w2)?,
+        heuristic: match args.heuristic {
+            HeuristicArg::Guided => Heuristic::Guided,
+            HeuristicArg::Potential => Heuristic::Potential,
+        },
         cost_model: match args.cost_model {
             CostModelArg::PerMetre => CostModel::PerMetre,
             CostModelArg::PerCell => CostModel::PerCell,

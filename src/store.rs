@@ -31,7 +31,7 @@ pub struct Settings {
     pub trust: Trust,
     /// Prior of obstacles whose site gives none.
     pub prior: Prior,
-    /// Search defaults: algorithm, γ, w1, w2, cost model, connectivity.
+    /// Search defaults: algorithm, γ, w1, w2, heuristic, cost model, connectivity.
     #[serde(flatten)]
     pub search: SearchParams,
     /// Cut-off of each repulsive term, metres.
@@ -425,6 +425,8 @@ pub struct SettingsPatch {
     pub connectivity: Option<Connectivity>,
     /// Default algorithm.
     pub algorithm: Option<crate::planner::Algorithm>,
+    /// MHA*'s informed heuristic.
+    pub heuristic: Option<crate::planner::Heuristic>,
 }
 
 /// A setting was out of range.
@@ -477,6 +479,9 @@ impl SettingsPatch {
         }
         if let Some(a) = self.algorithm {
             s.search.algorithm = a;
+        }
+        if let Some(h) = self.heuristic {
+            s.search.heuristic = h;
         }
         Ok(s)
     }

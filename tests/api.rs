@@ -24,6 +24,14 @@ fn work_zone_plan() -> Value {
     json!({"start": [7.8, 11.25], "goal": [11.86, 11.66], "baseline": true})
 }
 
+/// `base` with the fields of `extra` added or replaced.
+fn merged(mut base: Value, extra: Value) -> Value {
+    base.as_object_mut()
+        .unwrap()
+        .extend(extra.as_object().unwrap().clone());
+    base
+}
+
 async fn obstacle(server: &Server, id: &str, obstacle: &str) -> Value {
     let (status, body) = server.get(OBSTACLES, &route(id, "/obstacles")).await;
     assert_eq!(status, StatusCode::OK);
@@ -152,6 +160,35 @@ async fn the_busy_scenario_end_to_end() {
         "the empty path stays near the baseline"
     );
     assert_eq!(busy["baseline"]["metrics"]["suboptimality_bound"], 1.0);
+    // Either informed heuristic keeps MHA*'s bound against the optimum; the
+    // paper's (h1 = F) pays for it with a flood of expansions.
+    let with = |extra: Value| merged(work_zone_plan(), extra);
+    let (_, paper) = s
+        .post(
+            PLANS,
+            &route(&id, "/plans"),
+            with(json!({"heuristic": "potential"})),
+        )
+        .await;
+    let (_, optimum) = s
+        .post(
+            PLANS,
+            &route(&id, "/plans"),
+            with(json!({"algorithm": "dijkstra"})),
+        )
+        .await;
+    let cost = |v: &Value| v["metrics"]["cost"].as_f64().unwrap();
+    let expansions = |v: &Value| v["metrics"]["expansions"].as_u64().unwrap();
+    for plan in [&busy, &paper] {
+        assert!(cost(plan) <= 2.0 * cost(&optimum) + 1e-9);
+        assert!(cost(plan) >= cost(&optimum) - 1e-9);
+    }
+    assert!(
+        expansions(&paper) > 3 * expansions(&busy),
+        "{} vs {}",
+        expansions(&paper),
+        expansions(&busy)
+    );
     assert_eq!(
         calm["baseline"]["path"], busy["baseline"]["path"],
         "the baseline ignores beliefs"
@@ -355,17 +392,18 @@ async fn bad_input_gets_the_documented_problem_and_changes_nothing() {
             "{body}"
         );
     }
-    let (status, problem) = s
-        .post(
-            PLANS,
-            &plans,
-            json!({"start": [7.8, 11.25], "goal": [11.86, 11.66], "connectivity": 6}),
-        )
-        .await;
-    assert_eq!(
-        (status, code(&problem)),
-        (StatusCode::BAD_REQUEST, "malformed_json")
-    );
+    for wrong in [json!({"connectivity": 6}), json!({"heuristic": "fastest"})] {
+        let body = merged(
+            json!({"start": [7.8, 11.25], "goal": [11.86, 11.66]}),
+            wrong.clone(),
+        );
+        let (status, problem) = s.post(PLANS, &plans, body).await;
+        assert_eq!(
+            (status, code(&problem)),
+            (StatusCode::BAD_REQUEST, "malformed_json"),
+            "{wrong}"
+        );
+    }
 
     let res = s
         .client

@@ -4,7 +4,8 @@
 use proptest::prelude::*;
 use twinpath::grid::{Connectivity, Grid};
 use twinpath::planner::{
-    Algorithm, CostModel, Gamma, PlanError, Scratch, SearchParams, SearchSpace, Weight, search,
+    Algorithm, CostModel, Gamma, Heuristic, PlanError, Scratch, SearchParams, SearchSpace, Weight,
+    search,
 };
 use twinpath::site::Point;
 
@@ -63,6 +64,7 @@ fn params(
         gamma: Gamma::new(gamma).unwrap(),
         w1: Weight::new("w1", w1).unwrap(),
         w2: Weight::new("w2", w2).unwrap(),
+        heuristic: Heuristic::default(),
         cost_model,
         connectivity,
     }
@@ -79,6 +81,10 @@ fn run(
 
 fn model() -> impl Strategy<Value = CostModel> {
     prop_oneof![Just(CostModel::PerCell), Just(CostModel::PerMetre)]
+}
+
+fn heuristic() -> impl Strategy<Value = Heuristic> {
+    prop_oneof![Just(Heuristic::Guided), Just(Heuristic::Potential)]
 }
 
 fn connectivity() -> impl Strategy<Value = Connectivity> {
@@ -138,10 +144,10 @@ proptest! {
     #[test]
     fn mha_cost_within_w1_w2_of_optimum(
         wd in world(), gamma in 0.0..10.0f64, w1 in 1.0..3.0f64, w2 in 1.0..3.0f64,
-        m in model(), c in connectivity(),
+        m in model(), c in connectivity(), h in heuristic(),
     ) {
         let mut scratch = Scratch::new();
-        let p = params(Algorithm::Mha, gamma, w1, w2, m, c);
+        let p = SearchParams { heuristic: h, ..params(Algorithm::Mha, gamma, w1, w2, m, c) };
         let mha = run(&wd, &p, &mut scratch);
         let opt = run(&wd, &params(Algorithm::Dijkstra, gamma, 1.0, 1.0, m, c), &mut scratch);
         match (mha, opt) {
@@ -168,9 +174,12 @@ proptest! {
     }
 
     #[test]
-    fn scratch_reuse_changes_nothing(a in world(), b in world()) {
+    fn scratch_reuse_changes_nothing(a in world(), b in world(), h in heuristic()) {
         // A search after another on a different grid gives what a fresh scratch gives.
-        let p = params(Algorithm::Mha, 3.0, 1.0, 2.0, CostModel::PerMetre, Connectivity::Eight);
+        let p = SearchParams {
+            heuristic: h,
+            ..params(Algorithm::Mha, 3.0, 1.0, 2.0, CostModel::PerMetre, Connectivity::Eight)
+        };
         let mut shared = Scratch::new();
         let _ = run(&b, &p, &mut shared);
         let _ = run(&a, &p, &mut shared);

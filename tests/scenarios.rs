@@ -8,7 +8,7 @@
 use std::collections::BTreeMap;
 
 use twinpath::field::InfluenceRadius;
-use twinpath::planner::SearchParams;
+use twinpath::planner::{Algorithm, SearchParams};
 use twinpath::scenario::{self, Row};
 
 const GOLDEN: &str = concat!(env!("CARGO_MANIFEST_DIR"), "/fixtures/golden/demo.json");
@@ -129,35 +129,42 @@ fn assert_close(golden: &serde_json::Value, now: &serde_json::Value, at: &str) {
 #[test]
 fn defaults_hold_the_directions_on_synthetic_rooms() {
     // The README's calibration: on 60 seeded rooms the defaults hold the
-    // directions in 44 of the 56 valid ones; a change that loses more than a
-    // few is a change of behaviour, not of numbers.
-    let params = SearchParams {
-        algorithm: twinpath::planner::Algorithm::Astar,
-        ..Default::default()
-    };
-    let results: Vec<_> = (0..60)
-        .filter_map(scenario::room)
-        .filter_map(|room| scenario::directions(&room, &params, InfluenceRadius::default()))
-        .collect();
-    let held = results.iter().filter(|d| d.hold()).count();
-    assert!(
-        results.len() >= 50,
-        "only {} rooms were plannable",
-        results.len()
-    );
-    assert!(
-        held * 100 >= results.len() * 70,
-        "directions held in {held} of {}",
-        results.len()
-    );
-    // Where they do not, the alarmed path still keeps its distance.
-    let clearer = results
-        .iter()
-        .filter(|d| d.alarmed_clearance >= d.calm_clearance)
-        .count();
-    assert!(
-        clearer * 100 >= results.len() * 85,
-        "clearer in {clearer} of {}",
-        results.len()
-    );
+    // directions in 44 of the 56 valid ones under A* (the cost's optimum) and
+    // 40 under the default MHA*; a change that loses more than a few is a
+    // change of behaviour, not of numbers.
+    for (algorithm, floor) in [(Algorithm::Astar, 75), (Algorithm::Mha, 68)] {
+        let params = SearchParams {
+            algorithm,
+            ..Default::default()
+        };
+        let results: Vec<_> = (0..60)
+            .filter_map(scenario::room)
+            .filter_map(|room| scenario::directions(&room, &params, InfluenceRadius::default()))
+            .collect();
+        let held = results.iter().filter(|d| d.hold()).count();
+        assert!(
+            results.len() >= 50,
+            "only {} rooms were plannable",
+            results.len()
+        );
+        assert!(
+            held * 100 >= results.len() * floor,
+            "{algorithm:?}: directions held in {held} of {}",
+            results.len()
+        );
+        // Where they do not, the alarmed path still keeps its distance.
+        let clearer = results
+            .iter()
+            .filter(|d| d.alarmed_clearance >= d.calm_clearance)
+            .count();
+        eprintln!(
+            "{algorithm:?}: held {held}, clearer {clearer} of {}",
+            results.len()
+        );
+        assert!(
+            clearer * 100 >= results.len() * 85,
+            "{algorithm:?}: clearer in {clearer} of {}",
+            results.len()
+        );
+    }
 }

@@ -13,7 +13,7 @@ use super::extract::JsonBody;
 use super::sessions::slot;
 use super::{AppState, blocking};
 use crate::grid::Connectivity;
-use crate::planner::{Algorithm, CostModel, Gamma, Scratch, SearchParams, Weight};
+use crate::planner::{Algorithm, CostModel, Gamma, Heuristic, Scratch, SearchParams, Weight};
 use crate::site::Point;
 use crate::store::SessionError;
 use crate::twin::{Plan, Twin};
@@ -30,6 +30,7 @@ pub struct PlanRequest {
     gamma: Option<f64>,
     w1: Option<f64>,
     w2: Option<f64>,
+    heuristic: Option<Heuristic>,
     cost_model: Option<CostModel>,
     connectivity: Option<Connectivity>,
     #[serde(default)]
@@ -60,6 +61,7 @@ impl PlanRequest {
                 .transpose()
                 .map_err(invalid)?
                 .unwrap_or(base.w2),
+            heuristic: self.heuristic.unwrap_or(base.heuristic),
             cost_model: self.cost_model.unwrap_or(base.cost_model),
             connectivity: self.connectivity.unwrap_or(base.connectivity),
         })

@@ -2,8 +2,9 @@
 //! "Multi-Heuristic A*", IJRR 2016, Alg. 2 "SMHA*"), with one informed queue.
 //!
 //! The anchor queue is keyed `g + w1·h0` with the consistent distance bound
-//! `h0`; the informed queue `g + w1·h1` with `h1(v) = F(v)`, the potential, as the
-//! source paper does. Each step expands from the informed queue while its
+//! `h0`; the informed queue `g + w1·h1` with the [`Heuristic`] chosen: the
+//! source paper's `h1(v) = F(v)`, or `h1(v) = h0(v) + F(v)`, the same potential
+//! made goal-directed (the default). Each step expands from the informed queue while its
 //! minimum key is at most `w2` times the anchor's, otherwise from the anchor;
 //! the search ends when `g(goal)` is at most the chosen queue's minimum key.
 //! One g-value per cell, each cell expanded at most once per queue kind; the
@@ -16,7 +17,9 @@
 //! doubles in size is swept of dead entries: memory stays on the order of the
 //! open list, at amortised O(1) per push.
 
-use super::{Entry, PlanError, Route, Scratch, SearchSpace, Successor, Weight, flag};
+use super::{
+    Entry, Heuristic, PlanError, Route, Scratch, SearchParams, SearchSpace, Successor, flag,
+};
 
 const ANCHOR: usize = 0;
 const INFORMED: usize = 1;
@@ -25,22 +28,24 @@ struct Keys<'s, 'a> {
     space: &'s SearchSpace<'a>,
     target: (usize, usize),
     w1: f64,
+    heuristic: Heuristic,
 }
 
 impl Keys<'_, '_> {
+    /// `h0` of the cell at column `x`, row `y`.
     #[inline]
-    fn anchor(&self, g: f64, x: usize, y: usize, v: usize) -> Entry {
-        Entry::keyed(
-            g,
-            self.w1,
-            self.space.distance_bound_at(x, y, self.target),
-            v,
-        )
+    fn h0(&self, x: usize, y: usize) -> f64 {
+        self.space.distance_bound_at(x, y, self.target)
     }
 
+    /// The informed entry of `v` at `g`, whose `h0` is `h0`.
     #[inline]
-    fn informed(&self, g: f64, v: usize) -> Entry {
-        Entry::keyed(g, self.w1, self.space.potential()[v], v)
+    fn informed(&self, g: f64, h0: f64, v: usize) -> Entry {
+        let h1 = match self.heuristic {
+            Heuristic::Potential => self.space.potential()[v],
+            Heuristic::Guided => h0 + self.space.potential()[v],
+        };
+        Entry::keyed(g, self.w1, h1, v)
     }
 
     #[inline]
@@ -61,21 +66,22 @@ pub fn search(
     space: &SearchSpace<'_>,
     start: usize,
     goal: usize,
-    w1: Weight,
-    w2: Weight,
+    params: &SearchParams,
     scratch: &mut Scratch,
 ) -> Result<Route, PlanError> {
     let keys = Keys {
         space,
         target: space.grid().coords(goal),
-        w1: w1.get(),
+        w1: params.w1.get(),
+        heuristic: params.heuristic,
     };
-    let w2 = w2.get();
+    let w2 = params.w2.get();
     scratch.begin(space.grid().len());
     scratch.improve(start, 0.0, u8::MAX);
     let (sx, sy) = space.grid().coords(start);
-    scratch.queues[ANCHOR].push(keys.anchor(0.0, sx, sy, start));
-    scratch.queues[INFORMED].push(keys.informed(0.0, start));
+    let h0 = keys.h0(sx, sy);
+    scratch.queues[ANCHOR].push(Entry::keyed(0.0, keys.w1, h0, start));
+    scratch.queues[INFORMED].push(keys.informed(0.0, h0, start));
     let mut expansions = 0;
     let mut sweep_at = [SWEEP_MIN; 2];
     loop {
@@ -164,10 +170,11 @@ fn expand(keys: &Keys<'_, '_>, s: &mut Scratch, u: usize, closed: u32, w2: f64) 
             if s.has(v, flag::CLOSED_ANCHOR) {
                 return;
             }
-            let anchor = keys.anchor(gv, x, y, v);
+            let h0 = keys.h0(x, y);
+            let anchor = Entry::keyed(gv, keys.w1, h0, v);
             s.queues[ANCHOR].push(anchor);
             if !s.has(v, flag::CLOSED_INFORMED) {
-                let informed = keys.informed(gv, v);
+                let informed = keys.informed(gv, h0, v);
                 if informed.key <= w2 * anchor.key {
                     s.queues[INFORMED].push(informed);
                 }

@@ -58,6 +58,24 @@ pub enum CostModel {
     PerMetre,
 }
 
+/// The informed queue's heuristic `h1` (MHA* only). Either keeps the `w1·w2`
+/// bound: that rests on the anchor alone (Aine et al., Theorem 3).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum Heuristic {
+    /// `h1(v) = h0(v) + F(v)`: the paper's potential on top of the anchor's
+    /// distance bound, so the informed queue heads for the goal and shies from
+    /// danger. Where the field is zero it is the anchor's heuristic. On the
+    /// fixtures it expands about a ninth of what `Potential` does, with the
+    /// same paths (the README's calibration table).
+    #[default]
+    Guided,
+    /// `h1(v) = F(v)`, the source paper's. It does not point at the goal, so
+    /// the informed queue expands in Dijkstra order until its keys reach `w2`
+    /// times the anchor's: near-optimal paths at Dijkstra's effort.
+    Potential,
+}
+
 /// A search parameter was out of range.
 #[derive(Debug, Clone, PartialEq, Error)]
 pub enum ParamError {
@@ -131,6 +149,8 @@ pub struct SearchParams {
     pub w1: Weight,
     /// How far the informed queue may run ahead of the anchor.
     pub w2: Weight,
+    /// The informed queue's heuristic.
+    pub heuristic: Heuristic,
     /// How the potential enters the cost.
     pub cost_model: CostModel,
     /// Which moves.
@@ -144,6 +164,7 @@ impl Default for SearchParams {
             gamma: Gamma(DEFAULT_GAMMA),
             w1: Weight(DEFAULT_W1),
             w2: Weight(DEFAULT_W2),
+            heuristic: Heuristic::default(),
             cost_model: CostModel::default(),
             connectivity: Connectivity::Eight,
         }
@@ -436,7 +457,7 @@ pub fn search(
         Algorithm::Mha if params.gamma.get() == 0.0 => {
             astar::search(space, start, goal, params.w1, scratch)
         }
-        Algorithm::Mha => mha::search(space, start, goal, params.w1, params.w2, scratch),
+        Algorithm::Mha => mha::search(space, start, goal, params, scratch),
         Algorithm::Astar => astar::search(space, start, goal, params.w1, scratch),
         Algorithm::Dijkstra => dijkstra::search(space, start, goal),
     }
