@@ -48,9 +48,9 @@ pub struct ServeConfig {
     /// Sampling temperature of the language model.
     #[arg(long, env = "TWINPATH_LLM_TEMPERATURE", default_value_t = 1.0)]
     pub llm_temperature: f64,
-    /// Time limit of one language-model call, seconds.
-    #[arg(long, env = "TWINPATH_LLM_TIMEOUT_SECS", default_value_t = 20)]
-    pub llm_timeout_secs: u64,
+    /// Time limit of one language-model call, seconds (fractions allowed).
+    #[arg(long, env = "TWINPATH_LLM_TIMEOUT_SECS", default_value_t = 20.0, value_parser = positive_secs)]
+    pub llm_timeout_secs: f64,
     /// Retries of a failed language-model call.
     #[arg(long, env = "TWINPATH_LLM_RETRIES", default_value_t = 2)]
     pub llm_retries: u32,
@@ -89,6 +89,20 @@ pub struct ServeConfig {
     /// Log format; the level comes from `RUST_LOG` (default `info`).
     #[arg(long, env = "TWINPATH_LOG_FORMAT", value_enum, default_value = "text")]
     pub log_format: LogFormat,
+}
+
+/// A time limit in seconds: finite and positive, at most a day.
+fn positive_secs(s: &str) -> Result<f64, String> {
+    let v: f64 = s
+        .parse()
+        .map_err(|_| format!("`{s}` is not a number of seconds"))?;
+    if v.is_finite() && v > 0.0 && v <= 86_400.0 {
+        Ok(v)
+    } else {
+        Err(format!(
+            "`{s}` must be more than 0 and at most 86400 seconds"
+        ))
+    }
 }
 
 impl ServeConfig {

@@ -109,6 +109,12 @@ pub struct Observation {
     /// What the sensor said about its reading, if anything.
     #[serde(skip_serializing_if = "Option::is_none")]
     pub note: Option<String>,
+    /// Why the sensor gave each score, per obstacle id.
+    #[serde(skip_serializing_if = "BTreeMap::is_empty")]
+    pub reasons: BTreeMap<String, String>,
+    /// The language-model call behind it: model, latency, attempts, raw answers.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub audit: Option<crate::sensor::Audit>,
     /// When it was fused (RFC 3339, UTC).
     pub created_at: String,
     /// Counts added per obstacle id, for exact retraction and replay.
@@ -137,6 +143,33 @@ pub struct Reading {
     pub ignored: Vec<String>,
     /// The sensor's remark.
     pub note: Option<String>,
+    /// The sensor's reason per obstacle id.
+    pub reasons: BTreeMap<String, String>,
+    /// A remote model's call record.
+    pub audit: Option<crate::sensor::Audit>,
+}
+
+impl Reading {
+    /// Scores posted directly, with no sensor between.
+    pub fn direct(
+        scores: BTreeMap<String, Score>,
+        trust: Option<Trust>,
+        source: Option<String>,
+    ) -> Reading {
+        Reading {
+            kind: ObservationKind::Scores,
+            text: None,
+            sensor: "direct".into(),
+            source,
+            trust,
+            scores,
+            score_sd: None,
+            ignored: Vec::new(),
+            note: None,
+            reasons: BTreeMap::new(),
+            audit: None,
+        }
+    }
 }
 
 /// Why a session refused a change.
@@ -260,6 +293,8 @@ impl Session {
                 .map(|o| o.id.clone())
                 .collect(),
             note: reading.note,
+            reasons: reading.reasons,
+            audit: reading.audit,
             created_at: now_rfc3339(),
             evidence: updates
                 .iter()
@@ -583,19 +618,10 @@ mod tests {
     }
 
     fn reading(scores: &[(&str, f64)]) -> Reading {
-        Reading {
-            kind: ObservationKind::Scores,
-            text: None,
-            sensor: "direct".into(),
-            source: None,
-            trust: None,
-            scores: scores
-                .iter()
-                .map(|(k, v)| (k.to_string(), Score::new(*v).unwrap()))
-                .collect(),
-            score_sd: None,
-            ignored: Vec::new(),
-            note: None,
-        }
+        let scores = scores
+            .iter()
+            .map(|(k, v)| (k.to_string(), Score::new(*v).unwrap()))
+            .collect();
+        Reading::direct(scores, None, None)
     }
 }

@@ -208,6 +208,12 @@ impl From<SensorError> for ApiError {
             SensorError::Unavailable { .. } => {
                 ApiError::new(StatusCode::BAD_GATEWAY, "sensor_unavailable", e.to_string())
             }
+            SensorError::Timeout { .. } => {
+                ApiError::new(StatusCode::GATEWAY_TIMEOUT, "sensor_timeout", e.to_string())
+            }
+            SensorError::BadAnswer { .. } => {
+                ApiError::new(StatusCode::BAD_GATEWAY, "sensor_bad_answer", e.to_string())
+            }
         }
     }
 }

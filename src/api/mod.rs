@@ -33,7 +33,8 @@ use tower_http::request_id::{MakeRequestUuid, PropagateRequestIdLayer, SetReques
 use tower_http::trace::TraceLayer;
 
 use crate::config::{SensorKind, ServeConfig};
-use crate::sensor::{DangerSensor, Lexicon, Unbuilt};
+use crate::sensor::llm::{Llm, LlmConfig, Unconfigured};
+use crate::sensor::{DangerSensor, Lexicon};
 use crate::store::Store;
 use error::{ApiError, PROBLEM_JSON};
 
@@ -57,7 +58,7 @@ impl AppState {
         Arc::new(AppState {
             store: Store::new(config.max_sessions),
             lexicon: Box::new(Lexicon),
-            llm: Box::new(Unbuilt),
+            llm: llm_sensor(&config),
             metrics: metrics_handle(),
             config,
         })
@@ -69,6 +70,36 @@ impl AppState {
             SensorKind::Lexicon => self.lexicon.as_ref(),
             SensorKind::Llm => self.llm.as_ref(),
         }
+    }
+}
+
+/// The `llm` sensor the settings describe, or a slot that says what is missing.
+fn llm_sensor(config: &ServeConfig) -> Box<dyn DangerSensor> {
+    let (Some(base_url), Some(model)) = (&config.llm_base_url, &config.llm_model) else {
+        return Box::new(Unconfigured {
+            reason: "set TWINPATH_LLM_BASE_URL and TWINPATH_LLM_MODEL (or --llm-base-url and \
+                     --llm-model) to an OpenAI-compatible server"
+                .into(),
+        });
+    };
+    let api_key = config
+        .llm_api_key
+        .clone()
+        .or_else(|| std::env::var("OPENAI_API_KEY").ok())
+        .filter(|k| !k.is_empty());
+    let settings = LlmConfig {
+        base_url: base_url.clone(),
+        model: model.clone(),
+        api_key,
+        temperature: config.llm_temperature,
+        timeout: std::time::Duration::from_secs_f64(config.llm_timeout_secs),
+        retries: config.llm_retries,
+    };
+    match Llm::new(settings) {
+        Ok(llm) => Box::new(llm),
+        Err(e) => Box::new(Unconfigured {
+            reason: format!("the HTTP client could not be built: {e}"),
+        }),
     }
 }
 

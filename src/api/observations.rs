@@ -15,7 +15,7 @@ use super::extract::JsonBody;
 use super::sessions::slot;
 use super::{AppState, blocking};
 use crate::belief::{Score, Trust};
-use crate::store::{Observation, ObservationKind, Reading};
+use crate::store::{Observation, Reading};
 
 /// Body of `POST .../observations`.
 #[derive(Debug, Deserialize)]
@@ -51,17 +51,7 @@ pub async fn create(
                 .map_err(|e| ApiError::invalid(format!("score of `{k}`: {e}")))
         })
         .collect::<Result<BTreeMap<_, _>, _>>()?;
-    let reading = Reading {
-        kind: ObservationKind::Scores,
-        text: None,
-        sensor: "direct".into(),
-        source: body.source,
-        trust: trust(body.trust)?,
-        scores,
-        score_sd: None,
-        ignored: Vec::new(),
-        note: None,
-    };
+    let reading = Reading::direct(scores, trust(body.trust)?, body.source);
     fuse(&state, &id, reading).await
 }
 

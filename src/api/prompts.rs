@@ -87,14 +87,13 @@ pub async fn create(
     })?;
     let known: std::collections::BTreeSet<&str> = briefs.iter().map(|b| b.id.as_str()).collect();
     let mut scores = BTreeMap::new();
-    let mut ignored = Vec::new();
+    let mut ignored = read.ignored;
     for (name, value) in read.scores {
-        if !known.contains(name.as_str()) {
-            ignored.push(name);
-        } else if let Ok(score) = Score::new(value) {
-            scores.insert(name, score);
-        } else {
-            ignored.push(name);
+        match Score::new(value) {
+            Ok(score) if known.contains(name.as_str()) => {
+                scores.insert(name, score);
+            }
+            _ => ignored.push(name),
         }
     }
     let reading = Reading {
@@ -107,6 +106,8 @@ pub async fn create(
         score_sd: read.score_sd,
         ignored,
         note: read.note,
+        reasons: read.reasons,
+        audit: read.audit,
     };
     fuse(&state, &id, reading).await
 }

@@ -3,9 +3,15 @@
 //! planner). The service fuses what a sensor returns; a sensor knows nothing of
 //! HTTP routing or of beliefs.
 //!
-//! The embedded `lexicon` sensor is, until the sensor issue lands, a
-//! placeholder that reads no scores and says so: it never invents numbers.
-//! The `llm` sensor is not built yet and answers `sensor_not_configured`.
+//! Two sensors sit behind [`DangerSensor`]: the embedded [`Lexicon`], a
+//! deterministic reader that needs nothing, and [`llm::Llm`], any
+//! OpenAI-compatible Chat Completions endpoint.
+
+pub mod answer;
+mod lexicon;
+pub mod llm;
+
+pub use lexicon::{Assessment, Lexicon};
 
 use std::collections::BTreeMap;
 use std::future::Future;
@@ -29,15 +35,34 @@ pub struct ObstacleBrief {
 /// A sensor's answer.
 #[derive(Debug, Clone, Default, PartialEq)]
 pub struct SensorReading {
-    /// Score per id as the sensor named it (unknown ids are the caller's to sort out).
+    /// Score in [0, 1] per obstacle id.
     pub scores: BTreeMap<String, f64>,
+    /// Names the sensor scored that match no obstacle.
+    pub ignored: Vec<String>,
     /// Standard deviation per id over repeated samples, when sampled.
     pub score_sd: Option<BTreeMap<String, f64>>,
+    /// Why each obstacle got its score, in a few words.
+    pub reasons: BTreeMap<String, String>,
     /// A remark to pass on to the client.
     pub note: Option<String>,
+    /// What a remote model was asked and answered, kept with the observation.
+    pub audit: Option<Audit>,
 }
 
-/// Why a sensor gave no reading.
+/// The record of a language-model call, for audit: never the key.
+#[derive(Debug, Clone, Default, PartialEq, serde::Serialize)]
+pub struct Audit {
+    /// The model that answered (as it named itself, else as configured).
+    pub model: String,
+    /// Wall time of the whole read, milliseconds, retries included.
+    pub latency_ms: f64,
+    /// HTTP requests made, retries included.
+    pub attempts: u32,
+    /// The raw text of each answer used, one per sample.
+    pub answers: Vec<String>,
+}
+
+/// Why a sensor gave no reading. No belief changes on any of them.
 #[derive(Debug, Clone, PartialEq, thiserror::Error)]
 pub enum SensorError {
     /// The server has no such sensor set up: a request the client can change.
@@ -48,9 +73,25 @@ pub enum SensorError {
         /// Why.
         reason: String,
     },
-    /// The sensor cannot be reached or is not configured.
+    /// The sensor could not be reached or kept failing.
     #[error("sensor `{sensor}` is unavailable: {reason}")]
     Unavailable {
+        /// Sensor name.
+        sensor: String,
+        /// Why.
+        reason: String,
+    },
+    /// The sensor did not answer in time, on every attempt.
+    #[error("sensor `{sensor}` timed out: {reason}")]
+    Timeout {
+        /// Sensor name.
+        sensor: String,
+        /// Why.
+        reason: String,
+    },
+    /// The sensor answered, but not with scores that can be read.
+    #[error("sensor `{sensor}` gave an answer that cannot be read: {reason}")]
+    BadAnswer {
         /// Sensor name.
         sensor: String,
         /// Why.
@@ -74,56 +115,4 @@ pub trait DangerSensor: Send + Sync {
         obstacles: &'a [ObstacleBrief],
         samples: u32,
     ) -> SensorFuture<'a>;
-}
-
-/// The embedded default sensor, for now a placeholder that reads nothing.
-#[derive(Debug, Clone, Default)]
-pub struct Lexicon;
-
-impl DangerSensor for Lexicon {
-    fn name(&self) -> &str {
-        "lexicon"
-    }
-
-    fn read<'a>(
-        &'a self,
-        _prompt: &'a str,
-        _obstacles: &'a [ObstacleBrief],
-        _samples: u32,
-    ) -> SensorFuture<'a> {
-        Box::pin(async {
-            Ok(SensorReading {
-                note: Some(
-                    "the embedded lexicon sensor is a placeholder in this version: it reads no \
-                     scores, so no belief changed; post scores to /observations directly"
-                        .into(),
-                ),
-                ..Default::default()
-            })
-        })
-    }
-}
-
-/// The language-model sensor's slot: not built yet, so every read fails clearly.
-#[derive(Debug, Clone, Default)]
-pub struct Unbuilt;
-
-impl DangerSensor for Unbuilt {
-    fn name(&self) -> &str {
-        "llm"
-    }
-
-    fn read<'a>(
-        &'a self,
-        _prompt: &'a str,
-        _obstacles: &'a [ObstacleBrief],
-        _samples: u32,
-    ) -> SensorFuture<'a> {
-        Box::pin(async {
-            Err(SensorError::NotConfigured {
-                sensor: "llm".into(),
-                reason: "the language-model sensor is not part of this version".into(),
-            })
-        })
-    }
 }
