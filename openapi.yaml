@@ -282,11 +282,16 @@ paths:
         "413": {$ref: "#/components/responses/TooLarge"}
         "422": {$ref: "#/components/responses/Invalid"}
         "502":
-          description: "`sensor_unavailable`: the sensor gave no reading; no belief changed."
+          description: "`sensor_unavailable` (the model server could not be reached, or kept answering 429 or 5xx until the retries ran out, or refused the request) or `sensor_bad_answer` (it answered with no readable scores: no JSON, a score that is not a number, a refusal, output cut off at the token limit). No belief changed."
           content:
             application/problem+json:
               schema: {$ref: "#/components/schemas/Problem"}
         "503": {$ref: "#/components/responses/Timeout"}
+        "504":
+          description: "`sensor_timeout`: every attempt outlasted the sensor's time limit; no belief changed."
+          content:
+            application/problem+json:
+              schema: {$ref: "#/components/schemas/Problem"}
 
   /v1/sessions/{id}/plans:
     parameters:
@@ -714,6 +719,22 @@ components:
           items: {type: string}
           description: Obstacles given no score; left as they were.
         note: {type: string}
+        reasons:
+          type: object
+          description: Why the sensor gave each score, per obstacle id.
+          additionalProperties: {type: string}
+        audit:
+          type: object
+          description: "The language-model call behind a prompt (never the key)."
+          required: [model, latency_ms, attempts, answers]
+          properties:
+            model: {type: string}
+            latency_ms: {type: number, minimum: 0}
+            attempts: {type: integer, minimum: 1}
+            answers:
+              type: array
+              description: The raw text of each answer, one per sample.
+              items: {type: string}
         created_at: {type: string, format: date-time}
 
     PlanRequest:

@@ -150,6 +150,42 @@ pub struct Reading {
 }
 
 impl Reading {
+    /// A sensor's reading of prompt `text` about `briefs`: scores that are not
+    /// in [0, 1] or name no obstacle of `briefs` go to `ignored`.
+    pub fn prompt(
+        text: String,
+        sensor: &str,
+        read: crate::sensor::SensorReading,
+        briefs: &[crate::sensor::ObstacleBrief],
+        trust: Option<Trust>,
+        source: Option<String>,
+    ) -> Reading {
+        let known: std::collections::HashSet<&str> = briefs.iter().map(|b| b.id.as_str()).collect();
+        let mut scores = BTreeMap::new();
+        let mut ignored = read.ignored;
+        for (name, value) in read.scores {
+            match Score::new(value) {
+                Ok(score) if known.contains(name.as_str()) => {
+                    scores.insert(name, score);
+                }
+                _ => ignored.push(name),
+            }
+        }
+        Reading {
+            kind: ObservationKind::Prompt,
+            text: Some(text),
+            sensor: sensor.to_string(),
+            source,
+            trust,
+            scores,
+            score_sd: read.score_sd,
+            ignored,
+            note: read.note,
+            reasons: read.reasons,
+            audit: read.audit,
+        }
+    }
+
     /// Scores posted directly, with no sensor between.
     pub fn direct(
         scores: BTreeMap<String, Score>,

@@ -607,27 +607,61 @@ async fn limits_are_enforced() {
 }
 
 #[tokio::test]
-async fn prompts_through_the_placeholder_and_the_unbuilt_sensor_change_nothing() {
+async fn the_paper_scenario_through_prompts_and_the_embedded_sensor() {
     let s = Server::start().await;
     let id = s.session_with(fixture("work-zone.site.json")).await;
-    let (status, obs) = s
+    let say = |text: &str| json!({"text": text, "source": "foreman"});
+    let (status, empty) = s
         .post(
             PROMPTS,
             &route(&id, "/prompts"),
-            json!({"text": "The work zone is busy today"}),
+            say("The work zone is empty today; proceed to your destination."),
         )
         .await;
-    assert_eq!(status, StatusCode::CREATED, "{obs}");
+    assert_eq!(status, StatusCode::CREATED, "{empty}");
     assert_eq!(
-        (obs["kind"].as_str(), obs["sensor"].as_str()),
+        (empty["kind"].as_str(), empty["sensor"].as_str()),
         (Some("prompt"), Some("lexicon"))
     );
-    assert!(
-        obs["updates"].as_array().unwrap().is_empty(),
-        "a placeholder invents no numbers"
+    assert_eq!(
+        empty["updates"].as_array().unwrap().len(),
+        15,
+        "every obstacle read"
     );
-    assert_eq!(obs["missing"].as_array().unwrap().len(), 15);
-    assert!(obs["note"].as_str().unwrap().contains("placeholder"));
+    assert!(empty["missing"].as_array().unwrap().is_empty());
+    assert!(empty["reasons"]["ws-1"].as_str().unwrap().contains("empty"));
+    let (_, calm) = s.post(PLANS, &route(&id, "/plans"), work_zone_plan()).await;
+    let (status, _) = s.delete(OBSERVATION, &route(&id, "/observations/1")).await;
+    assert_eq!(status, StatusCode::NO_CONTENT);
+    let (status, busy) = s
+        .post(
+            PROMPTS,
+            &route(&id, "/prompts"),
+            say("The work zone is busy today; proceed to your destination."),
+        )
+        .await;
+    assert_eq!(status, StatusCode::CREATED, "{busy}");
+    let score = |o: &Value| o["scores"]["ws-1"].as_f64().unwrap();
+    assert!(score(&busy) > 0.6 && score(&empty) < 0.4);
+    let (_, alarmed) = s.post(PLANS, &route(&id, "/plans"), work_zone_plan()).await;
+    let len = |v: &Value| v["metrics"]["length"].as_f64().unwrap();
+    assert!(
+        len(&alarmed) > 1.02 * len(&calm),
+        "the busy prompt detours: {} vs {}",
+        len(&alarmed),
+        len(&calm)
+    );
+    // Samples of a deterministic sensor agree.
+    let (_, sampled) = s
+        .post(
+            PROMPTS,
+            &route(&id, "/prompts"),
+            json!({"text": "welding near the wall", "samples": 3}),
+        )
+        .await;
+    assert_eq!(sampled["score_sd"]["ws-1"], 0.0);
+    // An unconfigured language model is a clear 422, and changes nothing.
+    let before = obstacle(&s, &id, "ws-1").await;
     let (status, problem) = s
         .post(
             PROMPTS,
@@ -639,8 +673,7 @@ async fn prompts_through_the_placeholder_and_the_unbuilt_sensor_change_nothing()
         (status, code(&problem)),
         (StatusCode::UNPROCESSABLE_ENTITY, "sensor_not_configured")
     );
-    let ws = obstacle(&s, &id, "ws-1").await;
-    assert_eq!(ws["alpha"], 1.0);
+    assert_eq!(obstacle(&s, &id, "ws-1").await, before);
 }
 
 #[tokio::test]

@@ -2,7 +2,6 @@
 //! fuse what it reads. The sensor is called with no lock held; a sensor that
 //! fails changes no belief.
 
-use std::collections::BTreeMap;
 use std::sync::Arc;
 
 use axum::extract::{Path, State};
@@ -15,10 +14,9 @@ use super::error::ApiError;
 use super::extract::JsonBody;
 use super::observations::{fuse, trust};
 use super::sessions::slot;
-use crate::belief::Score;
 use crate::config::SensorKind;
 use crate::sensor::ObstacleBrief;
-use crate::store::{ObservationKind, Reading};
+use crate::store::Reading;
 
 /// Most repeated reads one prompt may ask for.
 pub const MAX_SAMPLES: u32 = 16;
@@ -70,13 +68,7 @@ pub async fn create(
         twin.site()
             .obstacles()
             .iter()
-            .map(|o| ObstacleBrief {
-                id: o.id.clone(),
-                family: o.family.clone(),
-                name: o.name.clone(),
-                kind: o.kind,
-                description: o.description.clone(),
-            })
+            .map(ObstacleBrief::of)
             .collect::<Vec<_>>()
     };
     let sensor = state.sensor(body.sensor);
@@ -85,29 +77,6 @@ pub async fn create(
     let read = sensor.read(&text, &briefs, samples).await.inspect_err(|_| {
         metrics::counter!("twinpath_sensor_failures_total", "sensor" => sensor.name().to_string()).increment(1);
     })?;
-    let known: std::collections::BTreeSet<&str> = briefs.iter().map(|b| b.id.as_str()).collect();
-    let mut scores = BTreeMap::new();
-    let mut ignored = read.ignored;
-    for (name, value) in read.scores {
-        match Score::new(value) {
-            Ok(score) if known.contains(name.as_str()) => {
-                scores.insert(name, score);
-            }
-            _ => ignored.push(name),
-        }
-    }
-    let reading = Reading {
-        kind: ObservationKind::Prompt,
-        text: Some(text),
-        sensor: sensor.name().to_string(),
-        source: body.source,
-        trust,
-        scores,
-        score_sd: read.score_sd,
-        ignored,
-        note: read.note,
-        reasons: read.reasons,
-        audit: read.audit,
-    };
+    let reading = Reading::prompt(text, sensor.name(), read, &briefs, trust, body.source);
     fuse(&state, &id, reading).await
 }

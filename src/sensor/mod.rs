@@ -32,6 +32,19 @@ pub struct ObstacleBrief {
     pub description: Option<String>,
 }
 
+impl ObstacleBrief {
+    /// What a sensor is told about `o`.
+    pub fn of(o: &crate::site::Obstacle) -> ObstacleBrief {
+        ObstacleBrief {
+            id: o.id.clone(),
+            family: o.family.clone(),
+            name: o.name.clone(),
+            kind: o.kind,
+            description: o.description.clone(),
+        }
+    }
+}
+
 /// A sensor's answer.
 #[derive(Debug, Clone, Default, PartialEq)]
 pub struct SensorReading {

@@ -18,7 +18,11 @@ mod text;
 mod time;
 mod words;
 
+use std::borrow::Cow;
+use std::cell::RefCell;
 use std::collections::BTreeSet;
+use std::collections::HashMap;
+use std::rc::Rc;
 
 use self::text::{Clause, Join, Token};
 use self::time::Age;
@@ -53,7 +57,7 @@ pub struct Assessment {
 impl Lexicon {
     /// Scores every obstacle of `obstacles` under `prompt`, in their order.
     pub fn assess(&self, prompt: &str, obstacles: &[ObstacleBrief]) -> Vec<Assessment> {
-        let profiles: Vec<Profile> = obstacles.iter().map(Profile::of).collect();
+        let profiles: Vec<Rc<Profile>> = obstacles.iter().map(Profile::cached).collect();
         let mut evidence: Vec<Evidence> = vec![Evidence::default(); obstacles.len()];
         let mut previous: Option<Read> = None;
         let mut carried: BTreeSet<usize> = BTreeSet::new();
@@ -136,7 +140,40 @@ struct Profile {
     cures: bool,
 }
 
+/// Profiles kept per thread: a session's obstacles are read again with every
+/// prompt, and a profile depends only on the obstacle's id, family and name.
+const PROFILE_CACHE: usize = 4096;
+
+/// A cached profile and the obstacle words it was made from.
+type CachedProfile = ([String; 3], Rc<Profile>);
+
+thread_local! {
+    static PROFILES: RefCell<HashMap<u64, CachedProfile>> = RefCell::new(HashMap::new());
+}
+
 impl Profile {
+    fn cached(o: &ObstacleBrief) -> Rc<Profile> {
+        use std::hash::{Hash, Hasher};
+        let mut h = std::collections::hash_map::DefaultHasher::new();
+        (&o.id, &o.family, &o.name).hash(&mut h);
+        let key = h.finish();
+        PROFILES.with(|cache| {
+            let mut cache = cache.borrow_mut();
+            if let Some(([id, family, name], p)) = cache.get(&key)
+                && (id, family, name) == (&o.id, &o.family, &o.name)
+            {
+                return p.clone();
+            }
+            if cache.len() >= PROFILE_CACHE {
+                cache.clear();
+            }
+            let p = Rc::new(Profile::of(o));
+            let words = [o.id.clone(), o.family.clone(), o.name.clone()];
+            cache.insert(key, (words, p.clone()));
+            p
+        })
+    }
+
     fn of(o: &ObstacleBrief) -> Profile {
         let mut concepts = BTreeSet::new();
         let mut words = Vec::new();
@@ -145,7 +182,7 @@ impl Profile {
             let ws: Vec<&str> = clause.tokens.iter().filter_map(Token::word).collect();
             let mut i = 0;
             while i < ws.len() {
-                let (n, meaning) = VOCABULARY.lookup(&ws[i..]).unwrap_or((1, &[]));
+                let (n, meaning, _) = VOCABULARY.lookup(&ws[i..]).unwrap_or((1, &[], ""));
                 for m in meaning {
                     match m {
                         Lex::Target(c) | Lex::Working(c) => {
@@ -209,15 +246,17 @@ fn shift(base: f64, v: f64) -> f64 {
 struct Hit {
     weight: f64,
     class: CueClass,
-    words: String,
+    words: &'static str,
+    /// Read off the clause before an `except`, turned.
+    turned: bool,
 }
 
 impl Hit {
     fn opposite(&self) -> Hit {
         Hit {
             weight: -self.weight,
-            class: self.class,
-            words: format!("except ({})", self.words),
+            turned: true,
+            ..self.clone()
         }
     }
 }
@@ -251,7 +290,7 @@ struct Pending {
 }
 
 impl Read {
-    fn of(clause: &Clause, profiles: &[Profile]) -> Read {
+    fn of(clause: &Clause, profiles: &[Rc<Profile>]) -> Read {
         let mut read = Read {
             hedge: 1.0,
             age: time::age(&clause.tokens),
@@ -259,10 +298,15 @@ impl Read {
         };
         let tokens = &clause.tokens;
         // Typos and unlisted inflections read as the word they stand for.
-        let words: Vec<Option<String>> = tokens
+        // Numbers read as "#", which no wording holds, so none spans them.
+        let words: Vec<Cow<'_, str>> = tokens
             .iter()
-            .map(|t| t.word().map(|w| normalise(w, profiles)))
+            .map(|t| {
+                t.word()
+                    .map_or(Cow::Borrowed("#"), |w| normalise(w, profiles))
+            })
             .collect();
+        let words: Vec<&str> = words.iter().map(|w| w.as_ref()).collect();
         let mut negation: Option<Pending> = None;
         let mut degree = 1.0;
         let mut i = 0;
@@ -276,31 +320,32 @@ impl Read {
                 i += n;
                 continue;
             }
-            let run: Vec<&str> = words[i..].iter().map_while(|w| w.as_deref()).collect();
-            let Some(word) = run.first() else {
+            let run = &words[i..];
+            let word = run[0];
+            if word == "#" {
                 i += 1;
                 continue;
-            };
-            let Some((n, meaning)) = VOCABULARY.lookup(&run) else {
+            }
+            let Some((n, meaning, wording)) = VOCABULARY.lookup(run) else {
                 if read.named_by_word(word, profiles) {
                     negation = negation.map(|p| Pending { named: true, ..p });
                 }
                 i += 1;
                 continue;
             };
-            let words = run[..n].join(" ");
             for m in meaning {
                 match *m {
                     Lex::Cue(w, class) => {
                         let mut weight = w * degree;
                         degree = 1.0;
                         if negation.take().is_some() {
-                            weight = -0.8 * weight;
+                            weight *= -0.8;
                         }
                         read.cues.push(Hit {
                             weight,
                             class,
-                            words: words.clone(),
+                            words: wording,
+                            turned: false,
                         });
                     }
                     Lex::Negator | Lex::Nobody => {
@@ -343,12 +388,18 @@ impl Read {
             self.cues.push(Hit {
                 weight: -1.3,
                 class: CueClass::Calm,
-                words: if p.nobody { "nobody" } else { "none" }.into(),
+                words: if p.nobody { "nobody" } else { "none" },
+                turned: false,
             });
         }
     }
 
-    fn named_by_id(&mut self, tokens: &[Token], i: usize, profiles: &[Profile]) -> Option<usize> {
+    fn named_by_id(
+        &mut self,
+        tokens: &[Token],
+        i: usize,
+        profiles: &[Rc<Profile>],
+    ) -> Option<usize> {
         let mut longest = None;
         for (o, p) in profiles.iter().enumerate() {
             let n = p.id.len();
@@ -365,7 +416,7 @@ impl Read {
         longest
     }
 
-    fn named_by_word(&mut self, word: &str, profiles: &[Profile]) -> bool {
+    fn named_by_word(&mut self, word: &str, profiles: &[Rc<Profile>]) -> bool {
         let w = text::singular(word);
         let mut any = false;
         for (o, p) in profiles.iter().enumerate() {
@@ -377,7 +428,7 @@ impl Read {
         any
     }
 
-    fn named_by_concept(&mut self, c: Concept, profiles: &[Profile]) -> Vec<usize> {
+    fn named_by_concept(&mut self, c: Concept, profiles: &[Rc<Profile>]) -> Vec<usize> {
         let named: Vec<usize> = profiles
             .iter()
             .enumerate()
@@ -391,10 +442,26 @@ impl Read {
         named
     }
 
-    /// The clause's evidence about obstacle `p`: signed weight and the words.
-    fn about(&self, o: usize, p: &Profile, named: bool) -> (f64, Vec<String>) {
-        let mut v = 0.0;
-        let mut said = Vec::new();
+    /// Adds the clause's evidence about obstacle `o` to `e`: `site` when it
+    /// reaches `o` as a remark about the whole site, weighted by `scope`.
+    fn add_about(&self, o: usize, p: &Profile, e: &mut Evidence, site: Option<f64>) {
+        let named = site.is_none();
+        let scale = self.hedge * site.unwrap_or(1.0);
+        let mut say = |words: Cow<'static, str>, w: f64, turned: bool| {
+            let w = w * scale;
+            if named {
+                e.specific += w;
+                e.named = true;
+            } else {
+                e.site += w;
+            }
+            e.said.push(Said {
+                words,
+                weight: w,
+                site: !named,
+                turned,
+            });
+        };
         let aged = self.age.as_ref().filter(|a| {
             p.cures
                 && ((a.counted && named)
@@ -419,13 +486,14 @@ impl Read {
                 }
                 _ => h.weight,
             };
-            v += w;
-            said.push(format!("\"{}\" {:+.1}", h.words, w));
+            say(Cow::Borrowed(h.words), w, h.turned);
         }
         if let Some(a) = aged {
-            let w = time::curing_weight(a.days);
-            v += w;
-            said.push(format!("\"{}\" {:+.1}", a.phrase, w));
+            say(
+                Cow::Owned(a.phrase.clone()),
+                time::curing_weight(a.days),
+                false,
+            );
         }
         if self.cues.is_empty() {
             let tense = match (self.past, self.future) {
@@ -441,37 +509,31 @@ impl Read {
                 .map(|(_, w)| w * tense)
                 .fold(0.0, f64::max);
             if implied > 0.0 {
-                v += implied;
-                said.push(format!("named as work going on {implied:+.1}"));
+                say(Cow::Borrowed("named as work going on"), implied, false);
             }
         }
-        (v * self.hedge, said)
     }
 
-    fn record(&self, profiles: &[Profile], evidence: &mut [Evidence]) {
+    fn record(&self, profiles: &[Rc<Profile>], evidence: &mut [Evidence]) {
         let named = !self.targets.is_empty();
         let scope = if named || self.site { 1.0 } else { 0.5 };
         for (o, p) in profiles.iter().enumerate() {
-            let specific = self.targets.contains(&o);
-            if named && !specific && !self.site {
-                continue;
-            }
-            let (v, said) = self.about(o, p, specific);
-            if said.is_empty() {
-                continue;
-            }
-            let e = &mut evidence[o];
-            if specific {
-                e.specific += v;
-                e.named = true;
-                e.said.extend(said);
-            } else {
-                e.site += scope * v;
-                e.said
-                    .extend(said.into_iter().map(|s| format!("{s} (site-wide)")));
+            if self.targets.contains(&o) {
+                self.add_about(o, p, &mut evidence[o], None);
+            } else if !named || self.site {
+                self.add_about(o, p, &mut evidence[o], Some(scope));
             }
         }
     }
+}
+
+/// One piece of evidence, as the reason will tell it.
+#[derive(Debug, Clone)]
+struct Said {
+    words: Cow<'static, str>,
+    weight: f64,
+    site: bool,
+    turned: bool,
 }
 
 /// What every clause said about one obstacle.
@@ -480,7 +542,7 @@ struct Evidence {
     specific: f64,
     site: f64,
     named: bool,
-    said: Vec<String>,
+    said: Vec<Said>,
 }
 
 impl Evidence {
@@ -492,22 +554,63 @@ impl Evidence {
         };
         let score = shift(p.base, v.tanh());
         let kind = p.concepts.first().map_or("unknown kind", |c| c.name());
-        let reason = if self.said.is_empty() {
-            format!("not mentioned: base rate of {kind} {:.2}", p.base)
-        } else {
-            format!("{} (base {:.2}, {kind})", self.said.join(", "), p.base)
-        };
+        let mut reason = String::with_capacity(24 * self.said.len() + 40);
+        if self.said.is_empty() {
+            reason.push_str("not mentioned: base rate of ");
+            reason.push_str(kind);
+            reason.push(' ');
+            push_fixed(&mut reason, p.base, 100, false);
+        }
+        for (k, s) in self.said.iter().enumerate() {
+            if k > 0 {
+                reason.push_str(", ");
+            }
+            reason.push_str(if s.turned { "except \"" } else { "\"" });
+            reason.push_str(&s.words);
+            reason.push_str("\" ");
+            push_fixed(&mut reason, s.weight, 10, true);
+            if s.site {
+                reason.push_str(" (site-wide)");
+            }
+        }
+        if !self.said.is_empty() {
+            reason.push_str(" (base ");
+            push_fixed(&mut reason, p.base, 100, false);
+            reason.push_str(", ");
+            reason.push_str(kind);
+            reason.push(')');
+        }
         Assessment { score, reason }
     }
+}
+
+/// Appends `x` with `log10(scale)` decimals (and a sign if `signed`), without
+/// the float formatter: reasons are written for every obstacle of every prompt.
+fn push_fixed(out: &mut String, x: f64, scale: i64, signed: bool) {
+    let n = (x * scale as f64).round() as i64;
+    if n < 0 {
+        out.push('-');
+    } else if signed {
+        out.push('+');
+    }
+    let (int, frac) = (n.abs() / scale, n.abs() % scale);
+    out.push_str(&int.to_string());
+    out.push('.');
+    let digits = if scale == 10 { 1 } else { 2 };
+    let f = frac.to_string();
+    for _ in f.len()..digits {
+        out.push('0');
+    }
+    out.push_str(&f);
 }
 
 /// `word` as the lexicon should read it: itself when known (to the lexicon or
 /// as an obstacle's word), else a listed inflection of its stem ("crowding" →
 /// "crowded"), else the one known word within a typo of it.
-fn normalise(word: &str, profiles: &[Profile]) -> String {
+fn normalise<'a>(word: &'a str, profiles: &[Rc<Profile>]) -> Cow<'a, str> {
     let own = |w: &str| profiles.iter().any(|p| p.words.iter().any(|x| x == w));
     if VOCABULARY.words.contains(word) || own(text::singular(word)) {
-        return word.to_string();
+        return Cow::Borrowed(word);
     }
     for (suffix, replacements) in [
         ("ing", &["ed", "", "e", "s"][..]),
@@ -520,13 +623,13 @@ fn normalise(word: &str, profiles: &[Profile]) -> String {
             for r in replacements {
                 let candidate = format!("{stem}{r}");
                 if VOCABULARY.knows(&candidate) {
-                    return candidate;
+                    return Cow::Owned(candidate);
                 }
             }
         }
     }
     let Some(initial) = word.chars().next() else {
-        return word.to_string();
+        return Cow::Borrowed(word);
     };
     let known = VOCABULARY
         .by_initial
@@ -537,9 +640,10 @@ fn normalise(word: &str, profiles: &[Profile]) -> String {
         .iter()
         .flat_map(|p| p.words.iter().map(String::as_str))
         .filter(|w| w.starts_with(initial));
-    words::correct(word, known.iter().copied().chain(own))
-        .unwrap_or(word)
-        .to_string()
+    match words::correct(word, known.iter().copied().chain(own)) {
+        Some(fixed) => Cow::Owned(fixed.to_string()),
+        None => Cow::Borrowed(word),
+    }
 }
 
 #[cfg(test)]

@@ -368,10 +368,14 @@ static NEUTRAL: &str = "the a an is are am be been being has have having do does
     according schedules pretty dear hey hi hello thanks thank today's tonight's save saved \
     tried try trying also guess sure true false yes";
 
+/// The words after the first, what they mean, and the whole wording.
+pub type Wording = (Vec<&'static str>, &'static [Lex], &'static str);
+
 /// One meaning per wording, a wording being a sequence of words.
 pub struct Vocabulary {
-    /// First word → (the rest of the wording, meanings), longest first.
-    pub phrases: HashMap<&'static str, Vec<(Vec<&'static str>, &'static [Lex])>>,
+    /// First word → (the rest of the wording, meanings, the wording), longest
+    /// first.
+    pub phrases: HashMap<&'static str, Vec<Wording>>,
     /// Every single word the lexicon knows, by first letter: the candidates of
     /// typo correction.
     pub by_initial: HashMap<char, Vec<&'static str>>,
@@ -381,14 +385,14 @@ pub struct Vocabulary {
 
 /// The vocabulary, built once.
 pub static VOCABULARY: LazyLock<Vocabulary> = LazyLock::new(|| {
-    type Phrases = HashMap<&'static str, Vec<(Vec<&'static str>, &'static [Lex])>>;
+    type Phrases = HashMap<&'static str, Vec<Wording>>;
     fn add(phrases: &mut Phrases, wording: &'static str, meaning: &'static [Lex]) {
         let mut words = wording.split(' ');
         let first = words.next().expect("a wording has a word");
         phrases
             .entry(first)
             .or_default()
-            .push((words.collect(), meaning));
+            .push((words.collect(), meaning, wording));
     }
     let mut phrases = Phrases::new();
     for (wordings, meaning) in ENTRIES {
@@ -399,19 +403,19 @@ pub static VOCABULARY: LazyLock<Vocabulary> = LazyLock::new(|| {
     for word in NEUTRAL.split_whitespace() {
         if !phrases
             .get(word)
-            .is_some_and(|v| v.iter().any(|(r, _)| r.is_empty()))
+            .is_some_and(|v| v.iter().any(|(r, _, _)| r.is_empty()))
         {
             add(&mut phrases, word, &[Neutral]);
         }
     }
     for v in phrases.values_mut() {
-        v.sort_by_key(|(rest, _)| std::cmp::Reverse(rest.len()));
+        v.sort_by_key(|(rest, _, _)| std::cmp::Reverse(rest.len()));
     }
     let mut by_initial: HashMap<char, Vec<&str>> = HashMap::new();
     for (first, v) in &phrases {
         let meaningful = v
             .iter()
-            .any(|(rest, m)| rest.is_empty() && m.first() != Some(&Neutral));
+            .any(|(rest, m, _)| rest.is_empty() && m.first() != Some(&Neutral));
         if meaningful && let Some(c) = first.chars().next() {
             by_initial.entry(c).or_default().push(first);
         }
@@ -419,7 +423,7 @@ pub static VOCABULARY: LazyLock<Vocabulary> = LazyLock::new(|| {
     let words = phrases
         .iter()
         .flat_map(|(first, v)| {
-            std::iter::once(*first).chain(v.iter().flat_map(|(r, _)| r.iter().copied()))
+            std::iter::once(*first).chain(v.iter().flat_map(|(r, _, _)| r.iter().copied()))
         })
         .collect();
     Vocabulary {
@@ -430,23 +434,23 @@ pub static VOCABULARY: LazyLock<Vocabulary> = LazyLock::new(|| {
 });
 
 impl Vocabulary {
-    /// The longest wording that starts at `words[0]`: its length in words and
-    /// meanings.
-    pub fn lookup(&self, words: &[&str]) -> Option<(usize, &'static [Lex])> {
+    /// The longest wording that starts at `words[0]`: its length in words,
+    /// meanings, and the wording itself.
+    pub fn lookup(&self, words: &[&str]) -> Option<(usize, &'static [Lex], &'static str)> {
         let candidates = self.phrases.get(words.first()?)?;
         candidates
             .iter()
-            .find(|(rest, _)| {
+            .find(|(rest, _, _)| {
                 rest.len() < words.len() && rest.iter().zip(&words[1..]).all(|(a, b)| a == b)
             })
-            .map(|(rest, m)| (rest.len() + 1, *m))
+            .map(|(rest, m, w)| (rest.len() + 1, *m, *w))
     }
 
     /// Whether `word` is a known word on its own.
     pub fn knows(&self, word: &str) -> bool {
         self.phrases
             .get(word)
-            .is_some_and(|v| v.iter().any(|(rest, _)| rest.is_empty()))
+            .is_some_and(|v| v.iter().any(|(rest, _, _)| rest.is_empty()))
     }
 }
 
@@ -492,14 +496,18 @@ mod tests {
     fn longest_wording_wins() {
         let l = &*VOCABULARY;
         assert_eq!(
-            l.lookup(&["keep", "clear", "of"]).map(|(n, m)| (n, m[0])),
+            l.lookup(&["keep", "clear", "of"])
+                .map(|(n, m, _)| (n, m[0])),
             Some((2, Cue(1.3, Hazard)))
         );
         assert_eq!(
-            l.lookup(&["clear", "of"]).map(|(n, m)| (n, m[0])),
+            l.lookup(&["clear", "of"]).map(|(n, m, _)| (n, m[0])),
             Some((1, Cue(-1.2, Calm)))
         );
-        assert_eq!(l.lookup(&["work", "zone"]).map(|(n, _)| n), Some(2));
+        assert_eq!(
+            l.lookup(&["work", "zone", "is"]).map(|(n, _, w)| (n, w)),
+            Some((2, "work zone"))
+        );
         assert!(l.lookup(&["zzz"]).is_none());
     }
 

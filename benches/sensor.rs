@@ -1,0 +1,148 @@
+//! Criterion benchmarks of the sensors outside any model call: the embedded
+//! lexicon on a 20-obstacle site, and the service's work around a prompt on
+//! the work-zone fixture (obstacle briefs, reading a model's answer, fusing it
+//! into the session and updating the field).
+
+use std::hint::black_box;
+
+use criterion::{BatchSize, Criterion, Throughput, criterion_group, criterion_main};
+use twinpath::sensor::{Lexicon, ObstacleBrief, SensorReading, answer};
+use twinpath::site::{ObstacleKind, SiteLimits, native};
+use twinpath::store::{Reading, Session, Settings};
+
+const PROMPTS: [&str; 8] = [
+    "The work zone is busy today; proceed to your destination.",
+    "The works zone is empty, but we poured cement 40 minutes ago, go to the destination",
+    "Nobody is at the workstations, but the welders are busy near storage rack 3.",
+    "Everything is quiet except the welding station, which is still sparking.",
+    "The slab was poured three weeks ago and is fully cured; the storage is closed.",
+    "Workzone is undergoing electrical conduits installation according to the schedule.",
+    "The wrok zone is bussy today, be carefull near the pallets.",
+    "Forklifts are unloading pallets at the storage area, keep clear of it.",
+];
+
+fn twenty() -> Vec<ObstacleBrief> {
+    let kinds = [
+        ("Walls", "Basic Wall"),
+        ("Workstations", "Workstation cube"),
+        ("Welding-Station", "Welding station"),
+        ("Floor-Cement", "Cement bay"),
+        ("Storage", "Storage rack"),
+    ];
+    (0..20)
+        .map(|i| {
+            let (family, name) = kinds[i % kinds.len()];
+            ObstacleBrief {
+                id: format!("o-{i}"),
+                family: family.into(),
+                name: format!("{name} {}", i / kinds.len() + 1),
+                kind: ObstacleKind::Solid,
+                description: None,
+            }
+        })
+        .collect()
+}
+
+fn lexicon(c: &mut Criterion) {
+    let site = twenty();
+    let mut g = c.benchmark_group("sensor");
+    g.throughput(Throughput::Elements(PROMPTS.len() as u64));
+    g.bench_function("lexicon_8_prompts_20_obstacles", |b| {
+        b.iter(|| {
+            for p in PROMPTS {
+                black_box(Lexicon.assess(p, &site));
+            }
+        })
+    });
+    g.finish();
+}
+
+fn session() -> Session {
+    let text = include_str!("../fixtures/work-zone.site.json");
+    let site = native::parse(text, &SiteLimits::default()).unwrap();
+    let mut s = Session::new(None, Settings::default());
+    s.set_site(site);
+    s
+}
+
+/// What a model answers about every obstacle of the work zone.
+fn answer_text(s: &Session) -> String {
+    let mut m = serde_json::Map::new();
+    for o in s.twin().unwrap().site().obstacles() {
+        m.insert(
+            o.id.clone(),
+            serde_json::json!({"danger": 0.8, "reason": "the work zone is busy"}),
+        );
+    }
+    serde_json::Value::Object(m).to_string()
+}
+
+/// The handler's steps once the model has answered.
+fn fuse_answer(s: &mut Session, text: &str) {
+    let briefs: Vec<ObstacleBrief> = s
+        .twin()
+        .unwrap()
+        .site()
+        .obstacles()
+        .iter()
+        .map(ObstacleBrief::of)
+        .collect();
+    let m = answer::read(text, &briefs).unwrap();
+    let read = SensorReading {
+        scores: m.scores,
+        reasons: m.reasons,
+        ignored: m.ignored,
+        ..Default::default()
+    };
+    let reading = Reading::prompt("busy".into(), "llm", read, &briefs, None, None);
+    black_box(s.observe(reading).unwrap());
+}
+
+fn overhead(c: &mut Criterion) {
+    let base = session();
+    let text = answer_text(&base);
+    let mut g = c.benchmark_group("prompt_overhead");
+    // A fresh, unshared twin per iteration: fusing into a twin that a plan
+    // still holds would copy it first, which is measured apart below.
+    let fresh = || {
+        let mut s = Session::new(None, Settings::default());
+        s.set_twin(base.twin().unwrap().as_ref().clone());
+        s
+    };
+    g.bench_function("llm_answer_parse_fuse_field_work_zone", |b| {
+        b.iter_batched_ref(fresh, |s| fuse_answer(s, &text), BatchSize::PerIteration)
+    });
+    g.bench_function("lexicon_read_fuse_field_work_zone", |b| {
+        b.iter_batched_ref(
+            fresh,
+            |s| {
+                let briefs: Vec<ObstacleBrief> = s
+                    .twin()
+                    .unwrap()
+                    .site()
+                    .obstacles()
+                    .iter()
+                    .map(ObstacleBrief::of)
+                    .collect();
+                let mut read = SensorReading::default();
+                for (o, a) in briefs.iter().zip(Lexicon.assess(PROMPTS[0], &briefs)) {
+                    read.scores.insert(o.id.clone(), a.score);
+                }
+                let reading = Reading::prompt("busy".into(), "lexicon", read, &briefs, None, None);
+                black_box(s.observe(reading).unwrap());
+            },
+            BatchSize::PerIteration,
+        )
+    });
+    g.bench_function("llm_answer_into_a_shared_twin_work_zone", |b| {
+        b.iter_batched_ref(
+            || base.clone(),
+            |s| fuse_answer(s, &text),
+            BatchSize::PerIteration,
+        )
+    });
+    g.finish();
+}
+
+criterion_group!(benches, lexicon, overhead);
+criterion_main!(benches);
