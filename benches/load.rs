@@ -165,6 +165,11 @@ async fn main() {
             json!({"start": [7.8, 11.25], "goal": [11.86, 11.66], "algorithm": "astar"}),
         ),
         (
+            "prompt (lexicon)",
+            format!("{base}/v1/sessions/{id}/prompts"),
+            json!({"text": "The work zone is busy today; proceed to your destination.", "trust": 0.001}),
+        ),
+        (
             "observation",
             format!("{base}/v1/sessions/{id}/observations"),
             json!({"scores": {"ws-1": 0.5}, "trust": 0.001}),

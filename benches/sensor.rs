@@ -79,14 +79,7 @@ fn answer_text(s: &Session) -> String {
 
 /// The handler's steps once the model has answered.
 fn fuse_answer(s: &mut Session, text: &str) {
-    let briefs: Vec<ObstacleBrief> = s
-        .twin()
-        .unwrap()
-        .site()
-        .obstacles()
-        .iter()
-        .map(ObstacleBrief::of)
-        .collect();
+    let briefs = ObstacleBrief::all(s.twin().unwrap().site());
     let m = answer::read(text, &briefs).unwrap();
     let read = SensorReading {
         scores: m.scores,
@@ -116,14 +109,7 @@ fn overhead(c: &mut Criterion) {
         b.iter_batched_ref(
             fresh,
             |s| {
-                let briefs: Vec<ObstacleBrief> = s
-                    .twin()
-                    .unwrap()
-                    .site()
-                    .obstacles()
-                    .iter()
-                    .map(ObstacleBrief::of)
-                    .collect();
+                let briefs = ObstacleBrief::all(s.twin().unwrap().site());
                 let mut read = SensorReading::default();
                 for (o, a) in briefs.iter().zip(Lexicon.assess(PROMPTS[0], &briefs)) {
                     read.scores.insert(o.id.clone(), a.score);

@@ -15,6 +15,9 @@ services:
       TWINPATH_SENSOR: ${TWINPATH_SENSOR:-lexicon}
       TWINPATH_LLM_BASE_URL: http://ollama:11434/v1
       TWINPATH_LLM_MODEL: ${TWINPATH_LLM_MODEL:-qwen2.5:3b}
+      # A model on CPU answers in seconds, not milliseconds.
+      TWINPATH_LLM_TIMEOUT_SECS: ${TWINPATH_LLM_TIMEOUT_SECS:-60}
+      TWINPATH_LLM_RETRIES: ${TWINPATH_LLM_RETRIES:-2}
       TWINPATH_API_KEYS: ${TWINPATH_API_KEYS:-}
       TWINPATH_LOG_FORMAT: json
       RUST_LOG: info

@@ -65,11 +65,7 @@ pub async fn create(
         let slot = slot(&state, &id)?;
         let session = slot.state.read().await;
         let twin = session.twin().ok_or(crate::store::SessionError::NoSite)?;
-        twin.site()
-            .obstacles()
-            .iter()
-            .map(ObstacleBrief::of)
-            .collect::<Vec<_>>()
+        ObstacleBrief::all(twin.site())
     };
     let sensor = state.sensor(body.sensor);
     metrics::counter!("twinpath_sensor_calls_total", "sensor" => sensor.name().to_string())

@@ -43,6 +43,11 @@ impl ObstacleBrief {
             description: o.description.clone(),
         }
     }
+
+    /// What a sensor is told about every obstacle of `site`, in site order.
+    pub fn all(site: &crate::site::Site) -> Vec<ObstacleBrief> {
+        site.obstacles().iter().map(ObstacleBrief::of).collect()
+    }
 }
 
 /// A sensor's answer.
