@@ -18,6 +18,7 @@ use twinpath::planner::{
     SearchParams, Weight,
 };
 use twinpath::scenario;
+use twinpath::sensor::{Lexicon, ObstacleBrief};
 use twinpath::site::{Point, SiteLimits, native};
 use twinpath::twin::{BeliefState, Plan, Twin};
 
@@ -70,6 +71,10 @@ struct PlanArgs {
     /// Danger scores to fuse first: ID=S,ID=S (S in [0, 1]).
     #[arg(long, value_delimiter = ',')]
     scores: Vec<String>,
+    /// A site prompt to read with the embedded sensor and fuse first (before
+    /// any --scores).
+    #[arg(long)]
+    prompt: Option<String>,
     /// Trust N of those scores.
     #[arg(long, default_value_t = twinpath::belief::DEFAULT_TRUST)]
     trust: f64,
@@ -249,8 +254,19 @@ fn plan(args: PlanArgs) -> Result<()> {
         .with_context(|| format!("site {}", args.site.display()))?;
     let radius = InfluenceRadius::new(args.influence_radius)?;
     let mut twin = Twin::new(site, radius);
+    let trust = Trust::new(args.trust)?;
+    if let Some(text) = args.prompt.as_deref().filter(|t| !t.trim().is_empty()) {
+        let briefs = ObstacleBrief::all(twin.site());
+        let read: Vec<(usize, Score)> = Lexicon
+            .assess(text, &briefs)
+            .iter()
+            .enumerate()
+            .map(|(i, a)| Score::new(a.score).map(|s| (i, s)))
+            .collect::<Result<_, _>>()?;
+        twin.fuse(&read, trust);
+    }
     let readings = parse_scores(&twin, &args.scores)?;
-    twin.fuse(&readings, Trust::new(args.trust)?);
+    twin.fuse(&readings, trust);
     let params = SearchParams {
         algorithm: match args.algorithm {
             AlgorithmArg::Mha => Algorithm::Mha,

@@ -200,3 +200,28 @@ fn serve_logs_json_answers_healthcheck_and_stops_on_sigterm() {
     assert_eq!(code, 1);
     assert!(err.contains("unhealthy"), "{err}");
 }
+
+#[test]
+fn plan_reads_a_prompt_with_the_embedded_sensor() {
+    let length = |prompt: &str| {
+        let (code, out, err) = plan(&["--json", "--prompt", prompt]);
+        assert_eq!(code, 0, "{err}");
+        let v = json(&out);
+        let ws = v["obstacles"]
+            .as_array()
+            .unwrap()
+            .iter()
+            .find(|o| o["id"] == "ws-1")
+            .unwrap()["mean"]
+            .as_f64()
+            .unwrap();
+        (v["metrics"]["length"].as_f64().unwrap(), ws)
+    };
+    let (calm, calm_mean) = length("The work zone is empty today");
+    let (busy, busy_mean) = length("The work zone is busy today");
+    assert!(
+        busy_mean > 0.5 && calm_mean < 0.5,
+        "{busy_mean} vs {calm_mean}"
+    );
+    assert!(busy > calm, "{busy} vs {calm}");
+}
