@@ -139,13 +139,30 @@ paths:
       operationId: uploadSite
       summary: Upload or replace the site.
       description: |
-        Native site JSON. The observation history is kept and replayed onto the
-        new site for every obstacle id the new site still has.
+        Native site JSON (`application/json`) or a GeoJSON FeatureCollection
+        (`application/geo+json`), by `Content-Type` or by the `format` query.
+        The observation history is kept and replayed onto the new site for
+        every obstacle id the new site still has.
+      parameters:
+        - name: format
+          in: query
+          description: The body's format, for clients that cannot set Content-Type; wins over it.
+          schema: {type: string, enum: [native, geojson, ifc]}
+        - name: resolution
+          in: query
+          description: Cell size in metres; wins over the document's.
+          schema: {type: number, exclusiveMinimum: 0}
+        - name: robot_radius
+          in: query
+          description: Robot radius in metres; wins over the document's.
+          schema: {type: number, minimum: 0}
       requestBody:
         required: true
         content:
           application/json:
             schema: {$ref: "#/components/schemas/Site"}
+          application/geo+json:
+            schema: {$ref: "#/components/schemas/SiteGeoJson"}
       responses:
         "200":
           description: The site as read.
@@ -157,11 +174,35 @@ paths:
         "404": {$ref: "#/components/responses/NotFound"}
         "413": {$ref: "#/components/responses/TooLarge"}
         "415":
-          description: "`unsupported_media_type`: not `application/json`."
+          description: "`unsupported_media_type`: neither `application/json` nor `application/geo+json` (IFC is not read yet)."
           content:
             application/problem+json:
               schema: {$ref: "#/components/schemas/Problem"}
         "422": {$ref: "#/components/responses/Invalid"}
+        "503": {$ref: "#/components/responses/Timeout"}
+
+  /v1/sessions/{id}/site.geojson:
+    parameters:
+      - $ref: "#/components/parameters/SessionId"
+    get:
+      tags: [sessions]
+      operationId: exportSiteGeoJson
+      summary: The site as GeoJSON, each obstacle with its current belief.
+      description: |
+        A FeatureCollection that `PUT .../site` reads back as the same site:
+        rectangles as their corners, circles as 128-vertex polygons;
+        properties `id`, `family`, `name`, `description`, `kind`, `gain` (the
+        base gain λ⁰), `prior`, and the current `alpha`, `beta`, `mean` and
+        `current_gain`.
+      responses:
+        "200":
+          description: The site.
+          content:
+            application/geo+json:
+              schema: {$ref: "#/components/schemas/SiteGeoJson"}
+        "401": {$ref: "#/components/responses/Unauthorized"}
+        "404": {$ref: "#/components/responses/NotFound"}
+        "409": {$ref: "#/components/responses/NoSite"}
         "503": {$ref: "#/components/responses/Timeout"}
 
   /v1/sessions/{id}/obstacles:
@@ -300,6 +341,11 @@ paths:
       tags: [planning]
       operationId: plan
       summary: Plan a path, with its metrics and optionally the A* baseline.
+      parameters:
+        - name: format
+          in: query
+          description: "`geojson` answers a FeatureCollection of LineStrings (the plan, then the baseline) for dashboards."
+          schema: {type: string, enum: [json, geojson], default: json}
       requestBody:
         required: true
         content:
@@ -311,6 +357,8 @@ paths:
           content:
             application/json:
               schema: {$ref: "#/components/schemas/PlanAnswer"}
+            application/geo+json:
+              schema: {$ref: "#/components/schemas/PlanGeoJson"}
         "400": {$ref: "#/components/responses/Malformed"}
         "401": {$ref: "#/components/responses/Unauthorized"}
         "404": {$ref: "#/components/responses/NotFound"}
@@ -736,6 +784,78 @@ components:
               description: The raw text of each answer, one per sample.
               items: {type: string}
         created_at: {type: string, format: date-time}
+
+    SiteGeoJson:
+      type: object
+      required: [type, features]
+      properties:
+        type: {const: FeatureCollection}
+        name: {type: string}
+        resolution: {type: number, exclusiveMinimum: 0}
+        robot_radius: {type: number, minimum: 0}
+        bbox:
+          type: array
+          items: {type: number}
+          minItems: 4
+          maxItems: 4
+        features:
+          type: array
+          items:
+            type: object
+            required: [type, geometry]
+            properties:
+              type: {const: Feature}
+              id: {type: [string, number]}
+              geometry:
+                type: object
+                required: [type, coordinates]
+                properties:
+                  type: {type: string, enum: [Polygon, MultiPolygon]}
+                  coordinates: {type: array}
+              properties:
+                type: object
+                properties:
+                  id: {type: [string, number]}
+                  family: {type: string}
+                  name: {type: string}
+                  description: {type: string}
+                  kind: {type: string, enum: [solid, zone]}
+                  gain: {type: number, minimum: 0}
+                  prior: {$ref: "#/components/schemas/Prior"}
+                  alpha: {type: number}
+                  beta: {type: number}
+                  mean: {type: number}
+                  current_gain: {type: number}
+
+    PlanGeoJson:
+      type: object
+      required: [type, features]
+      properties:
+        type: {const: FeatureCollection}
+        features:
+          type: array
+          minItems: 1
+          maxItems: 2
+          items:
+            type: object
+            required: [type, geometry, properties]
+            properties:
+              type: {const: Feature}
+              geometry:
+                type: object
+                required: [type, coordinates]
+                properties:
+                  type: {const: LineString}
+                  coordinates:
+                    type: array
+                    items: {$ref: "#/components/schemas/Position"}
+              properties:
+                type: object
+                required: [role, algorithm, metrics]
+                properties:
+                  role: {type: string, enum: [plan, baseline]}
+                  algorithm: {$ref: "#/components/schemas/Algorithm"}
+                  metrics: {$ref: "#/components/schemas/Metrics"}
 
     PlanRequest:
       type: object

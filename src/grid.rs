@@ -269,6 +269,12 @@ impl RowSpan {
     }
 }
 
+/// Sites drawn in millimetres on a grid of whole centimetres put cell centres
+/// exactly at the blocking distance, where the last bit of rounding (a
+/// rectangle's formula against the same rectangle as a polygon) would decide.
+/// A nanometre of tolerance makes such ties block, however they are computed.
+pub const TIE_TOLERANCE: f64 = 1e-9;
+
 /// Which cells a robot centre may not enter.
 #[derive(Debug, Clone, PartialEq)]
 pub struct Occupancy {
@@ -276,11 +282,11 @@ pub struct Occupancy {
 }
 
 impl Occupancy {
-    /// Blocks every cell whose centre is within `robot_radius + resolution/2` of a
-    /// solid footprint; zones block nothing.
+    /// Blocks every cell whose centre is within `robot_radius + resolution/2`
+    /// (plus [`TIE_TOLERANCE`]) of a solid footprint; zones block nothing.
     pub fn rasterise(grid: &Grid, site: &Site) -> Occupancy {
         let mut blocked = vec![false; grid.len()];
-        let reach = site.robot_radius() + grid.resolution() / 2.0;
+        let reach = site.robot_radius() + grid.resolution() / 2.0 + TIE_TOLERANCE;
         let mut buf = Vec::new();
         for o in site
             .obstacles()
@@ -363,7 +369,7 @@ mod tests {
         // Everything blocked lies within the reach of the wall, checked brute force.
         for idx in 0..g.len() {
             let d = s.obstacles()[0].footprint.distance(g.center(idx));
-            assert_eq!(occ.is_blocked(idx), d <= 0.35, "cell {idx}");
+            assert_eq!(occ.is_blocked(idx), d <= 0.35 + TIE_TOLERANCE, "cell {idx}");
         }
     }
 

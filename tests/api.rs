@@ -505,8 +505,8 @@ async fn invalid_sites_are_refused_naming_the_fault() {
     let res = s
         .client
         .put(format!("{}{}", s.base, route(&id, "/site")))
-        .header("content-type", "application/geo+json")
-        .body("{}")
+        .header("content-type", "model/ifc")
+        .body("ISO-10303-21;")
         .send()
         .await
         .unwrap();
@@ -859,5 +859,130 @@ async fn cors_answers_only_for_configured_origins_and_the_scheme_is_case_insensi
     assert!(
         exposed.contains("location") && exposed.contains("x-request-id"),
         "{exposed}"
+    );
+}
+
+#[tokio::test]
+async fn geojson_out_and_in_is_the_same_site_and_plans_draw_as_linestrings() {
+    let s = Server::start().await;
+    let a = s.session_with(fixture("work-zone.site.json")).await;
+    let (status, headers, doc) = s
+        .send(
+            Method::GET,
+            "/v1/sessions/{id}/site.geojson",
+            &route(&a, "/site.geojson"),
+            None,
+        )
+        .await;
+    assert_eq!(status, StatusCode::OK);
+    assert_eq!(headers["content-type"], "application/geo+json");
+    assert_eq!(doc["features"].as_array().unwrap().len(), 15);
+    assert_eq!(doc["features"][0]["properties"]["mean"], 0.5);
+
+    // Back in, once by media type and once by `format` under a media type
+    // that says nothing.
+    let mut ids = Vec::new();
+    for (media, query) in [
+        ("application/geo+json", ""),
+        ("text/plain", "?format=geojson"),
+    ] {
+        let (_, created) = s.post("/v1/sessions", "/v1/sessions", json!({})).await;
+        let b = created["id"].as_str().unwrap().to_string();
+        let res = s
+            .client
+            .put(format!("{}{}{query}", s.base, route(&b, "/site")))
+            .header("content-type", media)
+            .body(doc.to_string())
+            .send()
+            .await
+            .unwrap();
+        let (status, _, uploaded) = s.judge(Method::PUT, SITE, res).await;
+        assert_eq!(status, StatusCode::OK, "{uploaded}");
+        ids.push(b);
+    }
+    let view = |v: Value| -> Vec<Value> {
+        v["obstacles"]
+            .as_array()
+            .unwrap()
+            .iter()
+            .map(|o| json!([o["id"], o["family"], o["name"], o["kind"], o["base_gain"]]))
+            .collect()
+    };
+    let occupancy = |id: String| {
+        let url = format!("{}{}", s.base, route(&id, "/costmap.png?layer=occupancy"));
+        let client = s.client.clone();
+        async move { client.get(url).send().await.unwrap().bytes().await.unwrap() }
+    };
+    let original = view(s.get(OBSTACLES, &route(&a, "/obstacles")).await.1);
+    let reference = occupancy(a.clone()).await;
+    for b in &ids {
+        assert_eq!(
+            view(s.get(OBSTACLES, &route(b, "/obstacles")).await.1),
+            original
+        );
+        // Rectangles come back as polygons: the same cells are blocked.
+        assert!(
+            occupancy(b.clone()).await == reference,
+            "the same occupancy"
+        );
+        let (_, pa) = s.post(PLANS, &route(&a, "/plans"), work_zone_plan()).await;
+        let (_, pb) = s.post(PLANS, &route(b, "/plans"), work_zone_plan()).await;
+        // The field agrees to the last bits only, so equal-cost paths may
+        // break ties differently; their cost is the same.
+        let cost = |v: &Value| v["metrics"]["cost"].as_f64().unwrap();
+        assert!((cost(&pa) - cost(&pb)).abs() < 1e-9, "the same plan cost");
+    }
+
+    // A plan as GeoJSON: the plan, then the baseline, with their metrics.
+    let res = s
+        .client
+        .post(format!("{}{}?format=geojson", s.base, route(&a, "/plans")))
+        .json(&work_zone_plan())
+        .send()
+        .await
+        .unwrap();
+    let (status, headers, lines) = s.judge(Method::POST, PLANS, res).await;
+    assert_eq!(status, StatusCode::OK);
+    assert_eq!(headers["content-type"], "application/geo+json");
+    let (_, plain) = s.post(PLANS, &route(&a, "/plans"), work_zone_plan()).await;
+    assert_eq!(
+        lines["features"][0]["geometry"]["coordinates"],
+        plain["path"]
+    );
+    assert_eq!(lines["features"][1]["properties"]["role"], "baseline");
+    assert_eq!(
+        lines["features"][1]["geometry"]["coordinates"],
+        plain["baseline"]["path"]
+    );
+
+    // Faults name the feature; an unknown media type is a 415.
+    let mut bad = doc.clone();
+    bad["features"][3]["geometry"] = json!({"type": "LineString", "coordinates": [[0, 0], [1, 1]]});
+    let res = s
+        .client
+        .put(format!("{}{}", s.base, route(&a, "/site")))
+        .header("content-type", "application/geo+json")
+        .body(bad.to_string())
+        .send()
+        .await
+        .unwrap();
+    let (status, _, problem) = s.judge(Method::PUT, SITE, res).await;
+    assert_eq!(
+        (status, code(&problem)),
+        (StatusCode::BAD_REQUEST, "malformed_json")
+    );
+    assert_eq!(problem["pointer"], "features[3].geometry");
+    let res = s
+        .client
+        .put(format!("{}{}", s.base, route(&a, "/site")))
+        .header("content-type", "text/csv")
+        .body("x,y")
+        .send()
+        .await
+        .unwrap();
+    let (status, _, problem) = s.judge(Method::PUT, SITE, res).await;
+    assert_eq!(
+        (status, code(&problem)),
+        (StatusCode::UNSUPPORTED_MEDIA_TYPE, "unsupported_media_type")
     );
 }

@@ -131,6 +131,7 @@ pub fn app(state: Arc<AppState>) -> Router {
         )
         .route("/sessions/{id}/site", axum::routing::put(site::upload))
         .route("/sessions/{id}/obstacles", get(site::obstacles))
+        .route("/sessions/{id}/site.geojson", get(site::export_geojson))
         .route(
             "/sessions/{id}/observations",
             post(observations::create).get(observations::list),

@@ -6,15 +6,17 @@ use std::sync::Arc;
 
 use axum::Json;
 use axum::extract::{Path, State};
+use axum::response::{IntoResponse, Response};
 use serde::{Deserialize, Serialize};
 
 use super::error::ApiError;
-use super::extract::JsonBody;
+use super::extract::{JsonBody, QueryParams};
 use super::sessions::slot;
+use super::site::geo_json;
 use super::{AppState, blocking};
 use crate::grid::Connectivity;
 use crate::planner::{Algorithm, CostModel, Gamma, Heuristic, Scratch, SearchParams, Weight};
-use crate::site::Point;
+use crate::site::{Point, geojson};
 use crate::store::SessionError;
 use crate::twin::{Plan, Twin};
 
@@ -97,12 +99,49 @@ pub fn plan_on(
     Ok(plan)
 }
 
+/// How a plan is answered.
+#[derive(Debug, Clone, Copy, Default, PartialEq, Eq, Deserialize)]
+#[serde(rename_all = "lowercase")]
+pub enum PlanFormat {
+    /// The contract's JSON.
+    #[default]
+    Json,
+    /// A GeoJSON FeatureCollection of LineStrings: the plan, then the baseline.
+    GeoJson,
+}
+
+/// Query of `POST .../plans`.
+#[derive(Debug, Default, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct PlanQuery {
+    #[serde(default)]
+    format: PlanFormat,
+}
+
+impl PlanAnswer {
+    /// The plan and its baseline as LineString features with their metrics.
+    fn geojson(&self) -> serde_json::Value {
+        let feature = |role: &str, algorithm: Algorithm, plan: &Plan| {
+            geojson::line_string(
+                &plan.path,
+                serde_json::json!({"role": role, "algorithm": algorithm, "metrics": plan.metrics}),
+            )
+        };
+        let mut features = vec![feature("plan", self.algorithm, &self.plan)];
+        if let Some(b) = &self.baseline {
+            features.push(feature("baseline", Algorithm::Astar, b));
+        }
+        serde_json::json!({"type": "FeatureCollection", "features": features})
+    }
+}
+
 /// `POST .../plans`.
 pub async fn create(
     State(state): State<Arc<AppState>>,
     Path(id): Path<String>,
+    QueryParams(q): QueryParams<PlanQuery>,
     JsonBody(body): JsonBody<PlanRequest>,
-) -> Result<Json<PlanAnswer>, ApiError> {
+) -> Result<Response, ApiError> {
     let slot = slot(&state, &id)?;
     let (twin, defaults) = {
         let session = slot.state.read().await;
@@ -129,5 +168,8 @@ pub async fn create(
         })
     })
     .await??;
-    Ok(Json(answer))
+    Ok(match q.format {
+        PlanFormat::Json => Json(answer).into_response(),
+        PlanFormat::GeoJson => geo_json(&answer.geojson()),
+    })
 }

@@ -5,13 +5,14 @@ use std::sync::Arc;
 use axum::Json;
 use axum::extract::{Path, Request, State};
 use axum::http::{StatusCode, header};
-use serde::Serialize;
+use axum::response::{IntoResponse, Response};
+use serde::{Deserialize, Serialize};
 
 use super::error::ApiError;
-use super::extract::{body_bytes, parse_json};
+use super::extract::{QueryParams, body_bytes, parse_json};
 use super::sessions::{SiteSummary, slot};
 use super::{AppState, blocking, bounded};
-use crate::site::{ObstacleKind, native};
+use crate::site::{ObstacleKind, geojson, native};
 
 /// Answer of a site upload.
 #[derive(Debug, Serialize)]
@@ -22,16 +23,46 @@ pub struct Uploaded {
     replayed: usize,
 }
 
-/// `PUT /v1/sessions/{id}/site`: native site JSON. The history is kept and
-/// replayed onto the new site by obstacle id.
-pub async fn upload(
-    State(state): State<Arc<AppState>>,
-    Path(id): Path<String>,
-    req: Request,
-) -> Result<Json<Uploaded>, ApiError> {
-    let slot = slot(&state, &id)?;
-    let media = req
-        .headers()
+/// How an uploaded site is written.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Deserialize)]
+#[serde(rename_all = "lowercase")]
+pub enum SiteFormat {
+    /// Native site JSON (`application/json`).
+    Native,
+    /// A GeoJSON FeatureCollection (`application/geo+json`).
+    GeoJson,
+    /// An IFC STEP file (`model/ifc`, `application/x-step`).
+    Ifc,
+}
+
+impl SiteFormat {
+    /// The format a media type names.
+    fn of_media(media: &str) -> Option<SiteFormat> {
+        match media {
+            "application/json" => Some(SiteFormat::Native),
+            "application/geo+json" => Some(SiteFormat::GeoJson),
+            "model/ifc" | "application/x-step" | "application/ifc" | "application/p21" => {
+                Some(SiteFormat::Ifc)
+            }
+            _ => None,
+        }
+    }
+}
+
+/// Query of a site upload.
+#[derive(Debug, Default, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct SiteQuery {
+    /// The format, for clients that cannot set `Content-Type`; wins over it.
+    format: Option<SiteFormat>,
+    /// Cell size, metres; wins over the document's.
+    resolution: Option<f64>,
+    /// Robot radius, metres; wins over the document's.
+    robot_radius: Option<f64>,
+}
+
+fn media_type(req: &Request) -> Option<String> {
+    req.headers()
         .get(header::CONTENT_TYPE)
         .and_then(|v| v.to_str().ok())
         .map(|v| {
@@ -40,23 +71,75 @@ pub async fn upload(
                 .unwrap_or("")
                 .trim()
                 .to_ascii_lowercase()
-        });
-    if let Some(media) = media.filter(|m| m != "application/json") {
+        })
+}
+
+/// The format of an upload: the `format` query, else the media type, else
+/// native JSON.
+fn format_of(q: &SiteQuery, media: Option<String>) -> Result<SiteFormat, ApiError> {
+    if let Some(f) = q.format {
+        return Ok(f);
+    }
+    match media {
+        None => Ok(SiteFormat::Native),
+        Some(m) => SiteFormat::of_media(&m).ok_or_else(|| {
+            ApiError::new(
+                StatusCode::UNSUPPORTED_MEDIA_TYPE,
+                "unsupported_media_type",
+                format!(
+                    "`{m}` is not a site format: send application/json (native site JSON) or \
+                     application/geo+json, or name one with `?format=`"
+                ),
+            )
+        }),
+    }
+}
+
+/// `PUT /v1/sessions/{id}/site`: native site JSON or GeoJSON, by `format` or
+/// `Content-Type`. The history is kept and replayed onto the new site by
+/// obstacle id.
+pub async fn upload(
+    State(state): State<Arc<AppState>>,
+    Path(id): Path<String>,
+    QueryParams(q): QueryParams<SiteQuery>,
+    req: Request,
+) -> Result<Json<Uploaded>, ApiError> {
+    let slot = slot(&state, &id)?;
+    let format = format_of(&q, media_type(&req))?;
+    if format == SiteFormat::Ifc {
         return Err(ApiError::new(
             StatusCode::UNSUPPORTED_MEDIA_TYPE,
             "unsupported_media_type",
-            format!(
-                "sites are read from application/json (native site JSON); `{media}` is not supported yet"
-            ),
+            "IFC import is not part of this version yet: convert to native site JSON or GeoJSON",
         ));
     }
     let bytes = body_bytes(req, &()).await?;
-    let value: serde_json::Value = parse_json(&bytes)?;
+    let mut value: serde_json::Value = parse_json(&bytes)?;
+    let overrides = geojson::Overrides {
+        resolution: q.resolution,
+        robot_radius: q.robot_radius,
+    };
     let limits = state.config.site_limits();
     // Built with no lock held and bounded in time: nothing is committed yet.
     let settings = slot.state.read().await.settings;
     let twin = bounded(&state, move || {
-        native::from_value(value, &limits).map(|site| settings.twin(site))
+        let site = match format {
+            SiteFormat::GeoJson => geojson::read(value, overrides, &limits),
+            _ => {
+                if let Some(obj) = value.as_object_mut() {
+                    for (k, v) in [
+                        ("resolution", q.resolution),
+                        ("robot_radius", q.robot_radius),
+                    ] {
+                        if let Some(v) = v {
+                            obj.insert(k.into(), serde_json::json!(v));
+                        }
+                    }
+                }
+                native::from_value(value, &limits)
+            }
+        };
+        site.map(|site| settings.twin(site))
     })
     .await??;
     let mut session = slot.state.clone().write_owned().await;
@@ -134,4 +217,42 @@ pub async fn obstacles(
         })
         .collect();
     Ok(Json(Obstacles { obstacles }))
+}
+
+/// `GET /v1/sessions/{id}/site.geojson`: the site as GeoJSON, each obstacle
+/// with its current `alpha`, `beta`, `mean` and `gain`.
+pub async fn export_geojson(
+    State(state): State<Arc<AppState>>,
+    Path(id): Path<String>,
+) -> Result<Response, ApiError> {
+    let slot = slot(&state, &id)?;
+    let twin = slot
+        .state
+        .read()
+        .await
+        .twin()
+        .cloned()
+        .ok_or(crate::store::SessionError::NoSite)?;
+    let doc = blocking(move || {
+        geojson::write(twin.site(), |i| {
+            let b = twin.belief_state(i);
+            let mut m = serde_json::Map::new();
+            m.insert("alpha".into(), b.alpha.into());
+            m.insert("beta".into(), b.beta.into());
+            m.insert("mean".into(), b.mean.into());
+            m.insert("current_gain".into(), b.gain.into());
+            m
+        })
+    })
+    .await?;
+    Ok(geo_json(&doc))
+}
+
+/// `doc` as an `application/geo+json` response.
+pub fn geo_json(doc: &serde_json::Value) -> Response {
+    (
+        [(header::CONTENT_TYPE, "application/geo+json")],
+        doc.to_string(),
+    )
+        .into_response()
 }

@@ -7,6 +7,7 @@
 //! are checked.
 
 pub mod footprint;
+pub mod geojson;
 pub mod native;
 
 use serde::{Deserialize, Serialize};

@@ -195,7 +195,7 @@ impl Contract {
         if !media.contains("json") {
             return;
         }
-        let key = format!("{method} {template} {status}");
+        let key = format!("{method} {template} {status} {media}");
         let validator = {
             let mut cache = self.validators.lock().unwrap();
             cache
