@@ -25,6 +25,7 @@ tags:
   - name: sessions
   - name: evidence
   - name: planning
+  - name: maps
 
 paths:
   /healthz:
@@ -200,6 +201,60 @@ paths:
           content:
             application/geo+json:
               schema: {$ref: "#/components/schemas/SiteGeoJson"}
+        "401": {$ref: "#/components/responses/Unauthorized"}
+        "404": {$ref: "#/components/responses/NotFound"}
+        "409": {$ref: "#/components/responses/NoSite"}
+        "503": {$ref: "#/components/responses/Timeout"}
+
+  /v1/sessions/{id}/nav2/map.yaml:
+    parameters:
+      - $ref: "#/components/parameters/SessionId"
+    get:
+      tags: [maps]
+      operationId: nav2MapYaml
+      summary: The grid as a Nav2 map server YAML, naming map.pgm.
+      responses:
+        "200":
+          description: "`image`, `mode: trinary`, `resolution`, `origin` (the lower-left pixel), `negate`, `occupied_thresh`, `free_thresh`."
+          content:
+            application/yaml:
+              schema: {type: string}
+        "401": {$ref: "#/components/responses/Unauthorized"}
+        "404": {$ref: "#/components/responses/NotFound"}
+        "409": {$ref: "#/components/responses/NoSite"}
+        "503": {$ref: "#/components/responses/Timeout"}
+
+  /v1/sessions/{id}/nav2/map.pgm:
+    parameters:
+      - $ref: "#/components/parameters/SessionId"
+    get:
+      tags: [maps]
+      operationId: nav2MapPgm
+      summary: The occupancy as a trinary PGM (0 occupied, 254 free), first row the largest y.
+      responses:
+        "200":
+          description: A binary (P5) PGM, one pixel per cell.
+          content:
+            image/x-portable-graymap:
+              schema: {type: string, format: binary}
+        "401": {$ref: "#/components/responses/Unauthorized"}
+        "404": {$ref: "#/components/responses/NotFound"}
+        "409": {$ref: "#/components/responses/NoSite"}
+        "503": {$ref: "#/components/responses/Timeout"}
+
+  /v1/sessions/{id}/nav2/costmap.pgm:
+    parameters:
+      - $ref: "#/components/parameters/SessionId"
+    get:
+      tags: [maps]
+      operationId: nav2CostmapPgm
+      summary: The cost field on Nav2's costmap scale (0 free, 1-252 graded by the potential, 254 lethal).
+      responses:
+        "200":
+          description: A binary (P5) PGM, one pixel per cell, first row the largest y.
+          content:
+            image/x-portable-graymap:
+              schema: {type: string, format: binary}
         "401": {$ref: "#/components/responses/Unauthorized"}
         "404": {$ref: "#/components/responses/NotFound"}
         "409": {$ref: "#/components/responses/NoSite"}

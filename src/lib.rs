@@ -14,7 +14,8 @@
 //! - [`planner`]: MHA*, A*, Dijkstra and path metrics;
 //! - [`twin`]: the site, beliefs and field kept together, the core's front door;
 //! - [`scenario`]: the paper's three scenarios, for the demo and golden tests;
-//! - [`render`]: cost-map PNGs.
+//! - [`render`]: cost-map PNGs;
+//! - [`nav2`]: Nav2 map YAML, trinary PGM and costmap images.
 //!
 //! Around it, the service: [`config`] (settings), [`store`] (sessions in
 //! memory), [`sensor`] (danger sensors) and [`api`] (the axum layer).
@@ -25,6 +26,7 @@ pub mod belief;
 pub mod config;
 pub mod field;
 pub mod grid;
+pub mod nav2;
 pub mod planner;
 pub mod render;
 pub mod scenario;

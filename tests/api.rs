@@ -986,3 +986,87 @@ async fn geojson_out_and_in_is_the_same_site_and_plans_draw_as_linestrings() {
         (StatusCode::UNSUPPORTED_MEDIA_TYPE, "unsupported_media_type")
     );
 }
+
+#[tokio::test]
+async fn nav2_maps_show_the_grid_top_row_first() {
+    let s = Server::start().await;
+    let id = s.session_with(fixture("work-zone.site.json")).await;
+    let (status, headers, _) = s
+        .send(
+            Method::GET,
+            "/v1/sessions/{id}/nav2/map.yaml",
+            &route(&id, "/nav2/map.yaml"),
+            None,
+        )
+        .await;
+    assert_eq!(status, StatusCode::OK);
+    assert_eq!(headers["content-type"], "application/yaml");
+    let yaml: Value = serde_yaml::from_str(&s.text(&route(&id, "/nav2/map.yaml")).await).unwrap();
+    assert_eq!(yaml["image"], "map.pgm");
+    assert_eq!(yaml["mode"], "trinary");
+    assert_eq!(yaml["resolution"], 0.05);
+    let origin: Vec<f64> = serde_json::from_value(yaml["origin"].clone()).unwrap();
+    let fetch = |path: &str| {
+        let url = format!("{}{}", s.base, route(&id, path));
+        let client = s.client.clone();
+        async move {
+            client
+                .get(url)
+                .send()
+                .await
+                .unwrap()
+                .bytes()
+                .await
+                .unwrap()
+                .to_vec()
+        }
+    };
+    let pgm = fetch("/nav2/map.pgm").await;
+    let header = b"P5\n# twinpath\n251 159\n255\n";
+    assert_eq!(&pgm[..header.len()], header);
+    let pixels = &pgm[header.len()..];
+    assert_eq!(pixels.len(), 251 * 159);
+    // The pixel of a world point: column from the left, row from the top.
+    let at = |img: &[u8], x: f64, y: f64| {
+        let col = ((x - origin[0]) / 0.05).floor() as usize;
+        let row = 158 - ((y - origin[1]) / 0.05).floor() as usize;
+        img[row * 251 + col]
+    };
+    assert_eq!(at(pixels, 9.8, 11.23), 0, "the workstation is occupied");
+    assert_eq!(at(pixels, 7.8, 11.25), 254, "the start is free");
+    assert!(pixels.iter().all(|p| *p == 0 || *p == 254), "trinary");
+
+    let costmap = |id: String| {
+        let url = format!("{}{}", s.base, route(&id, "/nav2/costmap.pgm"));
+        let client = s.client.clone();
+        async move {
+            client
+                .get(url)
+                .send()
+                .await
+                .unwrap()
+                .bytes()
+                .await
+                .unwrap()
+                .to_vec()
+        }
+    };
+    let calm = costmap(id.clone()).await;
+    s.post(
+        OBSERVATIONS,
+        &route(&id, "/observations"),
+        json!({"scores": {"ws-1": 1.0}}),
+    )
+    .await;
+    let busy = costmap(id.clone()).await;
+    let (calm, busy) = (&calm[header.len()..], &busy[header.len()..]);
+    assert_eq!(at(busy, 9.8, 11.23), 254, "lethal inside");
+    assert!(busy.iter().all(|p| *p <= 252 || *p == 254));
+    // Beside the workstation the busy reading raises the cost.
+    assert!(
+        at(busy, 9.8, 10.6) > at(calm, 9.8, 10.6),
+        "{} vs {}",
+        at(busy, 9.8, 10.6),
+        at(calm, 9.8, 10.6)
+    );
+}

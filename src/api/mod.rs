@@ -8,6 +8,7 @@
 pub mod costmap;
 pub mod error;
 pub mod extract;
+pub mod nav2;
 pub mod observations;
 pub mod ops;
 pub mod plans;
@@ -132,6 +133,9 @@ pub fn app(state: Arc<AppState>) -> Router {
         .route("/sessions/{id}/site", axum::routing::put(site::upload))
         .route("/sessions/{id}/obstacles", get(site::obstacles))
         .route("/sessions/{id}/site.geojson", get(site::export_geojson))
+        .route("/sessions/{id}/nav2/map.yaml", get(nav2::map_yaml))
+        .route("/sessions/{id}/nav2/map.pgm", get(nav2::map_pgm))
+        .route("/sessions/{id}/nav2/costmap.pgm", get(nav2::costmap_pgm))
         .route(
             "/sessions/{id}/observations",
             post(observations::create).get(observations::list),

@@ -1,0 +1,59 @@
+//! `GET /v1/sessions/{id}/nav2/map.yaml`, `.../map.pgm` and `.../costmap.pgm`:
+//! the session's grid as a Nav2 map, and its cost field as a costmap image.
+
+use std::sync::Arc;
+
+use axum::extract::{Path, State};
+use axum::http::header;
+use axum::response::{IntoResponse, Response};
+
+use super::error::ApiError;
+use super::sessions::slot;
+use super::{AppState, blocking};
+use crate::nav2;
+use crate::store::SessionError;
+use crate::twin::Twin;
+
+/// The session's twin, or 409 `no_site`.
+async fn twin(state: &AppState, id: &str) -> Result<Arc<Twin>, ApiError> {
+    let slot = slot(state, id)?;
+    let twin = slot.state.read().await.twin().cloned();
+    Ok(twin.ok_or(SessionError::NoSite)?)
+}
+
+/// `GET .../nav2/map.yaml`: the map server's YAML, naming `map.pgm`.
+pub async fn map_yaml(
+    State(state): State<Arc<AppState>>,
+    Path(id): Path<String>,
+) -> Result<Response, ApiError> {
+    let twin = twin(&state, &id).await?;
+    let yaml = nav2::map_yaml(twin.grid(), "map.pgm");
+    Ok(([(header::CONTENT_TYPE, "application/yaml")], yaml).into_response())
+}
+
+/// `GET .../nav2/map.pgm`: the trinary occupancy image.
+pub async fn map_pgm(
+    State(state): State<Arc<AppState>>,
+    Path(id): Path<String>,
+) -> Result<Response, ApiError> {
+    let twin = twin(&state, &id).await?;
+    let image = blocking(move || nav2::occupancy_pgm(twin.grid(), twin.occupancy())).await?;
+    Ok(pgm(image))
+}
+
+/// `GET .../nav2/costmap.pgm`: the cost field on Nav2's 0–254 scale.
+pub async fn costmap_pgm(
+    State(state): State<Arc<AppState>>,
+    Path(id): Path<String>,
+) -> Result<Response, ApiError> {
+    let twin = twin(&state, &id).await?;
+    let image = blocking(move || {
+        nav2::costmap_pgm(twin.grid(), twin.occupancy(), twin.field().potential())
+    })
+    .await?;
+    Ok(pgm(image))
+}
+
+fn pgm(image: Vec<u8>) -> Response {
+    ([(header::CONTENT_TYPE, "image/x-portable-graymap")], image).into_response()
+}
