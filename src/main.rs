@@ -19,7 +19,7 @@ use twinpath::planner::{
 };
 use twinpath::scenario;
 use twinpath::sensor::{Lexicon, ObstacleBrief};
-use twinpath::site::{Point, SiteLimits, native};
+use twinpath::site::{Point, SiteLimits, geojson, native};
 use twinpath::twin::{BeliefState, Plan, Twin};
 
 #[derive(Parser)]
@@ -54,12 +54,33 @@ enum Command {
     },
     /// Plan one path on a site file, offline.
     Plan(PlanArgs),
+    /// Convert a site file: native JSON or GeoJSON in, GeoJSON or a Nav2 map out.
+    Convert(ConvertArgs),
+}
+
+#[derive(clap::Args)]
+struct ConvertArgs {
+    /// Site file: native JSON, or GeoJSON (`.geojson`).
+    site: PathBuf,
+    /// What to write.
+    #[arg(long, value_enum)]
+    to: ConvertTo,
+    /// Where: a file for `geojson` (default standard output), a directory for
+    /// `nav2` (it receives map.yaml and map.pgm).
+    #[arg(long)]
+    out: Option<PathBuf>,
+}
+
+#[derive(Clone, Copy, clap::ValueEnum)]
+enum ConvertTo {
+    Geojson,
+    Nav2,
 }
 
 #[derive(clap::Args)]
 #[command(allow_negative_numbers = true)]
 struct PlanArgs {
-    /// Native site JSON.
+    /// Site file: native JSON, or GeoJSON (`.geojson`).
     #[arg(long)]
     site: PathBuf,
     /// Start, metres: X,Y.
@@ -158,6 +179,7 @@ fn run(cli: Cli) -> Result<()> {
         Command::Healthcheck { url, bind } => healthcheck(url, bind),
         Command::Demo { json } => demo(json),
         Command::Plan(args) => plan(args),
+        Command::Convert(args) => convert(args),
     }
 }
 
@@ -247,11 +269,55 @@ struct ObstacleOutput {
     belief: BeliefState,
 }
 
+/// A site file, read by its extension: `.geojson` as GeoJSON, else native JSON.
+fn read_site(path: &std::path::Path) -> Result<twinpath::site::Site> {
+    let text =
+        std::fs::read_to_string(path).with_context(|| format!("reading {}", path.display()))?;
+    let name = path.to_string_lossy().to_ascii_lowercase();
+    let site = if name.ends_with(".geojson") {
+        let value = serde_json::from_str(&text)
+            .with_context(|| format!("{} is not JSON", path.display()))?;
+        geojson::read(value, geojson::Overrides::default(), &SiteLimits::default())
+    } else {
+        native::parse(&text, &SiteLimits::default())
+    };
+    site.with_context(|| format!("site {}", path.display()))
+}
+
+fn convert(args: ConvertArgs) -> Result<()> {
+    let site = read_site(&args.site)?;
+    match args.to {
+        ConvertTo::Geojson => {
+            let text = geojson::write(&site, |_| serde_json::Map::new()).to_string();
+            match &args.out {
+                Some(path) => std::fs::write(path, text)
+                    .with_context(|| format!("writing {}", path.display()))?,
+                None => println!("{text}"),
+            }
+        }
+        ConvertTo::Nav2 => {
+            let dir = args
+                .out
+                .as_ref()
+                .ok_or_else(|| anyhow!("--to nav2 needs --out DIR"))?;
+            std::fs::create_dir_all(dir).with_context(|| format!("creating {}", dir.display()))?;
+            let grid = twinpath::grid::Grid::for_site(&site);
+            let occupancy = twinpath::grid::Occupancy::rasterise(&grid, &site);
+            std::fs::write(
+                dir.join("map.yaml"),
+                twinpath::nav2::map_yaml(&grid, "map.pgm"),
+            )?;
+            std::fs::write(
+                dir.join("map.pgm"),
+                twinpath::nav2::occupancy_pgm(&grid, &occupancy),
+            )?;
+        }
+    }
+    Ok(())
+}
+
 fn plan(args: PlanArgs) -> Result<()> {
-    let text = std::fs::read_to_string(&args.site)
-        .with_context(|| format!("reading {}", args.site.display()))?;
-    let site = native::parse(&text, &SiteLimits::default())
-        .with_context(|| format!("site {}", args.site.display()))?;
+    let site = read_site(&args.site)?;
     let radius = InfluenceRadius::new(args.influence_radius)?;
     let mut twin = Twin::new(site, radius);
     let trust = Trust::new(args.trust)?;

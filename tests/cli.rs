@@ -225,3 +225,56 @@ fn plan_reads_a_prompt_with_the_embedded_sensor() {
     );
     assert!(busy > calm, "{busy} vs {calm}");
 }
+
+#[test]
+fn convert_writes_geojson_that_plans_alike_and_a_nav2_map() {
+    let dir = std::env::temp_dir().join(format!("twinpath-cli-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    let geo = dir.join("work-zone.geojson");
+    let (code, _, err) = twinpath(&[
+        "convert",
+        SITE,
+        "--to",
+        "geojson",
+        "--out",
+        geo.to_str().unwrap(),
+    ]);
+    assert_eq!(code, 0, "{err}");
+    let doc: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(&geo).unwrap()).unwrap();
+    assert_eq!(doc["type"], "FeatureCollection");
+    // The GeoJSON plans like the native site.
+    let plan_on = |site: &str| {
+        let (code, out, err) = twinpath(&[
+            "plan",
+            "--site",
+            site,
+            "--start",
+            "7.8,11.25",
+            "--goal",
+            "11.86,11.66",
+            "--json",
+        ]);
+        assert_eq!(code, 0, "{err}");
+        json(&out)["metrics"]["cost"].as_f64().unwrap()
+    };
+    assert!((plan_on(geo.to_str().unwrap()) - plan_on(SITE)).abs() < 1e-9);
+
+    let (code, _, err) = twinpath(&[
+        "convert",
+        SITE,
+        "--to",
+        "nav2",
+        "--out",
+        dir.to_str().unwrap(),
+    ]);
+    assert_eq!(code, 0, "{err}");
+    let yaml = std::fs::read_to_string(dir.join("map.yaml")).unwrap();
+    assert!(yaml.contains("image: map.pgm"), "{yaml}");
+    let pgm = std::fs::read(dir.join("map.pgm")).unwrap();
+    assert!(pgm.starts_with(b"P5\n# twinpath\n251 159\n255\n"));
+    let (code, _, err) = twinpath(&["convert", SITE, "--to", "nav2"]);
+    assert_eq!(code, 2);
+    assert!(err.contains("--out"), "{err}");
+    std::fs::remove_dir_all(&dir).unwrap();
+}
