@@ -230,7 +230,7 @@ paths:
     get:
       tags: [maps]
       operationId: nav2MapPgm
-      summary: The occupancy as a trinary PGM (0 occupied, 254 free), first row the largest y.
+      summary: "The cells the solid footprints cover, as a trinary PGM (0 occupied, 254 free), first row the largest y; no robot radius: Nav2's inflation layer adds it."
       responses:
         "200":
           description: A binary (P5) PGM, one pixel per cell.

@@ -285,8 +285,20 @@ impl Occupancy {
     /// Blocks every cell whose centre is within `robot_radius + resolution/2`
     /// (plus [`TIE_TOLERANCE`]) of a solid footprint; zones block nothing.
     pub fn rasterise(grid: &Grid, site: &Site) -> Occupancy {
+        Occupancy::within(grid, site, site.robot_radius())
+    }
+
+    /// The cells solid footprints themselves cover: centres within half a cell
+    /// of one, with no robot radius. What a map of the site, as Nav2's
+    /// `map_saver` writes one, shows; a robot's size is for its costmap to add.
+    pub fn footprints(grid: &Grid, site: &Site) -> Occupancy {
+        Occupancy::within(grid, site, 0.0)
+    }
+
+    /// Cells whose centre lies within `radius + resolution/2` of a solid.
+    fn within(grid: &Grid, site: &Site, radius: f64) -> Occupancy {
         let mut blocked = vec![false; grid.len()];
-        let reach = site.robot_radius() + grid.resolution() / 2.0 + TIE_TOLERANCE;
+        let reach = radius + grid.resolution() / 2.0 + TIE_TOLERANCE;
         let mut buf = Vec::new();
         for o in site
             .obstacles()

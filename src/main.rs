@@ -302,7 +302,7 @@ fn convert(args: ConvertArgs) -> Result<()> {
                 .ok_or_else(|| anyhow!("--to nav2 needs --out DIR"))?;
             std::fs::create_dir_all(dir).with_context(|| format!("creating {}", dir.display()))?;
             let grid = twinpath::grid::Grid::for_site(&site);
-            let occupancy = twinpath::grid::Occupancy::rasterise(&grid, &site);
+            let occupancy = twinpath::grid::Occupancy::footprints(&grid, &site);
             std::fs::write(
                 dir.join("map.yaml"),
                 twinpath::nav2::map_yaml(&grid, "map.pgm"),

@@ -43,7 +43,9 @@ pub fn pgm(grid: &Grid, value: impl Fn(usize) -> u8) -> Vec<u8> {
     out
 }
 
-/// The trinary occupancy image.
+/// The trinary map image of `occupancy`: for a Nav2 map, the cells the
+/// footprints cover ([`Occupancy::footprints`]), not the robot's inflated
+/// configuration space, which Nav2's own inflation layer adds.
 pub fn occupancy_pgm(grid: &Grid, occupancy: &Occupancy) -> Vec<u8> {
     pgm(grid, |i| {
         if occupancy.is_blocked(i) {

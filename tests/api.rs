@@ -1061,6 +1061,14 @@ async fn nav2_maps_show_the_grid_top_row_first() {
     let busy = costmap(id.clone()).await;
     let (calm, busy) = (&calm[header.len()..], &busy[header.len()..]);
     assert_eq!(at(busy, 9.8, 11.23), 254, "lethal inside");
+    // The map shows the footprints; the costmap adds the robot radius.
+    let count = |img: &[u8], v: u8| img.iter().filter(|p| **p == v).count();
+    assert!(
+        count(pixels, 0) < count(busy, 254),
+        "{} vs {}",
+        count(pixels, 0),
+        count(busy, 254)
+    );
     assert!(busy.iter().all(|p| *p <= 252 || *p == 254));
     // Beside the workstation the busy reading raises the cost.
     assert!(

@@ -10,6 +10,7 @@ use axum::response::{IntoResponse, Response};
 use super::error::ApiError;
 use super::sessions::slot;
 use super::{AppState, blocking};
+use crate::grid::Occupancy;
 use crate::nav2;
 use crate::store::SessionError;
 use crate::twin::Twin;
@@ -31,13 +32,18 @@ pub async fn map_yaml(
     Ok(([(header::CONTENT_TYPE, "application/yaml")], yaml).into_response())
 }
 
-/// `GET .../nav2/map.pgm`: the trinary occupancy image.
+/// `GET .../nav2/map.pgm`: the trinary image of the cells the solid
+/// footprints cover (no robot radius: Nav2 inflates for its robot).
 pub async fn map_pgm(
     State(state): State<Arc<AppState>>,
     Path(id): Path<String>,
 ) -> Result<Response, ApiError> {
     let twin = twin(&state, &id).await?;
-    let image = blocking(move || nav2::occupancy_pgm(twin.grid(), twin.occupancy())).await?;
+    let image = blocking(move || {
+        let covered = Occupancy::footprints(twin.grid(), twin.site());
+        nav2::occupancy_pgm(twin.grid(), &covered)
+    })
+    .await?;
     Ok(pgm(image))
 }
 
