@@ -140,15 +140,19 @@ paths:
       operationId: uploadSite
       summary: Upload or replace the site.
       description: |
-        Native site JSON (`application/json`) or a GeoJSON FeatureCollection
-        (`application/geo+json`), by `Content-Type` or by the `format` query.
+        Native site JSON (`application/json`), a GeoJSON FeatureCollection
+        (`application/geo+json`), or a Nav2 map as a base occupancy layer,
+        alone or under semantic obstacles (`application/zip` or
+        `multipart/form-data`), by `Content-Type` or by the `format` query.
+        A bad map is 422 `invalid_map`; a broken multipart body 400
+        `malformed_multipart`.
         The observation history is kept and replayed onto the new site for
         every obstacle id the new site still has.
       parameters:
         - name: format
           in: query
           description: The body's format, for clients that cannot set Content-Type; wins over it.
-          schema: {type: string, enum: [native, geojson, ifc]}
+          schema: {type: string, enum: [native, geojson, nav2, ifc]}
         - name: resolution
           in: query
           description: Cell size in metres; wins over the document's.
@@ -164,6 +168,19 @@ paths:
             schema: {$ref: "#/components/schemas/Site"}
           application/geo+json:
             schema: {$ref: "#/components/schemas/SiteGeoJson"}
+          application/zip:
+            schema:
+              type: string
+              format: binary
+              description: "A Nav2 map: its YAML (map.yaml, or the only .yaml), the image it names (PGM or PNG), and optionally a site of semantic obstacles over it (a .json or .geojson)."
+          multipart/form-data:
+            schema:
+              type: object
+              required: [map, image]
+              properties:
+                map: {type: string, description: The Nav2 map YAML.}
+                image: {type: string, format: binary, description: The PGM or PNG it names.}
+                site: {type: string, description: Native site JSON or GeoJSON of obstacles over the map.}
       responses:
         "200":
           description: The site as read.
@@ -175,7 +192,7 @@ paths:
         "404": {$ref: "#/components/responses/NotFound"}
         "413": {$ref: "#/components/responses/TooLarge"}
         "415":
-          description: "`unsupported_media_type`: neither `application/json` nor `application/geo+json` (IFC is not read yet)."
+          description: "`unsupported_media_type`: not native JSON, GeoJSON or a Nav2 map (IFC is not read yet)."
           content:
             application/problem+json:
               schema: {$ref: "#/components/schemas/Problem"}

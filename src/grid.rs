@@ -116,6 +116,36 @@ impl Grid {
         }
     }
 
+    /// Sets `cells[i]` for every cell whose centre lies within `reach` of the
+    /// rectangle `r`.
+    pub fn mark_near(&self, r: &crate::site::footprint::Aabb, reach: f64, cells: &mut [bool]) {
+        let span = |lo: f64, hi: f64, origin: f64, n: usize| {
+            let first = ((lo - reach - origin) / self.resolution - 0.5)
+                .ceil()
+                .max(0.0);
+            let last = ((hi + reach - origin) / self.resolution - 0.5).floor();
+            if last < 0.0 || first >= n as f64 {
+                return 0..0;
+            }
+            first as usize..(last as usize + 1).min(n)
+        };
+        let (xs, ys) = (
+            span(r.min.x, r.max.x, self.origin.x, self.width),
+            span(r.min.y, r.max.y, self.origin.y, self.height),
+        );
+        for y in ys {
+            let cy = self.origin.y + (y as f64 + 0.5) * self.resolution;
+            let dy = (r.min.y - cy).max(cy - r.max.y).max(0.0);
+            for x in xs.clone() {
+                let cx = self.center_x(x);
+                let dx = (r.min.x - cx).max(cx - r.max.x).max(0.0);
+                if dx.hypot(dy) <= reach {
+                    cells[self.index(x, y)] = true;
+                }
+            }
+        }
+    }
+
     /// Cells across.
     pub fn width(&self) -> usize {
         self.width
@@ -285,18 +315,20 @@ impl Occupancy {
     /// Blocks every cell whose centre is within `robot_radius + resolution/2`
     /// (plus [`TIE_TOLERANCE`]) of a solid footprint; zones block nothing.
     pub fn rasterise(grid: &Grid, site: &Site) -> Occupancy {
-        Occupancy::within(grid, site, site.robot_radius())
+        Occupancy::within(grid, site, site.robot_radius(), false)
     }
 
-    /// The cells solid footprints themselves cover: centres within half a cell
-    /// of one, with no robot radius. What a map of the site, as Nav2's
-    /// `map_saver` writes one, shows; a robot's size is for its costmap to add.
+    /// The cells the site's solids themselves cover: centres within half a
+    /// cell of a solid footprint, or inside an occupied base-map pixel; no
+    /// robot radius. What a map of the site, as Nav2's `map_saver` writes one,
+    /// shows; a robot's size is for its costmap to add.
     pub fn footprints(grid: &Grid, site: &Site) -> Occupancy {
-        Occupancy::within(grid, site, 0.0)
+        Occupancy::within(grid, site, 0.0, true)
     }
 
-    /// Cells whose centre lies within `radius + resolution/2` of a solid.
-    fn within(grid: &Grid, site: &Site, radius: f64) -> Occupancy {
+    /// Cells whose centre lies within `radius + resolution/2` of a solid or
+    /// of an occupied base-map pixel (with `cover`, inside the pixel).
+    fn within(grid: &Grid, site: &Site, radius: f64, cover: bool) -> Occupancy {
         let mut blocked = vec![false; grid.len()];
         let reach = radius + grid.resolution() / 2.0 + TIE_TOLERANCE;
         let mut buf = Vec::new();
@@ -310,6 +342,12 @@ impl Occupancy {
                 for (cell, d) in blocked[span.cells()].iter_mut().zip(ds) {
                     *cell |= *d <= reach;
                 }
+            }
+        }
+        if let Some(base) = site.base() {
+            let reach = if cover { TIE_TOLERANCE } else { reach };
+            for square in base.occupied_squares() {
+                grid.mark_near(&square, reach, &mut blocked);
             }
         }
         Occupancy { blocked }

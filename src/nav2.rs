@@ -91,3 +91,322 @@ mod tests {
         assert!(yaml.contains("origin: [-1, 2, 0.0]") && yaml.contains("resolution: 0.5"));
     }
 }
+
+/// A Nav2 map's YAML, as `map_server` reads it.
+#[derive(Debug, Clone, PartialEq, serde::Deserialize)]
+pub struct MapYaml {
+    /// The image file, relative to the YAML.
+    pub image: String,
+    /// Metres per pixel.
+    pub resolution: f64,
+    /// Pose of the lower-left pixel: x, y, yaw.
+    pub origin: [f64; 3],
+    /// 1 when white means occupied.
+    #[serde(default)]
+    pub negate: u8,
+    /// Occupancy probability above which a pixel is occupied.
+    #[serde(default = "default_occupied")]
+    pub occupied_thresh: f64,
+    /// Occupancy probability below which a pixel is free.
+    #[serde(default = "default_free")]
+    pub free_thresh: f64,
+    /// `trinary` (default), `scale` or `raw`.
+    #[serde(default)]
+    pub mode: MapMode,
+}
+
+fn default_occupied() -> f64 {
+    0.65
+}
+
+fn default_free() -> f64 {
+    0.25
+}
+
+/// How pixel values become occupancy (`map_io`'s `MapMode`).
+#[derive(Debug, Clone, Copy, Default, PartialEq, Eq, serde::Deserialize)]
+#[serde(rename_all = "lowercase")]
+pub enum MapMode {
+    /// Occupied, free or unknown by the thresholds.
+    #[default]
+    Trinary,
+    /// As trinary here: a base layer only needs occupied or not.
+    Scale,
+    /// The pixel value is the occupancy in percent (255 unknown).
+    Raw,
+}
+
+/// Why a Nav2 map cannot be read. The message names the field or the byte.
+#[derive(Debug, Clone, PartialEq, thiserror::Error)]
+#[error("Nav2 map: {0}")]
+pub struct MapError(pub String);
+
+impl MapYaml {
+    /// Parses the YAML text.
+    pub fn parse(text: &str) -> Result<MapYaml, MapError> {
+        let y: MapYaml =
+            serde_norway::from_str(text).map_err(|e| MapError(format!("map YAML: {e}")))?;
+        if !(y.resolution.is_finite() && y.resolution > 0.0) {
+            return Err(MapError(format!(
+                "resolution must be positive, got {}",
+                y.resolution
+            )));
+        }
+        if y.origin.iter().any(|v| !v.is_finite()) {
+            return Err(MapError("origin must be finite".into()));
+        }
+        if y.origin[2].abs() > 1e-9 {
+            return Err(MapError(format!(
+                "origin yaw {} is not supported: rotate the map so its yaw is 0",
+                y.origin[2]
+            )));
+        }
+        let thresholds = 0.0..=1.0;
+        if !thresholds.contains(&y.free_thresh)
+            || !thresholds.contains(&y.occupied_thresh)
+            || y.free_thresh > y.occupied_thresh
+        {
+            return Err(MapError(
+                "thresholds must satisfy 0 <= free_thresh <= occupied_thresh <= 1".into(),
+            ));
+        }
+        Ok(y)
+    }
+
+    /// Whether a pixel of grey `value` blocks: occupied, or unknown (a robot
+    /// keeps out of what the map does not know).
+    pub fn blocks(&self, value: u8) -> bool {
+        match self.mode {
+            MapMode::Raw => value == 255 || f64::from(value) >= 100.0 * self.occupied_thresh,
+            MapMode::Trinary | MapMode::Scale => {
+                let v = f64::from(value) / 255.0;
+                let p = if self.negate != 0 { v } else { 1.0 - v };
+                p >= self.free_thresh
+            }
+        }
+    }
+}
+
+/// A grey image: width, height and values, first row the top.
+struct Grey {
+    width: usize,
+    height: usize,
+    values: Vec<u8>,
+}
+
+/// Most pixels a map image may have.
+pub const MAX_MAP_PIXELS: usize = 64 << 20;
+
+fn decode(bytes: &[u8]) -> Result<Grey, MapError> {
+    if bytes.starts_with(b"P5") || bytes.starts_with(b"P2") {
+        decode_pgm(bytes)
+    } else if bytes.starts_with(b"\x89PNG") {
+        decode_png(bytes)
+    } else {
+        Err(MapError("the image is neither PGM (P5, P2) nor PNG".into()))
+    }
+}
+
+fn decode_pgm(bytes: &[u8]) -> Result<Grey, MapError> {
+    // Header: magic, width, height, maxval, separated by whitespace and
+    // comments; then one whitespace byte and the raster.
+    let mut fields = Vec::new();
+    let mut i = 2;
+    while fields.len() < 3 {
+        while i < bytes.len() && (bytes[i].is_ascii_whitespace() || bytes[i] == b'#') {
+            if bytes[i] == b'#' {
+                while i < bytes.len() && bytes[i] != b'\n' {
+                    i += 1;
+                }
+            } else {
+                i += 1;
+            }
+        }
+        let start = i;
+        while i < bytes.len() && bytes[i].is_ascii_digit() {
+            i += 1;
+        }
+        let n: usize = std::str::from_utf8(&bytes[start..i])
+            .ok()
+            .and_then(|t| t.parse().ok())
+            .ok_or_else(|| MapError(format!("PGM header field at byte {start} is not a number")))?;
+        fields.push(n);
+    }
+    let (width, height, maxval) = (fields[0], fields[1], fields[2]);
+    if width == 0 || height == 0 || width.saturating_mul(height) > MAX_MAP_PIXELS {
+        return Err(MapError(format!("PGM of {width} x {height} pixels")));
+    }
+    if maxval == 0 || maxval > 65535 {
+        return Err(MapError(format!("PGM maxval {maxval}")));
+    }
+    let n = width * height;
+    let scale = |v: usize| (v * 255 / maxval) as u8;
+    let values: Vec<u8> = if bytes.starts_with(b"P5") {
+        let raster = &bytes[(i + 1).min(bytes.len())..];
+        let wide = maxval > 255;
+        let need = if wide { 2 * n } else { n };
+        if raster.len() < need {
+            return Err(MapError(format!(
+                "PGM raster has {} bytes, needs {need}",
+                raster.len()
+            )));
+        }
+        if wide {
+            raster[..need]
+                .chunks(2)
+                .map(|c| scale(usize::from(c[0]) << 8 | usize::from(c[1])))
+                .collect()
+        } else {
+            raster[..n].iter().map(|v| scale(usize::from(*v))).collect()
+        }
+    } else {
+        let text = std::str::from_utf8(&bytes[i..])
+            .map_err(|_| MapError("P2 raster is not text".into()))?;
+        let values: Vec<u8> = text
+            .split_ascii_whitespace()
+            .take(n)
+            .map(|t| t.parse::<usize>().map(|v| scale(v.min(maxval))))
+            .collect::<Result<_, _>>()
+            .map_err(|_| MapError("P2 raster holds a value that is not a number".into()))?;
+        if values.len() < n {
+            return Err(MapError(format!(
+                "P2 raster has {} values, needs {n}",
+                values.len()
+            )));
+        }
+        values
+    };
+    Ok(Grey {
+        width,
+        height,
+        values,
+    })
+}
+
+fn decode_png(bytes: &[u8]) -> Result<Grey, MapError> {
+    let mut decoder = png::Decoder::new(std::io::Cursor::new(bytes));
+    decoder.set_transformations(png::Transformations::EXPAND | png::Transformations::STRIP_16);
+    let mut reader = decoder
+        .read_info()
+        .map_err(|e| MapError(format!("PNG: {e}")))?;
+    let (width, height) = (reader.info().width as usize, reader.info().height as usize);
+    if width.saturating_mul(height) > MAX_MAP_PIXELS {
+        return Err(MapError(format!("PNG of {width} x {height} pixels")));
+    }
+    let mut buf = vec![
+        0;
+        reader
+            .output_buffer_size()
+            .ok_or_else(|| MapError("PNG too large".into()))?
+    ];
+    let frame = reader
+        .next_frame(&mut buf)
+        .map_err(|e| MapError(format!("PNG: {e}")))?;
+    let channels = frame.color_type.samples();
+    // Grey, grey + alpha, RGB or RGBA: the mean of the colour channels.
+    let colours = if channels >= 3 { 3 } else { 1 };
+    let values = buf[..frame.buffer_size()]
+        .chunks(channels)
+        .map(|px| (px[..colours].iter().map(|v| u32::from(*v)).sum::<u32>() / colours as u32) as u8)
+        .collect();
+    Ok(Grey {
+        width,
+        height,
+        values,
+    })
+}
+
+/// The base layer a Nav2 map describes: `yaml` and the bytes of the image it
+/// names (PGM or PNG; first image row the largest y).
+pub fn read(yaml: &MapYaml, image: &[u8]) -> Result<crate::site::basemap::BaseMap, MapError> {
+    let grey = decode(image)?;
+    let (w, h) = (grey.width, grey.height);
+    let mut occupied = vec![false; w * h];
+    for row in 0..h {
+        for x in 0..w {
+            // Image row 0 is the top: the map's row h - 1.
+            occupied[(h - 1 - row) * w + x] = yaml.blocks(grey.values[row * w + x]);
+        }
+    }
+    let origin = crate::site::Point::new(yaml.origin[0], yaml.origin[1]);
+    crate::site::basemap::BaseMap::new(origin, yaml.resolution, w, h, occupied)
+        .map_err(|e| MapError(e.to_string()))
+}
+
+#[cfg(test)]
+mod read_tests {
+    use super::*;
+
+    fn yaml(extra: &str) -> MapYaml {
+        MapYaml::parse(&format!(
+            "image: m.pgm\nresolution: 0.5\norigin: [1.0, 2.0, 0.0]\n{extra}"
+        ))
+        .unwrap()
+    }
+
+    #[test]
+    fn pgm_rows_come_from_the_top_and_thresholds_decide() {
+        // 3 x 2: top row black, white, mid-grey; bottom row white, black, unknown grey.
+        let p5 = [
+            b"P5\n# c\n3 2\n255\n".as_slice(),
+            &[0, 255, 128, 254, 0, 205],
+        ]
+        .concat();
+        // map_saver's 205 is unknown under its free_thresh of 0.196.
+        let m = read(&yaml("free_thresh: 0.196"), &p5).unwrap();
+        assert_eq!(m.size(), (3, 2));
+        let row = |y| (0..3).map(|x| m.is_occupied(x, y)).collect::<Vec<_>>();
+        assert_eq!(row(1), vec![true, false, true], "top row is the largest y");
+        assert_eq!(row(0), vec![false, true, true], "unknown blocks");
+        assert!(
+            !read(&yaml(""), &p5).unwrap().is_occupied(2, 0),
+            "205 is free under 0.25"
+        );
+        let e = m.extent();
+        assert_eq!((e.min.x, e.min.y, e.max.x, e.max.y), (1.0, 2.0, 2.5, 3.0));
+        let p2 = b"P2\n3 2\n255\n0 255 128\n254 0 205\n";
+        assert_eq!(read(&yaml("free_thresh: 0.196"), p2).unwrap(), m);
+        // negate: white is occupied.
+        let n = read(&yaml("negate: 1"), &p5).unwrap();
+        assert!(n.is_occupied(1, 1) && !n.is_occupied(0, 1));
+    }
+
+    #[test]
+    fn png_reads_like_pgm() {
+        let mut png_bytes = Vec::new();
+        {
+            let mut enc = png::Encoder::new(&mut png_bytes, 3, 2);
+            enc.set_color(png::ColorType::Grayscale);
+            let mut w = enc.write_header().unwrap();
+            w.write_image_data(&[0, 255, 128, 254, 0, 205]).unwrap();
+        }
+        let p5 = [b"P5\n3 2\n255\n".as_slice(), &[0, 255, 128, 254, 0, 205]].concat();
+        assert_eq!(
+            read(&yaml(""), &png_bytes).unwrap(),
+            read(&yaml(""), &p5).unwrap()
+        );
+    }
+
+    #[test]
+    fn bad_maps_say_what_is_wrong() {
+        let bad = |y: &str| MapYaml::parse(y).unwrap_err().0;
+        assert!(bad("image: m.pgm\nresolution: 0\norigin: [0, 0, 0]").contains("resolution"));
+        assert!(bad("image: m.pgm\nresolution: 1\norigin: [0, 0, 0.5]").contains("yaw"));
+        assert!(bad("resolution: 1\norigin: [0, 0, 0]").contains("image"));
+        let y = yaml("");
+        assert!(
+            read(&y, b"P5\n3 2\n255\n\x00\x01")
+                .unwrap_err()
+                .0
+                .contains("needs 6")
+        );
+        assert!(read(&y, b"GIF89a").unwrap_err().0.contains("neither"));
+        assert!(
+            read(&y, b"P5\nx 2\n255\n")
+                .unwrap_err()
+                .0
+                .contains("not a number")
+        );
+        assert!(read(&y, b"P5\n0 2\n255\n").is_err());
+    }
+}

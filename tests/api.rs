@@ -1078,3 +1078,160 @@ async fn nav2_maps_show_the_grid_top_row_first() {
         at(calm, 9.8, 10.6)
     );
 }
+
+/// A zip of `files` (name, bytes), deflated.
+fn zipped(files: &[(&str, &[u8])]) -> Vec<u8> {
+    use std::io::Write;
+    let mut out = std::io::Cursor::new(Vec::new());
+    {
+        let mut zip = zip::ZipWriter::new(&mut out);
+        for (name, bytes) in files {
+            zip.start_file(*name, zip::write::SimpleFileOptions::default())
+                .unwrap();
+            zip.write_all(bytes).unwrap();
+        }
+        zip.finish().unwrap();
+    }
+    out.into_inner()
+}
+
+#[tokio::test]
+async fn a_nav2_map_out_and_in_is_the_same_map_alone_or_under_obstacles() {
+    let s = Server::start().await;
+    let a = s.session_with(fixture("work-zone.site.json")).await;
+    let get = |id: &str, path: &str| {
+        let url = format!("{}{}", s.base, route(id, path));
+        let client = s.client.clone();
+        async move {
+            client
+                .get(url)
+                .send()
+                .await
+                .unwrap()
+                .bytes()
+                .await
+                .unwrap()
+                .to_vec()
+        }
+    };
+    let yaml = get(&a, "/nav2/map.yaml").await;
+    let pgm = get(&a, "/nav2/map.pgm").await;
+    let put = |id: String, media: String, body: Vec<u8>| {
+        let url = format!("{}{}", s.base, route(&id, "/site"));
+        let client = s.client.clone();
+        async move {
+            client
+                .put(url)
+                .header("content-type", media)
+                .body(body)
+                .send()
+                .await
+                .unwrap()
+        }
+    };
+    let new_session = || async {
+        let (_, created) = s.post("/v1/sessions", "/v1/sessions", json!({})).await;
+        created["id"].as_str().unwrap().to_string()
+    };
+
+    // Alone, zipped: the same map comes back out, and the robot plans on it.
+    let b = new_session().await;
+    let body = zipped(&[("maps/map.yaml", &yaml), ("maps/map.pgm", &pgm)]);
+    let res = put(b.clone(), "application/zip".into(), body).await;
+    let (status, _, uploaded) = s.judge(Method::PUT, SITE, res).await;
+    assert_eq!(status, StatusCode::OK, "{uploaded}");
+    assert_eq!(uploaded["obstacles"], 0);
+    assert!(get(&b, "/nav2/map.pgm").await == pgm, "the same map");
+    let (status, plan) = s.post(PLANS, &route(&b, "/plans"), work_zone_plan()).await;
+    assert_eq!(status, StatusCode::OK, "{plan}");
+    let (status, problem) = s
+        .post(
+            PLANS,
+            &route(&b, "/plans"),
+            json!({"start": [9.8, 11.23], "goal": [11.86, 11.66]}),
+        )
+        .await;
+    assert_eq!(
+        (status, code(&problem)),
+        (StatusCode::UNPROCESSABLE_ENTITY, "start_blocked"),
+        "the map's pixels block: {problem}"
+    );
+
+    // Under semantic obstacles, as multipart: the workstation has a belief,
+    // the walls come from the map.
+    let c = new_session().await;
+    let mut site = fixture("work-zone.site.json");
+    site["obstacles"] = json!([site["obstacles"][0].clone()]);
+    site.as_object_mut().unwrap().remove("bounds");
+    let boundary = "twinpath-test-boundary";
+    let mut body = Vec::new();
+    for (name, media, bytes) in [
+        ("map", "application/yaml", yaml.clone()),
+        ("image", "image/x-portable-graymap", pgm.clone()),
+        ("site", "application/json", site.to_string().into_bytes()),
+    ] {
+        body.extend(
+            format!(
+                "--{boundary}\r\nContent-Disposition: form-data; name=\"{name}\"; filename=\"{name}\"\r\nContent-Type: {media}\r\n\r\n"
+            )
+            .into_bytes(),
+        );
+        body.extend(bytes);
+        body.extend(b"\r\n");
+    }
+    body.extend(format!("--{boundary}--\r\n").into_bytes());
+    let res = put(
+        c.clone(),
+        format!("multipart/form-data; boundary={boundary}"),
+        body,
+    )
+    .await;
+    let (status, _, uploaded) = s.judge(Method::PUT, SITE, res).await;
+    assert_eq!(status, StatusCode::OK, "{uploaded}");
+    assert_eq!(uploaded["obstacles"], 1);
+    assert!(
+        get(&c, "/nav2/map.pgm").await == pgm,
+        "the same map under the obstacles"
+    );
+    let (_, observed) = s
+        .post(
+            OBSERVATIONS,
+            &route(&c, "/observations"),
+            json!({"scores": {"ws-1": 1.0}}),
+        )
+        .await;
+    assert_eq!(observed["updates"][0]["obstacle"], "ws-1");
+
+    // Faults: no image, a rotated map, an image that is not one.
+    let rotated = String::from_utf8(yaml.clone())
+        .unwrap()
+        .replace(", 0.0]", ", 0.5]");
+    for (files, expected) in [
+        (vec![("map.yaml", yaml.clone())], "no image"),
+        (
+            vec![("map.yaml", rotated.into_bytes()), ("map.pgm", pgm.clone())],
+            "yaw",
+        ),
+        (
+            vec![("map.yaml", yaml.clone()), ("map.pgm", b"GIF89a".to_vec())],
+            "neither PGM",
+        ),
+    ] {
+        let files: Vec<(&str, &[u8])> = files.iter().map(|(n, b)| (*n, b.as_slice())).collect();
+        let res = put(c.clone(), "application/zip".into(), zipped(&files)).await;
+        let (status, _, problem) = s.judge(Method::PUT, SITE, res).await;
+        assert_eq!(
+            (status, code(&problem)),
+            (StatusCode::UNPROCESSABLE_ENTITY, "invalid_map")
+        );
+        assert!(
+            problem["detail"].as_str().unwrap().contains(expected),
+            "{problem}"
+        );
+    }
+    assert_eq!(
+        get(&c, "/nav2/map.pgm").await,
+        pgm,
+        "a failed upload changed nothing"
+    );
+}

@@ -43,6 +43,7 @@ pub fn big_site(n: usize) -> Site {
         robot_radius: Some(0.15),
         bounds: Some(([0.0, 0.0], [100.0, 100.0])),
         obstacles,
+        base: None,
     };
     Site::build(draft, &SiteLimits::default()).expect("bench site is valid")
 }

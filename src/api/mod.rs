@@ -5,6 +5,7 @@
 //! work (site builds, searches, renders) on `spawn_blocking` carrying the
 //! request's tracing span, never on the async executor.
 
+pub mod bundle;
 pub mod costmap;
 pub mod error;
 pub mod extract;

@@ -8,11 +8,12 @@ use axum::http::{StatusCode, header};
 use axum::response::{IntoResponse, Response};
 use serde::{Deserialize, Serialize};
 
+use super::bundle::Bundle;
 use super::error::ApiError;
 use super::extract::{QueryParams, body_bytes, parse_json};
 use super::sessions::{SiteSummary, slot};
 use super::{AppState, blocking, bounded};
-use crate::site::{ObstacleKind, geojson, native};
+use crate::site::{ObstacleKind, Site, SiteDraft, geojson, native};
 
 /// Answer of a site upload.
 #[derive(Debug, Serialize)]
@@ -33,6 +34,9 @@ pub enum SiteFormat {
     GeoJson,
     /// An IFC STEP file (`model/ifc`, `application/x-step`).
     Ifc,
+    /// A Nav2 map (YAML and image, optionally a site over it), zipped
+    /// (`application/zip`) or as `multipart/form-data`.
+    Nav2,
 }
 
 impl SiteFormat {
@@ -44,8 +48,51 @@ impl SiteFormat {
             "model/ifc" | "application/x-step" | "application/ifc" | "application/p21" => {
                 Some(SiteFormat::Ifc)
             }
+            "application/zip" | "application/x-zip-compressed" | "multipart/form-data" => {
+                Some(SiteFormat::Nav2)
+            }
             _ => None,
         }
+    }
+}
+
+/// An upload read, before the site rules.
+enum Source {
+    /// Native or GeoJSON.
+    Json(SiteFormat, serde_json::Value),
+    /// A Nav2 map, perhaps with a site over it.
+    Nav2(Bundle),
+}
+
+impl Source {
+    fn into_draft(self, overrides: geojson::Overrides) -> Result<SiteDraft, ApiError> {
+        let semantic = |geo: bool, v: serde_json::Value| {
+            if geo {
+                geojson::draft(v, overrides)
+            } else {
+                native::draft(v)
+            }
+        };
+        Ok(match self {
+            Source::Json(f, v) => semantic(f == SiteFormat::GeoJson, v)?,
+            Source::Nav2(b) => {
+                let invalid = |e: crate::nav2::MapError| {
+                    ApiError::new(
+                        StatusCode::UNPROCESSABLE_ENTITY,
+                        "invalid_map",
+                        e.to_string(),
+                    )
+                };
+                let yaml = crate::nav2::MapYaml::parse(&b.yaml).map_err(invalid)?;
+                let base = crate::nav2::read(&yaml, &b.image).map_err(invalid)?;
+                let mut draft = match b.site {
+                    Some((geo, v)) => semantic(geo, v)?,
+                    None => SiteDraft::default(),
+                };
+                draft.base = Some(base);
+                draft
+            }
+        })
     }
 }
 
@@ -87,8 +134,9 @@ fn format_of(q: &SiteQuery, media: Option<String>) -> Result<SiteFormat, ApiErro
                 StatusCode::UNSUPPORTED_MEDIA_TYPE,
                 "unsupported_media_type",
                 format!(
-                    "`{m}` is not a site format: send application/json (native site JSON) or \
-                     application/geo+json, or name one with `?format=`"
+                    "`{m}` is not a site format: send application/json (native site JSON), \
+                     application/geo+json, or a Nav2 map as application/zip or \
+                     multipart/form-data, or name one with `?format=`"
                 ),
             )
         }),
@@ -105,7 +153,8 @@ pub async fn upload(
     req: Request,
 ) -> Result<Json<Uploaded>, ApiError> {
     let slot = slot(&state, &id)?;
-    let format = format_of(&q, media_type(&req))?;
+    let media = media_type(&req);
+    let format = format_of(&q, media.clone())?;
     if format == SiteFormat::Ifc {
         return Err(ApiError::new(
             StatusCode::UNSUPPORTED_MEDIA_TYPE,
@@ -113,33 +162,26 @@ pub async fn upload(
             "IFC import is not part of this version yet: convert to native site JSON or GeoJSON",
         ));
     }
-    let bytes = body_bytes(req, &()).await?;
-    let mut value: serde_json::Value = parse_json(&bytes)?;
     let overrides = geojson::Overrides {
         resolution: q.resolution,
         robot_radius: q.robot_radius,
     };
     let limits = state.config.site_limits();
+    let draft = if format == SiteFormat::Nav2 {
+        let multipart = media.as_deref() == Some("multipart/form-data");
+        Source::Nav2(Bundle::read(req, multipart).await?)
+    } else {
+        let bytes = body_bytes(req, &()).await?;
+        Source::Json(format, parse_json(&bytes)?)
+    };
     // Built with no lock held and bounded in time: nothing is committed yet.
     let settings = slot.state.read().await.settings;
     let twin = bounded(&state, move || {
-        let site = match format {
-            SiteFormat::GeoJson => geojson::read(value, overrides, &limits),
-            _ => {
-                if let Some(obj) = value.as_object_mut() {
-                    for (k, v) in [
-                        ("resolution", q.resolution),
-                        ("robot_radius", q.robot_radius),
-                    ] {
-                        if let Some(v) = v {
-                            obj.insert(k.into(), serde_json::json!(v));
-                        }
-                    }
-                }
-                native::from_value(value, &limits)
-            }
-        };
-        site.map(|site| settings.twin(site))
+        let mut draft = draft.into_draft(overrides)?;
+        draft.resolution = overrides.resolution.or(draft.resolution);
+        draft.robot_radius = overrides.robot_radius.or(draft.robot_radius);
+        let site = Site::build(draft, &limits)?;
+        Ok::<_, ApiError>(settings.twin(site))
     })
     .await??;
     let mut session = slot.state.clone().write_owned().await;

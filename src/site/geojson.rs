@@ -82,6 +82,11 @@ pub const DEFAULT_FAMILY: &str = "Obstacle";
 
 /// Reads a FeatureCollection and checks it against `limits`.
 pub fn read(value: Value, overrides: Overrides, limits: &SiteLimits) -> Result<Site, SiteError> {
+    Site::build(draft(value, overrides)?, limits)
+}
+
+/// The draft a FeatureCollection describes, before the site rules.
+pub fn draft(value: Value, overrides: Overrides) -> Result<SiteDraft, SiteError> {
     let raw: Collection =
         serde_path_to_error::deserialize(value).map_err(|e| SiteError::Malformed {
             path: e.path().to_string(),
@@ -125,16 +130,14 @@ pub fn read(value: Value, overrides: Overrides, limits: &SiteLimits) -> Result<S
     for (i, f) in raw.features.into_iter().enumerate() {
         obstacles.push(obstacle(i, f)?);
     }
-    Site::build(
-        SiteDraft {
-            name: raw.name,
-            resolution: overrides.resolution.or(raw.resolution),
-            robot_radius: overrides.robot_radius.or(raw.robot_radius),
-            bounds,
-            obstacles,
-        },
-        limits,
-    )
+    Ok(SiteDraft {
+        name: raw.name,
+        resolution: overrides.resolution.or(raw.resolution),
+        robot_radius: overrides.robot_radius.or(raw.robot_radius),
+        bounds,
+        obstacles,
+        base: None,
+    })
 }
 
 fn obstacle(i: usize, f: Feature) -> Result<ObstacleDraft, SiteError> {

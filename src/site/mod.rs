@@ -6,6 +6,7 @@
 //! each fill a [`SiteDraft`] and hand it to [`Site::build`], the one place the rules
 //! are checked.
 
+pub mod basemap;
 pub mod footprint;
 pub mod geojson;
 pub mod native;
@@ -175,6 +176,10 @@ pub struct SiteDraft {
     pub bounds: Option<([f64; 2], [f64; 2])>,
     /// Obstacles in source order.
     pub obstacles: Vec<ObstacleDraft>,
+    /// A raster of occupied pixels under the obstacles (a Nav2 map); when
+    /// given, its extent is the default bounds and its resolution the default
+    /// cell size, so cells and pixels align.
+    pub base: Option<basemap::BaseMap>,
 }
 
 /// Why a site is not valid. Each variant names the offending field or obstacle.
@@ -264,6 +269,9 @@ pub enum SiteError {
     /// More polygon vertices than [`MAX_SITE_VERTICES`].
     #[error("{0} polygon vertices exceed the limit of 262144")]
     TooManyVertices(usize),
+    /// The base map is not a valid raster.
+    #[error("base map: {0}")]
+    Map(#[from] basemap::BaseMapError),
     /// More obstacles than allowed.
     #[error("{count} obstacles exceed the limit of {limit}")]
     TooManyObstacles {
@@ -296,12 +304,16 @@ pub struct Site {
     robot_radius: f64,
     bounds: Bounds,
     obstacles: Vec<Obstacle>,
+    base: Option<std::sync::Arc<basemap::BaseMap>>,
 }
 
 impl Site {
     /// Checks a draft against the site rules and `limits`.
     pub fn build(draft: SiteDraft, limits: &SiteLimits) -> Result<Site, SiteError> {
-        let resolution = draft.resolution.unwrap_or(DEFAULT_RESOLUTION);
+        let resolution = draft
+            .resolution
+            .or(draft.base.as_ref().map(|b| b.resolution()))
+            .unwrap_or(DEFAULT_RESOLUTION);
         let robot_radius = draft.robot_radius.unwrap_or(DEFAULT_ROBOT_RADIUS);
         finite("resolution", resolution)?;
         finite("robot_radius", robot_radius)?;
@@ -327,9 +339,13 @@ impl Site {
             return Err(SiteError::TooManyVertices(vertices));
         }
         let obstacles = build_obstacles(draft.obstacles)?;
-        let bounds = match draft.bounds {
-            Some((min, max)) => Bounds::new(min, max)?,
-            None => extent(&obstacles)?,
+        let bounds = match (draft.bounds, &draft.base) {
+            (Some((min, max)), _) => Bounds::new(min, max)?,
+            (None, Some(base)) => {
+                let e = base.extent();
+                Bounds::new([e.min.x, e.min.y], [e.max.x, e.max.y])?
+            }
+            (None, None) => extent(&obstacles)?,
         };
         if !near(&bounds.aabb()) {
             return Err(SiteError::FarAway {
@@ -348,6 +364,7 @@ impl Site {
             robot_radius,
             bounds,
             obstacles,
+            base: draft.base.map(std::sync::Arc::new),
         };
         let (width, height) = site.grid_size();
         // Searches index cells with u32.
@@ -385,6 +402,11 @@ impl Site {
     /// by beliefs and fields.
     pub fn obstacles(&self) -> &[Obstacle] {
         &self.obstacles
+    }
+
+    /// The base occupancy layer, if the site has one.
+    pub fn base(&self) -> Option<&basemap::BaseMap> {
+        self.base.as_deref()
     }
 
     /// Index of the obstacle with this id.

@@ -120,6 +120,16 @@ pub fn from_value(value: serde_json::Value, limits: &SiteLimits) -> Result<Site,
 }
 
 fn read<'de, D: serde::Deserializer<'de>>(de: D, limits: &SiteLimits) -> Result<Site, SiteError> {
+    Site::build(draft_of(de)?, limits)
+}
+
+/// The draft a native site document describes, before the site rules: for
+/// importers that add to it (a Nav2 map under the obstacles).
+pub fn draft(value: serde_json::Value) -> Result<SiteDraft, SiteError> {
+    draft_of(value)
+}
+
+fn draft_of<'de, D: serde::Deserializer<'de>>(de: D) -> Result<SiteDraft, SiteError> {
     let raw: RawSite = serde_path_to_error::deserialize(de).map_err(|e| SiteError::Malformed {
         path: e.path().to_string(),
         message: e.inner().to_string(),
@@ -134,7 +144,7 @@ fn read<'de, D: serde::Deserializer<'de>>(de: D, limits: &SiteLimits) -> Result<
     if vertices > super::MAX_SITE_VERTICES {
         return Err(SiteError::TooManyVertices(vertices));
     }
-    Site::build(raw.into_draft(), limits)
+    Ok(raw.into_draft())
 }
 
 impl RawSite {
@@ -158,6 +168,7 @@ impl RawSite {
                     prior: o.prior,
                 })
                 .collect(),
+            base: None,
         }
     }
 }
