@@ -502,15 +502,9 @@ async fn invalid_sites_are_refused_naming_the_fault() {
         (StatusCode::BAD_REQUEST, "malformed_json")
     );
     assert_eq!(problem["pointer"], "obstacles[0].footprint.type");
-    let res = s
-        .client
-        .put(format!("{}{}", s.base, route(&id, "/site")))
-        .header("content-type", "model/ifc")
-        .body("ISO-10303-21;")
-        .send()
-        .await
-        .unwrap();
-    let (status, _, problem) = s.judge(Method::PUT, SITE, res).await;
+    let (status, problem) = s
+        .put_raw(SITE, &route(&id, "/site"), "model/ifc", "ISO-10303-21;")
+        .await;
     assert_eq!(
         (status, code(&problem)),
         (StatusCode::UNSUPPORTED_MEDIA_TYPE, "unsupported_media_type")
@@ -888,15 +882,8 @@ async fn geojson_out_and_in_is_the_same_site_and_plans_draw_as_linestrings() {
     ] {
         let (_, created) = s.post("/v1/sessions", "/v1/sessions", json!({})).await;
         let b = created["id"].as_str().unwrap().to_string();
-        let res = s
-            .client
-            .put(format!("{}{}{query}", s.base, route(&b, "/site")))
-            .header("content-type", media)
-            .body(doc.to_string())
-            .send()
-            .await
-            .unwrap();
-        let (status, _, uploaded) = s.judge(Method::PUT, SITE, res).await;
+        let path = format!("{}{query}", route(&b, "/site"));
+        let (status, uploaded) = s.put_raw(SITE, &path, media, doc.to_string()).await;
         assert_eq!(status, StatusCode::OK, "{uploaded}");
         ids.push(b);
     }
@@ -958,29 +945,22 @@ async fn geojson_out_and_in_is_the_same_site_and_plans_draw_as_linestrings() {
     // Faults name the feature; an unknown media type is a 415.
     let mut bad = doc.clone();
     bad["features"][3]["geometry"] = json!({"type": "LineString", "coordinates": [[0, 0], [1, 1]]});
-    let res = s
-        .client
-        .put(format!("{}{}", s.base, route(&a, "/site")))
-        .header("content-type", "application/geo+json")
-        .body(bad.to_string())
-        .send()
-        .await
-        .unwrap();
-    let (status, _, problem) = s.judge(Method::PUT, SITE, res).await;
+    let (status, problem) = s
+        .put_raw(
+            SITE,
+            &route(&a, "/site"),
+            "application/geo+json",
+            bad.to_string(),
+        )
+        .await;
     assert_eq!(
         (status, code(&problem)),
         (StatusCode::BAD_REQUEST, "malformed_json")
     );
     assert_eq!(problem["pointer"], "features[3].geometry");
-    let res = s
-        .client
-        .put(format!("{}{}", s.base, route(&a, "/site")))
-        .header("content-type", "text/csv")
-        .body("x,y")
-        .send()
-        .await
-        .unwrap();
-    let (status, _, problem) = s.judge(Method::PUT, SITE, res).await;
+    let (status, problem) = s
+        .put_raw(SITE, &route(&a, "/site"), "text/csv", "x,y")
+        .await;
     assert_eq!(
         (status, code(&problem)),
         (StatusCode::UNSUPPORTED_MEDIA_TYPE, "unsupported_media_type")
@@ -1117,17 +1097,8 @@ async fn a_nav2_map_out_and_in_is_the_same_map_alone_or_under_obstacles() {
     let yaml = get(&a, "/nav2/map.yaml").await;
     let pgm = get(&a, "/nav2/map.pgm").await;
     let put = |id: String, media: String, body: Vec<u8>| {
-        let url = format!("{}{}", s.base, route(&id, "/site"));
-        let client = s.client.clone();
-        async move {
-            client
-                .put(url)
-                .header("content-type", media)
-                .body(body)
-                .send()
-                .await
-                .unwrap()
-        }
+        let (s, path) = (&s, route(&id, "/site"));
+        async move { s.put_raw(SITE, &path, &media, body).await }
     };
     let new_session = || async {
         let (_, created) = s.post("/v1/sessions", "/v1/sessions", json!({})).await;
@@ -1137,8 +1108,7 @@ async fn a_nav2_map_out_and_in_is_the_same_map_alone_or_under_obstacles() {
     // Alone, zipped: the same map comes back out, and the robot plans on it.
     let b = new_session().await;
     let body = zipped(&[("maps/map.yaml", &yaml), ("maps/map.pgm", &pgm)]);
-    let res = put(b.clone(), "application/zip".into(), body).await;
-    let (status, _, uploaded) = s.judge(Method::PUT, SITE, res).await;
+    let (status, uploaded) = put(b.clone(), "application/zip".into(), body).await;
     assert_eq!(status, StatusCode::OK, "{uploaded}");
     assert_eq!(uploaded["obstacles"], 0);
     assert!(get(&b, "/nav2/map.pgm").await == pgm, "the same map");
@@ -1180,13 +1150,12 @@ async fn a_nav2_map_out_and_in_is_the_same_map_alone_or_under_obstacles() {
         body.extend(b"\r\n");
     }
     body.extend(format!("--{boundary}--\r\n").into_bytes());
-    let res = put(
+    let (status, uploaded) = put(
         c.clone(),
         format!("multipart/form-data; boundary={boundary}"),
         body,
     )
     .await;
-    let (status, _, uploaded) = s.judge(Method::PUT, SITE, res).await;
     assert_eq!(status, StatusCode::OK, "{uploaded}");
     assert_eq!(uploaded["obstacles"], 1);
     assert!(
@@ -1218,8 +1187,7 @@ async fn a_nav2_map_out_and_in_is_the_same_map_alone_or_under_obstacles() {
         ),
     ] {
         let files: Vec<(&str, &[u8])> = files.iter().map(|(n, b)| (*n, b.as_slice())).collect();
-        let res = put(c.clone(), "application/zip".into(), zipped(&files)).await;
-        let (status, _, problem) = s.judge(Method::PUT, SITE, res).await;
+        let (status, problem) = put(c.clone(), "application/zip".into(), zipped(&files)).await;
         assert_eq!(
             (status, code(&problem)),
             (StatusCode::UNPROCESSABLE_ENTITY, "invalid_map")

@@ -8,26 +8,17 @@ use axum::http::header;
 use axum::response::{IntoResponse, Response};
 
 use super::error::ApiError;
-use super::sessions::slot;
+use super::sessions::twin_of;
 use super::{AppState, blocking};
 use crate::grid::Occupancy;
 use crate::nav2;
-use crate::store::SessionError;
-use crate::twin::Twin;
-
-/// The session's twin, or 409 `no_site`.
-async fn twin(state: &AppState, id: &str) -> Result<Arc<Twin>, ApiError> {
-    let slot = slot(state, id)?;
-    let twin = slot.state.read().await.twin().cloned();
-    Ok(twin.ok_or(SessionError::NoSite)?)
-}
 
 /// `GET .../nav2/map.yaml`: the map server's YAML, naming `map.pgm`.
 pub async fn map_yaml(
     State(state): State<Arc<AppState>>,
     Path(id): Path<String>,
 ) -> Result<Response, ApiError> {
-    let twin = twin(&state, &id).await?;
+    let twin = twin_of(&state, &id).await?;
     let yaml = nav2::map_yaml(twin.grid(), "map.pgm");
     Ok(([(header::CONTENT_TYPE, "application/yaml")], yaml).into_response())
 }
@@ -38,7 +29,7 @@ pub async fn map_pgm(
     State(state): State<Arc<AppState>>,
     Path(id): Path<String>,
 ) -> Result<Response, ApiError> {
-    let twin = twin(&state, &id).await?;
+    let twin = twin_of(&state, &id).await?;
     let image = blocking(move || {
         let covered = Occupancy::footprints(twin.grid(), twin.site());
         nav2::occupancy_pgm(twin.grid(), &covered)
@@ -52,7 +43,7 @@ pub async fn costmap_pgm(
     State(state): State<Arc<AppState>>,
     Path(id): Path<String>,
 ) -> Result<Response, ApiError> {
-    let twin = twin(&state, &id).await?;
+    let twin = twin_of(&state, &id).await?;
     let image = blocking(move || {
         nav2::costmap_pgm(twin.grid(), twin.occupancy(), twin.field().potential())
     })

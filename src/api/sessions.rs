@@ -104,6 +104,14 @@ pub fn slot(state: &AppState, id: &str) -> Result<Arc<Slot>, ApiError> {
         .ok_or_else(|| ApiError::unknown_session(id))
 }
 
+/// A snapshot of session `id`'s twin, taken under its read lock; 404 when
+/// there is no such session, 409 `no_site` when it has no site yet.
+pub async fn twin_of(state: &AppState, id: &str) -> Result<Arc<crate::twin::Twin>, ApiError> {
+    let slot = slot(state, id)?;
+    let twin = slot.state.read().await.twin().cloned();
+    Ok(twin.ok_or(crate::store::SessionError::NoSite)?)
+}
+
 /// `POST /v1/sessions` → 201 with the session and its `Location`.
 pub async fn create(
     State(state): State<Arc<AppState>>,

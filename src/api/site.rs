@@ -11,7 +11,7 @@ use serde::{Deserialize, Serialize};
 use super::bundle::Bundle;
 use super::error::ApiError;
 use super::extract::{QueryParams, body_bytes, parse_json};
-use super::sessions::{SiteSummary, slot};
+use super::sessions::{SiteSummary, slot, twin_of};
 use super::{AppState, blocking, bounded};
 use crate::site::{ObstacleKind, Site, SiteDraft, geojson, native};
 
@@ -227,14 +227,7 @@ pub async fn obstacles(
     State(state): State<Arc<AppState>>,
     Path(id): Path<String>,
 ) -> Result<Json<Obstacles>, ApiError> {
-    let slot = slot(&state, &id)?;
-    let twin = slot
-        .state
-        .read()
-        .await
-        .twin()
-        .cloned()
-        .ok_or(crate::store::SessionError::NoSite)?;
+    let twin = twin_of(&state, &id).await?;
     let obstacles = twin
         .site()
         .obstacles()
@@ -267,14 +260,7 @@ pub async fn export_geojson(
     State(state): State<Arc<AppState>>,
     Path(id): Path<String>,
 ) -> Result<Response, ApiError> {
-    let slot = slot(&state, &id)?;
-    let twin = slot
-        .state
-        .read()
-        .await
-        .twin()
-        .cloned()
-        .ok_or(crate::store::SessionError::NoSite)?;
+    let twin = twin_of(&state, &id).await?;
     let doc = blocking(move || {
         geojson::write(twin.site(), |i| {
             let b = twin.belief_state(i);

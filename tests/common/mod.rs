@@ -91,6 +91,26 @@ impl Server {
         (status, headers, body)
     }
 
+    /// PUTs `body` as `media` (any bytes) and checks the answer.
+    pub async fn put_raw(
+        &self,
+        template: &str,
+        path: &str,
+        media: &str,
+        body: impl Into<reqwest::Body>,
+    ) -> (StatusCode, Value) {
+        let res = self
+            .client
+            .put(format!("{}{path}", self.base))
+            .header("content-type", media)
+            .body(body)
+            .send()
+            .await
+            .unwrap();
+        let (s, _, b) = self.judge(Method::PUT, template, res).await;
+        (s, b)
+    }
+
     pub async fn get(&self, template: &str, path: &str) -> (StatusCode, Value) {
         let (s, _, b) = self.send(Method::GET, template, path, None).await;
         (s, b)
