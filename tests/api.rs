@@ -895,13 +895,8 @@ async fn geojson_out_and_in_is_the_same_site_and_plans_draw_as_linestrings() {
             .map(|o| json!([o["id"], o["family"], o["name"], o["kind"], o["base_gain"]]))
             .collect()
     };
-    let occupancy = |id: String| {
-        let url = format!("{}{}", s.base, route(&id, "/costmap.png?layer=occupancy"));
-        let client = s.client.clone();
-        async move { client.get(url).send().await.unwrap().bytes().await.unwrap() }
-    };
     let original = view(s.get(OBSTACLES, &route(&a, "/obstacles")).await.1);
-    let reference = occupancy(a.clone()).await;
+    let reference = s.bytes(&route(&a, "/costmap.png?layer=occupancy")).await;
     for b in &ids {
         assert_eq!(
             view(s.get(OBSTACLES, &route(b, "/obstacles")).await.1),
@@ -909,7 +904,7 @@ async fn geojson_out_and_in_is_the_same_site_and_plans_draw_as_linestrings() {
         );
         // Rectangles come back as polygons: the same cells are blocked.
         assert!(
-            occupancy(b.clone()).await == reference,
+            s.bytes(&route(b, "/costmap.png?layer=occupancy")).await == reference,
             "the same occupancy"
         );
         let (_, pa) = s.post(PLANS, &route(&a, "/plans"), work_zone_plan()).await;
@@ -986,22 +981,7 @@ async fn nav2_maps_show_the_grid_top_row_first() {
     assert_eq!(yaml["mode"], "trinary");
     assert_eq!(yaml["resolution"], 0.05);
     let origin: Vec<f64> = serde_json::from_value(yaml["origin"].clone()).unwrap();
-    let fetch = |path: &str| {
-        let url = format!("{}{}", s.base, route(&id, path));
-        let client = s.client.clone();
-        async move {
-            client
-                .get(url)
-                .send()
-                .await
-                .unwrap()
-                .bytes()
-                .await
-                .unwrap()
-                .to_vec()
-        }
-    };
-    let pgm = fetch("/nav2/map.pgm").await;
+    let pgm = s.bytes(&route(&id, "/nav2/map.pgm")).await;
     let header = b"P5\n# twinpath\n251 159\n255\n";
     assert_eq!(&pgm[..header.len()], header);
     let pixels = &pgm[header.len()..];
@@ -1016,29 +996,14 @@ async fn nav2_maps_show_the_grid_top_row_first() {
     assert_eq!(at(pixels, 7.8, 11.25), 254, "the start is free");
     assert!(pixels.iter().all(|p| *p == 0 || *p == 254), "trinary");
 
-    let costmap = |id: String| {
-        let url = format!("{}{}", s.base, route(&id, "/nav2/costmap.pgm"));
-        let client = s.client.clone();
-        async move {
-            client
-                .get(url)
-                .send()
-                .await
-                .unwrap()
-                .bytes()
-                .await
-                .unwrap()
-                .to_vec()
-        }
-    };
-    let calm = costmap(id.clone()).await;
+    let calm = s.bytes(&route(&id, "/nav2/costmap.pgm")).await;
     s.post(
         OBSERVATIONS,
         &route(&id, "/observations"),
         json!({"scores": {"ws-1": 1.0}}),
     )
     .await;
-    let busy = costmap(id.clone()).await;
+    let busy = s.bytes(&route(&id, "/nav2/costmap.pgm")).await;
     let (calm, busy) = (&calm[header.len()..], &busy[header.len()..]);
     assert_eq!(at(busy, 9.8, 11.23), 254, "lethal inside");
     // The map shows the footprints; the costmap adds the robot radius.
@@ -1079,23 +1044,8 @@ fn zipped(files: &[(&str, &[u8])]) -> Vec<u8> {
 async fn a_nav2_map_out_and_in_is_the_same_map_alone_or_under_obstacles() {
     let s = Server::start().await;
     let a = s.session_with(fixture("work-zone.site.json")).await;
-    let get = |id: &str, path: &str| {
-        let url = format!("{}{}", s.base, route(id, path));
-        let client = s.client.clone();
-        async move {
-            client
-                .get(url)
-                .send()
-                .await
-                .unwrap()
-                .bytes()
-                .await
-                .unwrap()
-                .to_vec()
-        }
-    };
-    let yaml = get(&a, "/nav2/map.yaml").await;
-    let pgm = get(&a, "/nav2/map.pgm").await;
+    let yaml = s.bytes(&route(&a, "/nav2/map.yaml")).await;
+    let pgm = s.bytes(&route(&a, "/nav2/map.pgm")).await;
     let put = |id: String, media: String, body: Vec<u8>| {
         let (s, path) = (&s, route(&id, "/site"));
         async move { s.put_raw(SITE, &path, &media, body).await }
@@ -1111,7 +1061,10 @@ async fn a_nav2_map_out_and_in_is_the_same_map_alone_or_under_obstacles() {
     let (status, uploaded) = put(b.clone(), "application/zip".into(), body).await;
     assert_eq!(status, StatusCode::OK, "{uploaded}");
     assert_eq!(uploaded["obstacles"], 0);
-    assert!(get(&b, "/nav2/map.pgm").await == pgm, "the same map");
+    assert!(
+        s.bytes(&route(&b, "/nav2/map.pgm")).await == pgm,
+        "the same map"
+    );
     let (status, plan) = s.post(PLANS, &route(&b, "/plans"), work_zone_plan()).await;
     assert_eq!(status, StatusCode::OK, "{plan}");
     let (status, problem) = s
@@ -1159,7 +1112,7 @@ async fn a_nav2_map_out_and_in_is_the_same_map_alone_or_under_obstacles() {
     assert_eq!(status, StatusCode::OK, "{uploaded}");
     assert_eq!(uploaded["obstacles"], 1);
     assert!(
-        get(&c, "/nav2/map.pgm").await == pgm,
+        s.bytes(&route(&c, "/nav2/map.pgm")).await == pgm,
         "the same map under the obstacles"
     );
     let (_, observed) = s
@@ -1198,7 +1151,7 @@ async fn a_nav2_map_out_and_in_is_the_same_map_alone_or_under_obstacles() {
         );
     }
     assert_eq!(
-        get(&c, "/nav2/map.pgm").await,
+        s.bytes(&route(&c, "/nav2/map.pgm")).await,
         pgm,
         "a failed upload changed nothing"
     );

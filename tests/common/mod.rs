@@ -91,6 +91,17 @@ impl Server {
         (status, headers, body)
     }
 
+    /// The body of a GET as bytes (images, maps), unjudged.
+    pub async fn bytes(&self, path: &str) -> Vec<u8> {
+        let res = self
+            .client
+            .get(format!("{}{path}", self.base))
+            .send()
+            .await
+            .unwrap();
+        res.bytes().await.unwrap().to_vec()
+    }
+
     /// PUTs `body` as `media` (any bytes) and checks the answer.
     pub async fn put_raw(
         &self,
