@@ -1150,6 +1150,22 @@ async fn a_nav2_map_out_and_in_is_the_same_map_alone_or_under_obstacles() {
             "{problem}"
         );
     }
+    // A multipart body that is not one, and a part the upload does not know.
+    let media = format!("multipart/form-data; boundary={boundary}");
+    let (status, problem) = put(c.clone(), media.clone(), b"garbage".to_vec()).await;
+    assert_eq!(
+        (status, code(&problem)),
+        (StatusCode::BAD_REQUEST, "malformed_multipart")
+    );
+    let odd = format!(
+        "--{boundary}\r\nContent-Disposition: form-data; name=\"extra\"\r\n\r\nx\r\n--{boundary}--\r\n"
+    );
+    let (status, problem) = put(c.clone(), media, odd.into_bytes()).await;
+    assert_eq!(
+        (status, code(&problem)),
+        (StatusCode::UNPROCESSABLE_ENTITY, "invalid_map")
+    );
+    assert!(problem["detail"].as_str().unwrap().contains("extra"));
     assert_eq!(
         s.bytes(&route(&c, "/nav2/map.pgm")).await,
         pgm,

@@ -134,13 +134,7 @@ impl Server {
 
     /// The body of an unauthenticated GET as text (`/metrics`).
     pub async fn text(&self, path: &str) -> String {
-        let res = self
-            .client
-            .get(format!("{}{path}", self.base))
-            .send()
-            .await
-            .unwrap();
-        res.text().await.unwrap()
+        String::from_utf8(self.bytes(path).await).expect("a text body")
     }
 
     pub async fn delete(&self, template: &str, path: &str) -> (StatusCode, Value) {
