@@ -9,6 +9,7 @@
 pub mod basemap;
 pub mod footprint;
 pub mod geojson;
+pub mod ifc;
 pub mod native;
 
 use serde::{Deserialize, Serialize};

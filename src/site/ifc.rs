@@ -1,0 +1,564 @@
+//! IFC (STEP; IFC2X3 and IFC4) in: the elements of one storey become obstacles
+//! whose footprint is the plan of their part inside the robot's height band.
+//!
+//! Meshing is `ifc-lite` (pinned: it agrees with IfcOpenShell on the shared
+//! files, see the README): world coordinates in metres, openings subtracted.
+//! This module picks the storey, walks containment, and sections each mesh:
+//! the plan of a solid's part inside a slab `lo ≤ z ≤ hi` is the projection of
+//! its non-vertical faces clipped to the slab together with its horizontal
+//! cross-sections at the slab's limits. Projecting faces alone loses walls,
+//! whose faces are vertical; a full-height projection closes every doorway
+//! under its lintel.
+
+use std::collections::{HashMap, HashSet};
+
+use geo::{Area, Coord, LineString, MultiPolygon, Polygon as GeoPolygon};
+use ifc_lite_core::{EntityDecoder, EntityScanner, build_entity_index, has_geometry_by_name};
+use ifc_lite_geometry::{GeometryRouter, void_index_from_content};
+use serde::Serialize;
+
+use super::footprint::{Footprint, Polygon};
+use super::{ObstacleDraft, ObstacleKind, SiteDraft, SiteError};
+
+/// Classes that are never obstacles: voids, spaces, passable doors, notes.
+const SKIP: &[&str] = &[
+    "IFCOPENINGELEMENT",
+    "IFCOPENINGSTANDARDCASE",
+    "IFCSPACE",
+    "IFCSITE",
+    "IFCBUILDING",
+    "IFCBUILDINGSTOREY",
+    "IFCDOOR",
+    "IFCDOORSTANDARDCASE",
+    "IFCANNOTATION",
+    "IFCVIRTUALELEMENT",
+    "IFCGRID",
+];
+
+/// Where and how high to cut.
+#[derive(Debug, Clone, PartialEq)]
+pub struct IfcOptions {
+    /// The robot's height band above the storey's elevation, metres.
+    pub band: [f64; 2],
+    /// The storey: its name, or an elevation in metres (the nearest); `None`
+    /// for the ground floor.
+    pub storey: Option<String>,
+}
+
+impl Default for IfcOptions {
+    fn default() -> Self {
+        IfcOptions {
+            band: [0.05, 1.8],
+            storey: None,
+        }
+    }
+}
+
+/// A storey of the file.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct Storey {
+    /// Name.
+    pub name: String,
+    /// Elevation, metres.
+    pub elevation: f64,
+    /// Elements it holds, directly, in its spaces, or as their parts.
+    pub elements: usize,
+}
+
+/// An element whose geometry could not be read: reported, never dropped
+/// silently.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct Warning {
+    /// GlobalId.
+    pub global_id: String,
+    /// IFC class.
+    pub class: String,
+    /// What went wrong.
+    pub reason: String,
+}
+
+/// What an IFC file gave.
+#[derive(Debug, Clone)]
+pub struct IfcImport {
+    /// The obstacles, before the site rules.
+    pub draft: SiteDraft,
+    /// Every storey found.
+    pub storeys: Vec<Storey>,
+    /// The storey cut, if the file has storeys.
+    pub storey: Option<Storey>,
+    /// Elements whose geometry could not be read.
+    pub warnings: Vec<Warning>,
+    /// Elements with no part inside the band (slabs below it, ceilings above).
+    pub outside_band: usize,
+}
+
+fn invalid(message: impl Into<String>) -> SiteError {
+    SiteError::Malformed {
+        path: "ifc".into(),
+        message: message.into(),
+    }
+}
+
+/// Reads an IFC file.
+pub fn read(text: &str, options: &IfcOptions) -> Result<IfcImport, SiteError> {
+    if !text.trim_start().starts_with("ISO-10303-21") {
+        return Err(invalid(
+            "not an IFC STEP file: it does not start with ISO-10303-21",
+        ));
+    }
+    if !text.contains("DATA;") {
+        return Err(invalid("the STEP file has no DATA section"));
+    }
+    let index = build_entity_index(text);
+    let mut decoder = EntityDecoder::with_index(text, index);
+    let scale = decoder.length_unit_scale();
+    let router = GeometryRouter::with_units(text, &mut decoder);
+    let voids = void_index_from_content(text, &mut decoder);
+    let model = Model::scan(text, &mut decoder, scale);
+    let (storey, members) = model.choose(options)?;
+    let elevation = storey.as_ref().map_or(0.0, |s| s.elevation);
+    let band = [elevation + options.band[0], elevation + options.band[1]];
+    let mut obstacles = Vec::new();
+    let mut warnings = Vec::new();
+    let mut outside_band = 0;
+    for id in members {
+        let Some(class) = model.class.get(&id) else {
+            continue;
+        };
+        if SKIP.contains(&class.as_str()) || !has_geometry_by_name(class) {
+            continue;
+        }
+        let Ok(entity) = decoder.decode_by_id(id) else {
+            continue;
+        };
+        let global_id = entity.get_string(0).unwrap_or("").to_string();
+        let warn = |reason: String| Warning {
+            global_id: global_id.clone(),
+            class: model.display_class(class),
+            reason,
+        };
+        if entity.get_ref(6).is_none() {
+            // No body of its own: an aggregate (a stair) whose parts are
+            // members in their own right.
+            continue;
+        }
+        let mesh = match router.process_element_with_voids(&entity, &mut decoder, &voids) {
+            Ok(m) => m,
+            Err(e) => {
+                warnings.push(warn(format!("geometry not read: {e}")));
+                continue;
+            }
+        };
+        let o = mesh.origin;
+        let vertices: Vec<[f64; 3]> = mesh
+            .positions
+            .chunks_exact(3)
+            .map(|c| {
+                [
+                    o[0] + f64::from(c[0]),
+                    o[1] + f64::from(c[1]),
+                    o[2] + f64::from(c[2]),
+                ]
+            })
+            .collect();
+        if mesh.indices.is_empty() {
+            warnings.push(warn("the representation meshes to nothing".into()));
+            continue;
+        }
+        let plan = section(&vertices, &mesh.indices, band);
+        if plan.unsigned_area() < 1e-8 {
+            outside_band += 1;
+            continue;
+        }
+        let footprint = match footprint(&plan) {
+            Ok(f) => f,
+            Err(e) => {
+                warnings.push(warn(format!("its section is not a valid polygon: {e}")));
+                continue;
+            }
+        };
+        let name = entity.get_string(2).map(str::to_string);
+        obstacles.push(ObstacleDraft {
+            family: model.family(id, &entity, class),
+            description: Some(format!("IFC {}", model.display_class(class))),
+            id: global_id,
+            name,
+            kind: ObstacleKind::Solid,
+            gain: None,
+            prior: None,
+            footprint: Ok(footprint),
+        });
+    }
+    Ok(IfcImport {
+        draft: SiteDraft {
+            name: model.project.clone(),
+            obstacles,
+            ..Default::default()
+        },
+        storeys: model.storeys.clone(),
+        storey,
+        warnings,
+        outside_band,
+    })
+}
+
+/// The relations of the file that choosing and naming need.
+struct Model {
+    class: HashMap<u32, String>,
+    /// Storey entity id and its description.
+    storey_ids: Vec<u32>,
+    storeys: Vec<Storey>,
+    /// Structure → elements contained in it.
+    contained: HashMap<u32, Vec<u32>>,
+    /// Whole → parts.
+    parts: HashMap<u32, Vec<u32>>,
+    /// Element → the name of its type.
+    type_name: HashMap<u32, String>,
+    project: Option<String>,
+}
+
+impl Model {
+    fn scan(text: &str, decoder: &mut EntityDecoder, scale: f64) -> Model {
+        let mut m = Model {
+            class: HashMap::new(),
+            storey_ids: Vec::new(),
+            storeys: Vec::new(),
+            contained: HashMap::new(),
+            parts: HashMap::new(),
+            type_name: HashMap::new(),
+            project: None,
+        };
+        let mut scanner = EntityScanner::new(text);
+        let mut relations = Vec::new();
+        while let Some((id, class, _, _)) = scanner.next_entity() {
+            let class = class.to_ascii_uppercase();
+            match class.as_str() {
+                "IFCBUILDINGSTOREY" => m.storey_ids.push(id),
+                "IFCRELCONTAINEDINSPATIALSTRUCTURE"
+                | "IFCRELAGGREGATES"
+                | "IFCRELDEFINESBYTYPE" => relations.push((id, class.clone())),
+                "IFCPROJECT" => {
+                    m.project = decoder
+                        .decode_by_id(id)
+                        .ok()
+                        .and_then(|e| e.get_string(2).map(str::to_string))
+                }
+                _ => {}
+            }
+            m.class.insert(id, class);
+        }
+        for (id, class) in relations {
+            let Ok(e) = decoder.decode_by_id(id) else {
+                continue;
+            };
+            match class.as_str() {
+                "IFCRELCONTAINEDINSPATIALSTRUCTURE" => {
+                    if let (Some(elements), Some(structure)) = (e.get_refs(4), e.get_ref(5)) {
+                        m.contained.entry(structure).or_default().extend(elements);
+                    }
+                }
+                "IFCRELAGGREGATES" => {
+                    if let (Some(whole), Some(parts)) = (e.get_ref(4), e.get_refs(5)) {
+                        m.parts.entry(whole).or_default().extend(parts);
+                    }
+                }
+                _ => {
+                    let name = e
+                        .get_ref(5)
+                        .and_then(|t| decoder.decode_by_id(t).ok())
+                        .and_then(|t| t.get_string(2).map(str::to_string));
+                    if let (Some(objects), Some(name)) = (e.get_refs(4), name) {
+                        for o in objects {
+                            m.type_name.insert(o, name.clone());
+                        }
+                    }
+                }
+            }
+        }
+        for id in m.storey_ids.clone() {
+            let Ok(e) = decoder.decode_by_id(id) else {
+                continue;
+            };
+            let elements = m.members(id).len();
+            m.storeys.push(Storey {
+                name: e.get_string(2).unwrap_or("").to_string(),
+                elevation: e.get_float(9).unwrap_or(0.0) * scale,
+                elements,
+            });
+        }
+        m
+    }
+
+    /// Everything a structure holds: its contained elements, those of the
+    /// spatial elements aggregated under it (spaces), and their parts.
+    fn members(&self, structure: u32) -> Vec<u32> {
+        let mut out = Vec::new();
+        let mut seen = HashSet::new();
+        let mut stack = vec![structure];
+        while let Some(s) = stack.pop() {
+            if !seen.insert(s) {
+                continue;
+            }
+            for e in self.contained.get(&s).into_iter().flatten() {
+                stack.push(*e);
+                if !self.is_storey(*e) {
+                    out.push(*e);
+                }
+            }
+            for p in self.parts.get(&s).into_iter().flatten() {
+                // A storey's sub-storeys are storeys of their own.
+                if self.is_storey(*p) {
+                    continue;
+                }
+                stack.push(*p);
+                if s != structure || self.class.get(p).is_some_and(|c| c != "IFCSPACE") {
+                    out.push(*p);
+                }
+            }
+        }
+        out.sort_unstable();
+        out.dedup();
+        out
+    }
+
+    fn is_storey(&self, id: u32) -> bool {
+        self.class
+            .get(&id)
+            .is_some_and(|c| c == "IFCBUILDINGSTOREY")
+    }
+
+    /// The storey to cut and its members.
+    fn choose(&self, options: &IfcOptions) -> Result<(Option<Storey>, Vec<u32>), SiteError> {
+        if self.storeys.is_empty() {
+            // No storeys (a single-element file): every product.
+            let all: Vec<u32> = self.class.keys().copied().collect();
+            return Ok((None, all));
+        }
+        let pick = match &options.storey {
+            Some(want) => {
+                let by_name = self
+                    .storeys
+                    .iter()
+                    .position(|s| s.name.eq_ignore_ascii_case(want.trim()));
+                match (by_name, want.trim().parse::<f64>()) {
+                    (Some(i), _) => i,
+                    (None, Ok(z)) if z.is_finite() => self.nearest(z, false),
+                    _ => {
+                        let names: Vec<&str> =
+                            self.storeys.iter().map(|s| s.name.as_str()).collect();
+                        return Err(invalid(format!(
+                            "no storey `{want}`: the file has {}",
+                            names.join(", ")
+                        )));
+                    }
+                }
+            }
+            None => self.nearest(0.0, true),
+        };
+        Ok((
+            Some(self.storeys[pick].clone()),
+            self.members(self.storey_ids[pick]),
+        ))
+    }
+
+    /// The storey nearest elevation `z`, among those holding elements if
+    /// `occupied` (a foundation level below the ground floor holds none).
+    fn nearest(&self, z: f64, occupied: bool) -> usize {
+        (0..self.storeys.len())
+            .filter(|i| !occupied || self.storeys[*i].elements > 0)
+            .min_by(|a, b| {
+                let d = |i: &usize| (self.storeys[*i].elevation - z).abs();
+                d(a).total_cmp(&d(b))
+            })
+            .unwrap_or(0)
+    }
+
+    /// The family an element reads as: its type's name, else its ObjectType,
+    /// else its Name; a Revit "Family:Type:Id" gives its family part. Else
+    /// its class.
+    fn family(&self, id: u32, e: &ifc_lite_core::DecodedEntity, class: &str) -> String {
+        let revit = |name: &str| match name.split(':').collect::<Vec<_>>()[..] {
+            [family, _, tag] if !family.is_empty() && tag.chars().all(|c| c.is_ascii_digit()) => {
+                family.to_string()
+            }
+            _ => name.to_string(),
+        };
+        let type_name = self.type_name.get(&id).map(String::as_str);
+        let object_type = e.get_string(4);
+        match type_name.or(object_type).filter(|t| !t.is_empty()) {
+            Some(t) => revit(t),
+            None => match e.get_string(2) {
+                Some(name) if name.split(':').count() == 3 => revit(name),
+                _ => self.display_class(class),
+            },
+        }
+    }
+
+    /// `IFCWALLSTANDARDCASE` as `IfcWallStandardCase`, near enough: the
+    /// upper-case name with `Ifc` restored.
+    fn display_class(&self, class: &str) -> String {
+        let rest = class
+            .strip_prefix("IFC")
+            .unwrap_or(class)
+            .to_ascii_lowercase();
+        format!("Ifc{rest}")
+    }
+}
+
+/// Sutherland–Hodgman clip of a polygon to `z ≥ at` (`above`) or `z ≤ at`.
+fn clip(poly: &[[f64; 3]], at: f64, above: bool) -> Vec<[f64; 3]> {
+    let inside = |p: &[f64; 3]| if above { p[2] >= at } else { p[2] <= at };
+    let mut out = Vec::with_capacity(poly.len() + 2);
+    for i in 0..poly.len() {
+        let (a, b) = (poly[i], poly[(i + 1) % poly.len()]);
+        if inside(&a) {
+            out.push(a);
+        }
+        if inside(&a) != inside(&b) {
+            let t = (at - a[2]) / (b[2] - a[2]);
+            out.push([a[0] + t * (b[0] - a[0]), a[1] + t * (b[1] - a[1]), at]);
+        }
+    }
+    out
+}
+
+/// Whether a triangle is (nearly) vertical: it projects to a sliver, which
+/// the cross-sections already cover, and slivers make polygon unions fragile.
+fn steep(t: &[[f64; 3]]) -> bool {
+    let (u, v) = (
+        [t[1][0] - t[0][0], t[1][1] - t[0][1], t[1][2] - t[0][2]],
+        [t[2][0] - t[0][0], t[2][1] - t[0][1], t[2][2] - t[0][2]],
+    );
+    let n = [
+        u[1] * v[2] - u[2] * v[1],
+        u[2] * v[0] - u[0] * v[2],
+        u[0] * v[1] - u[1] * v[0],
+    ];
+    let len = (n[0] * n[0] + n[1] * n[1] + n[2] * n[2]).sqrt();
+    len == 0.0 || n[2].abs() < 1e-3 * len
+}
+
+fn ring(points: &[[f64; 2]]) -> GeoPolygon<f64> {
+    let coords: Vec<Coord<f64>> = points.iter().map(|p| Coord { x: p[0], y: p[1] }).collect();
+    GeoPolygon::new(LineString::from(coords), vec![])
+}
+
+/// The plan of the mesh's part inside `band`.
+fn section(vertices: &[[f64; 3]], indices: &[u32], band: [f64; 2]) -> MultiPolygon<f64> {
+    let mut pieces: Vec<GeoPolygon<f64>> = Vec::new();
+    for t in indices.chunks_exact(3) {
+        let tri: Vec<[f64; 3]> = t.iter().map(|i| vertices[*i as usize]).collect();
+        let (zmin, zmax) = tri
+            .iter()
+            .fold((f64::INFINITY, f64::NEG_INFINITY), |(lo, hi), v| {
+                (lo.min(v[2]), hi.max(v[2]))
+            });
+        if zmax < band[0] || zmin > band[1] || steep(&tri) {
+            continue;
+        }
+        let clipped = clip(&clip(&tri, band[0], true), band[1], false);
+        if clipped.len() < 3 {
+            continue;
+        }
+        let flat: Vec<[f64; 2]> = clipped.iter().map(|p| [p[0], p[1]]).collect();
+        let p = ring(&flat);
+        if p.unsigned_area() > 1e-10 {
+            pieces.push(p);
+        }
+    }
+    for z in [band[0] + 1e-5, band[1] - 1e-5] {
+        pieces.extend(cross_section(vertices, indices, z));
+    }
+    if pieces.is_empty() {
+        return MultiPolygon::new(vec![]);
+    }
+    geo::unary_union(&pieces)
+}
+
+/// The regions a horizontal plane at `z` cuts from the mesh: its triangles'
+/// segments chained into loops, filled.
+fn cross_section(vertices: &[[f64; 3]], indices: &[u32], z: f64) -> Vec<GeoPolygon<f64>> {
+    // Meshes repeat a vertex per face, so segment ends are matched by
+    // position (to a micrometre), each computed from its edge's ends in a
+    // fixed order so that coincident edges give the same point.
+    type Key = (i64, i64);
+    let point = |a: [f64; 3], b: [f64; 3]| {
+        let (p, q) = if (a[0], a[1], a[2]) <= (b[0], b[1], b[2]) {
+            (a, b)
+        } else {
+            (b, a)
+        };
+        let t = (z - p[2]) / (q[2] - p[2]);
+        [p[0] + t * (q[0] - p[0]), p[1] + t * (q[1] - p[1])]
+    };
+    let key = |p: [f64; 2]| -> Key { ((p[0] * 1e6).round() as i64, (p[1] * 1e6).round() as i64) };
+    let mut next: HashMap<Key, Vec<Key>> = HashMap::new();
+    let mut at: HashMap<Key, [f64; 2]> = HashMap::new();
+    for t in indices.chunks_exact(3) {
+        let v = [
+            vertices[t[0] as usize],
+            vertices[t[1] as usize],
+            vertices[t[2] as usize],
+        ];
+        let ends: Vec<[f64; 2]> = [(0, 1), (1, 2), (2, 0)]
+            .into_iter()
+            .filter(|(i, j)| (v[*i][2] < z) != (v[*j][2] < z))
+            .map(|(i, j)| point(v[i], v[j]))
+            .collect();
+        if let [p, q] = ends[..] {
+            let (kp, kq) = (key(p), key(q));
+            if kp == kq {
+                continue;
+            }
+            at.entry(kp).or_insert(p);
+            at.entry(kq).or_insert(q);
+            next.entry(kp).or_default().push(kq);
+            next.entry(kq).or_default().push(kp);
+        }
+    }
+    let mut visited: HashSet<Key> = HashSet::new();
+    let mut loops = Vec::new();
+    let mut starts: Vec<Key> = next.keys().copied().collect();
+    starts.sort_unstable();
+    for start in starts {
+        if visited.contains(&start) {
+            continue;
+        }
+        let mut points = Vec::new();
+        let mut cur = start;
+        loop {
+            visited.insert(cur);
+            points.push(at[&cur]);
+            match next[&cur].iter().find(|n| !visited.contains(*n)) {
+                Some(n) => cur = *n,
+                None => break,
+            }
+        }
+        if points.len() >= 3 {
+            loops.push(ring(&points));
+        }
+    }
+    // Loops are filled and merged: meshes repeat faces (coincident faces
+    // around cut openings), under which an even-odd fill would cancel solid
+    // regions. A hole inside one element's section is filled, which errs on
+    // the side of blocking.
+    loops.retain(|l| l.unsigned_area() > 1e-10);
+    geo::unary_union(&loops).0
+}
+
+/// A footprint of the plan's polygons.
+fn footprint(plan: &MultiPolygon<f64>) -> Result<Footprint, super::footprint::FootprintError> {
+    let to_ring =
+        |l: &LineString<f64>| -> Vec<[f64; 2]> { l.coords().map(|c| [c.x, c.y]).collect() };
+    let polygons = plan
+        .0
+        .iter()
+        .filter(|p| p.unsigned_area() > 1e-8)
+        .map(|p| {
+            let mut rings = vec![to_ring(p.exterior())];
+            rings.extend(p.interiors().iter().map(to_ring));
+            Polygon::new(&rings)
+        })
+        .collect::<Result<Vec<_>, _>>()?;
+    Footprint::polygons(polygons)
+}
