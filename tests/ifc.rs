@@ -109,7 +109,7 @@ fn wall_sections_match_ifcopenshell() {
         assert!(!walls.is_empty());
         assert!(
             good * 100 >= walls.len() * 95,
-            "{stem}: {good} of {} walls at IoU >= 0.95: {walls:?}",
+            "{stem}: {good} of {} walls and furnishings at IoU >= 0.95: {walls:?}",
             walls.len()
         );
     }
@@ -121,22 +121,28 @@ fn wall_sections_match_ifcopenshell() {
         "{}",
         wall.unsigned_area()
     );
-    // Doors are passable: their centres lie outside every wall section.
-    let fzk = import("AC20-FZK-Haus");
-    let all: Vec<Polygon<f64>> = fzk
-        .draft
-        .obstacles
-        .iter()
-        .flat_map(|o| ours(o.footprint.as_ref().unwrap()).0)
-        .collect();
-    let union = geo::unary_union(&all);
-    for d in golden("AC20-FZK-Haus")["doors"].as_array().unwrap() {
-        use geo::Contains;
-        let c = geo::Point::new(
-            d["centre"][0].as_f64().unwrap(),
-            d["centre"][1].as_f64().unwrap(),
-        );
-        assert!(!union.contains(&c), "door {} is closed", d["Name"]);
+    // Doors are passable: their centres lie outside every section.
+    for stem in ["AC20-FZK-Haus", "duplex_A_20110907"] {
+        let import = import(stem);
+        let all: Vec<Polygon<f64>> = import
+            .draft
+            .obstacles
+            .iter()
+            .flat_map(|o| ours(o.footprint.as_ref().unwrap()).0)
+            .collect();
+        let union = ifc::union_all(&all);
+        for d in golden(stem)["doors"].as_array().unwrap() {
+            use geo::Contains;
+            let c = geo::Point::new(
+                d["centre"][0].as_f64().unwrap(),
+                d["centre"][1].as_f64().unwrap(),
+            );
+            assert!(!union.contains(&c), "{stem}: door {} is closed", d["Name"]);
+        }
+        // What could not be cut is reported by GlobalId, never dropped silently.
+        for w in &import.warnings {
+            assert!(!w.global_id.is_empty() && !w.reason.is_empty());
+        }
     }
 }
 

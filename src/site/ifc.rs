@@ -472,7 +472,22 @@ fn section(vertices: &[[f64; 3]], indices: &[u32], band: [f64; 2]) -> MultiPolyg
     if pieces.is_empty() {
         return MultiPolygon::new(vec![]);
     }
-    geo::unary_union(&pieces)
+    union_all(&pieces)
+}
+
+/// The union of `pieces`, pairwise in a balanced tree. (`geo::unary_union`
+/// came out empty on some furniture meshes of the shared files where
+/// pairwise unions give IfcOpenShell's area exactly.)
+pub fn union_all(pieces: &[GeoPolygon<f64>]) -> MultiPolygon<f64> {
+    use geo::BooleanOps;
+    match pieces {
+        [] => MultiPolygon::new(vec![]),
+        [one] => MultiPolygon::new(vec![one.clone()]),
+        _ => {
+            let (a, b) = pieces.split_at(pieces.len() / 2);
+            union_all(a).union(&union_all(b))
+        }
+    }
 }
 
 /// The regions a horizontal plane at `z` cuts from the mesh: its triangles'
@@ -543,7 +558,7 @@ fn cross_section(vertices: &[[f64; 3]], indices: &[u32], z: f64) -> Vec<GeoPolyg
     // regions. A hole inside one element's section is filled, which errs on
     // the side of blocking.
     loops.retain(|l| l.unsigned_area() > 1e-10);
-    geo::unary_union(&loops).0
+    union_all(&loops).0
 }
 
 /// A footprint of the plan's polygons.
