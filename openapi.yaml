@@ -141,7 +141,8 @@ paths:
       summary: Upload or replace the site.
       description: |
         Native site JSON (`application/json`), a GeoJSON FeatureCollection
-        (`application/geo+json`), or a Nav2 map as a base occupancy layer,
+        (`application/geo+json`), an IFC file (`model/ifc`,
+        `application/x-step`; a bad one is 422 `invalid_ifc`), or a Nav2 map as a base occupancy layer,
         alone or under semantic obstacles (`application/zip` or
         `multipart/form-data`), by `Content-Type` or by the `format` query.
         A bad map is 422 `invalid_map`; a broken multipart body 400
@@ -161,6 +162,18 @@ paths:
           in: query
           description: Robot radius in metres; wins over the document's.
           schema: {type: number, minimum: 0}
+        - name: storey
+          in: query
+          description: "IFC: the storey to cut, by name or elevation in metres; by default the one nearest 0 that holds elements."
+          schema: {type: string}
+        - name: band_low
+          in: query
+          description: "IFC: bottom of the robot's height band above the storey, metres (default 0.05)."
+          schema: {type: number}
+        - name: band_high
+          in: query
+          description: "IFC: top of the band, metres (default 1.8)."
+          schema: {type: number}
       requestBody:
         required: true
         content:
@@ -168,6 +181,11 @@ paths:
             schema: {$ref: "#/components/schemas/Site"}
           application/geo+json:
             schema: {$ref: "#/components/schemas/SiteGeoJson"}
+          model/ifc:
+            schema:
+              type: string
+              format: binary
+              description: "An IFC2X3 or IFC4 STEP file (also as application/x-step)."
           application/zip:
             schema:
               type: string
@@ -192,7 +210,7 @@ paths:
         "404": {$ref: "#/components/responses/NotFound"}
         "413": {$ref: "#/components/responses/TooLarge"}
         "415":
-          description: "`unsupported_media_type`: not native JSON, GeoJSON or a Nav2 map (IFC is not read yet)."
+          description: "`unsupported_media_type`: not native JSON, GeoJSON, IFC or a Nav2 map."
           content:
             application/problem+json:
               schema: {$ref: "#/components/schemas/Problem"}
@@ -750,6 +768,33 @@ components:
               type: integer
               minimum: 0
               description: Observations replayed onto the new site.
+            ifc:
+              type: object
+              description: "An IFC upload's storeys, the one cut, elements whose geometry could not be cut (by GlobalId), and how many had no part in the band."
+              required: [storey, storeys, warnings, outside_band]
+              properties:
+                storey: {oneOf: [{type: "null"}, {$ref: "#/components/schemas/IfcStorey"}]}
+                storeys:
+                  type: array
+                  items: {$ref: "#/components/schemas/IfcStorey"}
+                warnings:
+                  type: array
+                  items:
+                    type: object
+                    required: [global_id, class, reason]
+                    properties:
+                      global_id: {type: string}
+                      class: {type: string}
+                      reason: {type: string}
+                outside_band: {type: integer, minimum: 0}
+
+    IfcStorey:
+      type: object
+      required: [name, elevation, elements]
+      properties:
+        name: {type: string}
+        elevation: {type: number}
+        elements: {type: integer, minimum: 0}
 
     Obstacle:
       type: object

@@ -60,7 +60,7 @@ enum Command {
 
 #[derive(clap::Args)]
 struct ConvertArgs {
-    /// Site file: native JSON, or GeoJSON (`.geojson`).
+    /// Site file: native JSON, GeoJSON (`.geojson`) or IFC (`.ifc`).
     site: PathBuf,
     /// What to write.
     #[arg(long, value_enum)]
@@ -80,7 +80,7 @@ enum ConvertTo {
 #[derive(clap::Args)]
 #[command(allow_negative_numbers = true)]
 struct PlanArgs {
-    /// Site file: native JSON, or GeoJSON (`.geojson`).
+    /// Site file: native JSON, GeoJSON (`.geojson`) or IFC (`.ifc`).
     #[arg(long)]
     site: PathBuf,
     /// Start, metres: X,Y.
@@ -269,12 +269,16 @@ struct ObstacleOutput {
     belief: BeliefState,
 }
 
-/// A site file, read by its extension: `.geojson` as GeoJSON, else native JSON.
+/// A site file, read by its extension: `.geojson` as GeoJSON, `.ifc` as IFC
+/// (the ground floor, the default band), else native JSON.
 fn read_site(path: &std::path::Path) -> Result<twinpath::site::Site> {
     let text =
         std::fs::read_to_string(path).with_context(|| format!("reading {}", path.display()))?;
     let name = path.to_string_lossy().to_ascii_lowercase();
-    let site = if name.ends_with(".geojson") {
+    let site = if name.ends_with(".ifc") {
+        twinpath::site::ifc::read(&text, &Default::default())
+            .and_then(|i| twinpath::site::Site::build(i.draft, &SiteLimits::default()))
+    } else if name.ends_with(".geojson") {
         let value = serde_json::from_str(&text)
             .with_context(|| format!("{} is not JSON", path.display()))?;
         geojson::read(value, geojson::Overrides::default(), &SiteLimits::default())

@@ -507,7 +507,7 @@ async fn invalid_sites_are_refused_naming_the_fault() {
         .await;
     assert_eq!(
         (status, code(&problem)),
-        (StatusCode::UNSUPPORTED_MEDIA_TYPE, "unsupported_media_type")
+        (StatusCode::UNPROCESSABLE_ENTITY, "invalid_ifc")
     );
     // A nested site on create names its path under `site`.
     let (status, problem) = s
@@ -1170,5 +1170,55 @@ async fn a_nav2_map_out_and_in_is_the_same_map_alone_or_under_obstacles() {
         s.bytes(&route(&c, "/nav2/map.pgm")).await,
         pgm,
         "a failed upload changed nothing"
+    );
+}
+
+#[tokio::test]
+async fn an_ifc_house_becomes_a_site_of_its_ground_floor() {
+    let s = Server::start().await;
+    let (_, created) = s.post("/v1/sessions", "/v1/sessions", json!({})).await;
+    let id = created["id"].as_str().unwrap().to_string();
+    let path = format!(
+        "{}/../shared/ifc/AC20-FZK-Haus.ifc",
+        env!("CARGO_MANIFEST_DIR")
+    );
+    let ifc = std::fs::read(path).unwrap();
+    let (status, uploaded) = s
+        .put_raw(SITE, &route(&id, "/site"), "model/ifc", ifc.clone())
+        .await;
+    assert_eq!(status, StatusCode::OK, "{uploaded}");
+    assert_eq!(uploaded["ifc"]["storey"]["name"], "Erdgeschoss");
+    assert!(uploaded["ifc"]["storeys"].as_array().unwrap().len() >= 2);
+    assert!(uploaded["obstacles"].as_u64().unwrap() >= 18);
+    let (_, obstacles) = s.get(OBSTACLES, &route(&id, "/obstacles")).await;
+    let walls = obstacles["obstacles"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .filter(|o| o["description"].as_str().unwrap_or("").contains("wall"))
+        .count();
+    assert_eq!(walls, 9);
+    // Another storey by name; one that is not there is a 422.
+    let (status, upper) = s
+        .put_raw(
+            SITE,
+            &format!("{}?storey=Dachgeschoss", route(&id, "/site")),
+            "application/x-step",
+            ifc.clone(),
+        )
+        .await;
+    assert_eq!(status, StatusCode::OK, "{upper}");
+    assert_eq!(upper["ifc"]["storey"]["name"], "Dachgeschoss");
+    let (status, problem) = s
+        .put_raw(
+            SITE,
+            &format!("{}?storey=Keller", route(&id, "/site")),
+            "model/ifc",
+            ifc,
+        )
+        .await;
+    assert_eq!(
+        (status, code(&problem)),
+        (StatusCode::UNPROCESSABLE_ENTITY, "invalid_ifc")
     );
 }

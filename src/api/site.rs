@@ -20,6 +20,9 @@ use crate::site::{ObstacleKind, Site, SiteDraft, geojson, native};
 pub struct Uploaded {
     #[serde(flatten)]
     site: SiteSummary,
+    /// What an IFC file gave beside its obstacles.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    ifc: Option<IfcSummary>,
     /// Observations replayed onto the new site (those naming ids it still has).
     replayed: usize,
 }
@@ -56,8 +59,19 @@ impl SiteFormat {
     }
 }
 
+/// The storeys of an IFC upload, the one cut, and what could not be read.
+#[derive(Debug, Serialize)]
+pub struct IfcSummary {
+    storey: Option<crate::site::ifc::Storey>,
+    storeys: Vec<crate::site::ifc::Storey>,
+    warnings: Vec<crate::site::ifc::Warning>,
+    outside_band: usize,
+}
+
 /// An upload read, before the site rules.
 enum Source {
+    /// An IFC file and where to cut it.
+    Ifc(String, crate::site::ifc::IfcOptions),
     /// Native or GeoJSON.
     Json(SiteFormat, serde_json::Value),
     /// A Nav2 map, perhaps with a site over it.
@@ -65,7 +79,10 @@ enum Source {
 }
 
 impl Source {
-    fn into_draft(self, overrides: geojson::Overrides) -> Result<SiteDraft, ApiError> {
+    fn into_draft(
+        self,
+        overrides: geojson::Overrides,
+    ) -> Result<(SiteDraft, Option<IfcSummary>), ApiError> {
         let semantic = |geo: bool, v: serde_json::Value| {
             if geo {
                 geojson::draft(v, overrides)
@@ -73,26 +90,39 @@ impl Source {
                 native::draft(v)
             }
         };
-        Ok(match self {
-            Source::Json(f, v) => semantic(f == SiteFormat::GeoJson, v)?,
-            Source::Nav2(b) => {
-                let invalid = |e: crate::nav2::MapError| {
-                    ApiError::new(
-                        StatusCode::UNPROCESSABLE_ENTITY,
-                        "invalid_map",
-                        e.to_string(),
-                    )
-                };
-                let yaml = crate::nav2::MapYaml::parse(&b.yaml).map_err(invalid)?;
-                let base = crate::nav2::read(&yaml, &b.image).map_err(invalid)?;
-                let mut draft = match b.site {
-                    Some((geo, v)) => semantic(geo, v)?,
-                    None => SiteDraft::default(),
-                };
-                draft.base = Some(base);
-                draft
-            }
-        })
+        Ok((
+            match self {
+                Source::Ifc(text, options) => {
+                    let i = crate::site::ifc::read(&text, &options)?;
+                    let summary = IfcSummary {
+                        storey: i.storey,
+                        storeys: i.storeys,
+                        warnings: i.warnings,
+                        outside_band: i.outside_band,
+                    };
+                    return Ok((i.draft, Some(summary)));
+                }
+                Source::Json(f, v) => semantic(f == SiteFormat::GeoJson, v)?,
+                Source::Nav2(b) => {
+                    let invalid = |e: crate::nav2::MapError| {
+                        ApiError::new(
+                            StatusCode::UNPROCESSABLE_ENTITY,
+                            "invalid_map",
+                            e.to_string(),
+                        )
+                    };
+                    let yaml = crate::nav2::MapYaml::parse(&b.yaml).map_err(invalid)?;
+                    let base = crate::nav2::read(&yaml, &b.image).map_err(invalid)?;
+                    let mut draft = match b.site {
+                        Some((geo, v)) => semantic(geo, v)?,
+                        None => SiteDraft::default(),
+                    };
+                    draft.base = Some(base);
+                    draft
+                }
+            },
+            None,
+        ))
     }
 }
 
@@ -106,6 +136,12 @@ pub struct SiteQuery {
     resolution: Option<f64>,
     /// Robot radius, metres; wins over the document's.
     robot_radius: Option<f64>,
+    /// IFC: the storey to cut, by name or elevation (metres).
+    storey: Option<String>,
+    /// IFC: bottom of the robot's height band above the storey, metres.
+    band_low: Option<f64>,
+    /// IFC: top of the band, metres.
+    band_high: Option<f64>,
 }
 
 fn media_type(req: &Request) -> Option<String> {
@@ -135,8 +171,8 @@ fn format_of(q: &SiteQuery, media: Option<String>) -> Result<SiteFormat, ApiErro
                 "unsupported_media_type",
                 format!(
                     "`{m}` is not a site format: send application/json (native site JSON), \
-                     application/geo+json, or a Nav2 map as application/zip or \
-                     multipart/form-data, or name one with `?format=`"
+                     application/geo+json, model/ifc, or a Nav2 map as application/zip \
+                     or multipart/form-data, or name one with `?format=`"
                 ),
             )
         }),
@@ -155,19 +191,24 @@ pub async fn upload(
     let slot = slot(&state, &id)?;
     let media = media_type(&req);
     let format = format_of(&q, media.clone())?;
-    if format == SiteFormat::Ifc {
-        return Err(ApiError::new(
-            StatusCode::UNSUPPORTED_MEDIA_TYPE,
-            "unsupported_media_type",
-            "IFC import is not part of this version yet: convert to native site JSON or GeoJSON",
-        ));
-    }
     let overrides = geojson::Overrides {
         resolution: q.resolution,
         robot_radius: q.robot_radius,
     };
     let limits = state.config.site_limits();
-    let draft = if format == SiteFormat::Nav2 {
+    let draft = if format == SiteFormat::Ifc {
+        let band = [q.band_low.unwrap_or(0.05), q.band_high.unwrap_or(1.8)];
+        if !(band[0].is_finite() && band[1].is_finite() && band[0] < band[1]) {
+            return Err(ApiError::invalid(format!(
+                "the band must be finite with band_low < band_high, got {} to {}",
+                band[0], band[1]
+            )));
+        }
+        let bytes = body_bytes(req, &()).await?;
+        let text = String::from_utf8_lossy(&bytes).into_owned();
+        let storey = q.storey.clone();
+        Source::Ifc(text, crate::site::ifc::IfcOptions { band, storey })
+    } else if format == SiteFormat::Nav2 {
         let multipart = media.as_deref() == Some("multipart/form-data");
         Source::Nav2(Bundle::read(req, multipart).await?)
     } else {
@@ -177,13 +218,14 @@ pub async fn upload(
     // Built with no lock held and bounded in time: nothing is committed yet.
     let settings = slot.state.read().await.settings;
     let twin = bounded(&state, move || {
-        let mut draft = draft.into_draft(overrides)?;
+        let (mut draft, ifc) = draft.into_draft(overrides)?;
         draft.resolution = overrides.resolution.or(draft.resolution);
         draft.robot_radius = overrides.robot_radius.or(draft.robot_radius);
         let site = Site::build(draft, &limits)?;
-        Ok::<_, ApiError>(settings.twin(site))
+        Ok::<_, ApiError>((settings.twin(site), ifc))
     })
     .await??;
+    let (twin, ifc) = twin;
     let mut session = slot.state.clone().write_owned().await;
     let (replayed, summary) = blocking(move || {
         let replayed = session.set_twin(twin);
@@ -195,6 +237,7 @@ pub async fn upload(
     .await?;
     Ok(Json(Uploaded {
         site: summary,
+        ifc,
         replayed,
     }))
 }

@@ -93,10 +93,7 @@ pub struct IfcImport {
 }
 
 fn invalid(message: impl Into<String>) -> SiteError {
-    SiteError::Malformed {
-        path: "ifc".into(),
-        message: message.into(),
-    }
+    SiteError::Ifc(message.into())
 }
 
 /// Reads an IFC file.

@@ -270,6 +270,9 @@ pub enum SiteError {
     /// More polygon vertices than [`MAX_SITE_VERTICES`].
     #[error("{0} polygon vertices exceed the limit of 262144")]
     TooManyVertices(usize),
+    /// An IFC file that cannot be read (not STEP, no data, no such storey).
+    #[error("IFC: {0}")]
+    Ifc(String),
     /// The base map is not a valid raster.
     #[error("base map: {0}")]
     Map(#[from] basemap::BaseMapError),
@@ -288,6 +291,7 @@ impl SiteError {
     pub fn code(&self) -> &'static str {
         match self {
             SiteError::Malformed { .. } => "malformed_site",
+            SiteError::Ifc(_) => "invalid_ifc",
             SiteError::TooManyCells { .. } => "grid_too_large",
             SiteError::TooManyObstacles { .. } | SiteError::TooManyVertices(_) => {
                 "too_many_obstacles"
