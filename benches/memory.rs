@@ -1,7 +1,8 @@
 //! Bytes per cell held by the grid, fields and search scratch after an MHA*
 //! search corner to corner on the bench site, counted by a tracking allocator
-//! (peak live bytes during the search included). Prints one line; not criterion,
-//! because a byte count is exact and needs no statistics.
+//! (peak live bytes during the search included), and the peak memory of
+//! importing each shared IFC file. Prints lines; not criterion, because a byte
+//! count is exact and needs no statistics.
 
 mod common;
 
@@ -51,4 +52,26 @@ fn main() {
         peak as f64 / cells as f64,
         held as f64 / cells as f64
     );
+    drop((scratch, twin));
+    for stem in [
+        "bsi-wall-standard-case",
+        "AC20-FZK-Haus",
+        "duplex_A_20110907",
+    ] {
+        let path = format!("{}/../shared/ifc/{stem}.ifc", env!("CARGO_MANIFEST_DIR"));
+        let Ok(text) = std::fs::read_to_string(&path) else {
+            println!("ifc: {path} not found, skipped");
+            continue;
+        };
+        let base = LIVE.load(Ordering::Relaxed);
+        PEAK.store(base, Ordering::Relaxed);
+        let import = twinpath::site::ifc::read(&text, &Default::default()).unwrap();
+        let peak = PEAK.load(Ordering::Relaxed) - base;
+        println!(
+            "ifc import {stem}: {} bytes of file, peak {:.1} MB beyond it, {} obstacles",
+            text.len(),
+            peak as f64 / 1e6,
+            import.draft.obstacles.len()
+        );
+    }
 }

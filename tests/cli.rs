@@ -281,7 +281,10 @@ fn convert_writes_geojson_that_plans_alike_and_a_nav2_map() {
 
 #[test]
 fn convert_reads_ifc() {
-    let ifc = concat!(env!("CARGO_MANIFEST_DIR"), "/../shared/ifc/AC20-FZK-Haus.ifc");
+    let ifc = concat!(
+        env!("CARGO_MANIFEST_DIR"),
+        "/../shared/ifc/AC20-FZK-Haus.ifc"
+    );
     let (code, out, err) = twinpath(&["convert", ifc, "--to", "geojson"]);
     assert_eq!(code, 0, "{err}");
     let doc: serde_json::Value = serde_json::from_str(&out).unwrap();
