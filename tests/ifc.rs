@@ -216,3 +216,27 @@ fn malformed_files_are_errors_not_panics() {
         let _ = ifc::read(&text[..end], &IfcOptions::default());
     }
 }
+
+proptest::proptest! {
+    #![proptest_config(proptest::prelude::ProptestConfig::with_cases(64))]
+
+    /// Mutated files (bytes cut, swapped for STEP's own punctuation, or
+    /// records cut short) read or fail; they never panic or hang.
+    #[test]
+    fn mutated_files_never_panic(
+        edits in proptest::collection::vec((0usize..3535, 0usize..8), 1..12),
+    ) {
+        let path = format!("{}/../shared/ifc/bsi-wall-standard-case.ifc", env!("CARGO_MANIFEST_DIR"));
+        let mut bytes = std::fs::read(path).unwrap();
+        for (at, what) in edits {
+            let at = at % bytes.len();
+            match what {
+                0 => { bytes.truncate(at.max(1)); }
+                1 => { bytes.remove(at); }
+                _ => bytes[at] = b"#(),;'$="[what % 8],
+            }
+        }
+        let text = String::from_utf8_lossy(&bytes);
+        let _ = ifc::read(&text, &IfcOptions::default());
+    }
+}

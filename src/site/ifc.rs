@@ -118,6 +118,7 @@ pub fn read(text: &str, options: &IfcOptions) -> Result<IfcImport, SiteError> {
     let mut obstacles = Vec::new();
     let mut warnings = Vec::new();
     let mut outside_band = 0;
+    let mut broken = Vec::new();
     for id in members {
         let Some(class) = model.class.get(&id) else {
             continue;
@@ -125,8 +126,16 @@ pub fn read(text: &str, options: &IfcOptions) -> Result<IfcImport, SiteError> {
         if SKIP.contains(&class.as_str()) || !has_geometry_by_name(class) {
             continue;
         }
-        let Ok(entity) = decoder.decode_by_id(id) else {
-            continue;
+        let entity = match decoder.decode_by_id(id) {
+            Ok(e) => e,
+            Err(e) => {
+                // A broken record is named, not skipped in silence.
+                broken.push(format!(
+                    "entity #{id} ({}): {e}",
+                    model.display_class(class)
+                ));
+                continue;
+            }
         };
         let global_id = entity.get_string(0).unwrap_or("").to_string();
         let warn = |reason: String| Warning {
@@ -186,6 +195,18 @@ pub fn read(text: &str, options: &IfcOptions) -> Result<IfcImport, SiteError> {
             footprint: Ok(footprint),
         });
     }
+    if obstacles.is_empty()
+        && let Some(first) = broken.first()
+    {
+        return Err(invalid(format!(
+            "no element could be read; the first bad record is {first}"
+        )));
+    }
+    warnings.extend(broken.into_iter().map(|reason| Warning {
+        global_id: String::new(),
+        class: String::new(),
+        reason,
+    }));
     Ok(IfcImport {
         draft: SiteDraft {
             name: model.project.clone(),
