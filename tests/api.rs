@@ -1214,11 +1214,26 @@ async fn an_ifc_house_becomes_a_site_of_its_ground_floor() {
             SITE,
             &format!("{}?storey=Keller", route(&id, "/site")),
             "model/ifc",
-            ifc,
+            ifc.clone(),
         )
         .await;
     assert_eq!(
         (status, code(&problem)),
         (StatusCode::UNPROCESSABLE_ENTITY, "invalid_ifc")
     );
+    // A band upside down is out of range, and the site stays as it was.
+    let (status, problem) = s
+        .put_raw(
+            SITE,
+            &format!("{}?band_low=1.8&band_high=0.05", route(&id, "/site")),
+            "model/ifc",
+            ifc,
+        )
+        .await;
+    assert_eq!(
+        (status, code(&problem)),
+        (StatusCode::UNPROCESSABLE_ENTITY, "invalid_value")
+    );
+    let (_, session) = s.get(SESSION, &route(&id, "")).await;
+    assert_eq!(session["site"]["obstacles"], upper["obstacles"]);
 }

@@ -79,13 +79,12 @@ enum Source {
 }
 
 impl Source {
-    fn into_draft(
-        self,
-        overrides: geojson::Overrides,
-    ) -> Result<(SiteDraft, Option<IfcSummary>), ApiError> {
+    /// The draft, and an IFC file's summary; the query's overrides are the
+    /// caller's to apply, once, whatever the format.
+    fn into_draft(self) -> Result<(SiteDraft, Option<IfcSummary>), ApiError> {
         let semantic = |geo: bool, v: serde_json::Value| {
             if geo {
-                geojson::draft(v, overrides)
+                geojson::draft(v, geojson::Overrides::default())
             } else {
                 native::draft(v)
             }
@@ -191,13 +190,14 @@ pub async fn upload(
     let slot = slot(&state, &id)?;
     let media = media_type(&req);
     let format = format_of(&q, media.clone())?;
-    let overrides = geojson::Overrides {
-        resolution: q.resolution,
-        robot_radius: q.robot_radius,
-    };
+    let (resolution, robot_radius) = (q.resolution, q.robot_radius);
     let limits = state.config.site_limits();
     let draft = if format == SiteFormat::Ifc {
-        let band = [q.band_low.unwrap_or(0.05), q.band_high.unwrap_or(1.8)];
+        let default = crate::site::ifc::IfcOptions::default().band;
+        let band = [
+            q.band_low.unwrap_or(default[0]),
+            q.band_high.unwrap_or(default[1]),
+        ];
         if !(band[0].is_finite() && band[1].is_finite() && band[0] < band[1]) {
             return Err(ApiError::invalid(format!(
                 "the band must be finite with band_low < band_high, got {} to {}",
@@ -206,8 +206,13 @@ pub async fn upload(
         }
         let bytes = body_bytes(req, &()).await?;
         let text = String::from_utf8_lossy(&bytes).into_owned();
-        let storey = q.storey.clone();
-        Source::Ifc(text, crate::site::ifc::IfcOptions { band, storey })
+        Source::Ifc(
+            text,
+            crate::site::ifc::IfcOptions {
+                band,
+                storey: q.storey,
+            },
+        )
     } else if format == SiteFormat::Nav2 {
         let multipart = media.as_deref() == Some("multipart/form-data");
         Source::Nav2(Bundle::read(req, multipart).await?)
@@ -217,15 +222,14 @@ pub async fn upload(
     };
     // Built with no lock held and bounded in time: nothing is committed yet.
     let settings = slot.state.read().await.settings;
-    let twin = bounded(&state, move || {
-        let (mut draft, ifc) = draft.into_draft(overrides)?;
-        draft.resolution = overrides.resolution.or(draft.resolution);
-        draft.robot_radius = overrides.robot_radius.or(draft.robot_radius);
+    let (twin, ifc) = bounded(&state, move || {
+        let (mut draft, ifc) = draft.into_draft()?;
+        draft.resolution = resolution.or(draft.resolution);
+        draft.robot_radius = robot_radius.or(draft.robot_radius);
         let site = Site::build(draft, &limits)?;
         Ok::<_, ApiError>((settings.twin(site), ifc))
     })
     .await??;
-    let (twin, ifc) = twin;
     let mut session = slot.state.clone().write_owned().await;
     let (replayed, summary) = blocking(move || {
         let replayed = session.set_twin(twin);
