@@ -710,6 +710,7 @@ components:
         family: {type: string}
         name: {type: string}
         description: {type: string}
+        ifc_class: {type: string, description: "The IFC class it was imported as, e.g. IfcWallStandardCase."}
         kind: {type: string, enum: [solid, zone], default: solid}
         gain: {type: number, minimum: 0, default: 1}
         prior: {$ref: "#/components/schemas/Prior"}
@@ -798,12 +799,13 @@ components:
 
     Obstacle:
       type: object
-      required: [id, family, name, description, kind, base_gain, alpha, beta, mean, variance, credible_interval_90, gain]
+      required: [id, family, name, description, ifc_class, kind, base_gain, alpha, beta, mean, variance, credible_interval_90, gain]
       properties:
         id: {type: string}
         family: {type: string}
         name: {type: string}
         description: {type: [string, "null"]}
+        ifc_class: {type: [string, "null"], description: "The IFC class it was imported as; null for other sources."}
         kind: {type: string, enum: [solid, zone]}
         base_gain: {type: number, minimum: 0}
         alpha: {type: number, exclusiveMinimum: 0}
@@ -936,6 +938,7 @@ components:
                   family: {type: string}
                   name: {type: string}
                   description: {type: string}
+                  ifc_class: {type: string}
                   kind: {type: string, enum: [solid, zone]}
                   gain: {type: number, minimum: 0}
                   prior: {$ref: "#/components/schemas/Prior"}

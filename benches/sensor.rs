@@ -38,6 +38,7 @@ fn twenty() -> Vec<ObstacleBrief> {
                 name: format!("{name} {}", i / kinds.len() + 1),
                 kind: ObstacleKind::Solid,
                 description: None,
+                ifc_class: None,
             }
         })
         .collect()

@@ -276,8 +276,13 @@ fn read_site(path: &std::path::Path) -> Result<twinpath::site::Site> {
         std::fs::read_to_string(path).with_context(|| format!("reading {}", path.display()))?;
     let name = path.to_string_lossy().to_ascii_lowercase();
     let site = if name.ends_with(".ifc") {
-        twinpath::site::ifc::read(&text, &Default::default())
-            .and_then(|i| twinpath::site::Site::build(i.draft, &SiteLimits::default()))
+        twinpath::site::ifc::read(&text, &Default::default()).and_then(|i| {
+            // Elements that could not be cut are named, never dropped silently.
+            for w in &i.warnings {
+                eprintln!("warning: {} {}: {}", w.class, w.global_id, w.reason);
+            }
+            twinpath::site::Site::build(i.draft, &SiteLimits::default())
+        })
     } else if name.ends_with(".geojson") {
         let value = serde_json::from_str(&text)
             .with_context(|| format!("{} is not JSON", path.display()))?;

@@ -1195,7 +1195,7 @@ async fn an_ifc_house_becomes_a_site_of_its_ground_floor() {
         .as_array()
         .unwrap()
         .iter()
-        .filter(|o| o["description"].as_str().unwrap_or("").contains("wall"))
+        .filter(|o| o["ifc_class"].as_str().unwrap_or("").starts_with("IfcWall"))
         .count();
     assert_eq!(walls, 9);
     // Another storey by name; one that is not there is a 422.
@@ -1227,12 +1227,31 @@ async fn an_ifc_house_becomes_a_site_of_its_ground_floor() {
             SITE,
             &format!("{}?band_low=1.8&band_high=0.05", route(&id, "/site")),
             "model/ifc",
-            ifc,
+            ifc.clone(),
         )
         .await;
     assert_eq!(
         (status, code(&problem)),
         (StatusCode::UNPROCESSABLE_ENTITY, "invalid_value")
+    );
+    let (_, session) = s.get(SESSION, &route(&id, "")).await;
+    assert_eq!(session["site"]["obstacles"], upper["obstacles"]);
+    // A truncated file is refused by line, and the site stays as it was.
+    let (status, problem) = s
+        .put_raw(
+            SITE,
+            &route(&id, "/site"),
+            "model/ifc",
+            ifc[..ifc.len() / 2].to_vec(),
+        )
+        .await;
+    assert_eq!(
+        (status, code(&problem)),
+        (StatusCode::UNPROCESSABLE_ENTITY, "invalid_ifc")
+    );
+    assert!(
+        problem["detail"].as_str().unwrap().contains("line "),
+        "{problem}"
     );
     let (_, session) = s.get(SESSION, &route(&id, "")).await;
     assert_eq!(session["site"]["obstacles"], upper["obstacles"]);

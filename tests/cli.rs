@@ -290,3 +290,27 @@ fn convert_reads_ifc() {
     let doc: serde_json::Value = serde_json::from_str(&out).unwrap();
     assert!(doc["features"].as_array().unwrap().len() >= 18);
 }
+
+#[test]
+fn convert_names_the_line_of_a_broken_ifc() {
+    let text = std::fs::read_to_string(concat!(
+        env!("CARGO_MANIFEST_DIR"),
+        "/../shared/ifc/bsi-wall-standard-case.ifc"
+    ))
+    .unwrap();
+    let dir = std::env::temp_dir().join(format!("twinpath-cli-ifc-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    let broken = dir.join("broken.ifc");
+    std::fs::write(
+        &broken,
+        text.replacen("#1=", "#1=IFCLABEL(#777777);\n#0=", 1),
+    )
+    .unwrap();
+    let (code, out, err) = twinpath(&["convert", broken.to_str().unwrap(), "--to", "geojson"]);
+    assert_eq!(code, 2, "{out}");
+    assert!(
+        err.contains("entity #1") && err.contains("#777777"),
+        "{err}"
+    );
+    std::fs::remove_dir_all(&dir).unwrap();
+}

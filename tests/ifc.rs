@@ -197,10 +197,8 @@ fn malformed_files_are_errors_not_panics() {
         "ISO-10303-21;\nHEADER;\nENDSEC;\n",
         "ISO-10303-21;\nDATA;\n#1=IFCWALL(#2,#3",
     ] {
-        let r = ifc::read(bad, &IfcOptions::default());
-        if let Ok(i) = &r {
-            assert!(i.draft.obstacles.is_empty(), "{bad:?}");
-        }
+        let e = ifc::read(bad, &IfcOptions::default()).unwrap_err();
+        assert!(e.to_string().contains("line "), "{bad:?}: {e}");
     }
     // Truncated real files: any prefix reads or fails, never panics.
     let path = format!(
@@ -213,8 +211,40 @@ fn malformed_files_are_errors_not_panics() {
         while !text.is_char_boundary(end) {
             end -= 1;
         }
-        let _ = ifc::read(&text[..end], &IfcOptions::default());
+        let e = ifc::read(&text[..end], &IfcOptions::default()).unwrap_err();
+        assert!(e.to_string().contains("truncated"), "cut at {cut}: {e}");
     }
+    // A dangling reference and a cycle in a real file name the entity and
+    // its line.
+    let line_of = |text: &str, needle: &str| text[..text.find(needle).unwrap()].lines().count() + 1;
+    let first = text.find("\n#").unwrap() + 1;
+    let record = &text[first..=first + text[first..].find(";").unwrap()];
+    let id = &record[1..record.find('=').unwrap()];
+    let dangling = text.replacen(
+        record,
+        &format!("{record}\n#9999991=IFCLABEL(#9999990);"),
+        1,
+    );
+    let e = ifc::read(&dangling, &IfcOptions::default())
+        .unwrap_err()
+        .to_string();
+    let line = line_of(&dangling, "#9999991=");
+    assert!(
+        e.contains(&format!("line {line}, entity #9999991")) && e.contains("#9999990"),
+        "{e}"
+    );
+    let cycle = text.replacen(
+        record,
+        &format!("{record}\n#9999991=IFCLABEL(#9999992);\n#9999992=IFCLABEL((#{id},#9999991));"),
+        1,
+    );
+    let e = ifc::read(&cycle, &IfcOptions::default())
+        .unwrap_err()
+        .to_string();
+    assert!(
+        e.contains("cycle") && e.contains("#9999991 → #9999992 → #9999991"),
+        "{e}"
+    );
 }
 
 proptest::proptest! {
@@ -238,5 +268,41 @@ proptest::proptest! {
         }
         let text = String::from_utf8_lossy(&bytes);
         let _ = ifc::read(&text, &IfcOptions::default());
+    }
+}
+
+#[test]
+fn every_element_is_read_with_its_class() {
+    // Stairs, members and railings union into rings that touch themselves or
+    // carry micrometre spikes; they are split and cleaned, not refused.
+    for stem in [
+        "bsi-wall-standard-case",
+        "AC20-FZK-Haus",
+        "duplex_A_20110907",
+    ] {
+        let import = import(stem);
+        assert!(import.warnings.is_empty(), "{stem}: {:?}", import.warnings);
+        let ours: std::collections::BTreeMap<&str, Option<&str>> = import
+            .draft
+            .obstacles
+            .iter()
+            .map(|o| (o.id.as_str(), o.ifc_class.as_deref()))
+            .collect();
+        let golden = golden(stem);
+        let theirs: std::collections::BTreeMap<&str, Option<&str>> = golden["elements"]
+            .as_array()
+            .unwrap()
+            .iter()
+            .map(|e| (e["GlobalId"].as_str().unwrap(), e["class"].as_str()))
+            .collect();
+        assert_eq!(ours, theirs, "{stem}: the same elements, of the same class");
+        let all = ious(stem, &|_| true);
+        let good = all.iter().filter(|(_, iou)| *iou >= 0.95).count();
+        // Every class, not only walls and furnishings (all 92 match today).
+        assert!(
+            good * 100 >= all.len() * 95,
+            "{stem}: {good} of {} elements at IoU >= 0.95: {all:?}",
+            all.len()
+        );
     }
 }

@@ -49,6 +49,7 @@ fn site() -> Vec<ObstacleBrief> {
                 ObstacleKind::Solid
             },
             description: None,
+            ifc_class: None,
         })
         .collect()
 }

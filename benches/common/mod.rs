@@ -27,6 +27,7 @@ pub fn big_site(n: usize) -> Site {
             family: "Bench".into(),
             name: None,
             description: None,
+            ifc_class: None,
             kind: if i % 3 == 0 {
                 ObstacleKind::Zone
             } else {

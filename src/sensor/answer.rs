@@ -202,6 +202,7 @@ mod tests {
             name: format!("{family} {id}"),
             kind: ObstacleKind::Solid,
             description: None,
+            ifc_class: None,
         })
         .collect()
     }

@@ -124,11 +124,14 @@ impl Llm {
         let listing: Vec<String> = obstacles
             .iter()
             .map(|o| {
-                json!({
+                let mut line = json!({
                     "id": o.id, "family": o.family, "name": o.name, "kind": o.kind,
                     "description": o.description,
-                })
-                .to_string()
+                });
+                if let Some(class) = &o.ifc_class {
+                    line["ifc_class"] = json!(class);
+                }
+                line.to_string()
             })
             .collect();
         let user = format!(

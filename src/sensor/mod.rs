@@ -30,6 +30,9 @@ pub struct ObstacleBrief {
     pub kind: crate::site::ObstacleKind,
     /// Description, if any.
     pub description: Option<String>,
+    /// IFC class, if imported from IFC: a model reads `IfcRailing` well.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub ifc_class: Option<String>,
 }
 
 impl ObstacleBrief {
@@ -41,6 +44,7 @@ impl ObstacleBrief {
             name: o.name.clone(),
             kind: o.kind,
             description: o.description.clone(),
+            ifc_class: o.ifc_class.clone(),
         }
     }
 

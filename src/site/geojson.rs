@@ -1,6 +1,6 @@
 //! GeoJSON (RFC 7946) in and out, in site metres: a FeatureCollection of
 //! Polygon and MultiPolygon features whose `properties` carry the obstacle
-//! (`id`, `family`, `name`, `description`, `kind`, `gain`, `prior`).
+//! (`id`, `family`, `name`, `description`, `ifc_class`, `kind`, `gain`, `prior`).
 //!
 //! The collection's foreign members `name`, `resolution` and `robot_radius`, and
 //! its standard `bbox`, give the site's settings; the caller may override them
@@ -72,6 +72,7 @@ struct Properties {
     family: Option<String>,
     name: Option<String>,
     description: Option<String>,
+    ifc_class: Option<String>,
     kind: Option<ObstacleKind>,
     gain: Option<f64>,
     prior: Option<Prior>,
@@ -176,6 +177,7 @@ fn obstacle(i: usize, f: Feature) -> Result<ObstacleDraft, SiteError> {
         family: p.family.unwrap_or_else(|| DEFAULT_FAMILY.into()),
         name: p.name,
         description: p.description,
+        ifc_class: p.ifc_class,
         kind: p.kind.unwrap_or_default(),
         gain: p.gain,
         prior: p.prior,
@@ -197,6 +199,9 @@ pub fn write(site: &Site, extra: impl Fn(usize) -> Map<String, Value>) -> Value 
             properties.insert("name".into(), json!(o.name));
             if let Some(d) = &o.description {
                 properties.insert("description".into(), json!(d));
+            }
+            if let Some(c) = &o.ifc_class {
+                properties.insert("ifc_class".into(), json!(c));
             }
             properties.insert("kind".into(), json!(o.kind));
             properties.insert("gain".into(), json!(o.base_gain));

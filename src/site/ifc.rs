@@ -12,8 +12,10 @@
 
 use std::collections::{HashMap, HashSet};
 
-use geo::{Area, Coord, LineString, MultiPolygon, Polygon as GeoPolygon};
-use ifc_lite_core::{EntityDecoder, EntityScanner, build_entity_index, has_geometry_by_name};
+use geo::{Area, Contains, Coord, LineString, MultiPolygon, Polygon as GeoPolygon, Simplify};
+use ifc_lite_core::{
+    EntityDecoder, EntityScanner, IfcType, build_entity_index, has_geometry_by_name,
+};
 use ifc_lite_geometry::{GeometryRouter, void_index_from_content};
 use serde::Serialize;
 
@@ -98,14 +100,9 @@ fn invalid(message: impl Into<String>) -> SiteError {
 
 /// Reads an IFC file.
 pub fn read(text: &str, options: &IfcOptions) -> Result<IfcImport, SiteError> {
-    if !text.trim_start().starts_with("ISO-10303-21") {
-        return Err(invalid(
-            "not an IFC STEP file: it does not start with ISO-10303-21",
-        ));
-    }
-    if !text.contains("DATA;") {
-        return Err(invalid("the STEP file has no DATA section"));
-    }
+    // The mesher skips what it cannot scan; a malformed file is refused
+    // first, by line and entity.
+    super::step::check(text).map_err(|e| invalid(format!("malformed STEP file: {e}")))?;
     let index = build_entity_index(text);
     let mut decoder = EntityDecoder::with_index(text, index);
     let scale = decoder.length_unit_scale();
@@ -186,7 +183,8 @@ pub fn read(text: &str, options: &IfcOptions) -> Result<IfcImport, SiteError> {
         let name = entity.get_string(2).map(str::to_string);
         obstacles.push(ObstacleDraft {
             family: model.family(id, &entity, class),
-            description: Some(format!("IFC {}", model.display_class(class))),
+            description: None,
+            ifc_class: Some(model.display_class(class)),
             id: global_id,
             name,
             kind: ObstacleKind::Solid,
@@ -412,14 +410,10 @@ impl Model {
         }
     }
 
-    /// `IFCWALLSTANDARDCASE` as `IfcWallStandardCase`, near enough: the
-    /// upper-case name with `Ifc` restored.
+    /// `IFCWALLSTANDARDCASE` as the schema spells it, `IfcWallStandardCase`;
+    /// a class no schema knows keeps its STEP keyword.
     fn display_class(&self, class: &str) -> String {
-        let rest = class
-            .strip_prefix("IFC")
-            .unwrap_or(class)
-            .to_ascii_lowercase();
-        format!("Ifc{rest}")
+        IfcType::from_str(class).name().to_string()
     }
 }
 
@@ -579,19 +573,142 @@ fn cross_section(vertices: &[[f64; 3]], indices: &[u32], z: f64) -> Vec<GeoPolyg
     union_all(&loops).0
 }
 
+/// Ramer–Douglas–Peucker tolerance for a section's rings, metres: 0.1 mm,
+/// 500 times below the default grid cell.
+const SPIKE: f64 = 1e-4;
+
 /// A footprint of the plan's polygons.
+///
+/// Unions of meshes touch themselves: a ring may pass one vertex twice (a
+/// stair's treads meeting at a corner), which the site's polygon rules
+/// refuse. Such rings are split there into simple loops, each loop of an
+/// exterior its own polygon; a hole that still breaks the rules is filled,
+/// which errs on the side of blocking. First, spikes of f32 mesh noise
+/// (micrometres tall, folding a ring across itself) are simplified away at
+/// [`SPIKE`], far below any grid cell.
 fn footprint(plan: &MultiPolygon<f64>) -> Result<Footprint, super::footprint::FootprintError> {
-    let to_ring =
-        |l: &LineString<f64>| -> Vec<[f64; 2]> { l.coords().map(|c| [c.x, c.y]).collect() };
-    let polygons = plan
-        .0
-        .iter()
-        .filter(|p| p.unsigned_area() > 1e-8)
-        .map(|p| {
-            let mut rings = vec![to_ring(p.exterior())];
-            rings.extend(p.interiors().iter().map(to_ring));
-            Polygon::new(&rings)
-        })
-        .collect::<Result<Vec<_>, _>>()?;
+    let plan = plan.simplify(SPIKE);
+    let mut polygons = Vec::new();
+    for p in plan.0.iter().filter(|p| p.unsigned_area() > 1e-8) {
+        let holes: Vec<Vec<[f64; 2]>> = p.interiors().iter().flat_map(simple_loops).collect();
+        for exterior in simple_loops(p.exterior()) {
+            let outline = ring(&exterior);
+            let mut rings = vec![exterior];
+            rings.extend(
+                holes
+                    .iter()
+                    .filter(|h| {
+                        outline.contains(&Coord {
+                            x: h[0][0],
+                            y: h[0][1],
+                        })
+                    })
+                    .cloned(),
+            );
+            match Polygon::new(&rings) {
+                Ok(polygon) => polygons.push(polygon),
+                Err(_) if rings.len() > 1 => polygons.push(Polygon::new(&rings[..1])?),
+                Err(e) => return Err(e),
+            }
+        }
+    }
     Footprint::polygons(polygons)
+}
+
+/// A closed ring split at the vertices it passes more than once into simple
+/// loops of positive area (a loop of fewer than three vertices is a spike,
+/// dropped).
+fn simple_loops(closed: &LineString<f64>) -> Vec<Vec<[f64; 2]>> {
+    let mut coords: Vec<[f64; 2]> = closed.coords().map(|c| [c.x, c.y]).collect();
+    if coords.len() > 1 && coords.first() == coords.last() {
+        coords.pop();
+    }
+    let key = |p: &[f64; 2]| (p[0].to_bits(), p[1].to_bits());
+    let mut loops = Vec::new();
+    let mut stack: Vec<[f64; 2]> = Vec::with_capacity(coords.len());
+    let mut seen: HashMap<(u64, u64), usize> = HashMap::new();
+    for p in coords {
+        if let Some(&at) = seen.get(&key(&p)) {
+            // The stack from `at` is a closed loop; `p` stays as its start.
+            let closed: Vec<[f64; 2]> = stack.drain(at + 1..).collect();
+            for q in &closed {
+                seen.remove(&key(q));
+            }
+            let mut l = vec![stack[at]];
+            l.extend(closed);
+            loops.push(l);
+        } else {
+            seen.insert(key(&p), stack.len());
+            stack.push(p);
+        }
+    }
+    loops.push(stack);
+    loops.retain(|l| l.len() >= 3 && ring(l).unsigned_area() > 1e-10);
+    loops
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn closed(points: &[[f64; 2]]) -> LineString<f64> {
+        ring(points).exterior().clone()
+    }
+
+    #[test]
+    fn a_ring_touching_itself_splits_into_simple_loops() {
+        // Two unit squares meeting at (1, 1), walked as one figure-eight.
+        let points = [
+            [0.0, 0.0],
+            [1.0, 0.0],
+            [1.0, 1.0],
+            [2.0, 1.0],
+            [2.0, 2.0],
+            [1.0, 2.0],
+            [1.0, 1.0],
+            [0.0, 1.0],
+        ];
+        assert!(
+            Polygon::new(&[points.to_vec()]).is_err(),
+            "the site refuses it"
+        );
+        let eight = closed(&points);
+        let loops = simple_loops(&eight);
+        assert_eq!(loops.len(), 2, "{loops:?}");
+        for l in &loops {
+            assert!((ring(l).unsigned_area() - 1.0).abs() < 1e-12, "{l:?}");
+        }
+        let plan = MultiPolygon(vec![GeoPolygon::new(eight, vec![])]);
+        let Footprint::Polygons(parts) = footprint(&plan).unwrap() else {
+            panic!("polygons expected");
+        };
+        assert_eq!(parts.len(), 2);
+    }
+
+    #[test]
+    fn micrometre_spikes_are_cleaned_and_holes_kept() {
+        // A 2 m square with a 10 µm spike folding back across its bottom edge,
+        // as f32 mesh noise leaves them, around a 1 m hole.
+        let points = [
+            [0.0, 0.0],
+            [1.0, 0.0],
+            [1.000_001, 0.000_01],
+            [0.999_999, 0.0],
+            [2.0, 0.0],
+            [2.0, 2.0],
+            [0.0, 2.0],
+        ];
+        assert!(
+            Polygon::new(&[points.to_vec()]).is_err(),
+            "the site refuses it"
+        );
+        let outer = closed(&points);
+        let hole = closed(&[[0.5, 0.5], [1.5, 0.5], [1.5, 1.5], [0.5, 1.5]]);
+        let plan = MultiPolygon(vec![GeoPolygon::new(outer, vec![hole])]);
+        let Footprint::Polygons(parts) = footprint(&plan).unwrap() else {
+            panic!("polygons expected");
+        };
+        assert_eq!(parts.len(), 1);
+        assert!((parts[0].area() - 3.0).abs() < 1e-9, "{}", parts[0].area());
+    }
 }

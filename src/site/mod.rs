@@ -11,6 +11,7 @@ pub mod footprint;
 pub mod geojson;
 pub mod ifc;
 pub mod native;
+pub mod step;
 
 use serde::{Deserialize, Serialize};
 use thiserror::Error;
@@ -132,6 +133,8 @@ pub struct Obstacle {
     pub name: String,
     /// Free-text description, shown to the sensor.
     pub description: Option<String>,
+    /// The IFC class it was imported as (`IfcWallStandardCase`), if any.
+    pub ifc_class: Option<String>,
     /// Whether it blocks.
     pub kind: ObstacleKind,
     /// Design-time base gain λ⁰ ≥ 0.
@@ -154,6 +157,8 @@ pub struct ObstacleDraft {
     pub name: Option<String>,
     /// Description, if given.
     pub description: Option<String>,
+    /// IFC class, if given.
+    pub ifc_class: Option<String>,
     /// Kind; solid when not given.
     pub kind: ObstacleKind,
     /// Base gain, if given.
@@ -480,6 +485,7 @@ fn build_obstacles(drafts: Vec<ObstacleDraft>) -> Result<Vec<Obstacle>, SiteErro
             id: d.id,
             family: d.family,
             description: d.description,
+            ifc_class: d.ifc_class,
             kind: d.kind,
             base_gain,
             prior,

@@ -32,6 +32,7 @@ struct RawObstacle {
     family: String,
     name: Option<String>,
     description: Option<String>,
+    ifc_class: Option<String>,
     #[serde(default)]
     kind: ObstacleKind,
     gain: Option<f64>,
@@ -163,6 +164,7 @@ impl RawSite {
                     family: o.family,
                     name: o.name,
                     description: o.description,
+                    ifc_class: o.ifc_class,
                     kind: o.kind,
                     gain: o.gain,
                     prior: o.prior,

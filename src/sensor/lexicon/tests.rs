@@ -30,6 +30,7 @@ fn site() -> Vec<ObstacleBrief> {
         name: name.to_string(),
         kind: *kind,
         description: None,
+        ifc_class: None,
     })
     .collect()
 }
@@ -168,6 +169,7 @@ fn unknown_families_read_by_their_own_words() {
         name: "Tank".into(),
         kind: ObstacleKind::Solid,
         description: None,
+        ifc_class: None,
     }];
     let quiet = Lexicon.assess("Go.", &tank)[0].score;
     let busy = Lexicon.assess("The tanks are leaking", &tank)[0].score;
