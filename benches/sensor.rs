@@ -62,7 +62,7 @@ fn session() -> Session {
     let text = include_str!("../fixtures/work-zone.site.json");
     let site = native::parse(text, &SiteLimits::default()).unwrap();
     let mut s = Session::new(None, Settings::default());
-    s.set_site(site);
+    s.set_site(site, 0);
     s
 }
 
@@ -89,7 +89,7 @@ fn fuse_answer(s: &mut Session, text: &str) {
         ..Default::default()
     };
     let reading = Reading::prompt("busy".into(), "llm", read, &briefs, None, None);
-    black_box(s.observe(reading).unwrap());
+    black_box(s.observe(reading, 0).unwrap());
 }
 
 fn overhead(c: &mut Criterion) {
@@ -100,7 +100,7 @@ fn overhead(c: &mut Criterion) {
     // still holds would copy it first, which is measured apart below.
     let fresh = || {
         let mut s = Session::new(None, Settings::default());
-        s.set_twin(base.twin().unwrap().as_ref().clone());
+        s.set_twin(base.twin().unwrap().as_ref().clone(), 0);
         s
     };
     g.bench_function("llm_answer_parse_fuse_field_work_zone", |b| {
@@ -116,7 +116,7 @@ fn overhead(c: &mut Criterion) {
                     read.scores.insert(o.id.clone(), a.score);
                 }
                 let reading = Reading::prompt("busy".into(), "lexicon", read, &briefs, None, None);
-                black_box(s.observe(reading).unwrap());
+                black_box(s.observe(reading, 0).unwrap());
             },
             BatchSize::PerIteration,
         )

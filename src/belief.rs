@@ -6,6 +6,11 @@
 //! never fall below the prior's, the posterior mean stays strictly inside (0, 1)
 //! and a hallucinated 0 or 1 can never lock a belief.
 //!
+//! Evidence may age (issue 6): read with a half-life `h`, a reading weighs
+//! `N·2^(−age/h)`, so the belief drifts back to its prior. Aged counts are not
+//! summed incrementally: they are recomputed from the stored readings at the
+//! moment asked ([`Belief::set_aged`]), so retraction and replay stay exact.
+//!
 //! Counts are summed in 64.64 fixed point, where addition is associative: any
 //! order of observations gives the same α, β to the last bit, and retracting an
 //! [`Evidence`] restores them bit for bit (`method.md`: "retracted exactly").
@@ -32,6 +37,9 @@ pub enum BeliefError {
     /// A trust that is not a number in (0, [`MAX_TRUST`]].
     #[error("trust must be a number in (0, 1e6], got {0}")]
     Trust(f64),
+    /// A half-life that is not a number in (0, [`MAX_HALF_LIFE_S`]].
+    #[error("half_life_s must be a number of seconds in (0, 3.2e9], got {0}")]
+    HalfLife(f64),
     /// A retraction of counts this belief does not hold.
     #[error("cannot retract evidence the belief does not hold")]
     NotHeld,
@@ -80,6 +88,50 @@ impl Trust {
 impl Default for Trust {
     fn default() -> Self {
         Trust(DEFAULT_TRUST)
+    }
+}
+
+/// Longest half-life accepted, seconds: a hundred years, beyond any site.
+pub const MAX_HALF_LIFE_S: f64 = 3.2e9;
+
+/// How fast a reading's weight halves, seconds; in (0, [`MAX_HALF_LIFE_S`]].
+#[derive(Debug, Clone, Copy, PartialEq, PartialOrd, Serialize, Deserialize)]
+#[serde(try_from = "f64", into = "f64")]
+pub struct HalfLife(f64);
+
+impl HalfLife {
+    /// Parses a half-life in seconds.
+    pub fn new(seconds: f64) -> Result<Self, BeliefError> {
+        if seconds.is_finite() && seconds > 0.0 && seconds <= MAX_HALF_LIFE_S {
+            Ok(HalfLife(seconds))
+        } else {
+            Err(BeliefError::HalfLife(seconds))
+        }
+    }
+
+    /// The half-life, seconds.
+    pub fn seconds(self) -> f64 {
+        self.0
+    }
+
+    /// `2^(−age/h)`: the weight of a reading `age_s` seconds old; 1 for a
+    /// reading from the future (a clock set back), never more.
+    pub fn weight(self, age_s: f64) -> f64 {
+        (-age_s.max(0.0) / self.0).exp2()
+    }
+}
+
+impl TryFrom<f64> for HalfLife {
+    type Error = BeliefError;
+
+    fn try_from(v: f64) -> Result<Self, BeliefError> {
+        HalfLife::new(v)
+    }
+}
+
+impl From<HalfLife> for f64 {
+    fn from(h: HalfLife) -> f64 {
+        h.0
     }
 }
 
@@ -135,6 +187,11 @@ impl Evidence {
     pub fn safe(&self) -> f64 {
         self.safe
     }
+
+    /// These counts weighed by `w` (an aged reading's `2^(−age/h)`).
+    pub fn weighed(&self, w: f64) -> [f64; 2] {
+        [self.dangerous * w, self.safe * w]
+    }
 }
 
 /// Posterior over one obstacle's danger: its prior plus the evidence so far.
@@ -143,6 +200,9 @@ pub struct Belief {
     prior: Prior,
     dangerous: i128,
     safe: i128,
+    /// Counts of ageing readings at the moment last asked: recomputed, never
+    /// summed into, so no rounding accumulates.
+    aged: [f64; 2],
 }
 
 /// One pseudo-count in fixed point.
@@ -159,7 +219,14 @@ impl Belief {
             prior,
             dangerous: 0,
             safe: 0,
+            aged: [0.0, 0.0],
         }
+    }
+
+    /// Sets the aged part of the counts: the sum, over the readings that age,
+    /// of their counts weighed at the moment of asking (both finite, ≥ 0).
+    pub fn set_aged(&mut self, aged: [f64; 2]) {
+        self.aged = aged;
     }
 
     /// Fuses one reading and returns the counts it added.
@@ -195,12 +262,12 @@ impl Belief {
 
     /// α: prior plus dangerous counts.
     pub fn alpha(&self) -> f64 {
-        self.prior.alpha + self.dangerous as f64 / ONE
+        self.prior.alpha + self.dangerous as f64 / ONE + self.aged[0]
     }
 
     /// β: prior plus safe counts.
     pub fn beta(&self) -> f64 {
-        self.prior.beta + self.safe as f64 / ONE
+        self.prior.beta + self.safe as f64 / ONE + self.aged[1]
     }
 
     /// Posterior mean `α / (α + β)`, strictly inside (0, 1).
@@ -342,6 +409,28 @@ mod tests {
         assert_eq!(b, Belief::new(Prior::default()));
         assert!(serde_json::from_str::<Evidence>(r#"{"dangerous": -5, "safe": 0}"#).is_err());
         assert!(serde_json::from_str::<Evidence>(r#"{"dangerous": 1e30, "safe": 0}"#).is_err());
+    }
+
+    #[test]
+    fn half_lives_halve_and_are_checked() {
+        let h = HalfLife::new(3600.0).unwrap();
+        assert_eq!(h.weight(0.0), 1.0);
+        assert_eq!(h.weight(3600.0), 0.5);
+        assert_eq!(h.weight(7200.0), 0.25);
+        assert_eq!(h.weight(-50.0), 1.0, "a clock set back never adds weight");
+        for bad in [0.0, -1.0, f64::NAN, f64::INFINITY, 4e9] {
+            assert!(matches!(HalfLife::new(bad), Err(BeliefError::HalfLife(_))));
+        }
+        assert!(serde_json::from_str::<HalfLife>("-3").is_err());
+        // Aged counts move α, β; setting them back to zero restores the
+        // belief bit for bit.
+        let mut b = fused(0.6);
+        let before = b;
+        let e = Evidence::of(Score::new(1.0).unwrap(), Trust::default());
+        b.set_aged(e.weighed(h.weight(3600.0)));
+        assert_eq!(b.alpha(), before.alpha() + 2.5);
+        b.set_aged([0.0, 0.0]);
+        assert_eq!(b, before);
     }
 
     #[test]

@@ -86,6 +86,27 @@ pub struct ServeConfig {
     /// A request running longer is answered 503 `timeout`, seconds.
     #[arg(long, env = "TWINPATH_REQUEST_TIMEOUT_SECS", default_value_t = 30)]
     pub request_timeout_secs: u64,
+    /// Keep sessions in this directory: every change is journaled before it
+    /// is acknowledged, and a restart serves every session as it was.
+    /// Without it sessions live in memory only.
+    #[arg(long, env = "TWINPATH_DATA_DIR")]
+    pub data_dir: Option<std::path::PathBuf>,
+    /// When journal writes reach the disk: before each answer (`always`), on
+    /// a timer (`interval`), or when the OS decides (`never`).
+    #[arg(long, env = "TWINPATH_FSYNC", value_enum, default_value = "always")]
+    pub fsync: crate::journal::FsyncPolicy,
+    /// The `interval` policy's period, milliseconds.
+    #[arg(long, env = "TWINPATH_FSYNC_INTERVAL_MS", default_value_t = 200)]
+    pub fsync_interval_ms: u64,
+    /// A session's journal is folded into a snapshot after this many records.
+    #[arg(long, env = "TWINPATH_SNAPSHOT_EVERY", default_value_t = 10_000)]
+    pub snapshot_every: u64,
+    /// An `Idempotency-Key` is remembered this long, seconds.
+    #[arg(long, env = "TWINPATH_IDEMPOTENCY_TTL_SECS", default_value_t = 86_400)]
+    pub idempotency_ttl_secs: u64,
+    /// Most `Idempotency-Key`s remembered per session (the oldest go first).
+    #[arg(long, env = "TWINPATH_IDEMPOTENCY_MAX_KEYS", default_value_t = 10_000)]
+    pub idempotency_max_keys: usize,
     /// Log format; the level comes from `RUST_LOG` (default `info`).
     #[arg(long, env = "TWINPATH_LOG_FORMAT", value_enum, default_value = "text")]
     pub log_format: LogFormat,
@@ -122,6 +143,14 @@ impl ServeConfig {
     /// The idle time after which a session is dropped.
     pub fn session_idle(&self) -> Duration {
         Duration::from_secs(self.session_idle_secs.max(1))
+    }
+
+    /// How idempotency keys are kept.
+    pub fn key_policy(&self) -> crate::store::KeyPolicy {
+        crate::store::KeyPolicy {
+            ttl: Duration::from_secs(self.idempotency_ttl_secs.max(1)),
+            max: self.idempotency_max_keys.max(1),
+        }
     }
 
     /// The API keys, empty entries dropped.

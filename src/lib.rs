@@ -23,9 +23,11 @@
 
 pub mod api;
 pub mod belief;
+pub mod clock;
 pub mod config;
 pub mod field;
 pub mod grid;
+pub mod journal;
 pub mod nav2;
 pub mod planner;
 pub mod render;

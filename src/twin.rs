@@ -157,12 +157,55 @@ impl Twin {
         updates
     }
 
+    /// What fusing would do, changing nothing: the updates [`Twin::fuse`]
+    /// would return. A reading that ages is previewed at age zero.
+    pub fn preview(&self, readings: &[(usize, Score)], trust: Trust) -> Vec<Update> {
+        let mut scratch: std::collections::HashMap<usize, Belief> = Default::default();
+        readings
+            .iter()
+            .map(|&(i, score)| {
+                let belief = scratch.entry(i).or_insert(self.beliefs[i]);
+                let state = |b: &Belief| BeliefState {
+                    alpha: b.alpha(),
+                    beta: b.beta(),
+                    mean: b.mean(),
+                    gain: b.gain(self.site.obstacles()[i].base_gain),
+                };
+                let before = state(belief);
+                let evidence = belief.observe(score, trust);
+                Update {
+                    obstacle: i,
+                    score: score.get(),
+                    evidence,
+                    before,
+                    after: state(belief),
+                }
+            })
+            .collect()
+    }
+
+    /// Sets every obstacle's aged counts (one entry per obstacle, see
+    /// [`Belief::set_aged`]) and the gains of those that changed.
+    pub fn set_aged(&mut self, aged: &[[f64; 2]]) {
+        let mut changed = Vec::new();
+        for (i, (b, &a)) in self.beliefs.iter_mut().zip(aged).enumerate() {
+            let before = (b.alpha(), b.beta());
+            b.set_aged(a);
+            if (b.alpha(), b.beta()) != before {
+                changed.push(i);
+            }
+        }
+        self.refresh_gains(changed.into_iter());
+    }
+
     /// Adds evidence again, as recorded (replaying a history onto a new site).
     pub fn add_evidence(&mut self, evidence: &[(usize, Evidence)]) {
+        let mut touched = vec![false; self.beliefs.len()];
         for &(i, e) in evidence {
             self.beliefs[i].add(e);
+            touched[i] = true;
         }
-        self.refresh_gains(evidence.iter().map(|e| e.0));
+        self.refresh_gains((0..touched.len()).filter(|&i| touched[i]));
     }
 
     /// Subtracts evidence fused earlier. All or nothing: if any obstacle does

@@ -12,7 +12,7 @@ use crate::planner::PlanError;
 use crate::render::ImageTooLarge;
 use crate::sensor::SensorError;
 use crate::site::SiteError;
-use crate::store::{SessionError, SessionLimit, SettingError};
+use crate::store::{SessionError, SessionLimit, SettingError, StoreError};
 
 /// The media type of every error body.
 pub const PROBLEM_JSON: &str = "application/problem+json";
@@ -187,6 +187,28 @@ impl From<SessionLimit> for ApiError {
             StatusCode::TOO_MANY_REQUESTS,
             "session_limit",
             e.to_string(),
+        )
+    }
+}
+
+impl From<StoreError> for ApiError {
+    fn from(e: StoreError) -> Self {
+        match e {
+            StoreError::Full(n) => SessionLimit(n).into(),
+            StoreError::Disk(e) => e.into(),
+        }
+    }
+}
+
+impl From<std::io::Error> for ApiError {
+    /// A journal write that failed: nothing was changed, and the client may
+    /// retry once the disk is back.
+    fn from(e: std::io::Error) -> Self {
+        tracing::error!(error = %e, "journal write failed; the change was not made");
+        ApiError::new(
+            StatusCode::SERVICE_UNAVAILABLE,
+            "storage_unavailable",
+            format!("the change could not be written to disk and was not made: {e}"),
         )
     }
 }

@@ -9,6 +9,7 @@ pub mod bundle;
 pub mod costmap;
 pub mod error;
 pub mod extract;
+pub mod idempotency;
 pub mod nav2;
 pub mod observations;
 pub mod ops;
@@ -55,10 +56,37 @@ pub struct AppState {
 }
 
 impl AppState {
-    /// State for `config`, with an empty store.
+    /// State for `config` with an empty store in memory (its `data_dir` is
+    /// not read): for tests and embedding.
     pub fn new(config: ServeConfig) -> Arc<AppState> {
+        let store = Store::with_clock(
+            config.max_sessions,
+            Arc::new(crate::clock::SystemClock),
+            config.key_policy(),
+        );
+        AppState::with_store(config, store)
+    }
+
+    /// State for `config` on `clock`, its sessions read back from its
+    /// `data_dir` when it names one.
+    pub fn open(
+        config: ServeConfig,
+        clock: Arc<dyn crate::clock::Clock>,
+    ) -> std::io::Result<(Arc<AppState>, Option<crate::store::Recovery>)> {
+        let store = Store::with_clock(config.max_sessions, clock, config.key_policy());
+        let (store, recovery) = match &config.data_dir {
+            Some(dir) => {
+                let (store, r) = store.open(dir, config.fsync, config.snapshot_every)?;
+                (store, Some(r))
+            }
+            None => (store, None),
+        };
+        Ok((AppState::with_store(config, store), recovery))
+    }
+
+    fn with_store(config: ServeConfig, store: Store) -> Arc<AppState> {
         Arc::new(AppState {
-            store: Store::new(config.max_sessions),
+            store,
             lexicon: Box::new(Lexicon),
             llm: llm_sensor(&config),
             metrics: metrics_handle(),
@@ -325,14 +353,42 @@ pub async fn serve(config: ServeConfig) -> anyhow::Result<()> {
             "no API keys configured (TWINPATH_API_KEYS): /v1 is open to anyone who can reach it"
         );
     }
-    tracing::info!("sessions live in memory only: a restart loses them");
-    let state = AppState::new(config);
+    let started = Instant::now();
+    let (state, recovery) = AppState::open(config, Arc::new(crate::clock::SystemClock))?;
+    match (&state.config.data_dir, recovery) {
+        (Some(dir), Some(r)) => tracing::info!(
+            data_dir = %dir.display(), fsync = ?state.config.fsync, sessions = r.loaded,
+            damaged = r.failed.len(), took_ms = started.elapsed().as_millis() as u64,
+            "sessions read back from the data directory"),
+        _ => tracing::warn!(
+            "sessions live in memory only: a restart loses them (set --data-dir or TWINPATH_DATA_DIR to keep them)"
+        ),
+    }
     spawn_expiry(state.clone());
-    axum::serve(listener, app(state))
+    spawn_flusher(state.clone());
+    axum::serve(listener, app(state.clone()))
         .with_graceful_shutdown(shutdown_signal())
         .await?;
+    // What the `interval` policy has not flushed yet reaches the disk now.
+    state.store.flush();
     tracing::info!("shut down");
     Ok(())
+}
+
+/// Under the `interval` fsync policy, flushes the journals on a timer.
+pub fn spawn_flusher(state: Arc<AppState>) {
+    if state.store.fsync_policy() != Some(crate::journal::FsyncPolicy::Interval) {
+        return;
+    }
+    let every = Duration::from_millis(state.config.fsync_interval_ms.max(1));
+    tokio::spawn(async move {
+        let mut tick = tokio::time::interval(every);
+        loop {
+            tick.tick().await;
+            let store = state.clone();
+            let _ = tokio::task::spawn_blocking(move || store.store.flush()).await;
+        }
+    });
 }
 
 /// Drops idle sessions once a minute (or each idle period, if shorter).
@@ -343,7 +399,10 @@ pub fn spawn_expiry(state: Arc<AppState>) {
         let mut tick = tokio::time::interval(every);
         loop {
             tick.tick().await;
-            let dropped = state.store.expire(idle);
+            let store = state.clone();
+            let dropped = tokio::task::spawn_blocking(move || store.store.expire(idle))
+                .await
+                .unwrap_or(0);
             if dropped > 0 {
                 tracing::info!(dropped, "expired idle sessions");
             }

@@ -6,16 +6,17 @@ use std::sync::Arc;
 
 use axum::Json;
 use axum::extract::{Path, State};
-use axum::http::{HeaderMap, HeaderValue, StatusCode, header};
-use axum::response::IntoResponse;
+use axum::http::StatusCode;
+use axum::response::Response;
 use serde::{Deserialize, Serialize};
 
 use super::error::ApiError;
-use super::extract::JsonBody;
+use super::idempotency::{Keyed, answer, committed, once};
 use super::sessions::slot;
 use super::{AppState, blocking};
-use crate::belief::{Score, Trust};
-use crate::store::{Observation, Reading};
+use crate::belief::{HalfLife, Score, Trust};
+use crate::store::idempotency::Claim;
+use crate::store::{Change, Observation, Reading, Slot, Stored};
 
 /// Body of `POST .../observations`.
 #[derive(Debug, Deserialize)]
@@ -23,6 +24,7 @@ use crate::store::{Observation, Reading};
 pub struct DirectScores {
     scores: BTreeMap<String, f64>,
     trust: Option<f64>,
+    half_life_s: Option<f64>,
     source: Option<String>,
 }
 
@@ -33,12 +35,21 @@ pub fn trust(value: Option<f64>) -> Result<Option<Trust>, ApiError> {
         .transpose()
 }
 
+/// Parses a half-life from a request; 422 when out of range.
+pub fn half_life(value: Option<f64>) -> Result<Option<HalfLife>, ApiError> {
+    value
+        .map(|h| HalfLife::new(h).map_err(|e| ApiError::invalid(e.to_string())))
+        .transpose()
+}
+
 /// `POST .../observations` → 201 with the observation.
 pub async fn create(
     State(state): State<Arc<AppState>>,
     Path(id): Path<String>,
-    JsonBody(body): JsonBody<DirectScores>,
-) -> Result<impl IntoResponse, ApiError> {
+    keyed: Keyed<DirectScores>,
+) -> Result<Response, ApiError> {
+    let slot = slot(&state, &id)?;
+    let body = keyed.body;
     if body.scores.is_empty() {
         return Err(ApiError::invalid("`scores` names no obstacle"));
     }
@@ -51,26 +62,53 @@ pub async fn create(
                 .map_err(|e| ApiError::invalid(format!("score of `{k}`: {e}")))
         })
         .collect::<Result<BTreeMap<_, _>, _>>()?;
-    let reading = Reading::direct(scores, trust(body.trust)?, body.source);
-    fuse(&state, &id, reading).await
+    let reading = Reading {
+        half_life: half_life(body.half_life_s)?,
+        ..Reading::direct(scores, trust(body.trust)?, body.source)
+    };
+    let now = || state.store.now_ms();
+    once(&slot.keys, keyed.key, now, |claim| {
+        fuse(state.clone(), slot.clone(), reading, claim)
+    })
+    .await
 }
 
-/// Fuses `reading` into session `id` under its write lock; 201 with the record.
+/// Fuses `reading` into `slot`'s session under its write lock: checked,
+/// journaled (with the answer, under an idempotency claim), committed; 201
+/// with the record.
 pub async fn fuse(
-    state: &AppState,
-    id: &str,
+    state: Arc<AppState>,
+    slot: Arc<Slot>,
     reading: Reading,
-) -> Result<(StatusCode, HeaderMap, Json<Observation>), ApiError> {
-    let slot = slot(state, id)?;
+    claim: Option<Claim>,
+) -> Result<Response, ApiError> {
     let mut session = slot.state.clone().write_owned().await;
-    let observation = blocking(move || session.observe(reading).cloned()).await??;
-    let mut headers = HeaderMap::new();
-    let location = format!("/v1/sessions/{id}/observations/{}", observation.id);
-    headers.insert(
-        header::LOCATION,
-        HeaderValue::from_str(&location).map_err(ApiError::internal)?,
-    );
-    Ok((StatusCode::CREATED, headers, Json(observation)))
+    let answered = blocking(move || -> Result<_, ApiError> {
+        let now = state.store.now_ms();
+        let o = session.prepare(reading, now)?;
+        let location = format!("/v1/sessions/{}/observations/{}", slot.id, o.id);
+        let body = serde_json::to_string(&o).map_err(ApiError::internal)?;
+        let r = committed(
+            claim.as_ref(),
+            StatusCode::CREATED,
+            Some(location),
+            body,
+            now,
+        );
+        let change = Change::Observed(Box::new(Stored::of(&o)));
+        state
+            .store
+            .persist(&slot, vec![change], claim.is_some().then(|| r.clone()))?;
+        session.commit(o);
+        session.age(now);
+        state.store.compact_if_due(&slot, &session);
+        if let Some(c) = claim {
+            c.complete(r.clone());
+        }
+        Ok(r)
+    })
+    .await??;
+    Ok(answer(&answered, false))
 }
 
 /// The history.
@@ -103,6 +141,14 @@ pub async fn retract(
         )
     })?;
     let mut session = slot.state.clone().write_owned().await;
-    blocking(move || session.retract(oid)).await??;
+    blocking(move || -> Result<(), ApiError> {
+        session.check_retract(oid)?;
+        state
+            .store
+            .persist(&slot, vec![Change::Retracted { id: oid }], None)?;
+        session.retract(oid, state.store.now_ms())?;
+        Ok(())
+    })
+    .await??;
     Ok(StatusCode::NO_CONTENT)
 }

@@ -6,13 +6,13 @@ use std::sync::Arc;
 
 use axum::extract::{Path, State};
 use axum::http::StatusCode;
-use axum::response::IntoResponse;
+use axum::response::Response;
 use serde::Deserialize;
 
 use super::AppState;
 use super::error::ApiError;
-use super::extract::JsonBody;
-use super::observations::{fuse, trust};
+use super::idempotency::{Keyed, once};
+use super::observations::{fuse, half_life, trust};
 use super::sessions::slot;
 use crate::config::SensorKind;
 use crate::sensor::ObstacleBrief;
@@ -29,15 +29,20 @@ pub struct Prompt {
     trust: Option<f64>,
     sensor: Option<SensorKind>,
     samples: Option<u32>,
+    half_life_s: Option<f64>,
     source: Option<String>,
 }
 
-/// `POST .../prompts` → 201 with the observation.
+/// `POST .../prompts` → 201 with the observation. With an
+/// `Idempotency-Key`, a retry waits for the first and the sensor is called
+/// once.
 pub async fn create(
     State(state): State<Arc<AppState>>,
     Path(id): Path<String>,
-    JsonBody(body): JsonBody<Prompt>,
-) -> Result<impl IntoResponse, ApiError> {
+    keyed: Keyed<Prompt>,
+) -> Result<Response, ApiError> {
+    let slot = slot(&state, &id)?;
+    let body = keyed.body;
     let text = body.text.trim().to_string();
     if text.is_empty() {
         return Err(ApiError::new(
@@ -61,18 +66,27 @@ pub async fn create(
         )));
     }
     let trust = trust(body.trust)?;
-    let briefs = {
-        let slot = slot(&state, &id)?;
-        let session = slot.state.read().await;
-        let twin = session.twin().ok_or(crate::store::SessionError::NoSite)?;
-        ObstacleBrief::all(twin.site())
-    };
-    let sensor = state.sensor(body.sensor);
-    metrics::counter!("twinpath_sensor_calls_total", "sensor" => sensor.name().to_string())
-        .increment(1);
-    let read = sensor.read(&text, &briefs, samples).await.inspect_err(|_| {
-        metrics::counter!("twinpath_sensor_failures_total", "sensor" => sensor.name().to_string()).increment(1);
-    })?;
-    let reading = Reading::prompt(text, sensor.name(), read, &briefs, trust, body.source);
-    fuse(&state, &id, reading).await
+    let half_life = half_life(body.half_life_s)?;
+    let keys = slot.keys.clone();
+    let clock = state.clone();
+    let now = || clock.store.now_ms();
+    once(&keys, keyed.key, now, |claim| async move {
+        let briefs = {
+            let session = slot.state.read().await;
+            let twin = session.twin().ok_or(crate::store::SessionError::NoSite)?;
+            ObstacleBrief::all(twin.site())
+        };
+        let sensor = state.sensor(body.sensor);
+        metrics::counter!("twinpath_sensor_calls_total", "sensor" => sensor.name().to_string())
+            .increment(1);
+        let read = sensor.read(&text, &briefs, samples).await.inspect_err(|_| {
+            metrics::counter!("twinpath_sensor_failures_total", "sensor" => sensor.name().to_string()).increment(1);
+        })?;
+        let reading = Reading {
+            half_life,
+            ..Reading::prompt(text, sensor.name(), read, &briefs, trust, body.source)
+        };
+        fuse(state.clone(), slot.clone(), reading, claim).await
+    })
+    .await
 }

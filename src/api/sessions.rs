@@ -4,13 +4,13 @@ use std::sync::Arc;
 
 use axum::Json;
 use axum::extract::{Path, State};
-use axum::http::{HeaderMap, HeaderValue, StatusCode, header};
-use axum::response::IntoResponse;
+use axum::http::StatusCode;
+use axum::response::Response;
 use serde::{Deserialize, Serialize};
 
 use super::error::ApiError;
-use super::extract::JsonBody;
-use super::{AppState, bounded};
+use super::idempotency::{Keyed, answer, committed, once};
+use super::{AppState, blocking, bounded};
 use crate::site::native;
 use crate::store::{Session, Settings, SettingsPatch, Slot};
 use crate::twin::Twin;
@@ -86,10 +86,14 @@ impl SiteSummary {
 }
 
 fn view(slot: &Slot, session: &Session) -> SessionView {
+    view_of(&slot.id, &slot.created_at, session)
+}
+
+fn view_of(id: &str, created_at: &str, session: &Session) -> SessionView {
     SessionView {
-        id: slot.id.clone(),
+        id: id.to_string(),
         name: session.name.clone(),
-        created_at: slot.created_at.clone(),
+        created_at: created_at.to_string(),
         settings: session.settings,
         site: session.twin().map(|t| SiteSummary::of(t)),
         observations: session.observations().len(),
@@ -104,19 +108,38 @@ pub fn slot(state: &AppState, id: &str) -> Result<Arc<Slot>, ApiError> {
         .ok_or_else(|| ApiError::unknown_session(id))
 }
 
-/// A snapshot of session `id`'s twin, taken under its read lock; 404 when
+/// A snapshot of session `id`'s twin as of now, taken under its read lock
+/// (its write lock only to age evidence that has a half-life); 404 when
 /// there is no such session, 409 `no_site` when it has no site yet.
 pub async fn twin_of(state: &AppState, id: &str) -> Result<Arc<crate::twin::Twin>, ApiError> {
     let slot = slot(state, id)?;
-    let twin = slot.state.read().await.twin().cloned();
+    let now = state.store.now_ms();
+    let twin = {
+        let session = slot.state.read().await;
+        if session.is_stale(now) {
+            None
+        } else {
+            Some(session.twin().cloned())
+        }
+    };
+    let twin = match twin {
+        Some(t) => t,
+        None => {
+            let mut session = slot.state.write().await;
+            session.age(now);
+            session.twin().cloned()
+        }
+    };
     Ok(twin.ok_or(crate::store::SessionError::NoSite)?)
 }
 
-/// `POST /v1/sessions` → 201 with the session and its `Location`.
+/// `POST /v1/sessions` → 201 with the session and its `Location`; with an
+/// `Idempotency-Key`, a retry answers the same session.
 pub async fn create(
     State(state): State<Arc<AppState>>,
-    JsonBody(body): JsonBody<CreateSession>,
-) -> Result<impl IntoResponse, ApiError> {
+    keyed: Keyed<CreateSession>,
+) -> Result<Response, ApiError> {
+    let body = keyed.body;
     let settings = body.settings.apply(Settings::default())?;
     let mut session = Session::new(body.name, settings);
     if state.store.len() >= state.config.max_sessions {
@@ -125,23 +148,46 @@ pub async fn create(
     }
     if let Some(site) = body.site {
         let limits = state.config.site_limits();
+        let now = state.store.now_ms();
         session = bounded(&state, move || -> Result<Session, ApiError> {
             let site =
                 native::from_value(site, &limits).map_err(|e| ApiError::from(e).under("site"))?;
-            session.set_site(site);
+            session.set_site(site, now);
             Ok(session)
         })
         .await??;
     }
-    let snapshot = session.clone();
-    let slot = state.store.insert(session)?;
-    let mut headers = HeaderMap::new();
-    let location = format!("/v1/sessions/{}", slot.id);
-    headers.insert(
-        header::LOCATION,
-        HeaderValue::from_str(&location).map_err(ApiError::internal)?,
-    );
-    Ok((StatusCode::CREATED, headers, Json(view(&slot, &snapshot))))
+    let now = || state.store.now_ms();
+    once(&state.store.create_keys, keyed.key, now, |claim| {
+        let state = state.clone();
+        async move {
+            blocking(move || -> Result<_, ApiError> {
+                let now = state.store.now_ms();
+                let mut first = None;
+                state.store.insert(session.clone(), |id, created_at| {
+                    let body = serde_json::to_string(&view_of(id, created_at, &session)).ok()?;
+                    let location = format!("/v1/sessions/{id}");
+                    let r = committed(
+                        claim.as_ref(),
+                        StatusCode::CREATED,
+                        Some(location),
+                        body,
+                        now,
+                    );
+                    first = Some(r.clone());
+                    claim.is_some().then_some(r)
+                })?;
+                let r = first
+                    .ok_or_else(|| ApiError::internal("the session view did not serialise"))?;
+                if let Some(c) = claim {
+                    c.complete(r.clone());
+                }
+                Ok(answer(&r, false))
+            })
+            .await?
+        }
+    })
+    .await
 }
 
 /// `GET /v1/sessions/{id}`.
@@ -159,8 +205,10 @@ pub async fn remove(
     State(state): State<Arc<AppState>>,
     Path(id): Path<String>,
 ) -> Result<StatusCode, ApiError> {
-    if !state.store.remove(&id) {
-        return Err(ApiError::unknown_session(&id));
+    let store = state.clone();
+    let gone = blocking(move || store.store.remove(&id).map(|gone| (gone, id))).await??;
+    if !gone.0 {
+        return Err(ApiError::unknown_session(&gone.1));
     }
     Ok(StatusCode::NO_CONTENT)
 }

@@ -231,14 +231,18 @@ pub async fn upload(
     })
     .await??;
     let mut session = slot.state.clone().write_owned().await;
-    let (replayed, summary) = blocking(move || {
-        let replayed = session.set_twin(twin);
-        (
+    let (replayed, summary) = blocking(move || -> Result<_, ApiError> {
+        let site = Box::new(crate::store::SiteDoc::of(twin.site()));
+        state
+            .store
+            .persist(&slot, vec![crate::store::Change::Site { site }], None)?;
+        let replayed = session.set_twin(twin, state.store.now_ms());
+        Ok((
             replayed,
             SiteSummary::of(session.twin().expect("site just set")),
-        )
+        ))
     })
-    .await?;
+    .await??;
     Ok(Json(Uploaded {
         site: summary,
         ifc,

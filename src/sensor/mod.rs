@@ -72,7 +72,7 @@ pub struct SensorReading {
 }
 
 /// The record of a language-model call, for audit: never the key.
-#[derive(Debug, Clone, Default, PartialEq, serde::Serialize)]
+#[derive(Debug, Clone, Default, PartialEq, serde::Serialize, serde::Deserialize)]
 pub struct Audit {
     /// The model that answered (as it named itself, else as configured).
     pub model: String,

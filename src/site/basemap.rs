@@ -3,6 +3,7 @@
 //! carry no belief and no repulsive potential.
 
 use super::footprint::{Aabb, Point};
+use serde::{Deserialize, Serialize};
 
 /// Occupied pixels of a raster map, row 0 at the south edge.
 #[derive(Debug, Clone, PartialEq)]
@@ -12,6 +13,22 @@ pub struct BaseMap {
     width: usize,
     height: usize,
     occupied: Vec<bool>,
+}
+
+/// A base map as a document: its geometry and its pixels run-length coded,
+/// alternating free and occupied runs, free first.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct BaseMapDoc {
+    /// Lower-left corner, metres.
+    pub origin: [f64; 2],
+    /// Pixel side, metres.
+    pub resolution: f64,
+    /// Pixels across.
+    pub width: usize,
+    /// Pixels up.
+    pub height: usize,
+    /// Run lengths.
+    pub runs: Vec<usize>,
 }
 
 /// Why a raster is not a base map.
@@ -65,6 +82,46 @@ impl BaseMap {
         })
     }
 
+    /// The map as a document.
+    pub fn to_doc(&self) -> BaseMapDoc {
+        let mut runs = Vec::new();
+        let (mut value, mut run) = (false, 0);
+        for &o in &self.occupied {
+            if o != value {
+                runs.push(run);
+                (value, run) = (o, 0);
+            }
+            run += 1;
+        }
+        runs.push(run);
+        BaseMapDoc {
+            origin: [self.origin.x, self.origin.y],
+            resolution: self.resolution,
+            width: self.width,
+            height: self.height,
+            runs,
+        }
+    }
+
+    /// The map a document describes, checked as [`BaseMap::new`] checks.
+    pub fn from_doc(doc: &BaseMapDoc) -> Result<BaseMap, BaseMapError> {
+        let total = doc.width.saturating_mul(doc.height);
+        let mut occupied = Vec::with_capacity(total.min(1 << 26));
+        for (k, &run) in doc.runs.iter().enumerate() {
+            if occupied.len().saturating_add(run) > total {
+                break;
+            }
+            occupied.extend(std::iter::repeat_n(k % 2 == 1, run));
+        }
+        BaseMap::new(
+            Point::new(doc.origin[0], doc.origin[1]),
+            doc.resolution,
+            doc.width,
+            doc.height,
+            occupied,
+        )
+    }
+
     /// Pixel side, metres.
     pub fn resolution(&self) -> f64 {
         self.resolution
@@ -108,5 +165,26 @@ impl BaseMap {
                     max: Point::new(min.x + self.resolution, min.y + self.resolution),
                 }
             })
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn documents_round_trip() {
+        let occupied: Vec<bool> = (0..35)
+            .map(|i| i % 7 == 0 || (10..14).contains(&i))
+            .collect();
+        let map = BaseMap::new(Point::new(-1.5, 2.0), 0.05, 7, 5, occupied).unwrap();
+        let doc = map.to_doc();
+        assert_eq!(doc.runs[0], 0, "free first: pixel 0 is occupied");
+        assert_eq!(BaseMap::from_doc(&doc).unwrap(), map);
+        let short = BaseMapDoc {
+            runs: vec![3],
+            ..doc
+        };
+        assert!(BaseMap::from_doc(&short).is_err());
     }
 }

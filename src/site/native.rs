@@ -4,6 +4,7 @@
 //! the field rather than a silently ignored setting.
 
 use serde::Deserialize;
+use serde_json::{Value, json};
 
 use super::footprint::{Disc, Footprint, FootprintError, OrientedBox, Point, Polygon};
 use super::{ObstacleDraft, ObstacleKind, Prior, Site, SiteDraft, SiteError, SiteLimits};
@@ -175,6 +176,53 @@ impl RawSite {
     }
 }
 
+/// The site as native JSON that [`parse`] reads back to an equal site: every
+/// field explicit (bounds, resolution, radius, gains), footprints as they
+/// were parsed. A base map is not part of native JSON (see [`super::basemap`]).
+pub fn write(site: &Site) -> Value {
+    let b = site.bounds().aabb();
+    let obstacles: Vec<Value> = site
+        .obstacles()
+        .iter()
+        .map(|o| {
+            let mut v = json!({
+                "id": o.id, "family": o.family, "name": o.name, "kind": o.kind,
+                "gain": o.base_gain, "footprint": footprint(&o.footprint),
+            });
+            if let Some(d) = &o.description {
+                v["description"] = json!(d);
+            }
+            if let Some(c) = &o.ifc_class {
+                v["ifc_class"] = json!(c);
+            }
+            if let Some(p) = o.prior {
+                v["prior"] = json!(p);
+            }
+            v
+        })
+        .collect();
+    json!({
+        "name": site.name(),
+        "resolution": site.resolution(),
+        "robot_radius": site.robot_radius(),
+        "bounds": {"min": [b.min.x, b.min.y], "max": [b.max.x, b.max.y]},
+        "obstacles": obstacles,
+    })
+}
+
+fn footprint(f: &Footprint) -> Value {
+    match f {
+        Footprint::Rectangle(r) => json!({
+            "type": "Rectangle", "center": [r.center().x, r.center().y],
+            "size": r.size(), "angle_deg": r.angle_deg(),
+        }),
+        Footprint::Circle(c) => json!({
+            "type": "Circle", "center": [c.center().x, c.center().y], "radius": c.radius(),
+        }),
+        Footprint::Polygons(_) => super::geojson::geometry(f),
+    }
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -183,6 +231,34 @@ mod tests {
     fn site(obstacles: serde_json::Value) -> serde_json::Value {
         json!({"name": "t", "resolution": 0.05, "bounds": {"min": [0, 0], "max": [8, 5]},
                "obstacles": obstacles})
+    }
+
+    #[test]
+    fn written_sites_read_back_equal() {
+        let limits = SiteLimits::default();
+        let mut sites: Vec<Site> = crate::scenario::scenarios()
+            .iter()
+            .map(|s| crate::scenario::twin(s, Default::default()).site().clone())
+            .collect();
+        let ifc = std::fs::read_to_string(concat!(
+            env!("CARGO_MANIFEST_DIR"),
+            "/../shared/ifc/AC20-FZK-Haus.ifc"
+        ))
+        .unwrap();
+        let draft = super::super::ifc::read(&ifc, &Default::default())
+            .unwrap()
+            .draft;
+        sites.push(Site::build(draft, &limits).unwrap());
+        let circle = site(json!([{"id": "c", "family": "Tank", "description": "water",
+            "prior": {"alpha": 2.0, "beta": 3.0}, "gain": 0.7, "kind": "zone",
+            "footprint": {"type": "Circle", "center": [3.3, 1.1], "radius": 0.45}},
+            {"id": "r", "family": "Pallet",
+             "footprint": {"type": "Rectangle", "center": [5.0, 2.0], "size": [0.3, 0.7], "angle_deg": 33.3}}]));
+        sites.push(from_value(circle, &limits).unwrap());
+        for s in sites {
+            let back = from_value(write(&s), &limits).unwrap();
+            assert_eq!(back, s, "{}", s.name());
+        }
     }
 
     fn rect(id: &str, cx: f64) -> serde_json::Value {

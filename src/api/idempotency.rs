@@ -1,0 +1,185 @@
+//! The `Idempotency-Key` header on the POSTs that change state: the request
+//! is fingerprinted (method, path, body), claimed in its table
+//! ([`crate::store::idempotency`]) and run once; repeats answer the first
+//! answer again, byte for byte, with `Idempotent-Replayed: true`.
+
+use std::future::Future;
+
+use axum::body::Bytes;
+use axum::extract::{FromRequest, Request};
+use axum::http::{HeaderName, HeaderValue, StatusCode, header};
+use axum::response::{IntoResponse, Response};
+use serde::de::DeserializeOwned;
+use sha2::{Digest, Sha256};
+
+use super::error::ApiError;
+use super::extract::{body_bytes, parse_json};
+use crate::store::idempotency::{Begin, Claim, KeyTable, Remembered, begin};
+
+/// The request header.
+pub const IDEMPOTENCY_KEY: HeaderName = HeaderName::from_static("idempotency-key");
+/// Set on an answer that repeats a remembered one.
+pub const REPLAYED: HeaderName = HeaderName::from_static("idempotent-replayed");
+/// Longest key accepted.
+pub const MAX_KEY_LEN: usize = 255;
+
+/// A key and the fingerprint of the request that carried it.
+#[derive(Debug, Clone)]
+pub struct KeyedRequest {
+    /// The key.
+    pub key: String,
+    /// SHA-256 of method, path and query, and body, hex.
+    pub fingerprint: String,
+}
+
+/// A JSON body parsed into `T` (as [`super::extract::JsonBody`]), with the
+/// request's idempotency key if it sent one.
+#[derive(Debug)]
+pub struct Keyed<T> {
+    /// The body.
+    pub body: T,
+    /// The key, if any.
+    pub key: Option<KeyedRequest>,
+}
+
+impl<S: Send + Sync, T: DeserializeOwned> FromRequest<S> for Keyed<T> {
+    type Rejection = ApiError;
+
+    async fn from_request(req: Request, state: &S) -> Result<Self, ApiError> {
+        let key = req
+            .headers()
+            .get(IDEMPOTENCY_KEY)
+            .map(parse_key)
+            .transpose()?;
+        let head = format!("{} {}\n", req.method(), req.uri());
+        let bytes: Bytes = body_bytes(req, state).await?;
+        let key = key.map(|key| KeyedRequest {
+            key,
+            fingerprint: hex(&Sha256::new()
+                .chain_update(head.as_bytes())
+                .chain_update(&bytes)
+                .finalize()),
+        });
+        // An empty body means "all defaults" where every field is optional.
+        let json: &[u8] = if bytes.iter().all(u8::is_ascii_whitespace) {
+            b"{}"
+        } else {
+            &bytes
+        };
+        Ok(Keyed {
+            body: parse_json(json)?,
+            key,
+        })
+    }
+}
+
+/// A key: 1 to [`MAX_KEY_LEN`] visible ASCII characters, bare or as a
+/// structured-field string in double quotes (as the IETF draft writes it).
+fn parse_key(v: &HeaderValue) -> Result<String, ApiError> {
+    let bad = || {
+        ApiError::new(
+            StatusCode::BAD_REQUEST,
+            "invalid_idempotency_key",
+            format!("`Idempotency-Key` must be 1 to {MAX_KEY_LEN} visible ASCII characters"),
+        )
+    };
+    let raw = v.to_str().map_err(|_| bad())?.trim();
+    let key = raw
+        .strip_prefix('"')
+        .and_then(|r| r.strip_suffix('"'))
+        .unwrap_or(raw);
+    let visible = key.bytes().all(|b| b.is_ascii_graphic());
+    if key.is_empty() || key.len() > MAX_KEY_LEN || !visible {
+        return Err(bad());
+    }
+    Ok(key.to_string())
+}
+
+fn hex(bytes: &[u8]) -> String {
+    bytes.iter().map(|b| format!("{b:02x}")).collect()
+}
+
+/// Runs `run` once per key of `table`: with no key it just runs; a new key
+/// runs holding its claim (which the run completes when it commits); a key
+/// already answered replays; a key running waits for it; a key used for
+/// another request is a 422 `idempotency_key_reused`.
+pub async fn once<F, Fut>(
+    table: &KeyTable,
+    key: Option<KeyedRequest>,
+    now_ms: impl Fn() -> u64,
+    run: F,
+) -> Result<Response, ApiError>
+where
+    F: FnOnce(Option<Claim>) -> Fut,
+    Fut: Future<Output = Result<Response, ApiError>>,
+{
+    let Some(k) = key else {
+        return run(None).await;
+    };
+    loop {
+        match begin(table, &k.key, &k.fingerprint, now_ms()) {
+            Begin::Run(claim) => return run(Some(claim)).await,
+            Begin::Replay(r) => return Ok(answer(&r, true)),
+            // Woken when it completes, or when it fails and lets the key go:
+            // either way, look again.
+            Begin::Wait(mut done) => {
+                let _ = done.wait_for(|d| *d).await;
+            }
+            Begin::Reused => {
+                return Err(ApiError::new(
+                    StatusCode::UNPROCESSABLE_ENTITY,
+                    "idempotency_key_reused",
+                    format!(
+                        "the Idempotency-Key `{}` was used for a different request: \
+                         a key names one request (method, path and body)",
+                        k.key
+                    ),
+                ));
+            }
+        }
+    }
+}
+
+/// A committed answer, as first sent or replayed.
+pub fn answer(r: &Remembered, replayed: bool) -> Response {
+    let status = StatusCode::from_u16(r.status).unwrap_or(StatusCode::OK);
+    let mut response = (status, r.body.clone()).into_response();
+    let headers = response.headers_mut();
+    headers.insert(
+        header::CONTENT_TYPE,
+        HeaderValue::from_static("application/json"),
+    );
+    if let Some(location) = r
+        .location
+        .as_deref()
+        .and_then(|l| HeaderValue::from_str(l).ok())
+    {
+        headers.insert(header::LOCATION, location);
+    }
+    if replayed {
+        headers.insert(REPLAYED, HeaderValue::from_static("true"));
+    }
+    response
+}
+
+/// The answer of a commit: remembered under `claim` if there is one (the
+/// caller journals it with the change), always returned for sending.
+pub fn committed(
+    claim: Option<&Claim>,
+    status: StatusCode,
+    location: Option<String>,
+    body: String,
+    at_ms: u64,
+) -> Remembered {
+    match claim {
+        Some(c) => c.answer(status.as_u16(), location, body, at_ms),
+        None => Remembered {
+            key: String::new(),
+            fingerprint: String::new(),
+            status: status.as_u16(),
+            location,
+            body,
+            at_ms,
+        },
+    }
+}

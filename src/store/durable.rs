@@ -1,0 +1,451 @@
+//! Sessions on disk: each session a directory holding a journal of its
+//! changes and, once it grows, a snapshot that the journal continues.
+//!
+//! ```text
+//! DATA_DIR/sessions/<id>/journal.log   framed records (crate::journal)
+//! DATA_DIR/sessions/<id>/snapshot      one framed record: the whole session
+//! ```
+//!
+//! Every record carries a sequence number; a snapshot names the last one it
+//! holds, so a crash between writing a snapshot and emptying the journal
+//! replays nothing twice. Replay rebuilds the history first and the twin
+//! once at the end, so a long history restarts in one pass.
+
+use std::io;
+use std::path::{Path, PathBuf};
+
+use serde::{Deserialize, Serialize};
+
+use super::idempotency::Remembered;
+use super::session::{Session, Stored};
+use super::settings::{Settings, SettingsPatch};
+use crate::journal::{self, FsyncPolicy, Journal};
+use crate::site::basemap::{BaseMap, BaseMapDoc};
+use crate::site::{Site, SiteLimits, native};
+
+/// A site as the journal keeps it: native JSON, and a base map beside it.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct SiteDoc {
+    /// [`native::write`] of the site.
+    pub native: serde_json::Value,
+    /// Its base map, if any.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub base: Option<BaseMapDoc>,
+}
+
+impl SiteDoc {
+    /// The document of `site`.
+    pub fn of(site: &Site) -> SiteDoc {
+        SiteDoc {
+            native: native::write(site),
+            base: site.base().map(BaseMap::to_doc),
+        }
+    }
+
+    /// The site back. It was valid when accepted; limits may have changed
+    /// since, so none but the site rules apply.
+    pub fn build(&self) -> Result<Site, String> {
+        let mut draft = native::draft(self.native.clone()).map_err(|e| e.to_string())?;
+        draft.base = self
+            .base
+            .as_ref()
+            .map(BaseMap::from_doc)
+            .transpose()
+            .map_err(|e| e.to_string())?;
+        let unlimited = SiteLimits {
+            max_cells: usize::MAX,
+            max_obstacles: usize::MAX,
+        };
+        Site::build(draft, &unlimited).map_err(|e| e.to_string())
+    }
+}
+
+/// One state change of a session, as journaled.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(tag = "change", rename_all = "snake_case")]
+pub enum Change {
+    /// The session was created.
+    Created {
+        /// Display name.
+        name: Option<String>,
+        /// Its settings, as a patch of the defaults (checked again on load).
+        settings: SettingsPatch,
+        /// RFC 3339.
+        created_at: String,
+    },
+    /// A site was set.
+    Site {
+        /// The site.
+        site: Box<SiteDoc>,
+    },
+    /// An observation was fused.
+    Observed(Box<Stored>),
+    /// An observation was retracted.
+    Retracted {
+        /// Its id.
+        id: u64,
+    },
+}
+
+/// A journal record: a change, numbered, with the answer to remember for an
+/// idempotency key when the request had one.
+#[derive(Debug, Serialize, Deserialize)]
+struct Record {
+    seq: u64,
+    #[serde(flatten)]
+    change: Change,
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    remember: Option<Remembered>,
+}
+
+/// A whole session at one sequence number.
+#[derive(Debug, Serialize, Deserialize)]
+struct Snapshot {
+    seq: u64,
+    name: Option<String>,
+    settings: SettingsPatch,
+    created_at: String,
+    site: Option<SiteDoc>,
+    observations: Vec<Stored>,
+    next_observation: u64,
+    remembered: Vec<Remembered>,
+    create_answer: Option<Remembered>,
+}
+
+/// Where sessions live and how they are flushed.
+#[derive(Debug, Clone)]
+pub struct Disk {
+    /// `DATA_DIR/sessions`.
+    pub root: PathBuf,
+    /// When appends reach the disk.
+    pub policy: FsyncPolicy,
+    /// A snapshot is written once the journal holds this many records.
+    pub snapshot_every: u64,
+}
+
+/// One session's open files.
+#[derive(Debug)]
+pub struct SessionFiles {
+    dir: PathBuf,
+    created_at: String,
+    journal: Journal,
+    seq: u64,
+    in_journal: u64,
+    dirty: bool,
+    /// The answer to the request that created the session, if it had a key.
+    create_answer: Option<Remembered>,
+}
+
+/// A session read back from disk.
+pub struct Loaded {
+    /// Its id.
+    pub id: String,
+    /// RFC 3339 creation time.
+    pub created_at: String,
+    /// The state.
+    pub session: Session,
+    /// Answers to remember for its keys.
+    pub remembered: Vec<Remembered>,
+    /// Its open files.
+    pub files: SessionFiles,
+}
+
+impl Disk {
+    /// Prepares `data_dir`: creates it, and finishes deletions a crash cut short.
+    pub fn open(data_dir: &Path, policy: FsyncPolicy, snapshot_every: u64) -> io::Result<Disk> {
+        let root = data_dir.join("sessions");
+        std::fs::create_dir_all(&root)?;
+        for entry in std::fs::read_dir(&root)? {
+            let path = entry?.path();
+            if path.extension().is_some_and(|e| e == "deleted") {
+                std::fs::remove_dir_all(&path)?;
+            }
+        }
+        Ok(Disk {
+            root,
+            policy,
+            snapshot_every: snapshot_every.max(1),
+        })
+    }
+
+    /// Creates session `id`'s directory with its first records.
+    pub fn create(
+        &self,
+        id: &str,
+        created_at: &str,
+        changes: Vec<Change>,
+        remember: Option<Remembered>,
+    ) -> io::Result<SessionFiles> {
+        let dir = self.root.join(id);
+        std::fs::create_dir(&dir)?;
+        let mut files = SessionFiles {
+            journal: Journal::open(&dir.join("journal.log"), 0)?,
+            dir,
+            created_at: created_at.to_string(),
+            seq: 0,
+            in_journal: 0,
+            dirty: false,
+            create_answer: remember.clone(),
+        };
+        let written = files.append(changes, remember, self.policy).and_then(|()| {
+            // The new directory's entry must reach the disk too.
+            match self.policy {
+                FsyncPolicy::Always => journal::sync_dir(&self.root),
+                _ => Ok(()),
+            }
+        });
+        if let Err(e) = written {
+            let _ = std::fs::remove_dir_all(&files.dir);
+            return Err(e);
+        }
+        Ok(files)
+    }
+
+    /// Deletes session `id` from disk: renamed aside first (one atomic step,
+    /// flushed), so a crash midway never brings it back.
+    pub fn delete(&self, id: &str) -> io::Result<()> {
+        let dir = self.root.join(id);
+        let aside = self.root.join(format!("{id}.deleted"));
+        std::fs::rename(&dir, &aside)?;
+        journal::sync_dir(&self.root)?;
+        std::fs::remove_dir_all(&aside)
+    }
+
+    /// The session directories, by id.
+    pub fn sessions(&self) -> io::Result<Vec<(String, PathBuf)>> {
+        let mut out = Vec::new();
+        for entry in std::fs::read_dir(&self.root)? {
+            let path = entry?.path();
+            let Some(name) = path.file_name().and_then(|n| n.to_str()) else {
+                continue;
+            };
+            if path.is_dir() && !name.contains('.') {
+                out.push((name.to_string(), path.clone()));
+            }
+        }
+        out.sort();
+        Ok(out)
+    }
+}
+
+impl SessionFiles {
+    /// Appends changes as numbered records, the last carrying `remember`.
+    pub fn append(
+        &mut self,
+        changes: Vec<Change>,
+        remember: Option<Remembered>,
+        policy: FsyncPolicy,
+    ) -> io::Result<()> {
+        let n = changes.len();
+        let mut remember = remember;
+        let payloads = changes
+            .into_iter()
+            .enumerate()
+            .map(|(k, change)| {
+                let record = Record {
+                    seq: self.seq + 1 + k as u64,
+                    change,
+                    remember: if k + 1 == n { remember.take() } else { None },
+                };
+                serde_json::to_vec(&record).map_err(io::Error::other)
+            })
+            .collect::<io::Result<Vec<_>>>()?;
+        self.journal.append(&payloads, policy)?;
+        self.seq += n as u64;
+        self.in_journal += n as u64;
+        self.dirty = policy != FsyncPolicy::Always;
+        Ok(())
+    }
+
+    /// Flushes appends not yet flushed.
+    pub fn sync(&mut self) -> io::Result<()> {
+        if self.dirty {
+            self.journal.sync()?;
+            self.dirty = false;
+        }
+        Ok(())
+    }
+
+    /// Whether the journal holds enough records to fold into a snapshot.
+    pub fn snapshot_due(&self, every: u64) -> bool {
+        self.in_journal >= every
+    }
+
+    /// Writes `session` (with its answers) as the snapshot and empties the
+    /// journal it folds in.
+    pub fn snapshot(&mut self, session: &Session, remembered: Vec<Remembered>) -> io::Result<()> {
+        let snapshot = Snapshot {
+            seq: self.seq,
+            name: session.name.clone(),
+            settings: SettingsPatch::of(&session.settings),
+            created_at: self.created_at.clone(),
+            site: session.twin().map(|t| SiteDoc::of(t.site())),
+            observations: session.observations().iter().map(Stored::of).collect(),
+            next_observation: session.next_observation(),
+            remembered,
+            create_answer: self.create_answer.clone(),
+        };
+        let bytes = serde_json::to_vec(&snapshot).map_err(io::Error::other)?;
+        journal::write_snapshot(&self.dir.join("snapshot"), &bytes)?;
+        self.journal.reset()?;
+        self.in_journal = 0;
+        self.dirty = false;
+        Ok(())
+    }
+
+    /// The answer to the creating request, if it had a key.
+    pub fn create_answer(&self) -> Option<&Remembered> {
+        self.create_answer.as_ref()
+    }
+}
+
+/// Reads session `id` back from `dir` at `now_ms`: the snapshot, then the
+/// journal after it. A torn last record is dropped with a warning; any other
+/// damage is an error naming the file, and the files are left as they are.
+pub fn load(id: &str, dir: &Path, now_ms: u64) -> Result<Loaded, String> {
+    let snapshot_path = dir.join("snapshot");
+    let snapshot: Option<Snapshot> = journal::read_snapshot(&snapshot_path)
+        .map_err(|e| format!("{}: {e}", snapshot_path.display()))?
+        .map(|b| serde_json::from_slice(&b))
+        .transpose()
+        .map_err(|e| format!("{}: {e}", snapshot_path.display()))?;
+    let journal_path = dir.join("journal.log");
+    let bytes = match std::fs::read(&journal_path) {
+        Ok(b) => b,
+        Err(e) if e.kind() == io::ErrorKind::NotFound => Vec::new(),
+        Err(e) => return Err(format!("{}: {e}", journal_path.display())),
+    };
+    let scan = journal::scan(&bytes);
+    if let Some(f) = scan.fault {
+        if !f.torn {
+            return Err(format!(
+                "{}: the record at byte {} fails its checksum and good records follow it: \
+                 the file is damaged, not torn",
+                journal_path.display(),
+                f.offset
+            ));
+        }
+        tracing::warn!(
+            session = id,
+            offset = f.offset,
+            dropped_bytes = bytes.len() - f.offset,
+            "dropped a torn last journal record (a write cut short)"
+        );
+    }
+    let mut replay = Replay::from(snapshot);
+    for raw in &scan.records {
+        let record: Record = serde_json::from_slice(raw)
+            .map_err(|e| format!("{}: a record does not parse: {e}", journal_path.display()))?;
+        replay
+            .apply(record)
+            .map_err(|e| format!("{}: {e}", journal_path.display()))?;
+    }
+    let in_journal = scan.records.len() as u64;
+    let good_len = scan.good_len as u64;
+    let Some(mut session) = replay.session else {
+        return Err(format!(
+            "{}: no session was ever created in it",
+            dir.display()
+        ));
+    };
+    if let Some(doc) = &replay.site {
+        let site = doc
+            .build()
+            .map_err(|e| format!("its site does not build: {e}"))?;
+        session.set_site(site, now_ms);
+    }
+    session.restore_next_observation(replay.next_observation);
+    Ok(Loaded {
+        id: id.to_string(),
+        created_at: replay.created_at.clone(),
+        session,
+        remembered: replay.remembered,
+        files: SessionFiles {
+            journal: Journal::open(&journal_path, good_len)
+                .map_err(|e| format!("{}: {e}", journal_path.display()))?,
+            dir: dir.to_path_buf(),
+            created_at: replay.created_at.clone(),
+            seq: replay.seq,
+            in_journal,
+            dirty: false,
+            create_answer: replay.create_answer,
+        },
+    })
+}
+
+/// A session being rebuilt: the history first, the site kept aside.
+#[derive(Default)]
+struct Replay {
+    session: Option<Session>,
+    created_at: String,
+    site: Option<SiteDoc>,
+    seq: u64,
+    next_observation: u64,
+    remembered: Vec<Remembered>,
+    create_answer: Option<Remembered>,
+}
+
+impl Replay {
+    fn from(snapshot: Option<Snapshot>) -> Replay {
+        let Some(s) = snapshot else {
+            return Replay::default();
+        };
+        let settings = s.settings.apply(Settings::default()).unwrap_or_default();
+        let mut session = Session::new(s.name, settings);
+        for o in s.observations {
+            session.commit(o.into_observation());
+        }
+        Replay {
+            session: Some(session),
+            created_at: s.created_at,
+            site: s.site,
+            seq: s.seq,
+            next_observation: s.next_observation,
+            remembered: s.remembered,
+            create_answer: s.create_answer,
+        }
+    }
+
+    fn apply(&mut self, record: Record) -> Result<(), String> {
+        if record.seq <= self.seq {
+            // Already in the snapshot: its journal was not emptied in time.
+            return Ok(());
+        }
+        self.seq = record.seq;
+        let remember = record.remember;
+        match record.change {
+            Change::Created {
+                name,
+                settings,
+                created_at,
+            } => {
+                let settings = settings
+                    .apply(Settings::default())
+                    .map_err(|e| format!("record {}: {e}", record.seq))?;
+                self.session = Some(Session::new(name, settings));
+                self.created_at = created_at;
+                self.create_answer = remember;
+                return Ok(());
+            }
+            Change::Site { site } => self.site = Some(*site),
+            Change::Observed(o) => {
+                let session = self.session(record.seq)?;
+                session.commit(o.into_observation());
+            }
+            Change::Retracted { id } => {
+                let session = self.session(record.seq)?;
+                session
+                    .retract(id, 0)
+                    .map_err(|e| format!("record {}: {e}", record.seq))?;
+            }
+        }
+        self.remembered.extend(remember);
+        Ok(())
+    }
+
+    fn session(&mut self, seq: u64) -> Result<&mut Session, String> {
+        self.session
+            .as_mut()
+            .ok_or_else(|| format!("record {seq} comes before the session was created"))
+    }
+}

@@ -1,0 +1,302 @@
+//! Idempotency keys (IETF draft-ietf-httpapi-idempotency-key-header): the
+//! first answer to a request with a key is remembered, and a repeat with the
+//! same key and the same request answers it again instead of running twice.
+//!
+//! A key is claimed before the request runs; a repeat that arrives while it
+//! runs waits for it. Only answers that changed state are remembered, and
+//! they are journaled in the same record as the change, so a retry after a
+//! restart still answers the first response. A request that fails changed
+//! nothing: its claim is released and a retry runs afresh.
+
+use std::collections::{HashMap, VecDeque};
+use std::sync::{Arc, Mutex};
+use std::time::Duration;
+
+use serde::{Deserialize, Serialize};
+use tokio::sync::watch;
+
+/// A remembered answer.
+#[derive(Debug, Clone, PartialEq, Eq, Serialize, Deserialize)]
+pub struct Remembered {
+    /// The key the client sent.
+    pub key: String,
+    /// SHA-256 of the request (method, path, body), hex.
+    pub fingerprint: String,
+    /// Status code.
+    pub status: u16,
+    /// `Location` header, if any.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub location: Option<String>,
+    /// JSON body, as sent.
+    pub body: String,
+    /// When it was first answered, ms since the epoch.
+    pub at_ms: u64,
+}
+
+/// How long and how many keys are kept.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub struct KeyPolicy {
+    /// A key is forgotten this long after its first answer.
+    pub ttl: Duration,
+    /// Most keys held per table; the oldest answers go first.
+    pub max: usize,
+}
+
+impl Default for KeyPolicy {
+    fn default() -> Self {
+        KeyPolicy {
+            ttl: Duration::from_secs(24 * 3600),
+            max: 10_000,
+        }
+    }
+}
+
+enum Entry {
+    Running {
+        fingerprint: String,
+        done: watch::Receiver<bool>,
+    },
+    Answered(Arc<Remembered>),
+}
+
+/// What a request with a key is to do.
+pub enum Begin {
+    /// Run; commit with the claim.
+    Run(Claim),
+    /// Answer this again.
+    Replay(Arc<Remembered>),
+    /// The same key is running: wait on this, then begin again.
+    Wait(watch::Receiver<bool>),
+    /// The key was used for a different request.
+    Reused,
+}
+
+/// One table of keys: a session's, or the store's for session creation.
+#[derive(Default)]
+pub struct Keys {
+    policy: KeyPolicy,
+    entries: HashMap<String, Entry>,
+    /// Answered keys by age, oldest first: (answered at, key).
+    order: VecDeque<(u64, String)>,
+}
+
+impl std::fmt::Debug for Keys {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.debug_struct("Keys")
+            .field("entries", &self.entries.len())
+            .finish()
+    }
+}
+
+/// A shared table.
+pub type KeyTable = Arc<Mutex<Keys>>;
+
+/// A new shared table under `policy`.
+pub fn table(policy: KeyPolicy) -> KeyTable {
+    Arc::new(Mutex::new(Keys {
+        policy,
+        ..Default::default()
+    }))
+}
+
+fn lock(t: &KeyTable) -> std::sync::MutexGuard<'_, Keys> {
+    t.lock().unwrap_or_else(|e| e.into_inner())
+}
+
+/// Looks `key` up for a request of `fingerprint` at `now_ms`, claiming it
+/// when it is new.
+pub fn begin(t: &KeyTable, key: &str, fingerprint: &str, now_ms: u64) -> Begin {
+    let mut keys = lock(t);
+    keys.forget_before(now_ms);
+    match keys.entries.get(key) {
+        Some(Entry::Answered(r)) if r.fingerprint == fingerprint => Begin::Replay(r.clone()),
+        Some(Entry::Running {
+            fingerprint: f,
+            done,
+        }) if f == fingerprint => Begin::Wait(done.clone()),
+        Some(_) => Begin::Reused,
+        None => {
+            let (tx, rx) = watch::channel(false);
+            keys.entries.insert(
+                key.to_string(),
+                Entry::Running {
+                    fingerprint: fingerprint.to_string(),
+                    done: rx,
+                },
+            );
+            Begin::Run(Claim {
+                table: t.clone(),
+                key: key.to_string(),
+                fingerprint: fingerprint.to_string(),
+                done: Some(tx),
+            })
+        }
+    }
+}
+
+/// Puts an answer in the table (a commit, or a journal's replay).
+pub fn remember(t: &KeyTable, r: Remembered) {
+    let mut keys = lock(t);
+    keys.insert(r);
+}
+
+/// Every answer held, oldest first (for a snapshot).
+pub fn answers(t: &KeyTable) -> Vec<Remembered> {
+    let keys = lock(t);
+    keys.order
+        .iter()
+        .filter_map(|(_, k)| match keys.entries.get(k) {
+            Some(Entry::Answered(r)) => Some((**r).clone()),
+            _ => None,
+        })
+        .collect()
+}
+
+impl Keys {
+    fn insert(&mut self, r: Remembered) {
+        while self.order.len() >= self.policy.max.max(1) {
+            let Some((_, old)) = self.order.pop_front() else {
+                break;
+            };
+            if matches!(self.entries.get(&old), Some(Entry::Answered(_))) {
+                self.entries.remove(&old);
+            }
+        }
+        self.order.push_back((r.at_ms, r.key.clone()));
+        self.entries
+            .insert(r.key.clone(), Entry::Answered(Arc::new(r)));
+    }
+
+    fn forget_before(&mut self, now_ms: u64) {
+        let ttl = self.policy.ttl.as_millis() as u64;
+        while let Some((at, _)) = self.order.front() {
+            if at.saturating_add(ttl) > now_ms {
+                break;
+            }
+            let (_, key) = self.order.pop_front().expect("front exists");
+            if matches!(self.entries.get(&key), Some(Entry::Answered(r)) if r.at_ms.saturating_add(ttl) <= now_ms)
+            {
+                self.entries.remove(&key);
+            }
+        }
+    }
+}
+
+/// A running request's hold on its key. Completing it remembers the answer
+/// and wakes the repeats; dropping it uncompleted (the request failed or was
+/// cancelled) releases the key and wakes them to run afresh.
+pub struct Claim {
+    table: KeyTable,
+    key: String,
+    fingerprint: String,
+    done: Option<watch::Sender<bool>>,
+}
+
+impl Claim {
+    /// The record of an answer to this request, to journal with its change.
+    pub fn answer(
+        &self,
+        status: u16,
+        location: Option<String>,
+        body: String,
+        at_ms: u64,
+    ) -> Remembered {
+        Remembered {
+            key: self.key.clone(),
+            fingerprint: self.fingerprint.clone(),
+            status,
+            location,
+            body,
+            at_ms,
+        }
+    }
+
+    /// Remembers the answer and wakes the repeats.
+    pub fn complete(mut self, r: Remembered) {
+        remember(&self.table, r);
+        if let Some(tx) = self.done.take() {
+            let _ = tx.send(true);
+        }
+    }
+}
+
+impl Drop for Claim {
+    fn drop(&mut self) {
+        if self.done.is_some() {
+            let mut keys = lock(&self.table);
+            if matches!(keys.entries.get(&self.key), Some(Entry::Running { .. })) {
+                keys.entries.remove(&self.key);
+            }
+            // Dropping the sender wakes every waiter.
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn policy(ttl_s: u64, max: usize) -> KeyTable {
+        table(KeyPolicy {
+            ttl: Duration::from_secs(ttl_s),
+            max,
+        })
+    }
+
+    #[test]
+    fn keys_replay_wait_refuse_and_expire() {
+        let t = policy(60, 2);
+        let Begin::Run(claim) = begin(&t, "k", "f1", 0) else {
+            panic!("a new key runs")
+        };
+        let Begin::Wait(mut rx) = begin(&t, "k", "f1", 1) else {
+            panic!("a repeat while it runs waits")
+        };
+        assert!(matches!(begin(&t, "k", "f2", 1), Begin::Reused));
+        let answer = claim.answer(201, None, "{}".into(), 2);
+        claim.complete(answer.clone());
+        assert!(*rx.borrow_and_update());
+        let Begin::Replay(r) = begin(&t, "k", "f1", 3) else {
+            panic!("answered")
+        };
+        assert_eq!(*r, answer);
+        assert!(matches!(begin(&t, "k", "f2", 3), Begin::Reused));
+        // Forgotten after the time to live.
+        assert!(matches!(begin(&t, "k", "f1", 62_001), Begin::Run(_)));
+    }
+
+    #[test]
+    fn a_dropped_claim_releases_its_key_and_tables_are_bounded() {
+        let t = policy(60, 2);
+        let Begin::Run(claim) = begin(&t, "k", "f", 0) else {
+            panic!()
+        };
+        let Begin::Wait(rx) = begin(&t, "k", "f", 0) else {
+            panic!()
+        };
+        drop(claim);
+        assert!(
+            rx.has_changed().is_err(),
+            "the waiter learns the sender is gone"
+        );
+        assert!(matches!(begin(&t, "k", "f", 0), Begin::Run(_)));
+        for (i, k) in ["a", "b", "c"].iter().enumerate() {
+            let Begin::Run(c) = begin(&t, k, "f", i as u64) else {
+                panic!()
+            };
+            let a = c.answer(201, None, String::new(), i as u64);
+            c.complete(a);
+        }
+        assert_eq!(
+            answers(&t)
+                .iter()
+                .map(|r| r.key.as_str())
+                .collect::<Vec<_>>(),
+            ["b", "c"]
+        );
+        assert!(
+            matches!(begin(&t, "a", "f", 5), Begin::Run(_)),
+            "the oldest went"
+        );
+    }
+}

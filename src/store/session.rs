@@ -1,0 +1,484 @@
+//! One session's state: its settings, its twin and the history of readings
+//! fused into it, with every change split into a check that changes nothing
+//! and a commit that cannot fail, so a change can be journaled in between.
+//!
+//! Readings that age (a half-life) keep their full counts in the history; the
+//! twin's aged counts are recomputed from it at the moment asked
+//! ([`Session::age`]), so retraction and replay stay exact.
+
+use std::collections::BTreeMap;
+use std::sync::Arc;
+
+use serde::{Deserialize, Serialize};
+
+use super::settings::Settings;
+use crate::belief::{Evidence, HalfLife, Score, Trust};
+use crate::site::Site;
+use crate::twin::Twin;
+
+/// Where an observation came from.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum ObservationKind {
+    /// Scores posted directly.
+    Scores,
+    /// A prompt read by a sensor.
+    Prompt,
+}
+
+/// α, β and posterior mean of one obstacle at one moment.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+pub struct BeliefSnapshot {
+    /// α.
+    pub alpha: f64,
+    /// β.
+    pub beta: f64,
+    /// α / (α + β).
+    pub mean: f64,
+}
+
+/// What one observation did to one obstacle.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct ObstacleUpdate {
+    /// Obstacle id.
+    pub obstacle: String,
+    /// Score fused.
+    pub score: f64,
+    /// Belief before.
+    pub before: BeliefSnapshot,
+    /// Belief after.
+    pub after: BeliefSnapshot,
+}
+
+/// One fused reading, as the history keeps and reports it.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct Observation {
+    /// Id within the session, from 1.
+    pub id: u64,
+    /// Direct scores or a prompt.
+    pub kind: ObservationKind,
+    /// The prompt, for prompts.
+    pub text: Option<String>,
+    /// `direct` for posted scores, else the sensor's name.
+    pub sensor: String,
+    /// Free-text origin the client gave (a user, a dashboard).
+    pub source: Option<String>,
+    /// Trust N it was fused with.
+    pub trust: f64,
+    /// Its half-life, seconds, if it ages: it then weighs `N·2^(−age/h)`.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub half_life_s: Option<HalfLife>,
+    /// Score per obstacle id.
+    pub scores: BTreeMap<String, f64>,
+    /// Standard deviation per obstacle over repeated samples, when sampled.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub score_sd: Option<BTreeMap<String, f64>>,
+    /// Per-obstacle effect.
+    pub updates: Vec<ObstacleUpdate>,
+    /// Ids the sensor named that the site does not have.
+    pub ignored: Vec<String>,
+    /// Obstacles it gave no score; left as they were.
+    pub missing: Vec<String>,
+    /// What the sensor said about its reading, if anything.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub note: Option<String>,
+    /// Why the sensor gave each score, per obstacle id.
+    #[serde(default, skip_serializing_if = "BTreeMap::is_empty")]
+    pub reasons: BTreeMap<String, String>,
+    /// The language-model call behind it: model, latency, attempts, raw answers.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub audit: Option<crate::sensor::Audit>,
+    /// When it was fused (RFC 3339, UTC).
+    pub created_at: String,
+    /// The same, milliseconds since the Unix epoch: what its age is measured from.
+    #[serde(skip)]
+    pub at_ms: u64,
+    /// Counts added per obstacle id, for exact retraction and replay.
+    #[serde(skip)]
+    pub evidence: Vec<(String, Evidence)>,
+}
+
+/// An observation as the journal keeps it: the view, and what the view does
+/// not show (its counts and its time in milliseconds).
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct Stored {
+    /// The observation as reported.
+    pub observation: Observation,
+    /// Its [`Observation::at_ms`].
+    pub at_ms: u64,
+    /// Its [`Observation::evidence`].
+    pub evidence: Vec<(String, Evidence)>,
+}
+
+impl Stored {
+    /// The journal's form of `o`.
+    pub fn of(o: &Observation) -> Stored {
+        Stored {
+            observation: o.clone(),
+            at_ms: o.at_ms,
+            evidence: o.evidence.clone(),
+        }
+    }
+
+    /// The observation back, whole.
+    pub fn into_observation(self) -> Observation {
+        Observation {
+            at_ms: self.at_ms,
+            evidence: self.evidence,
+            ..self.observation
+        }
+    }
+}
+
+/// A reading about to be fused: everything but its effect.
+#[derive(Debug, Clone)]
+pub struct Reading {
+    /// Direct scores or a prompt.
+    pub kind: ObservationKind,
+    /// The prompt, for prompts.
+    pub text: Option<String>,
+    /// `direct` or the sensor's name.
+    pub sensor: String,
+    /// Client-given origin.
+    pub source: Option<String>,
+    /// Trust, or the session's.
+    pub trust: Option<Trust>,
+    /// Half-life, or the session's.
+    pub half_life: Option<HalfLife>,
+    /// Score per obstacle id; every id must exist in the site.
+    pub scores: BTreeMap<String, Score>,
+    /// Per-obstacle standard deviation, when sampled.
+    pub score_sd: Option<BTreeMap<String, f64>>,
+    /// Ids named that the site does not have (already filtered out of `scores`).
+    pub ignored: Vec<String>,
+    /// The sensor's remark.
+    pub note: Option<String>,
+    /// The sensor's reason per obstacle id.
+    pub reasons: BTreeMap<String, String>,
+    /// A remote model's call record.
+    pub audit: Option<crate::sensor::Audit>,
+}
+
+impl Reading {
+    /// A sensor's reading of prompt `text` about `briefs`: scores that are not
+    /// in [0, 1] or name no obstacle of `briefs` go to `ignored`.
+    pub fn prompt(
+        text: String,
+        sensor: &str,
+        read: crate::sensor::SensorReading,
+        briefs: &[crate::sensor::ObstacleBrief],
+        trust: Option<Trust>,
+        source: Option<String>,
+    ) -> Reading {
+        let known: std::collections::HashSet<&str> = briefs.iter().map(|b| b.id.as_str()).collect();
+        let mut scores = BTreeMap::new();
+        let mut ignored = read.ignored;
+        for (name, value) in read.scores {
+            match Score::new(value) {
+                Ok(score) if known.contains(name.as_str()) => {
+                    scores.insert(name, score);
+                }
+                _ => ignored.push(name),
+            }
+        }
+        Reading {
+            kind: ObservationKind::Prompt,
+            text: Some(text),
+            sensor: sensor.to_string(),
+            source,
+            trust,
+            half_life: None,
+            scores,
+            score_sd: read.score_sd,
+            ignored,
+            note: read.note,
+            reasons: read.reasons,
+            audit: read.audit,
+        }
+    }
+
+    /// Scores posted directly, with no sensor between.
+    pub fn direct(
+        scores: BTreeMap<String, Score>,
+        trust: Option<Trust>,
+        source: Option<String>,
+    ) -> Reading {
+        Reading {
+            kind: ObservationKind::Scores,
+            text: None,
+            sensor: "direct".into(),
+            source,
+            trust,
+            half_life: None,
+            scores,
+            score_sd: None,
+            ignored: Vec::new(),
+            note: None,
+            reasons: BTreeMap::new(),
+            audit: None,
+        }
+    }
+}
+
+/// Why a session refused a change.
+#[derive(Debug, Clone, PartialEq, thiserror::Error)]
+pub enum SessionError {
+    /// The session has no site yet.
+    #[error("the session has no site yet: PUT /v1/sessions/{{id}}/site first")]
+    NoSite,
+    /// Scores name an obstacle the site does not have.
+    #[error("no obstacle has id `{0}`")]
+    UnknownObstacle(String),
+    /// No observation has that id.
+    #[error("no observation {0} in this session")]
+    UnknownObservation(u64),
+}
+
+/// One session's state.
+#[derive(Debug, Clone)]
+pub struct Session {
+    /// Display name.
+    pub name: Option<String>,
+    /// Settings.
+    pub settings: Settings,
+    twin: Option<Arc<Twin>>,
+    observations: Vec<Observation>,
+    next_observation: u64,
+    /// Observations with a half-life: while there are any, the twin's aged
+    /// counts follow the clock.
+    ageing: usize,
+    /// The moment the twin's aged counts were computed for.
+    aged_at: u64,
+}
+
+impl Session {
+    /// An empty session.
+    pub fn new(name: Option<String>, settings: Settings) -> Session {
+        Session {
+            name,
+            settings,
+            twin: None,
+            observations: Vec::new(),
+            next_observation: 1,
+            ageing: 0,
+            aged_at: 0,
+        }
+    }
+
+    /// The twin, once a site is set, as last aged ([`Session::age`]).
+    pub fn twin(&self) -> Option<&Arc<Twin>> {
+        self.twin.as_ref()
+    }
+
+    /// The history, oldest first.
+    pub fn observations(&self) -> &[Observation] {
+        &self.observations
+    }
+
+    /// The id the next observation gets.
+    pub fn next_observation(&self) -> u64 {
+        self.next_observation
+    }
+
+    /// Whether the twin must be aged to be current at `now_ms`.
+    pub fn is_stale(&self, now_ms: u64) -> bool {
+        self.ageing > 0 && self.twin.is_some() && self.aged_at != now_ms
+    }
+
+    /// Brings the aged counts of the twin to `now_ms`: each ageing reading's
+    /// counts weighed by `2^(−age/h)`, summed in history order. A no-op when
+    /// nothing ages.
+    pub fn age(&mut self, now_ms: u64) {
+        if !self.is_stale(now_ms) {
+            return;
+        }
+        let Some(twin) = self.twin.as_mut() else {
+            return;
+        };
+        let mut aged = vec![[0.0, 0.0]; twin.site().obstacles().len()];
+        for o in &self.observations {
+            let Some(h) = o.half_life_s else { continue };
+            let w = h.weight(now_ms.saturating_sub(o.at_ms) as f64 / 1000.0);
+            for (i, e) in indexed(twin, &o.evidence) {
+                let [d, s] = e.weighed(w);
+                aged[i][0] += d;
+                aged[i][1] += s;
+            }
+        }
+        Arc::make_mut(twin).set_aged(&aged);
+        self.aged_at = now_ms;
+    }
+
+    /// Replaces the site. The history is kept and replayed onto the new site
+    /// for every obstacle id it still has; returns how many observations
+    /// touched at least one obstacle of the new site.
+    pub fn set_site(&mut self, site: Site, now_ms: u64) -> usize {
+        let twin = self.settings.twin(site);
+        self.set_twin(twin, now_ms)
+    }
+
+    /// Installs a twin built by [`Settings::twin`], replaying the history
+    /// onto it as [`Session::set_site`] does; returns the observations replayed.
+    pub fn set_twin(&mut self, mut twin: Twin, now_ms: u64) -> usize {
+        let mut replayed = 0;
+        let mut lasting = Vec::new();
+        for o in &self.observations {
+            let evidence = indexed(&twin, &o.evidence);
+            if evidence.is_empty() {
+                continue;
+            }
+            if o.half_life_s.is_none() {
+                lasting.extend(evidence);
+            }
+            replayed += 1;
+        }
+        // One call: each obstacle's gain is refreshed once, however long the
+        // history (a restart replays it all).
+        twin.add_evidence(&lasting);
+        self.twin = Some(Arc::new(twin));
+        self.aged_at = u64::MAX;
+        self.age(now_ms);
+        replayed
+    }
+
+    /// Checks a reading and builds its observation at `now_ms`, changing
+    /// nothing but the twin's ageing (so `before` is the belief of now).
+    /// Every score must name an obstacle of the site.
+    pub fn prepare(&mut self, reading: Reading, now_ms: u64) -> Result<Observation, SessionError> {
+        self.age(now_ms);
+        let twin = self.twin.as_ref().ok_or(SessionError::NoSite)?;
+        let mut indexed = Vec::with_capacity(reading.scores.len());
+        for (id, score) in &reading.scores {
+            let i = twin
+                .site()
+                .index_of(id)
+                .ok_or_else(|| SessionError::UnknownObstacle(id.clone()))?;
+            indexed.push((i, *score));
+        }
+        let trust = reading.trust.unwrap_or(self.settings.trust);
+        let updates = twin.preview(&indexed, trust);
+        let site = twin.site();
+        let snapshot = |s: crate::twin::BeliefState| BeliefSnapshot {
+            alpha: s.alpha,
+            beta: s.beta,
+            mean: s.mean,
+        };
+        Ok(Observation {
+            id: self.next_observation,
+            kind: reading.kind,
+            text: reading.text,
+            sensor: reading.sensor,
+            source: reading.source,
+            trust: trust.get(),
+            half_life_s: reading.half_life.or(self.settings.half_life_s),
+            scores: reading
+                .scores
+                .iter()
+                .map(|(k, v)| (k.clone(), v.get()))
+                .collect(),
+            score_sd: reading.score_sd,
+            updates: updates
+                .iter()
+                .map(|u| ObstacleUpdate {
+                    obstacle: site.obstacles()[u.obstacle].id.clone(),
+                    score: u.score,
+                    before: snapshot(u.before),
+                    after: snapshot(u.after),
+                })
+                .collect(),
+            ignored: reading.ignored,
+            missing: site
+                .obstacles()
+                .iter()
+                .filter(|o| !reading.scores.contains_key(&o.id))
+                .map(|o| o.id.clone())
+                .collect(),
+            note: reading.note,
+            reasons: reading.reasons,
+            audit: reading.audit,
+            created_at: crate::clock::rfc3339(now_ms),
+            at_ms: now_ms,
+            evidence: updates
+                .iter()
+                .map(|u| (site.obstacles()[u.obstacle].id.clone(), u.evidence))
+                .collect(),
+        })
+    }
+
+    /// Adds an observation from [`Session::prepare`] (or a journal) to the
+    /// history and its counts to the twin. Cannot fail. The twin of an ageing
+    /// observation is current again after [`Session::age`].
+    pub fn commit(&mut self, observation: Observation) -> &Observation {
+        self.next_observation = self.next_observation.max(observation.id + 1);
+        if let Some(twin) = self.twin.as_mut() {
+            let evidence = indexed(twin, &observation.evidence);
+            if observation.half_life_s.is_none() {
+                Arc::make_mut(twin).add_evidence(&evidence);
+            }
+        }
+        if observation.half_life_s.is_some() {
+            self.ageing += 1;
+            self.aged_at = u64::MAX;
+        }
+        self.observations.push(observation);
+        self.observations.last().expect("just pushed")
+    }
+
+    /// Prepares and commits a reading at `now_ms`.
+    pub fn observe(&mut self, reading: Reading, now_ms: u64) -> Result<&Observation, SessionError> {
+        let observation = self.prepare(reading, now_ms)?;
+        let at = self.observations.len();
+        self.commit(observation);
+        self.age(now_ms);
+        Ok(&self.observations[at])
+    }
+
+    /// Fails, changing nothing, unless observation `id` is in the history.
+    pub fn check_retract(&self, id: u64) -> Result<(), SessionError> {
+        match self.observations.iter().any(|o| o.id == id) {
+            true => Ok(()),
+            false => Err(SessionError::UnknownObservation(id)),
+        }
+    }
+
+    /// Retracts observation `id` exactly: its counts leave every obstacle of the
+    /// current site it touched, and it leaves the history.
+    pub fn retract(&mut self, id: u64, now_ms: u64) -> Result<Observation, SessionError> {
+        let at = self
+            .observations
+            .iter()
+            .position(|o| o.id == id)
+            .ok_or(SessionError::UnknownObservation(id))?;
+        let o = self.observations.remove(at);
+        if o.half_life_s.is_some() {
+            self.ageing -= 1;
+            self.aged_at = u64::MAX;
+            if let Some(twin) = self.twin.as_mut().filter(|_| self.ageing == 0) {
+                // Nothing ages any more: the aged counts go back to zero.
+                let n = twin.site().obstacles().len();
+                Arc::make_mut(twin).set_aged(&vec![[0.0, 0.0]; n]);
+            }
+        } else if let Some(twin) = self.twin.as_mut() {
+            let evidence = indexed(twin, &o.evidence);
+            Arc::make_mut(twin)
+                .retract(&evidence)
+                .expect("a recorded observation's counts are held");
+        }
+        self.age(now_ms);
+        Ok(o)
+    }
+
+    /// Restores the id counter a journal recorded (retracted ids are never
+    /// given again).
+    pub fn restore_next_observation(&mut self, next: u64) {
+        self.next_observation = self.next_observation.max(next);
+    }
+}
+
+/// Evidence by obstacle index, for the ids `twin`'s site has.
+fn indexed(twin: &Twin, evidence: &[(String, Evidence)]) -> Vec<(usize, Evidence)> {
+    evidence
+        .iter()
+        .filter_map(|(id, e)| twin.site().index_of(id).map(|i| (i, *e)))
+        .collect()
+}

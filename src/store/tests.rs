@@ -1,0 +1,408 @@
+use std::sync::Arc;
+use std::time::Duration;
+
+use proptest::prelude::*;
+
+use super::*;
+use crate::belief::{HalfLife, Score};
+use crate::clock::ManualClock;
+use crate::scenario;
+use crate::site::Prior;
+
+const T0: u64 = 1_800_000_000_000;
+const HOUR: u64 = 3_600_000;
+
+fn session() -> Session {
+    Session::new(None, Settings::default())
+}
+
+fn fixture_site() -> crate::site::Site {
+    let cement = scenario::scenarios()
+        .into_iter()
+        .find(|s| s.site.contains("cement"))
+        .expect("the cement scenario");
+    scenario::twin(&cement, Default::default()).site().clone()
+}
+
+fn with_site() -> Session {
+    let mut s = session();
+    s.set_site(fixture_site(), T0);
+    s
+}
+
+fn reading(scores: &[(&str, f64)]) -> Reading {
+    let scores = scores
+        .iter()
+        .map(|(k, v)| (k.to_string(), Score::new(*v).unwrap()))
+        .collect();
+    Reading::direct(scores, None, None)
+}
+
+fn ageing(scores: &[(&str, f64)], h_s: f64) -> Reading {
+    Reading {
+        half_life: Some(HalfLife::new(h_s).unwrap()),
+        ..reading(scores)
+    }
+}
+
+fn alpha_beta(s: &Session) -> Vec<(f64, f64)> {
+    s.twin()
+        .unwrap()
+        .beliefs()
+        .iter()
+        .map(|b| (b.alpha(), b.beta()))
+        .collect()
+}
+
+fn temp_dir(name: &str) -> std::path::PathBuf {
+    let dir = std::env::temp_dir().join(format!("twinpath-{name}-{}", std::process::id()));
+    let _ = std::fs::remove_dir_all(&dir);
+    dir
+}
+
+#[test]
+fn the_store_holds_its_limit_and_expires_idle_sessions() {
+    let clock = Arc::new(ManualClock::at(T0));
+    let store = Store::with_clock(2, clock.clone(), KeyPolicy::default());
+    let (a, _) = store.insert(session(), |_, _| None).unwrap();
+    store.insert(session(), |_, _| None).unwrap();
+    assert!(matches!(
+        store.insert(session(), |_, _| None),
+        Err(StoreError::Full(2))
+    ));
+    assert!(store.get(&a.id).is_some());
+    assert_eq!(store.expire(Duration::from_secs(3600)), 0);
+    clock.advance(Duration::from_secs(3601));
+    assert_eq!(store.expire(Duration::from_secs(3600)), 2);
+    assert!(store.is_empty() && store.get(&a.id).is_none());
+    assert!(!store.remove(&a.id).unwrap());
+}
+
+#[test]
+fn a_failed_observation_changes_nothing() {
+    let mut s = session();
+    assert_eq!(
+        s.observe(reading(&[("storage-1", 1.0)]), T0).unwrap_err(),
+        SessionError::NoSite
+    );
+    s.set_site(fixture_site(), T0);
+    let before = s.twin().unwrap().beliefs().to_vec();
+    let err = s
+        .observe(reading(&[("storage-1", 1.0), ("nope", 0.2)]), T0)
+        .unwrap_err();
+    assert_eq!(err, SessionError::UnknownObstacle("nope".into()));
+    assert_eq!(s.twin().unwrap().beliefs(), &before[..]);
+    assert!(s.observations().is_empty());
+    let id = s.observe(reading(&[("storage-1", 1.0)]), T0).unwrap().id;
+    assert_eq!(
+        s.retract(id + 1, T0).unwrap_err(),
+        SessionError::UnknownObservation(id + 1)
+    );
+    s.retract(id, T0).unwrap();
+    assert_eq!(s.twin().unwrap().beliefs(), &before[..]);
+}
+
+#[test]
+fn prepare_changes_nothing_and_commit_matches_its_preview() {
+    let mut s = with_site();
+    let before = alpha_beta(&s);
+    let o = s
+        .prepare(reading(&[("storage-1", 0.8), ("cement-1", 0.1)]), T0)
+        .unwrap();
+    assert_eq!(alpha_beta(&s), before, "prepare changes nothing");
+    let after: Vec<_> = o
+        .updates
+        .iter()
+        .map(|u| (u.after.alpha, u.after.beta))
+        .collect();
+    s.commit(o);
+    let site = s.twin().unwrap().site().clone();
+    for (u, ab) in s.observations()[0].updates.iter().zip(after) {
+        let i = site.index_of(&u.obstacle).unwrap();
+        assert_eq!(alpha_beta(&s)[i], ab);
+    }
+}
+
+#[test]
+fn ageing_evidence_halves_each_half_life_and_drifts_to_the_prior() {
+    let mut s = with_site();
+    let i = s.twin().unwrap().site().index_of("storage-1").unwrap();
+    let prior = alpha_beta(&s)[i];
+    s.observe(ageing(&[("storage-1", 1.0)], 3600.0), T0)
+        .unwrap();
+    // N = 5, s = 1: α gains 5 now, 2.5 after one half-life, 1.25 after two.
+    assert_eq!(alpha_beta(&s)[i].0, prior.0 + 5.0);
+    for (hours, gained) in [(1, 2.5), (2, 1.25), (10, 5.0 / 1024.0)] {
+        s.age(T0 + hours * HOUR);
+        let (a, b) = alpha_beta(&s)[i];
+        assert!((a - (prior.0 + gained)).abs() < 1e-12, "{hours} h: {a}");
+        assert_eq!(b, prior.1);
+    }
+    // Evidence without a half-life does not age.
+    s.observe(reading(&[("storage-1", 0.0)]), T0 + 10 * HOUR)
+        .unwrap();
+    s.age(T0 + 1000 * HOUR);
+    let (a, b) = alpha_beta(&s)[i];
+    assert!((a - prior.0).abs() < 1e-12 && b == prior.1 + 5.0);
+    // A session's half-life applies to readings that name none.
+    let mut s = Session::new(
+        None,
+        SettingsPatch {
+            half_life_s: Some(60.0),
+            ..Default::default()
+        }
+        .apply(Settings::default())
+        .unwrap(),
+    );
+    s.set_site(fixture_site(), T0);
+    let o = s.observe(reading(&[("storage-1", 1.0)]), T0).unwrap();
+    assert_eq!(o.half_life_s.map(HalfLife::seconds), Some(60.0));
+    s.age(T0 + 60_000);
+    assert!((alpha_beta(&s)[i].0 - (prior.0 + 2.5)).abs() < 1e-12);
+}
+
+proptest! {
+    #![proptest_config(ProptestConfig::with_cases(48))]
+
+    /// Retracting one reading of a mixed history (some ageing, some not) at
+    /// any moment gives, bit for bit, the beliefs of the history without it;
+    /// so does replaying the history onto the site again.
+    #[test]
+    fn retraction_and_replay_stay_exact_with_decay(
+        readings in proptest::collection::vec((0usize..4, 0.0..=1.0f64, proptest::option::of(1.0..1e5f64), 0u64..10 * HOUR), 1..25),
+        pick in any::<proptest::sample::Index>(),
+        later in 0u64..100 * HOUR,
+    ) {
+        let ids = ["storage-1", "cement-1", "welding-1", "wall-s"];
+        let k = pick.index(readings.len());
+        let (mut all, mut without) = (with_site(), with_site());
+        let mut at = T0;
+        let mut retract_id = 0;
+        for (j, &(o, score, h, dt)) in readings.iter().enumerate() {
+            at += dt;
+            let r = match h {
+                Some(h) => ageing(&[(ids[o], score)], h),
+                None => reading(&[(ids[o], score)]),
+            };
+            let id = all.observe(r.clone(), at).unwrap().id;
+            if j == k {
+                retract_id = id;
+            } else {
+                without.observe(r, at).unwrap();
+            }
+        }
+        let now = at + later;
+        all.retract(retract_id, now).unwrap();
+        without.age(now);
+        prop_assert_eq!(alpha_beta(&all), alpha_beta(&without));
+        let mut replayed = all.clone();
+        replayed.set_site(fixture_site(), now);
+        prop_assert_eq!(alpha_beta(&replayed), alpha_beta(&all));
+    }
+}
+
+#[test]
+fn settings_patches_are_checked_and_round_trip() {
+    let base = Settings::default();
+    let bad = |p: SettingsPatch| p.apply(base).unwrap_err().field;
+    let patch = |f: fn(&mut SettingsPatch)| {
+        let mut p = SettingsPatch::default();
+        f(&mut p);
+        p
+    };
+    assert_eq!(bad(patch(|p| p.trust = Some(0.0))), "trust");
+    assert_eq!(bad(patch(|p| p.w2 = Some(0.5))), "w2");
+    assert_eq!(
+        bad(patch(|p| p.influence_radius = Some(-1.0))),
+        "influence_radius"
+    );
+    assert_eq!(bad(patch(|p| p.half_life_s = Some(0.0))), "half_life_s");
+    assert_eq!(
+        bad(patch(|p| p.prior = Some(Prior {
+            alpha: 0.0,
+            beta: 1.0
+        }))),
+        "prior"
+    );
+    let s = patch(|p| {
+        p.gamma = Some(0.0);
+        p.half_life_s = Some(90.0);
+        p.trust = Some(2.5);
+    })
+    .apply(base)
+    .unwrap();
+    assert_eq!(s.search.gamma.get(), 0.0);
+    assert_eq!(SettingsPatch::of(&s).apply(Settings::default()).unwrap(), s);
+}
+
+/// A durable store in `dir` on `clock`, snapshotting every `every` records.
+fn durable(dir: &std::path::Path, clock: Arc<ManualClock>, every: u64) -> (Store, Recovery) {
+    Store::with_clock(100, clock, KeyPolicy::default())
+        .open(dir, FsyncPolicy::Always, every)
+        .unwrap()
+}
+
+/// Observes through the store as the service does: prepare, persist, commit.
+fn observe(store: &Store, slot: &Slot, r: Reading) -> u64 {
+    let mut s = slot.state.try_write().unwrap();
+    let now = store.now_ms();
+    let o = s.prepare(r, now).unwrap();
+    store
+        .persist(slot, vec![Change::Observed(Box::new(Stored::of(&o)))], None)
+        .unwrap();
+    let id = s.commit(o).id;
+    s.age(now);
+    store.compact_if_due(slot, &s);
+    id
+}
+
+fn retract(store: &Store, slot: &Slot, id: u64) {
+    let mut s = slot.state.try_write().unwrap();
+    store
+        .persist(slot, vec![Change::Retracted { id }], None)
+        .unwrap();
+    s.retract(id, store.now_ms()).unwrap();
+}
+
+fn state(slot: &Slot) -> (Vec<(f64, f64)>, Vec<Observation>, u64) {
+    let s = slot.state.try_read().unwrap();
+    (
+        alpha_beta(&s),
+        s.observations().to_vec(),
+        s.next_observation(),
+    )
+}
+
+#[test]
+fn a_durable_store_serves_every_session_as_it_was() {
+    for every in [3, 10_000] {
+        let dir = temp_dir(&format!("durable-{every}"));
+        let clock = Arc::new(ManualClock::at(T0));
+        let (store, _) = durable(&dir, clock.clone(), every);
+        let (a, _) = store.insert(with_site(), |_, _| None).unwrap();
+        let (b, _) = store.insert(session(), |_, _| None).unwrap();
+        let mut ids = Vec::new();
+        for k in 0..12 {
+            clock.advance(Duration::from_secs(600));
+            let r = if k % 3 == 0 {
+                ageing(&[("storage-1", 0.9), ("cement-1", 0.3)], 1800.0)
+            } else {
+                reading(&[("welding-1", k as f64 / 12.0)])
+            };
+            ids.push(observe(&store, &a, r));
+        }
+        retract(&store, &a, ids[11]);
+        retract(&store, &a, ids[3]);
+        let remembered = Remembered {
+            key: "k1".into(),
+            fingerprint: "f".into(),
+            status: 201,
+            location: None,
+            body: "{}".into(),
+            at_ms: store.now_ms(),
+        };
+        store
+            .persist(
+                &a,
+                vec![Change::Retracted { id: ids[0] }],
+                Some(remembered.clone()),
+            )
+            .unwrap();
+        a.state
+            .try_write()
+            .unwrap()
+            .retract(ids[0], store.now_ms())
+            .unwrap();
+        store.remove(&b.id).unwrap();
+        let expect = state(&a);
+        drop(store);
+        if every == 3 {
+            assert!(dir.join("sessions").join(&a.id).join("snapshot").exists());
+        }
+        let (back, recovery) = durable(&dir, clock.clone(), every);
+        assert_eq!(
+            recovery,
+            Recovery {
+                loaded: 1,
+                failed: vec![]
+            }
+        );
+        let a2 = back.get(&a.id).expect("served again");
+        assert!(back.get(&b.id).is_none(), "deleted stays deleted");
+        assert_eq!(state(&a2), expect, "snapshot every {every}");
+        assert_eq!(a2.created_at, a.created_at);
+        assert!(matches!(
+            idempotency::begin(&a2.keys, "k1", "f", back.now_ms()),
+            idempotency::Begin::Replay(r) if *r == remembered
+        ));
+        // Ids retracted are never given again.
+        let next = observe(&back, &a2, reading(&[("storage-1", 0.5)]));
+        assert_eq!(next, ids[11] + 1);
+        std::fs::remove_dir_all(&dir).unwrap();
+    }
+}
+
+#[test]
+fn a_torn_tail_is_dropped_and_damage_fails_only_its_session() {
+    let dir = temp_dir("damage");
+    let clock = Arc::new(ManualClock::at(T0));
+    let (store, _) = durable(&dir, clock.clone(), 10_000);
+    let (a, _) = store.insert(with_site(), |_, _| None).unwrap();
+    let (b, _) = store.insert(with_site(), |_, _| None).unwrap();
+    for slot in [&a, &b] {
+        for k in 0..5 {
+            observe(&store, slot, reading(&[("storage-1", k as f64 / 5.0)]));
+        }
+    }
+    let (a_state, b_state) = (state(&a), state(&b));
+    observe(&store, &a, reading(&[("cement-1", 1.0)]));
+    drop(store);
+    let journal = |s: &Slot| dir.join("sessions").join(&s.id).join("journal.log");
+    // a: its last record torn by a power cut.
+    let bytes = std::fs::read(journal(&a)).unwrap();
+    std::fs::write(journal(&a), &bytes[..bytes.len() - 7]).unwrap();
+    // b: a bit flipped in an early record.
+    let mut bytes = std::fs::read(journal(&b)).unwrap();
+    bytes[40] ^= 0x04;
+    std::fs::write(journal(&b), &bytes).unwrap();
+    let (back, recovery) = durable(&dir, clock.clone(), 10_000);
+    assert_eq!(recovery.loaded, 1);
+    assert_eq!(recovery.failed, vec![b.id.clone()]);
+    assert_eq!(state(&back.get(&a.id).unwrap()), a_state);
+    assert!(back.get(&b.id).is_none());
+    // The torn tail is cut away, so appending goes on from good records.
+    let a2 = back.get(&a.id).unwrap();
+    observe(&back, &a2, reading(&[("cement-1", 1.0)]));
+    let expect = state(&a2);
+    drop(back);
+    let (again, _) = durable(&dir, clock, 10_000);
+    assert_eq!(state(&again.get(&a.id).unwrap()), expect);
+    assert_ne!(expect.0, b_state.0);
+    std::fs::remove_dir_all(&dir).unwrap();
+}
+
+#[test]
+fn a_snapshot_with_its_journal_still_full_counts_nothing_twice() {
+    let dir = temp_dir("snapshot-crash");
+    let clock = Arc::new(ManualClock::at(T0));
+    let (store, _) = durable(&dir, clock.clone(), 10_000);
+    let (a, _) = store.insert(with_site(), |_, _| None).unwrap();
+    for k in 0..6 {
+        observe(&store, &a, reading(&[("storage-1", k as f64 / 6.0)]));
+    }
+    let expect = state(&a);
+    let journal = dir.join("sessions").join(&a.id).join("journal.log");
+    let full = std::fs::read(&journal).unwrap();
+    {
+        // A snapshot written, then a crash before the journal was emptied.
+        let s = a.state.try_read().unwrap();
+        lock(a.files.as_ref().unwrap())
+            .snapshot(&s, vec![])
+            .unwrap();
+    }
+    std::fs::write(&journal, full).unwrap();
+    drop(store);
+    let (back, _) = durable(&dir, clock, 10_000);
+    assert_eq!(state(&back.get(&a.id).unwrap()), expect);
+    std::fs::remove_dir_all(&dir).unwrap();
+}
