@@ -457,3 +457,40 @@ async fn end_to_end_against_a_real_model() {
     }
     assert!(!obs["audit"]["answers"][0].as_str().unwrap().is_empty());
 }
+
+#[tokio::test]
+async fn a_prompt_retried_with_its_key_while_running_waits_and_calls_the_model_once() {
+    let mut slow = Step::answer(&schema_answer(0.9));
+    slow.delay = Duration::from_millis(400);
+    let model = FakeModel::start(vec![slow]).await;
+    let (s, id) = twinpath(&model, 0, 5.0).await;
+    let body = json!({"text": "The work zone is busy today.", "sensor": "llm"});
+    let path = route(&id, "/prompts");
+    // The tablet gives up and retries while the first is still with the model.
+    let (first, second) = tokio::join!(
+        s.post_keyed(PROMPTS, &path, "tablet-7f", body.clone()),
+        async {
+            tokio::time::sleep(Duration::from_millis(100)).await;
+            s.post_keyed(PROMPTS, &path, "tablet-7f", body.clone())
+                .await
+        }
+    );
+    assert_eq!(first.0, StatusCode::CREATED, "{}", first.2);
+    assert_eq!((second.0, &second.2), (first.0, &first.2));
+    assert_eq!(second.1.get("idempotent-replayed").unwrap(), "true");
+    assert_eq!(model.seen().len(), 1, "the sensor is called once");
+    let (_, history) = s.get(OBSERVATIONS, &route(&id, "/observations")).await;
+    assert_eq!(history["observations"].as_array().unwrap().len(), 1);
+    // A failed call lets the key go: the retry calls the model again.
+    let model = FakeModel::start(vec![Step::status(500), Step::answer(&schema_answer(0.9))]).await;
+    let (s, id) = twinpath(&model, 0, 5.0).await;
+    let path = route(&id, "/prompts");
+    let (status, _, p) = s.post_keyed(PROMPTS, &path, "k", body.clone()).await;
+    assert_eq!(
+        (status, code(&p)),
+        (StatusCode::BAD_GATEWAY, "sensor_unavailable")
+    );
+    let (status, _, _) = s.post_keyed(PROMPTS, &path, "k", body).await;
+    assert_eq!(status, StatusCode::CREATED);
+    assert_eq!(model.seen().len(), 2);
+}

@@ -181,8 +181,7 @@ impl Store {
         session: Session,
         remember: impl FnOnce(&str, &str) -> Option<Remembered>,
     ) -> Result<(Arc<Slot>, Option<Remembered>), StoreError> {
-        let mut map = self.sessions.write().unwrap_or_else(|e| e.into_inner());
-        if map.len() >= self.max_sessions {
+        if self.len() >= self.max_sessions {
             return Err(StoreError::Full(self.max_sessions));
         }
         let now = self.now_ms();
@@ -218,6 +217,16 @@ impl Store {
             keys: idempotency::table(self.key_policy),
             files,
         });
+        // The files were written with no lock held; the limit is checked
+        // again now that the map is locked.
+        let mut map = self.sessions.write().unwrap_or_else(|e| e.into_inner());
+        if map.len() >= self.max_sessions {
+            drop(map);
+            if let Some(disk) = &self.disk {
+                let _ = disk.delete(&id);
+            }
+            return Err(StoreError::Full(self.max_sessions));
+        }
         map.insert(id, slot.clone());
         Ok((slot, answer))
     }

@@ -28,12 +28,21 @@ impl Server {
 
     /// Starts the app with settings changed by `f`.
     pub async fn with(f: impl FnOnce(&mut ServeConfig)) -> Server {
+        Server::on_clock(Arc::new(twinpath::clock::SystemClock), f).await
+    }
+
+    /// Starts the app reading time from `clock` (and its `data_dir`, if `f`
+    /// sets one).
+    pub async fn on_clock(
+        clock: Arc<dyn twinpath::clock::Clock>,
+        f: impl FnOnce(&mut ServeConfig),
+    ) -> Server {
         let mut config = ServeConfig::for_tests();
         f(&mut config);
         let key = config.keys().first().cloned();
         let listener = tokio::net::TcpListener::bind(config.bind).await.unwrap();
         let base = format!("http://{}", listener.local_addr().unwrap());
-        let state = AppState::new(config);
+        let (state, _) = AppState::open(config, clock).unwrap();
         tokio::spawn(async move { axum::serve(listener, app(state)).await.unwrap() });
         Server {
             base,
@@ -120,6 +129,25 @@ impl Server {
             .unwrap();
         let (s, _, b) = self.judge(Method::PUT, template, res).await;
         (s, b)
+    }
+
+    /// POSTs `body` with an `Idempotency-Key`; returns status, headers, body.
+    pub async fn post_keyed(
+        &self,
+        template: &str,
+        path: &str,
+        key: &str,
+        body: Value,
+    ) -> (StatusCode, reqwest::header::HeaderMap, Value) {
+        let res = self
+            .client
+            .post(format!("{}{path}", self.base))
+            .header("idempotency-key", key)
+            .json(&body)
+            .send()
+            .await
+            .unwrap();
+        self.judge(Method::POST, template, res).await
     }
 
     pub async fn get(&self, template: &str, path: &str) -> (StatusCode, Value) {
