@@ -80,6 +80,8 @@ paths:
       tags: [sessions]
       operationId: createSession
       summary: Create a session, optionally with settings and a site.
+      parameters:
+        - $ref: "#/components/parameters/IdempotencyKey"
       requestBody:
         required: false
         content:
@@ -87,11 +89,14 @@ paths:
             schema: {$ref: "#/components/schemas/SessionCreate"}
       responses:
         "201":
-          description: Created.
+          description: Created (or, for a repeated Idempotency-Key, the first answer again).
           headers:
             Location:
               schema: {type: string}
               description: The session's URL.
+            Idempotent-Replayed:
+              schema: {type: string, enum: ["true"]}
+              description: Present when this answer repeats the first one for its Idempotency-Key.
           content:
             application/json:
               schema: {$ref: "#/components/schemas/Session"}
@@ -326,6 +331,8 @@ paths:
       tags: [evidence]
       operationId: postScores
       summary: Fuse direct danger scores.
+      parameters:
+        - $ref: "#/components/parameters/IdempotencyKey"
       requestBody:
         required: true
         content:
@@ -333,10 +340,12 @@ paths:
             schema: {$ref: "#/components/schemas/DirectScores"}
       responses:
         "201":
-          description: Fused.
+          description: Fused (or, for a repeated Idempotency-Key, the first answer again).
           headers:
             Location:
               schema: {type: string}
+            Idempotent-Replayed:
+              schema: {type: string, enum: ["true"]}
           content:
             application/json:
               schema: {$ref: "#/components/schemas/Observation"}
@@ -392,6 +401,9 @@ paths:
       tags: [evidence]
       operationId: postPrompt
       summary: Ask a danger sensor about a site prompt and fuse its reading.
+      description: With an `Idempotency-Key`, a retry (even one sent while the first is still with the sensor) waits for the first and answers it again; the sensor is called once.
+      parameters:
+        - $ref: "#/components/parameters/IdempotencyKey"
       requestBody:
         required: true
         content:
@@ -399,10 +411,12 @@ paths:
             schema: {$ref: "#/components/schemas/PromptRequest"}
       responses:
         "201":
-          description: Read and fused.
+          description: Read and fused (or, for a repeated Idempotency-Key, the first answer again).
           headers:
             Location:
               schema: {type: string}
+            Idempotent-Replayed:
+              schema: {type: string, enum: ["true"]}
           content:
             application/json:
               schema: {$ref: "#/components/schemas/Observation"}
@@ -513,10 +527,26 @@ components:
       required: true
       schema: {type: string}
       description: Session id.
+    IdempotencyKey:
+      name: Idempotency-Key
+      in: header
+      required: false
+      schema: {type: string, minLength: 1, maxLength: 255, pattern: "^[!-~]+$"}
+      description: |
+        A client-chosen key naming this request (method, path and body). A repeat
+        with the same key and request answers the first answer (status and body)
+        and changes nothing, waiting if the first is still running; the same key
+        with another request is 422 `idempotency_key_reused`. Answers that changed
+        state are remembered per session (per server for session creation) for
+        `TWINPATH_IDEMPOTENCY_TTL_SECS` (24 h), at most
+        `TWINPATH_IDEMPOTENCY_MAX_KEYS`, and survive a restart with a data
+        directory. A request that fails changed nothing; its key is released.
+        A key that is empty, longer than 255 or not visible ASCII is 400
+        `invalid_idempotency_key`.
 
   responses:
     Malformed:
-      description: "`malformed_json` (the body is not the JSON this route takes; `pointer` names the field) or `malformed_query`."
+      description: "`malformed_json` (the body is not the JSON this route takes; `pointer` names the field), `malformed_query` or `invalid_idempotency_key`."
       content:
         application/problem+json:
           schema: {$ref: "#/components/schemas/Problem"}
@@ -546,12 +576,12 @@ components:
         w1 < 1), `invalid_site` (naming the obstacle or field), `grid_too_large`,
         `too_many_obstacles`, `unknown_obstacle`, `start_outside`, `goal_outside`,
         `start_blocked`, `goal_blocked`, `no_path`, `empty_prompt`, `image_too_large`,
-        `sensor_not_configured`.
+        `sensor_not_configured`, `idempotency_key_reused`.
       content:
         application/problem+json:
           schema: {$ref: "#/components/schemas/Problem"}
     Timeout:
-      description: "`timeout`: the request took longer than `TWINPATH_REQUEST_TIMEOUT_SECS`."
+      description: "`timeout` (the request took longer than `TWINPATH_REQUEST_TIMEOUT_SECS`) or `storage_unavailable` (with a data directory, the change could not be written to disk and was not made)."
       content:
         application/problem+json:
           schema: {$ref: "#/components/schemas/Problem"}
@@ -597,7 +627,7 @@ components:
 
     Settings:
       type: object
-      required: [trust, prior, algorithm, gamma, w1, w2, heuristic, cost_model, connectivity, influence_radius]
+      required: [trust, prior, algorithm, gamma, w1, w2, heuristic, cost_model, connectivity, influence_radius, half_life_s]
       properties:
         trust: {type: number, exclusiveMinimum: 0, maximum: 1000000}
         prior: {$ref: "#/components/schemas/Prior"}
@@ -609,11 +639,12 @@ components:
         cost_model: {$ref: "#/components/schemas/CostModel"}
         connectivity: {$ref: "#/components/schemas/Connectivity"}
         influence_radius: {type: number, exclusiveMinimum: 0}
+        half_life_s: {type: [number, "null"], exclusiveMinimum: 0, description: "Half-life of readings that name none, seconds; null: evidence never ages."}
 
     SettingsPatch:
       type: object
       additionalProperties: false
-      description: "Defaults: trust 5, prior Beta(1,1), algorithm mha, gamma 3, w1 1, w2 2, heuristic guided, cost_model per_metre, connectivity 8, influence_radius 0.6."
+      description: "Defaults: trust 5, prior Beta(1,1), algorithm mha, gamma 3, w1 1, w2 2, heuristic guided, cost_model per_metre, connectivity 8, influence_radius 0.6, no half_life_s (evidence never ages)."
       properties:
         trust: {type: number, exclusiveMinimum: 0, maximum: 1000000}
         prior: {$ref: "#/components/schemas/Prior"}
@@ -625,6 +656,7 @@ components:
         cost_model: {$ref: "#/components/schemas/CostModel"}
         connectivity: {$ref: "#/components/schemas/Connectivity"}
         influence_radius: {type: number, exclusiveMinimum: 0}
+        half_life_s: {type: number, exclusiveMinimum: 0, maximum: 3200000000, description: "Readings that name no half-life weigh N·2^(−age/half_life_s)."}
 
     SessionCreate:
       type: object
@@ -830,6 +862,7 @@ components:
           minProperties: 1
           additionalProperties: {type: number, minimum: 0, maximum: 1}
         trust: {type: number, exclusiveMinimum: 0, maximum: 1000000}
+        half_life_s: {type: [number, "null"], exclusiveMinimum: 0, maximum: 3200000000, description: "This reading's half-life, seconds (else the session's)."}
         source: {type: string}
 
     PromptRequest:
@@ -841,6 +874,7 @@ components:
         trust: {type: number, exclusiveMinimum: 0, maximum: 1000000}
         sensor: {type: string, enum: [lexicon, llm]}
         samples: {type: integer, minimum: 1, maximum: 16}
+        half_life_s: {type: [number, "null"], exclusiveMinimum: 0, maximum: 3200000000, description: "This reading's half-life, seconds (else the session's)."}
         source: {type: string}
 
     BeliefSnapshot:
@@ -861,6 +895,7 @@ components:
         sensor: {type: string, description: "`direct` for posted scores, else the sensor's name."}
         source: {type: [string, "null"]}
         trust: {type: number}
+        half_life_s: {type: number, exclusiveMinimum: 0, description: "Present when the reading ages: it weighs N·2^(−age/half_life_s). `updates` show its effect at age 0."}
         scores:
           type: object
           additionalProperties: {type: number, minimum: 0, maximum: 1}

@@ -7,17 +7,22 @@ WORKDIR /src
 COPY Cargo.toml Cargo.lock ./
 RUN mkdir -p src benches examples \
  && echo 'fn main() {}' > src/main.rs && touch src/lib.rs \
- && for b in core memory; do echo 'fn main() {}' > benches/$b.rs; done \
+ && for b in core memory load sensor ifc durability; do echo 'fn main() {}' > benches/$b.rs; done \
  && echo 'fn main() {}' > examples/calibrate.rs \
  && cargo build --release --locked \
  && rm -rf src benches examples
 COPY . .
 # The stub build left fresh timestamps on stub sources; touch the real ones.
-RUN touch src/main.rs src/lib.rs && cargo build --release --locked --bin twinpath
+RUN touch src/main.rs src/lib.rs && cargo build --release --locked --bin twinpath \
+ && mkdir -p /data
 
 FROM gcr.io/distroless/cc-debian12:nonroot
 COPY --from=build /src/target/release/twinpath /usr/local/bin/twinpath
+# Sessions are journaled here: mount a volume to keep them across containers.
+COPY --from=build --chown=nonroot:nonroot /data /data
+VOLUME /data
 ENV TWINPATH_BIND=0.0.0.0:8080 \
+    TWINPATH_DATA_DIR=/data \
     RUST_LOG=info \
     TWINPATH_LOG_FORMAT=json
 EXPOSE 8080

@@ -21,6 +21,9 @@ services:
       TWINPATH_API_KEYS: ${TWINPATH_API_KEYS:-}
       TWINPATH_LOG_FORMAT: json
       RUST_LOG: info
+      TWINPATH_DATA_DIR: /data
+    volumes:
+      - twinpath-data:/data
     healthcheck:
       test: ["CMD", "/usr/local/bin/twinpath", "healthcheck"]
       interval: 10s
@@ -37,4 +40,5 @@ services:
       - "11434:11434"
 
 volumes:
+  twinpath-data:
   ollama:

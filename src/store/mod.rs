@@ -125,8 +125,8 @@ impl Store {
         let now = self.now_ms();
         let mut recovery = Recovery::default();
         let mut map = HashMap::new();
-        for (id, dir) in disk.sessions()? {
-            match durable::load(&id, &dir, now) {
+        for (id, loaded) in load_all(disk.sessions()?, now) {
+            match loaded {
                 Ok(loaded) => {
                     if let Some(r) = loaded.files.create_answer() {
                         idempotency::remember(&self.create_keys, r.clone());
@@ -331,6 +331,40 @@ impl Store {
     fn read_map(&self) -> std::sync::RwLockReadGuard<'_, HashMap<String, Arc<Slot>>> {
         self.sessions.read().unwrap_or_else(|e| e.into_inner())
     }
+}
+
+/// Loads sessions on every core: each is independent, and a restart of many
+/// is parse- and build-bound.
+fn load_all(
+    sessions: Vec<(String, std::path::PathBuf)>,
+    now: u64,
+) -> Vec<(String, Result<durable::Loaded, String>)> {
+    let threads = std::thread::available_parallelism().map_or(1, |n| n.get());
+    let chunk = sessions.len().div_ceil(threads).max(1);
+    std::thread::scope(|scope| {
+        let workers: Vec<_> = sessions
+            .chunks(chunk)
+            .map(|part| {
+                let worker = scope.spawn(move || {
+                    part.iter()
+                        .map(|(id, dir)| (id.clone(), durable::load(id, dir, now)))
+                        .collect::<Vec<_>>()
+                });
+                (part, worker)
+            })
+            .collect();
+        workers
+            .into_iter()
+            .flat_map(|(part, w)| {
+                w.join().unwrap_or_else(|_| {
+                    // Never silently: a loader that panicked fails its sessions.
+                    part.iter()
+                        .map(|(id, _)| (id.clone(), Err("its loader panicked".to_string())))
+                        .collect()
+                })
+            })
+            .collect()
+    })
 }
 
 fn lock<T>(m: &Mutex<T>) -> std::sync::MutexGuard<'_, T> {

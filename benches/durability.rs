@@ -1,0 +1,240 @@
+//! What durability costs: observations per second through the real binary in
+//! memory and with a data directory under the `always` and `interval` fsync
+//! policies (same run, so the ratios hold on a noisy machine), and restart
+//! time, `Store::open` replaying 1, 100 and 1,000 sessions of 1,000
+//! observations each and one session of 100,000.
+//!
+//! `cargo bench --bench durability` (add `-- --seconds 5` to change the run
+//! length of the throughput rows).
+
+use std::process::{Child, Command, Stdio};
+use std::sync::Arc;
+use std::time::{Duration, Instant};
+
+use serde_json::{Value, json};
+use twinpath::belief::Score;
+use twinpath::clock::SystemClock;
+use twinpath::journal::FsyncPolicy;
+use twinpath::store::{Change, KeyPolicy, Reading, Session, Settings, Store, Stored};
+
+struct ServerProcess(Child);
+
+impl Drop for ServerProcess {
+    fn drop(&mut self) {
+        let _ = self.0.kill();
+        let _ = self.0.wait();
+    }
+}
+
+fn free_port() -> u16 {
+    std::net::TcpListener::bind("127.0.0.1:0")
+        .unwrap()
+        .local_addr()
+        .unwrap()
+        .port()
+}
+
+fn bench_dir(name: &str) -> std::path::PathBuf {
+    // Beside the build, on the machine's disk (not a tmpfs).
+    let dir = std::path::Path::new(env!("CARGO_MANIFEST_DIR"))
+        .join("target")
+        .join("bench-data")
+        .join(name);
+    let _ = std::fs::remove_dir_all(&dir);
+    std::fs::create_dir_all(&dir).unwrap();
+    dir
+}
+
+fn site() -> Value {
+    serde_json::from_str(include_str!("../fixtures/cement.site.json")).unwrap()
+}
+
+/// Observations per second from `clients` clients, each on its own session.
+async fn throughput(args: &[&str], clients: usize, seconds: f64) -> (f64, f64, f64) {
+    let port = free_port();
+    let _server = ServerProcess(
+        Command::new(env!("CARGO_BIN_EXE_twinpath"))
+            .args(["serve", "--bind", &format!("127.0.0.1:{port}")])
+            .args(args)
+            .env("RUST_LOG", "warn")
+            .stdout(Stdio::null())
+            .stderr(Stdio::inherit())
+            .spawn()
+            .expect("the twinpath binary starts"),
+    );
+    let base = format!("http://127.0.0.1:{port}");
+    let client = reqwest::Client::new();
+    for _ in 0..200 {
+        if client.get(format!("{base}/healthz")).send().await.is_ok() {
+            break;
+        }
+        tokio::time::sleep(Duration::from_millis(25)).await;
+    }
+    let mut urls = Vec::new();
+    for _ in 0..clients {
+        let s: Value = client
+            .post(format!("{base}/v1/sessions"))
+            .json(&json!({"site": site()}))
+            .send()
+            .await
+            .unwrap()
+            .json()
+            .await
+            .unwrap();
+        urls.push(format!(
+            "{base}/v1/sessions/{}/observations",
+            s["id"].as_str().unwrap()
+        ));
+    }
+    let deadline = Instant::now() + Duration::from_secs_f64(seconds);
+    let start = Instant::now();
+    let tasks: Vec<_> = urls
+        .into_iter()
+        .map(|url| {
+            let client = client.clone();
+            tokio::spawn(async move {
+                let mut lat = Vec::new();
+                while Instant::now() < deadline && lat.len() < 100_000 {
+                    let t = Instant::now();
+                    let r = client
+                        .post(&url)
+                        .json(&json!({"scores": {"cement-1": 0.5, "welding-1": 0.25}}))
+                        .send()
+                        .await
+                        .unwrap();
+                    assert!(r.status().is_success());
+                    lat.push(t.elapsed());
+                }
+                lat
+            })
+        })
+        .collect();
+    let mut lat = Vec::new();
+    for t in tasks {
+        lat.extend(t.await.unwrap());
+    }
+    lat.sort();
+    let pct = |p: f64| lat[((lat.len() as f64 - 1.0) * p).round() as usize].as_secs_f64() * 1e3;
+    (
+        lat.len() as f64 / start.elapsed().as_secs_f64(),
+        pct(0.5),
+        pct(0.99),
+    )
+}
+
+/// A data directory of `sessions` sessions of `observations` each, written
+/// through the store as the service writes it (but unflushed, to be quick).
+fn populate(name: &str, sessions: usize, observations: usize) -> std::path::PathBuf {
+    let dir = bench_dir(name);
+    let (store, _) = Store::with_clock(usize::MAX, Arc::new(SystemClock), KeyPolicy::default())
+        .open(&dir, FsyncPolicy::Never, 10_000)
+        .unwrap();
+    let site = twinpath::site::native::from_value(site(), &Default::default()).unwrap();
+    for _ in 0..sessions {
+        let mut session = Session::new(None, Settings::default());
+        session.set_site(site.clone(), store.now_ms());
+        let (slot, _) = store.insert(session, |_, _| None).unwrap();
+        let mut s = slot.state.try_write().unwrap();
+        for k in 0..observations {
+            let scores = [("cement-1", (k % 8) as f64 / 8.0), ("welding-1", 0.25)]
+                .into_iter()
+                .map(|(id, v)| (id.to_string(), Score::new(v).unwrap()))
+                .collect();
+            let now = store.now_ms();
+            let o = s.prepare(Reading::direct(scores, None, None), now).unwrap();
+            store
+                .persist(
+                    &slot,
+                    vec![Change::Observed(Box::new(Stored::of(&o)))],
+                    None,
+                )
+                .unwrap();
+            s.commit(o);
+            store.compact_if_due(&slot, &s);
+        }
+    }
+    store.flush();
+    dir
+}
+
+fn restart(dir: &std::path::Path, runs: usize) -> (f64, usize) {
+    let mut times = Vec::new();
+    let mut loaded = 0;
+    for _ in 0..runs {
+        let t = Instant::now();
+        let (store, recovery) =
+            Store::with_clock(usize::MAX, Arc::new(SystemClock), KeyPolicy::default())
+                .open(dir, FsyncPolicy::Always, 10_000)
+                .unwrap();
+        times.push(t.elapsed().as_secs_f64() * 1e3);
+        loaded = recovery.loaded;
+        assert!(recovery.failed.is_empty());
+        drop(store);
+    }
+    times.sort_by(f64::total_cmp);
+    (times[times.len() / 2], loaded)
+}
+
+#[tokio::main(flavor = "multi_thread", worker_threads = 2)]
+async fn main() {
+    let seconds: f64 = std::env::args()
+        .skip_while(|a| a != "--seconds")
+        .nth(1)
+        .and_then(|s| s.parse().ok())
+        .unwrap_or(3.0);
+    println!(
+        "durability: observations on the cement fixture, client and server on the same 2 cores, {seconds} s per row"
+    );
+    println!(
+        "{:<22} {:>7} {:>11} {:>9} {:>9} {:>9}",
+        "store", "clients", "obs per s", "p50 ms", "p99 ms", "vs memory"
+    );
+    let restart_only = std::env::args().any(|a| a == "--restart-only");
+    for clients in [1, 8].into_iter().filter(|_| !restart_only) {
+        let mut memory = 0.0;
+        for (name, dir) in [
+            ("memory", None),
+            ("data dir, always", Some("always")),
+            ("data dir, interval", Some("interval")),
+        ] {
+            let path;
+            let mut args: Vec<&str> = Vec::new();
+            if let Some(policy) = dir {
+                path = bench_dir(&format!("throughput-{policy}-{clients}"));
+                args.extend(["--data-dir", path.to_str().unwrap(), "--fsync", policy]);
+            }
+            let (rate, p50, p99) = throughput(&args, clients, seconds).await;
+            if dir.is_none() {
+                memory = rate;
+            }
+            println!(
+                "{name:<22} {clients:>7} {rate:>11.0} {p50:>9.2} {p99:>9.2} {:>8.2}x",
+                rate / memory
+            );
+        }
+    }
+    println!();
+    println!(
+        "restart: Store::open replaying a data directory (median of 3; snapshot every 10,000 records)"
+    );
+    println!("{:<34} {:>12} {:>10}", "data", "restart ms", "sessions");
+    for (sessions, observations) in restart_cases() {
+        let dir = populate(
+            &format!("restart-{sessions}x{observations}"),
+            sessions,
+            observations,
+        );
+        let (ms, loaded) = restart(&dir, 3);
+        assert_eq!(loaded, sessions);
+        println!(
+            "{:<34} {ms:>12.1} {loaded:>10}",
+            format!("{sessions} x {observations} observations")
+        );
+        let _ = std::fs::remove_dir_all(&dir);
+    }
+}
+
+/// `--restart-only` skips the throughput rows.
+fn restart_cases() -> [(usize, usize); 4] {
+    [(1, 1_000), (100, 1_000), (1_000, 1_000), (1, 100_000)]
+}
