@@ -179,13 +179,28 @@ async fn evidence_with_a_half_life_ages_and_retraction_stays_exact() {
         .await;
     assert_eq!(o["half_life_s"], 3600.0);
     assert_eq!(belief(&s, id, "cement-1").await, (5.0, 1.0));
+    let plan = json!({"start": [1.1, 2.5], "goal": [3.9, 2.5]});
+    let plans = route(id, "/plans");
     clock.advance(Duration::from_secs(3600));
     assert_eq!(
         belief(&s, id, "cement-1").await,
         (3.0, 1.0),
         "half the counts after one half-life"
     );
+    let (_, fresh) = s
+        .post("/v1/sessions/{id}/plans", &plans, plan.clone())
+        .await;
     clock.advance(Duration::from_secs(3600));
+    // Plans see the beliefs of now (asked before anything else reads them):
+    // the cement's repulsion has faded.
+    let (_, later) = s.post("/v1/sessions/{id}/plans", &plans, plan).await;
+    let cost = |p: &Value| p["metrics"]["cost"].as_f64().unwrap();
+    assert!(
+        cost(&later) < cost(&fresh),
+        "{} then {}",
+        cost(&fresh),
+        cost(&later)
+    );
     assert_eq!(belief(&s, id, "cement-1").await, (2.0, 1.0));
     // A reading's own half-life wins over the session's; a lasting reading
     // beside the ageing one.

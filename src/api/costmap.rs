@@ -16,7 +16,6 @@ use super::sessions::slot;
 use super::{AppState, blocking};
 use crate::render::{self, Layer, Overlay};
 use crate::site::Point;
-use crate::store::SessionError;
 
 /// Query of the cost map.
 #[derive(Debug, Deserialize)]
@@ -73,13 +72,8 @@ pub async fn render(
         }
     };
     let slot = slot(&state, &id)?;
-    let (twin, params) = {
-        let session = slot.state.read().await;
-        (
-            session.twin().cloned().ok_or(SessionError::NoSite)?,
-            session.settings.search,
-        )
-    };
+    let (twin, settings) = super::sessions::current(&state, &slot).await?;
+    let params = settings.search;
     // An image too large is refused before any path is planned for it.
     render::check_size(twin.grid(), scale)?;
     let image = blocking(move || -> Result<render::Image, ApiError> {

@@ -17,7 +17,6 @@ use super::{AppState, blocking};
 use crate::grid::Connectivity;
 use crate::planner::{Algorithm, CostModel, Gamma, Heuristic, Scratch, SearchParams, Weight};
 use crate::site::{Point, geojson};
-use crate::store::SessionError;
 use crate::twin::{Plan, Twin};
 
 /// Body of `POST .../plans`: endpoints, and overrides of the session's settings.
@@ -143,13 +142,8 @@ pub async fn create(
     JsonBody(body): JsonBody<PlanRequest>,
 ) -> Result<Response, ApiError> {
     let slot = slot(&state, &id)?;
-    let (twin, defaults) = {
-        let session = slot.state.read().await;
-        (
-            session.twin().cloned().ok_or(SessionError::NoSite)?,
-            session.settings.search,
-        )
-    };
+    let (twin, settings) = super::sessions::current(&state, &slot).await?;
+    let defaults = settings.search;
     let params = body.params(defaults)?;
     let (start, goal) = (
         Point::new(body.start[0], body.start[1]),

@@ -108,29 +108,38 @@ pub fn slot(state: &AppState, id: &str) -> Result<Arc<Slot>, ApiError> {
         .ok_or_else(|| ApiError::unknown_session(id))
 }
 
-/// A snapshot of session `id`'s twin as of now, taken under its read lock
-/// (its write lock only to age evidence that has a half-life); 404 when
-/// there is no such session, 409 `no_site` when it has no site yet.
+/// A snapshot of session `id`'s twin as of now; 404 when there is no such
+/// session, 409 `no_site` when it has no site yet.
 pub async fn twin_of(state: &AppState, id: &str) -> Result<Arc<crate::twin::Twin>, ApiError> {
     let slot = slot(state, id)?;
+    Ok(current(state, &slot).await?.0)
+}
+
+/// `slot`'s twin as of now, with its settings: taken under the read lock,
+/// the write lock only to age evidence that has a half-life. 409 `no_site`
+/// when it has no site yet.
+pub async fn current(
+    state: &AppState,
+    slot: &Slot,
+) -> Result<(Arc<crate::twin::Twin>, Settings), ApiError> {
     let now = state.store.now_ms();
-    let twin = {
+    {
         let session = slot.state.read().await;
-        if session.is_stale(now) {
-            None
-        } else {
-            Some(session.twin().cloned())
+        if !session.is_stale(now) {
+            let twin = session.twin().cloned();
+            return Ok((
+                twin.ok_or(crate::store::SessionError::NoSite)?,
+                session.settings,
+            ));
         }
-    };
-    let twin = match twin {
-        Some(t) => t,
-        None => {
-            let mut session = slot.state.write().await;
-            session.age(now);
-            session.twin().cloned()
-        }
-    };
-    Ok(twin.ok_or(crate::store::SessionError::NoSite)?)
+    }
+    let mut session = slot.state.write().await;
+    session.age(now);
+    let twin = session.twin().cloned();
+    Ok((
+        twin.ok_or(crate::store::SessionError::NoSite)?,
+        session.settings,
+    ))
 }
 
 /// `POST /v1/sessions` → 201 with the session and its `Location`; with an

@@ -332,7 +332,8 @@ pub fn load(id: &str, dir: &Path, now_ms: u64) -> Result<Loaded, String> {
             "dropped a torn last journal record (a write cut short)"
         );
     }
-    let mut replay = Replay::from(snapshot);
+    let mut replay =
+        Replay::from(snapshot).map_err(|e| format!("{}: {e}", snapshot_path.display()))?;
     for raw in &scan.records {
         let record: Record = serde_json::from_slice(raw)
             .map_err(|e| format!("{}: a record does not parse: {e}", journal_path.display()))?;
@@ -386,16 +387,19 @@ struct Replay {
 }
 
 impl Replay {
-    fn from(snapshot: Option<Snapshot>) -> Replay {
+    fn from(snapshot: Option<Snapshot>) -> Result<Replay, String> {
         let Some(s) = snapshot else {
-            return Replay::default();
+            return Ok(Replay::default());
         };
-        let settings = s.settings.apply(Settings::default()).unwrap_or_default();
+        let settings = s
+            .settings
+            .apply(Settings::default())
+            .map_err(|e| e.to_string())?;
         let mut session = Session::new(s.name, settings);
         for o in s.observations {
             session.commit(o.into_observation());
         }
-        Replay {
+        Ok(Replay {
             session: Some(session),
             created_at: s.created_at,
             site: s.site,
@@ -403,7 +407,7 @@ impl Replay {
             next_observation: s.next_observation,
             remembered: s.remembered,
             create_answer: s.create_answer,
-        }
+        })
     }
 
     fn apply(&mut self, record: Record) -> Result<(), String> {
