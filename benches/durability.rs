@@ -7,7 +7,6 @@
 //! `cargo bench --bench durability` (add `-- --seconds 5` to change the run
 //! length of the throughput rows).
 
-use std::process::{Child, Command, Stdio};
 use std::sync::Arc;
 use std::time::{Duration, Instant};
 
@@ -17,22 +16,7 @@ use twinpath::clock::SystemClock;
 use twinpath::journal::FsyncPolicy;
 use twinpath::store::{Change, KeyPolicy, Reading, Session, Settings, Store, Stored};
 
-struct ServerProcess(Child);
-
-impl Drop for ServerProcess {
-    fn drop(&mut self) {
-        let _ = self.0.kill();
-        let _ = self.0.wait();
-    }
-}
-
-fn free_port() -> u16 {
-    std::net::TcpListener::bind("127.0.0.1:0")
-        .unwrap()
-        .local_addr()
-        .unwrap()
-        .port()
-}
+mod server;
 
 fn bench_dir(name: &str) -> std::path::PathBuf {
     // Beside the build, on the machine's disk (not a tmpfs).
@@ -51,25 +35,9 @@ fn site() -> Value {
 
 /// Observations per second from `clients` clients, each on its own session.
 async fn throughput(args: &[&str], clients: usize, seconds: f64) -> (f64, f64, f64) {
-    let port = free_port();
-    let _server = ServerProcess(
-        Command::new(env!("CARGO_BIN_EXE_twinpath"))
-            .args(["serve", "--bind", &format!("127.0.0.1:{port}")])
-            .args(args)
-            .env("RUST_LOG", "warn")
-            .stdout(Stdio::null())
-            .stderr(Stdio::inherit())
-            .spawn()
-            .expect("the twinpath binary starts"),
-    );
-    let base = format!("http://127.0.0.1:{port}");
+    let server = server::Served::start(args, &[]).await;
+    let base = server.base.clone();
     let client = reqwest::Client::new();
-    for _ in 0..200 {
-        if client.get(format!("{base}/healthz")).send().await.is_ok() {
-            break;
-        }
-        tokio::time::sleep(Duration::from_millis(25)).await;
-    }
     let mut urls = Vec::new();
     for _ in 0..clients {
         let s: Value = client

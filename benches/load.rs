@@ -4,42 +4,11 @@
 //!
 //! `cargo bench --bench load` (add `-- --seconds 5` to change the run length).
 
-use std::process::{Child, Command, Stdio};
 use std::time::{Duration, Instant};
 
 use serde_json::{Value, json};
 
-struct ServerProcess(Child);
-
-impl Drop for ServerProcess {
-    fn drop(&mut self) {
-        let _ = self.0.kill();
-        let _ = self.0.wait();
-    }
-}
-
-fn free_port() -> u16 {
-    std::net::TcpListener::bind("127.0.0.1:0")
-        .unwrap()
-        .local_addr()
-        .unwrap()
-        .port()
-}
-
-async fn wait_healthy(client: &reqwest::Client, base: &str) {
-    for _ in 0..200 {
-        if client
-            .get(format!("{base}/healthz"))
-            .send()
-            .await
-            .is_ok_and(|r| r.status().is_success())
-        {
-            return;
-        }
-        tokio::time::sleep(Duration::from_millis(25)).await;
-    }
-    panic!("server did not come up");
-}
+mod server;
 
 struct Run {
     requests: usize,
@@ -105,23 +74,12 @@ async fn main() {
         .nth(1)
         .and_then(|s| s.parse().ok())
         .unwrap_or(4.0);
-    let port = free_port();
-    let _server = ServerProcess(
-        Command::new(env!("CARGO_BIN_EXE_twinpath"))
-            .args(["serve", "--bind", &format!("127.0.0.1:{port}")])
-            .env("RUST_LOG", "warn")
-            .env("TWINPATH_MAX_SESSIONS", "1000")
-            .stdout(Stdio::null())
-            .stderr(Stdio::inherit())
-            .spawn()
-            .expect("the twinpath binary starts"),
-    );
-    let base = format!("http://127.0.0.1:{port}");
+    let server = server::Served::start(&[], &[("TWINPATH_MAX_SESSIONS", "1000")]).await;
+    let base = server.base.clone();
     let client = reqwest::Client::builder()
         .pool_max_idle_per_host(128)
         .build()
         .unwrap();
-    wait_healthy(&client, &base).await;
     let site: Value =
         serde_json::from_str(include_str!("../fixtures/work-zone.site.json")).unwrap();
     let session: Value = client

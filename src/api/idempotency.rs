@@ -162,22 +162,18 @@ pub fn answer(r: &Remembered, replayed: bool) -> Response {
     response
 }
 
-/// The answer of a commit: remembered under `claim` if there is one (the
-/// caller journals it with the change), always returned for sending.
-pub fn committed(
-    claim: Option<&Claim>,
-    status: StatusCode,
-    location: Option<String>,
-    body: String,
-    at_ms: u64,
-) -> Remembered {
+/// The 201 answer of a commit, at `location` with JSON `body`: remembered
+/// under `claim` if there is one (the caller journals it with the change),
+/// always returned for sending.
+pub fn created(claim: Option<&Claim>, location: String, body: String, at_ms: u64) -> Remembered {
+    let status = StatusCode::CREATED.as_u16();
     match claim {
-        Some(c) => c.answer(status.as_u16(), location, body, at_ms),
+        Some(c) => c.answer(status, Some(location), body, at_ms),
         None => Remembered {
             key: String::new(),
             fingerprint: String::new(),
-            status: status.as_u16(),
-            location,
+            status,
+            location: Some(location),
             body,
             at_ms,
         },

@@ -220,11 +220,16 @@ fn cors(config: &ServeConfig) -> Option<CorsLayer> {
         "x-request-id",
         "x-twinpath-scale-min",
         "x-twinpath-scale-max",
+        "idempotent-replayed",
     ]
     .map(axum::http::HeaderName::from_static);
     let base = CorsLayer::new()
         .allow_methods(tower_http::cors::Any)
-        .allow_headers([header::AUTHORIZATION, header::CONTENT_TYPE])
+        .allow_headers([
+            header::AUTHORIZATION,
+            header::CONTENT_TYPE,
+            idempotency::IDEMPOTENCY_KEY,
+        ])
         .expose_headers(expose);
     Some(if origins.contains(&"*") {
         base.allow_origin(AllowOrigin::any())

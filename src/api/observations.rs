@@ -11,7 +11,7 @@ use axum::response::Response;
 use serde::{Deserialize, Serialize};
 
 use super::error::ApiError;
-use super::idempotency::{Keyed, answer, committed, once};
+use super::idempotency::{Keyed, answer, created, once};
 use super::sessions::slot;
 use super::{AppState, blocking};
 use crate::belief::{HalfLife, Score, Trust};
@@ -88,13 +88,7 @@ pub async fn fuse(
         let o = session.prepare(reading, now)?;
         let location = format!("/v1/sessions/{}/observations/{}", slot.id, o.id);
         let body = serde_json::to_string(&o).map_err(ApiError::internal)?;
-        let r = committed(
-            claim.as_ref(),
-            StatusCode::CREATED,
-            Some(location),
-            body,
-            now,
-        );
+        let r = created(claim.as_ref(), location, body, now);
         let change = Change::Observed(Box::new(Stored::of(&o)));
         state
             .store

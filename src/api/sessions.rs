@@ -9,7 +9,7 @@ use axum::response::Response;
 use serde::{Deserialize, Serialize};
 
 use super::error::ApiError;
-use super::idempotency::{Keyed, answer, committed, once};
+use super::idempotency::{Keyed, answer, created, once};
 use super::{AppState, blocking, bounded};
 use crate::site::native;
 use crate::store::{Session, Settings, SettingsPatch, Slot};
@@ -176,13 +176,7 @@ pub async fn create(
                 state.store.insert(session.clone(), |id, created_at| {
                     let body = serde_json::to_string(&view_of(id, created_at, &session)).ok()?;
                     let location = format!("/v1/sessions/{id}");
-                    let r = committed(
-                        claim.as_ref(),
-                        StatusCode::CREATED,
-                        Some(location),
-                        body,
-                        now,
-                    );
+                    let r = created(claim.as_ref(), location, body, now);
                     first = Some(r.clone());
                     claim.is_some().then_some(r)
                 })?;
