@@ -92,18 +92,16 @@ pub fn scan(bytes: &[u8]) -> Scan<'_> {
                 fault: Some(torn_here()),
             };
         }
-        let len = u32::from_le_bytes(rest[..4].try_into().expect("4 bytes")) as usize;
-        let crc = u32::from_le_bytes(rest[4..8].try_into().expect("4 bytes"));
-        let end = HEADER.saturating_add(len);
-        let whole = len <= MAX_RECORD && end <= rest.len();
-        if whole && checksum(&rest[..4], &rest[HEADER..end]) == crc && len > 0 {
+        if let Some(end) = frame_at(rest) {
             records.push(&rest[HEADER..end]);
             at += end;
             continue;
         }
-        // Torn: the record runs to the end of the file, or all that follows
-        // is the zeros a file system leaves after a cut.
-        let torn = !whole || end == rest.len() || rest.iter().all(|&b| b == 0);
+        // Torn only if no good record follows: a cut write is the last thing
+        // in the file (zeros a file system leaves after a cut included). A
+        // damaged length in the middle also looks like a record running past
+        // the end, so the rest is searched before anything is called torn.
+        let torn = !(1..rest.len()).any(|k| frame_at(&rest[k..]).is_some());
         return Scan {
             records,
             good_len: at,
@@ -115,6 +113,22 @@ pub fn scan(bytes: &[u8]) -> Scan<'_> {
         good_len: at,
         fault: None,
     }
+}
+
+/// The end of the good frame at the start of `bytes`, if there is one.
+/// Cheap to reject: a length that does not fit is refused before any
+/// checksum (text read as a length is far larger than any file here).
+fn frame_at(bytes: &[u8]) -> Option<usize> {
+    if bytes.len() < HEADER {
+        return None;
+    }
+    let len = u32::from_le_bytes(bytes[..4].try_into().expect("4 bytes")) as usize;
+    let end = HEADER.checked_add(len)?;
+    if len == 0 || len > MAX_RECORD || end > bytes.len() {
+        return None;
+    }
+    let crc = u32::from_le_bytes(bytes[4..8].try_into().expect("4 bytes"));
+    (checksum(&bytes[..4], &bytes[HEADER..end]) == crc).then_some(end)
 }
 
 /// An open journal file, appended to at its end.
@@ -190,9 +204,10 @@ impl Journal {
     /// Empties the journal (after a snapshot holds everything in it).
     pub fn reset(&mut self) -> io::Result<()> {
         self.file.set_len(0)?;
-        self.file.sync_all()?;
+        // Emptied whether or not the flush below succeeds: the next append
+        // must start at 0, not leave a gap.
         self.len = 0;
-        Ok(())
+        self.file.sync_all()
     }
 
     /// Bytes held.
@@ -214,6 +229,12 @@ impl Journal {
 /// Writes `payload` as one framed record to `path` atomically: a temporary
 /// file, flushed, renamed over `path`, and the directory flushed.
 pub fn write_snapshot(path: &Path, payload: &[u8]) -> io::Result<()> {
+    if payload.len() > MAX_RECORD {
+        return Err(io::Error::new(
+            io::ErrorKind::InvalidInput,
+            "a snapshot above 1 GiB: the journal keeps growing instead",
+        ));
+    }
     let tmp = path.with_extension("tmp");
     {
         let mut f = File::create(&tmp)?;
@@ -297,6 +318,20 @@ mod tests {
         let n = last.len();
         last[n - 1] ^= 1;
         assert!(scan(&last).fault.unwrap().torn);
+        // A length damaged in the middle, so that the record seems to run
+        // past the end: the good records after it make it damage, not a tear.
+        for len in [0xffff_u32, u32::MAX] {
+            let mut bytes = framed(&[b"one", b"two", b"three"]);
+            bytes[HEADER + 3..HEADER + 7].copy_from_slice(&len.to_le_bytes());
+            assert_eq!(
+                scan(&bytes).fault,
+                Some(Fault {
+                    offset: HEADER + 3,
+                    torn: false
+                }),
+                "length {len}"
+            );
+        }
     }
 
     #[test]

@@ -247,13 +247,21 @@ async fn a_restarted_server_serves_every_session_as_it_was() {
     let _ = std::fs::remove_dir_all(&dir);
     let clock = Arc::new(ManualClock::at(T0));
     let data = dir.clone();
-    let first = Server::on_clock(clock.clone(), move |c| c.data_dir = Some(data)).await;
+    // A snapshot taken at a keyed commit, so that keys and counts must
+    // survive compaction as well as the journal.
+    let first = Server::on_clock(clock.clone(), move |c| {
+        c.data_dir = Some(data);
+        // Created + 4 observations: the fourth's commit folds the journal.
+        c.snapshot_every = 5;
+    })
+    .await;
     let id = first.session_with(fixture("cement.site.json")).await;
     let gone = first.session_with(fixture("cement.site.json")).await;
     let path = route(&id, "/observations");
-    let mut ids = Vec::new();
+    let (mut ids, mut bodies) = (Vec::new(), Vec::new());
     for (k, score) in [0.125, 0.5, 0.875, 1.0].into_iter().enumerate() {
         let body = json!({"scores": {"cement-1": score, "welding-1": 1.0 - score}, "half_life_s": if k == 1 { json!(600.0) } else { Value::Null }});
+        bodies.push(body.clone());
         let (status, _, o) = first
             .post_keyed(OBSERVATIONS, &path, &format!("k{k}"), body)
             .await;
@@ -286,14 +294,20 @@ async fn a_restarted_server_serves_every_session_as_it_was() {
         second.get(SESSION, &route(&gone, "")).await.0,
         StatusCode::NOT_FOUND
     );
-    // A retry after the restart still answers the first response.
-    let body = json!({"scores": {"cement-1": 0.125, "welding-1": 0.875}, "half_life_s": null});
-    let (status, h, o) = second.post_keyed(OBSERVATIONS, &path, "k0", body).await;
-    assert_eq!(
-        (status, o["id"].as_u64()),
-        (StatusCode::CREATED, Some(ids[0]))
-    );
-    assert!(h.get("idempotent-replayed").is_some());
+    // A retry after the restart still answers the first response, the one
+    // whose commit took the snapshot included.
+    assert!(dir.join("sessions").join(&id).join("snapshot").exists());
+    for (k, body) in bodies.into_iter().enumerate() {
+        let (status, h, o) = second
+            .post_keyed(OBSERVATIONS, &path, &format!("k{k}"), body)
+            .await;
+        assert_eq!(
+            (status, o["id"].as_u64()),
+            (StatusCode::CREATED, Some(ids[k]))
+        );
+        assert!(h.get("idempotent-replayed").is_some(), "k{k}");
+    }
+    assert_eq!(history(&second, &id).await, before.0);
     // New ids continue after the highest ever given, retracted ones included.
     let (_, o) = second
         .post(OBSERVATIONS, &path, json!({"scores": {"cement-1": 0.5}}))

@@ -12,7 +12,7 @@ use crate::planner::PlanError;
 use crate::render::ImageTooLarge;
 use crate::sensor::SensorError;
 use crate::site::SiteError;
-use crate::store::{SessionError, SessionLimit, SettingError, StoreError};
+use crate::store::{PersistError, SessionError, SessionLimit, SettingError, StoreError};
 
 /// The media type of every error body.
 pub const PROBLEM_JSON: &str = "application/problem+json";
@@ -196,6 +196,15 @@ impl From<StoreError> for ApiError {
         match e {
             StoreError::Full(n) => SessionLimit(n).into(),
             StoreError::Disk(e) => e.into(),
+        }
+    }
+}
+
+impl From<PersistError> for ApiError {
+    fn from(e: PersistError) -> Self {
+        match e {
+            PersistError::Removed(id) => ApiError::unknown_session(&id),
+            PersistError::Disk(e) => e.into(),
         }
     }
 }

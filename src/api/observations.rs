@@ -95,10 +95,11 @@ pub async fn fuse(
             .persist(&slot, vec![change], claim.is_some().then(|| r.clone()))?;
         session.commit(o);
         session.age(now);
-        state.store.compact_if_due(&slot, &session);
+        // Remembered before any snapshot, which keeps only answered keys.
         if let Some(c) = claim {
             c.complete(r.clone());
         }
+        state.store.compact_if_due(&slot, &session);
         Ok(r)
     })
     .await??;

@@ -64,7 +64,8 @@ impl SiteDoc {
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(tag = "change", rename_all = "snake_case")]
 pub enum Change {
-    /// The session was created.
+    /// The session was created (with its site, if it came with one: one
+    /// record, so a torn write never leaves half a creation).
     Created {
         /// Display name.
         name: Option<String>,
@@ -72,6 +73,9 @@ pub enum Change {
         settings: SettingsPatch,
         /// RFC 3339.
         created_at: String,
+        /// The site it was created with.
+        #[serde(default, skip_serializing_if = "Option::is_none")]
+        site: Option<Box<SiteDoc>>,
     },
     /// A site was set.
     Site {
@@ -178,8 +182,15 @@ impl Disk {
     ) -> io::Result<SessionFiles> {
         let dir = self.root.join(id);
         std::fs::create_dir(&dir)?;
+        let journal = match Journal::open(&dir.join("journal.log"), 0) {
+            Ok(j) => j,
+            Err(e) => {
+                let _ = std::fs::remove_dir_all(&dir);
+                return Err(e);
+            }
+        };
         let mut files = SessionFiles {
-            journal: Journal::open(&dir.join("journal.log"), 0)?,
+            journal,
             dir,
             created_at: created_at.to_string(),
             seq: 0,
@@ -189,8 +200,11 @@ impl Disk {
         };
         let written = files.append(changes, remember, self.policy).and_then(|()| {
             // The new directory's entry must reach the disk too.
+            // (and the journal's entry in its own directory)
             match self.policy {
-                FsyncPolicy::Always => journal::sync_dir(&self.root),
+                FsyncPolicy::Always => {
+                    journal::sync_dir(&files.dir).and_then(|()| journal::sync_dir(&self.root))
+                }
                 _ => Ok(()),
             }
         });
@@ -201,14 +215,19 @@ impl Disk {
         Ok(files)
     }
 
-    /// Deletes session `id` from disk: renamed aside first (one atomic step,
-    /// flushed), so a crash midway never brings it back.
+    /// Deletes session `id` from disk: renamed aside first, one atomic step
+    /// and the point of no return, so a crash midway never brings it back.
+    /// What fails after the rename is logged, not returned: the session is
+    /// gone either way, and the next start removes what is left.
     pub fn delete(&self, id: &str) -> io::Result<()> {
         let dir = self.root.join(id);
         let aside = self.root.join(format!("{id}.deleted"));
         std::fs::rename(&dir, &aside)?;
-        journal::sync_dir(&self.root)?;
-        std::fs::remove_dir_all(&aside)
+        let cleanup = journal::sync_dir(&self.root).and_then(|()| std::fs::remove_dir_all(&aside));
+        if let Err(e) = cleanup {
+            tracing::warn!(session = id, error = %e, "deleted session's files not removed yet");
+        }
+        Ok(())
     }
 
     /// The session directories, by id.
@@ -325,10 +344,14 @@ pub fn load(id: &str, dir: &Path, now_ms: u64) -> Result<Loaded, String> {
                 f.offset
             ));
         }
+        // Kept aside before the journal is cut, should anyone want to look.
+        let aside = dir.join(format!("journal.torn-{}", f.offset));
+        let _ = std::fs::write(&aside, &bytes[f.offset..]);
         tracing::warn!(
             session = id,
             offset = f.offset,
             dropped_bytes = bytes.len() - f.offset,
+            kept_in = %aside.display(),
             "dropped a torn last journal record (a write cut short)"
         );
     }
@@ -422,12 +445,14 @@ impl Replay {
                 name,
                 settings,
                 created_at,
+                site,
             } => {
                 let settings = settings
                     .apply(Settings::default())
                     .map_err(|e| format!("record {}: {e}", record.seq))?;
                 self.session = Some(Session::new(name, settings));
                 self.created_at = created_at;
+                self.site = site.map(|s| *s);
                 self.create_answer = remember;
                 return Ok(());
             }

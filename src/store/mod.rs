@@ -48,6 +48,9 @@ pub struct Slot {
     /// Its idempotency keys.
     pub keys: KeyTable,
     files: Option<Mutex<durable::SessionFiles>>,
+    /// Set once the session is deleted: a writer that waited for its lock
+    /// through the deletion must not write.
+    removed: std::sync::atomic::AtomicBool,
 }
 
 impl Slot {
@@ -64,6 +67,17 @@ pub enum StoreError {
     Full(usize),
     /// The journal could not be written.
     #[error("the session could not be written to disk: {0}")]
+    Disk(#[from] io::Error),
+}
+
+/// Why a change was not journaled (and so not made).
+#[derive(Debug, thiserror::Error)]
+pub enum PersistError {
+    /// The session was deleted while the change waited for its lock.
+    #[error("session `{0}` was deleted")]
+    Removed(String),
+    /// The journal could not be written.
+    #[error(transparent)]
     Disk(#[from] io::Error),
 }
 
@@ -125,14 +139,16 @@ impl Store {
         let now = self.now_ms();
         let mut recovery = Recovery::default();
         let mut map = HashMap::new();
+        let mut creates = Vec::new();
         for (id, loaded) in load_all(disk.sessions()?, now) {
             match loaded {
                 Ok(loaded) => {
-                    if let Some(r) = loaded.files.create_answer() {
-                        idempotency::remember(&self.create_keys, r.clone());
-                    }
+                    creates.extend(loaded.files.create_answer().cloned());
                     let keys = idempotency::table(self.key_policy);
-                    for r in loaded.remembered {
+                    let mut remembered = loaded.remembered;
+                    // Oldest first, as the table's expiry expects.
+                    remembered.sort_by_key(|r| r.at_ms);
+                    for r in remembered {
                         idempotency::remember(&keys, r);
                     }
                     let slot = Slot {
@@ -142,6 +158,7 @@ impl Store {
                         state: Arc::new(tokio::sync::RwLock::new(loaded.session)),
                         keys,
                         files: Some(Mutex::new(loaded.files)),
+                        removed: Default::default(),
                     };
                     map.insert(id, Arc::new(slot));
                     recovery.loaded += 1;
@@ -152,6 +169,11 @@ impl Store {
                     recovery.failed.push(id);
                 }
             }
+        }
+        // Oldest first, as the table's expiry expects.
+        creates.sort_by_key(|r| r.at_ms);
+        for r in creates {
+            idempotency::remember(&self.create_keys, r);
         }
         self.max_sessions = self.max_sessions.max(map.len());
         self.sessions = RwLock::new(map);
@@ -191,16 +213,12 @@ impl Store {
         let files = match &self.disk {
             None => None,
             Some(disk) => {
-                let mut changes = vec![Change::Created {
+                let changes = vec![Change::Created {
                     name: session.name.clone(),
                     settings: SettingsPatch::of(&session.settings),
                     created_at: created_at.clone(),
+                    site: session.twin().map(|t| Box::new(SiteDoc::of(t.site()))),
                 }];
-                if let Some(t) = session.twin() {
-                    changes.push(Change::Site {
-                        site: Box::new(SiteDoc::of(t.site())),
-                    });
-                }
                 Some(Mutex::new(disk.create(
                     &id,
                     &created_at,
@@ -216,14 +234,18 @@ impl Store {
             state: Arc::new(tokio::sync::RwLock::new(session)),
             keys: idempotency::table(self.key_policy),
             files,
+            removed: Default::default(),
         });
         // The files were written with no lock held; the limit is checked
         // again now that the map is locked.
         let mut map = self.sessions.write().unwrap_or_else(|e| e.into_inner());
         if map.len() >= self.max_sessions {
             drop(map);
-            if let Some(disk) = &self.disk {
-                let _ = disk.delete(&id);
+            if let Some(disk) = &self.disk
+                && let Err(e) = disk.delete(&id)
+            {
+                tracing::error!(session = %id, error = %e,
+                    "a session refused for the limit could not be deleted from disk");
             }
             return Err(StoreError::Full(self.max_sessions));
         }
@@ -238,11 +260,14 @@ impl Store {
         slot: &Slot,
         changes: Vec<Change>,
         remember: Option<Remembered>,
-    ) -> io::Result<()> {
+    ) -> Result<(), PersistError> {
+        if slot.removed.load(Ordering::SeqCst) {
+            return Err(PersistError::Removed(slot.id.clone()));
+        }
         let (Some(disk), Some(files)) = (&self.disk, &slot.files) else {
             return Ok(());
         };
-        lock(files).append(changes, remember, disk.policy)
+        Ok(lock(files).append(changes, remember, disk.policy)?)
     }
 
     /// Folds the journal into a snapshot when it has grown enough. Call under
@@ -283,21 +308,39 @@ impl Store {
         Some(slot)
     }
 
-    /// Drops a session, from disk too; whether it existed.
+    /// Drops a session, from disk too; whether it existed. Blocking: it
+    /// waits for the session's writes in flight, so none is acknowledged
+    /// after it is gone (call it off the async executor).
     pub fn remove(&self, id: &str) -> io::Result<bool> {
-        let mut map = self.sessions.write().unwrap_or_else(|e| e.into_inner());
-        if !map.contains_key(id) {
+        self.remove_if(id, |_| true)
+    }
+
+    /// [`Store::remove`], if `still` holds of the slot once its writes in
+    /// flight are done.
+    fn remove_if(&self, id: &str, still: impl Fn(&Slot) -> bool) -> io::Result<bool> {
+        let Some(slot) = self.read_map().get(id).cloned() else {
+            return Ok(false);
+        };
+        // Writers hold the session lock from check to commit: taking it
+        // waits for them, and the mark stops any that was already waiting
+        // for it from writing after.
+        let _writers = slot.state.blocking_write();
+        if slot.removed.load(Ordering::SeqCst) || !still(&slot) {
             return Ok(false);
         }
         if let Some(disk) = &self.disk {
             disk.delete(id)?;
         }
-        map.remove(id);
+        slot.removed.store(true, Ordering::SeqCst);
+        self.sessions
+            .write()
+            .unwrap_or_else(|e| e.into_inner())
+            .remove(id);
         Ok(true)
     }
 
     /// Drops every session unused for longer than `idle`, from disk too; how
-    /// many went.
+    /// many went. Blocking, as [`Store::remove`].
     pub fn expire(&self, idle: Duration) -> usize {
         let now = self.now_ms();
         let idle_ids: Vec<String> = self
@@ -308,11 +351,14 @@ impl Store {
             .collect();
         idle_ids
             .iter()
-            .filter(|id| match self.remove(id) {
-                Ok(gone) => gone,
-                Err(e) => {
-                    tracing::error!(session = %id, error = %e, "expired session not deleted from disk");
-                    false
+            .filter(|id| {
+                // Idle still, once its writes in flight are done.
+                match self.remove_if(id, |s| s.idle_for(self.now_ms()) > idle) {
+                    Ok(gone) => gone,
+                    Err(e) => {
+                        tracing::error!(session = %id, error = %e, "expired session not deleted from disk");
+                        false
+                    }
                 }
             })
             .count()

@@ -314,6 +314,11 @@ fn a_durable_store_serves_every_session_as_it_was() {
             .retract(ids[0], store.now_ms())
             .unwrap();
         store.remove(&b.id).unwrap();
+        // A writer that held the slot through the deletion cannot write.
+        assert!(matches!(
+            store.persist(&b, vec![Change::Retracted { id: 1 }], None),
+            Err(PersistError::Removed(_))
+        ));
         let expect = state(&a);
         drop(store);
         if every == 3 {
