@@ -66,7 +66,7 @@ paths:
         `twinpath_http_request_duration_seconds{method,route}`,
         `twinpath_plans_total{algorithm}`, `twinpath_plan_expansions`,
         `twinpath_sensor_calls_total{sensor}`, `twinpath_sensor_failures_total{sensor}`,
-        `twinpath_sessions`.
+        `twinpath_sessions`, and with a data directory `twinpath_journal_append_seconds` (histogram: one append, flush included under `always`) and `twinpath_journal_flush_failures_total`.
       security: [{}]
       responses:
         "200":

@@ -391,7 +391,10 @@ pub fn spawn_flusher(state: Arc<AppState>) {
         loop {
             tick.tick().await;
             let store = state.clone();
-            let _ = tokio::task::spawn_blocking(move || store.store.flush()).await;
+            let failed = tokio::task::spawn_blocking(move || store.store.flush())
+                .await
+                .unwrap_or(0);
+            metrics::counter!("twinpath_journal_flush_failures_total").increment(failed as u64);
         }
     });
 }

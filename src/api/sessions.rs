@@ -133,13 +133,14 @@ pub async fn current(
             ));
         }
     }
-    let mut session = slot.state.write().await;
-    session.age(now);
-    let twin = session.twin().cloned();
-    Ok((
-        twin.ok_or(crate::store::SessionError::NoSite)?,
-        session.settings,
-    ))
+    // Ageing updates the field's gains: blocking work, off the executor.
+    let mut session = slot.state.clone().write_owned().await;
+    let (twin, settings) = blocking(move || {
+        session.age(now);
+        (session.twin().cloned(), session.settings)
+    })
+    .await?;
+    Ok((twin.ok_or(crate::store::SessionError::NoSite)?, settings))
 }
 
 /// `POST /v1/sessions` → 201 with the session and its `Location`; with an

@@ -267,7 +267,11 @@ impl Store {
         let (Some(disk), Some(files)) = (&self.disk, &slot.files) else {
             return Ok(());
         };
-        Ok(lock(files).append(changes, remember, disk.policy)?)
+        let started = std::time::Instant::now();
+        lock(files).append(changes, remember, disk.policy)?;
+        metrics::histogram!("twinpath_journal_append_seconds")
+            .record(started.elapsed().as_secs_f64());
+        Ok(())
     }
 
     /// Folds the journal into a snapshot when it has grown enough. Call under
