@@ -145,11 +145,7 @@ fn restart(dir: &std::path::Path, runs: usize) -> (f64, usize) {
 
 #[tokio::main(flavor = "multi_thread", worker_threads = 2)]
 async fn main() {
-    let seconds: f64 = std::env::args()
-        .skip_while(|a| a != "--seconds")
-        .nth(1)
-        .and_then(|s| s.parse().ok())
-        .unwrap_or(3.0);
+    let seconds = server::seconds(3.0);
     println!(
         "durability: observations on the cement fixture, client and server on the same 2 cores, {seconds} s per row"
     );

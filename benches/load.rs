@@ -69,11 +69,7 @@ fn pct(l: &[Duration], p: f64) -> f64 {
 
 #[tokio::main(flavor = "multi_thread", worker_threads = 2)]
 async fn main() {
-    let seconds: f64 = std::env::args()
-        .skip_while(|a| a != "--seconds")
-        .nth(1)
-        .and_then(|s| s.parse().ok())
-        .unwrap_or(4.0);
+    let seconds = server::seconds(4.0);
     let server = server::Served::start(&[], &[("TWINPATH_MAX_SESSIONS", "1000")]).await;
     let base = server.base.clone();
     let client = reqwest::Client::builder()

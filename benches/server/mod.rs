@@ -55,3 +55,12 @@ impl Drop for Served {
         let _ = self.child.wait();
     }
 }
+
+/// The run length of each row: `-- --seconds N`, else `default`.
+pub fn seconds(default: f64) -> f64 {
+    std::env::args()
+        .skip_while(|a| a != "--seconds")
+        .nth(1)
+        .and_then(|s| s.parse().ok())
+        .unwrap_or(default)
+}
