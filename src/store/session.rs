@@ -410,15 +410,13 @@ impl Session {
     /// observation is current again after [`Session::age`].
     pub fn commit(&mut self, observation: Observation) -> &Observation {
         self.next_observation = self.next_observation.max(observation.id + 1);
-        if let Some(twin) = self.twin.as_mut() {
-            let evidence = indexed(twin, &observation.evidence);
-            if observation.half_life_s.is_none() {
-                Arc::make_mut(twin).add_evidence(&evidence);
-            }
-        }
         if observation.half_life_s.is_some() {
+            // Its counts reach the twin weighed, through `age`.
             self.ageing += 1;
             self.aged_at = u64::MAX;
+        } else if let Some(twin) = self.twin.as_mut() {
+            let evidence = indexed(twin, &observation.evidence);
+            Arc::make_mut(twin).add_evidence(&evidence);
         }
         self.observations.push(observation);
         self.observations.last().expect("just pushed")
