@@ -101,7 +101,7 @@ fn populate(name: &str, sessions: usize, observations: usize) -> std::path::Path
     for _ in 0..sessions {
         let mut session = Session::new(None, Settings::default());
         session.set_site(site.clone(), store.now_ms());
-        let (slot, _) = store.insert(session, |_, _| None).unwrap();
+        let (slot, _) = store.insert(session, |_, _, _| None).unwrap();
         let mut s = slot.state.try_write().unwrap();
         for k in 0..observations {
             let scores = [("cement-1", (k % 8) as f64 / 8.0), ("welding-1", 0.25)]

@@ -15,7 +15,7 @@
 
 use std::fs::{File, OpenOptions};
 use std::io::{self, Write};
-use std::path::{Path, PathBuf};
+use std::path::Path;
 
 /// When appended records reach the disk.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Default, clap::ValueEnum, serde::Serialize)]
@@ -135,7 +135,6 @@ fn frame_at(bytes: &[u8]) -> Option<usize> {
 #[derive(Debug)]
 pub struct Journal {
     file: File,
-    path: PathBuf,
     len: u64,
 }
 
@@ -153,11 +152,7 @@ impl Journal {
             file.set_len(len)?;
             file.sync_all()?;
         }
-        Ok(Journal {
-            file,
-            path: path.to_path_buf(),
-            len,
-        })
+        Ok(Journal { file, len })
     }
 
     /// Appends records in one write; flushes them first when `policy` is
@@ -218,11 +213,6 @@ impl Journal {
     /// Whether it holds no record.
     pub fn is_empty(&self) -> bool {
         self.len == 0
-    }
-
-    /// Where it is.
-    pub fn path(&self) -> &Path {
-        &self.path
     }
 }
 

@@ -194,7 +194,7 @@ impl From<SessionLimit> for ApiError {
 impl From<StoreError> for ApiError {
     fn from(e: StoreError) -> Self {
         match e {
-            StoreError::Full(n) => SessionLimit(n).into(),
+            StoreError::Full(limit) => limit.into(),
             StoreError::Disk(e) => e.into(),
         }
     }

@@ -174,8 +174,8 @@ pub async fn create(
             blocking(move || -> Result<_, ApiError> {
                 let now = state.store.now_ms();
                 let mut first = None;
-                state.store.insert(session.clone(), |id, created_at| {
-                    let body = serde_json::to_string(&view_of(id, created_at, &session)).ok()?;
+                state.store.insert(session, |id, created_at, session| {
+                    let body = serde_json::to_string(&view_of(id, created_at, session)).ok()?;
                     let location = format!("/v1/sessions/{id}");
                     let r = created(claim.as_ref(), location, body, now);
                     first = Some(r.clone());

@@ -123,21 +123,19 @@ pub fn read(text: &str, options: &IfcOptions) -> Result<IfcImport, SiteError> {
         if SKIP.contains(&class.as_str()) || !has_geometry_by_name(class) {
             continue;
         }
+        let ifc_class = display_class(class);
         let entity = match decoder.decode_by_id(id) {
             Ok(e) => e,
             Err(e) => {
                 // A broken record is named, not skipped in silence.
-                broken.push(format!(
-                    "entity #{id} ({}): {e}",
-                    model.display_class(class)
-                ));
+                broken.push(format!("entity #{id} ({ifc_class}): {e}"));
                 continue;
             }
         };
         let global_id = entity.get_string(0).unwrap_or("").to_string();
         let warn = |reason: String| Warning {
             global_id: global_id.clone(),
-            class: model.display_class(class),
+            class: ifc_class.clone(),
             reason,
         };
         if entity.get_ref(6).is_none() {
@@ -152,6 +150,10 @@ pub fn read(text: &str, options: &IfcOptions) -> Result<IfcImport, SiteError> {
                 continue;
             }
         };
+        if mesh.indices.is_empty() {
+            warnings.push(warn("the representation meshes to nothing".into()));
+            continue;
+        }
         let o = mesh.origin;
         let vertices: Vec<[f64; 3]> = mesh
             .positions
@@ -164,10 +166,6 @@ pub fn read(text: &str, options: &IfcOptions) -> Result<IfcImport, SiteError> {
                 ]
             })
             .collect();
-        if mesh.indices.is_empty() {
-            warnings.push(warn("the representation meshes to nothing".into()));
-            continue;
-        }
         let plan = section(&vertices, &mesh.indices, band);
         if plan.unsigned_area() < 1e-8 {
             outside_band += 1;
@@ -182,9 +180,9 @@ pub fn read(text: &str, options: &IfcOptions) -> Result<IfcImport, SiteError> {
         };
         let name = entity.get_string(2).map(str::to_string);
         obstacles.push(ObstacleDraft {
-            family: model.family(id, &entity, class),
+            family: model.family(id, &entity, &ifc_class),
             description: None,
-            ifc_class: Some(model.display_class(class)),
+            ifc_class: Some(ifc_class),
             id: global_id,
             name,
             kind: ObstacleKind::Solid,
@@ -211,19 +209,25 @@ pub fn read(text: &str, options: &IfcOptions) -> Result<IfcImport, SiteError> {
             obstacles,
             ..Default::default()
         },
-        storeys: model.storeys.clone(),
+        storeys: model.levels.iter().map(|l| l.storey.clone()).collect(),
         storey,
         warnings,
         outside_band,
     })
 }
 
+/// A storey of the file: its description and what it holds, kept together
+/// so that one cannot be paired with another's.
+struct Level {
+    storey: Storey,
+    members: Vec<u32>,
+}
+
 /// The relations of the file that choosing and naming need.
 struct Model {
     class: HashMap<u32, String>,
-    /// Storey entity id and its description.
-    storey_ids: Vec<u32>,
-    storeys: Vec<Storey>,
+    /// The storeys that decode, in file order.
+    levels: Vec<Level>,
     /// Structure → elements contained in it.
     contained: HashMap<u32, Vec<u32>>,
     /// Whole → parts.
@@ -237,8 +241,7 @@ impl Model {
     fn scan(text: &str, decoder: &mut EntityDecoder, scale: f64) -> Model {
         let mut m = Model {
             class: HashMap::new(),
-            storey_ids: Vec::new(),
-            storeys: Vec::new(),
+            levels: Vec::new(),
             contained: HashMap::new(),
             parts: HashMap::new(),
             type_name: HashMap::new(),
@@ -246,10 +249,11 @@ impl Model {
         };
         let mut scanner = EntityScanner::new(text);
         let mut relations = Vec::new();
+        let mut storey_ids = Vec::new();
         while let Some((id, class, _, _)) = scanner.next_entity() {
             let class = class.to_ascii_uppercase();
             match class.as_str() {
-                "IFCBUILDINGSTOREY" => m.storey_ids.push(id),
+                "IFCBUILDINGSTOREY" => storey_ids.push(id),
                 "IFCRELCONTAINEDINSPATIALSTRUCTURE"
                 | "IFCRELAGGREGATES"
                 | "IFCRELDEFINESBYTYPE" => relations.push((id, class.clone())),
@@ -291,16 +295,17 @@ impl Model {
                 }
             }
         }
-        for id in m.storey_ids.clone() {
+        for id in storey_ids {
             let Ok(e) = decoder.decode_by_id(id) else {
                 continue;
             };
-            let elements = m.members(id).len();
-            m.storeys.push(Storey {
+            let members = m.members(id);
+            let storey = Storey {
                 name: e.get_string(2).unwrap_or("").to_string(),
                 elevation: e.get_float(9).unwrap_or(0.0) * scale,
-                elements,
-            });
+                elements: members.len(),
+            };
+            m.levels.push(Level { storey, members });
         }
         m
     }
@@ -345,23 +350,25 @@ impl Model {
 
     /// The storey to cut and its members.
     fn choose(&self, options: &IfcOptions) -> Result<(Option<Storey>, Vec<u32>), SiteError> {
-        if self.storeys.is_empty() {
-            // No storeys (a single-element file): every product.
-            let all: Vec<u32> = self.class.keys().copied().collect();
+        if self.levels.is_empty() {
+            // No storeys (a single-element file): every product, in file
+            // order so that obstacles come out in the same order every time.
+            let mut all: Vec<u32> = self.class.keys().copied().collect();
+            all.sort_unstable();
             return Ok((None, all));
         }
         let pick = match &options.storey {
             Some(want) => {
                 let by_name = self
-                    .storeys
+                    .levels
                     .iter()
-                    .position(|s| s.name.eq_ignore_ascii_case(want.trim()));
+                    .position(|l| l.storey.name.eq_ignore_ascii_case(want.trim()));
                 match (by_name, want.trim().parse::<f64>()) {
                     (Some(i), _) => i,
                     (None, Ok(z)) if z.is_finite() => self.nearest(z, false),
                     _ => {
                         let names: Vec<&str> =
-                            self.storeys.iter().map(|s| s.name.as_str()).collect();
+                            self.levels.iter().map(|l| l.storey.name.as_str()).collect();
                         return Err(invalid(format!(
                             "no storey `{want}`: the file has {}",
                             names.join(", ")
@@ -371,19 +378,17 @@ impl Model {
             }
             None => self.nearest(0.0, true),
         };
-        Ok((
-            Some(self.storeys[pick].clone()),
-            self.members(self.storey_ids[pick]),
-        ))
+        let level = &self.levels[pick];
+        Ok((Some(level.storey.clone()), level.members.clone()))
     }
 
     /// The storey nearest elevation `z`, among those holding elements if
     /// `occupied` (a foundation level below the ground floor holds none).
     fn nearest(&self, z: f64, occupied: bool) -> usize {
-        (0..self.storeys.len())
-            .filter(|i| !occupied || self.storeys[*i].elements > 0)
+        (0..self.levels.len())
+            .filter(|i| !occupied || self.levels[*i].storey.elements > 0)
             .min_by(|a, b| {
-                let d = |i: &usize| (self.storeys[*i].elevation - z).abs();
+                let d = |i: &usize| (self.levels[*i].storey.elevation - z).abs();
                 d(a).total_cmp(&d(b))
             })
             .unwrap_or(0)
@@ -391,8 +396,8 @@ impl Model {
 
     /// The family an element reads as: its type's name, else its ObjectType,
     /// else its Name; a Revit "Family:Type:Id" gives its family part. Else
-    /// its class.
-    fn family(&self, id: u32, e: &ifc_lite_core::DecodedEntity, class: &str) -> String {
+    /// its class, `ifc_class`.
+    fn family(&self, id: u32, e: &ifc_lite_core::DecodedEntity, ifc_class: &str) -> String {
         let revit = |name: &str| match name.split(':').collect::<Vec<_>>()[..] {
             [family, _, tag] if !family.is_empty() && tag.chars().all(|c| c.is_ascii_digit()) => {
                 family.to_string()
@@ -405,16 +410,16 @@ impl Model {
             Some(t) => revit(t),
             None => match e.get_string(2) {
                 Some(name) if name.split(':').count() == 3 => revit(name),
-                _ => self.display_class(class),
+                _ => ifc_class.to_string(),
             },
         }
     }
+}
 
-    /// `IFCWALLSTANDARDCASE` as the schema spells it, `IfcWallStandardCase`;
-    /// a class no schema knows keeps its STEP keyword.
-    fn display_class(&self, class: &str) -> String {
-        IfcType::from_str(class).name().to_string()
-    }
+/// `IFCWALLSTANDARDCASE` as the schema spells it, `IfcWallStandardCase`;
+/// a class no schema knows keeps its STEP keyword.
+fn display_class(class: &str) -> String {
+    IfcType::from_str(class).name().to_string()
 }
 
 /// Sutherland–Hodgman clip of a polygon to `z ≥ at` (`above`) or `z ≤ at`.

@@ -182,37 +182,30 @@ impl Disk {
     ) -> io::Result<SessionFiles> {
         let dir = self.root.join(id);
         std::fs::create_dir(&dir)?;
-        let journal = match Journal::open(&dir.join("journal.log"), 0) {
-            Ok(j) => j,
-            Err(e) => {
-                let _ = std::fs::remove_dir_all(&dir);
-                return Err(e);
+        let written = (|| {
+            let mut files = SessionFiles {
+                journal: Journal::open(&dir.join("journal.log"), 0)?,
+                dir: dir.clone(),
+                created_at: created_at.to_string(),
+                seq: 0,
+                in_journal: 0,
+                dirty: false,
+                create_answer: remember.clone(),
+            };
+            files.append(changes, remember, self.policy)?;
+            if self.policy == FsyncPolicy::Always {
+                // The journal's entry in the new directory, and the new
+                // directory's entry, must reach the disk too.
+                journal::sync_dir(&dir)?;
+                journal::sync_dir(&self.root)?;
             }
-        };
-        let mut files = SessionFiles {
-            journal,
-            dir,
-            created_at: created_at.to_string(),
-            seq: 0,
-            in_journal: 0,
-            dirty: false,
-            create_answer: remember.clone(),
-        };
-        let written = files.append(changes, remember, self.policy).and_then(|()| {
-            // The new directory's entry must reach the disk too.
-            // (and the journal's entry in its own directory)
-            match self.policy {
-                FsyncPolicy::Always => {
-                    journal::sync_dir(&files.dir).and_then(|()| journal::sync_dir(&self.root))
-                }
-                _ => Ok(()),
-            }
-        });
-        if let Err(e) = written {
-            let _ = std::fs::remove_dir_all(&files.dir);
-            return Err(e);
+            Ok(files)
+        })();
+        if written.is_err() {
+            // Nothing half made is left to be read back at the next start.
+            let _ = std::fs::remove_dir_all(&dir);
         }
-        Ok(files)
+        written
     }
 
     /// Deletes session `id` from disk: renamed aside first, one atomic step

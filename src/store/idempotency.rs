@@ -140,6 +140,16 @@ pub fn remember(t: &KeyTable, r: Remembered) {
     keys.insert(r);
 }
 
+/// Puts answers read back from disk in the table, oldest first, as its
+/// expiry and its bound expect.
+pub fn restore(t: &KeyTable, mut answers: Vec<Remembered>) {
+    answers.sort_by_key(|r| r.at_ms);
+    let mut keys = lock(t);
+    for r in answers {
+        keys.insert(r);
+    }
+}
+
 /// Every answer held, oldest first (for a snapshot).
 pub fn answers(t: &KeyTable) -> Vec<Remembered> {
     let keys = lock(t);

@@ -32,7 +32,7 @@ pub use session::{
 };
 pub use settings::{SettingError, Settings, SettingsPatch};
 
-use crate::clock::{Clock, SystemClock};
+use crate::clock::Clock;
 use crate::journal::FsyncPolicy;
 
 /// A session with its identity and lock.
@@ -54,6 +54,25 @@ pub struct Slot {
 }
 
 impl Slot {
+    fn new(
+        id: String,
+        created_at: String,
+        now: u64,
+        session: Session,
+        keys: KeyTable,
+        files: Option<durable::SessionFiles>,
+    ) -> Slot {
+        Slot {
+            id,
+            created_at,
+            last_used_ms: AtomicU64::new(now),
+            state: Arc::new(tokio::sync::RwLock::new(session)),
+            keys,
+            files: files.map(Mutex::new),
+            removed: Default::default(),
+        }
+    }
+
     fn idle_for(&self, now: u64) -> Duration {
         Duration::from_millis(now.saturating_sub(self.last_used_ms.load(Ordering::Relaxed)))
     }
@@ -63,8 +82,8 @@ impl Slot {
 #[derive(Debug, thiserror::Error)]
 pub enum StoreError {
     /// It holds its limit.
-    #[error("the server holds its limit of {0} sessions")]
-    Full(usize),
+    #[error(transparent)]
+    Full(#[from] SessionLimit),
     /// The journal could not be written.
     #[error("the session could not be written to disk: {0}")]
     Disk(#[from] io::Error),
@@ -109,11 +128,6 @@ pub struct Recovery {
 }
 
 impl Store {
-    /// An empty store in memory holding at most `max_sessions`.
-    pub fn new(max_sessions: usize) -> Store {
-        Store::with_clock(max_sessions, Arc::new(SystemClock), KeyPolicy::default())
-    }
-
     /// An empty store in memory reading time from `clock`.
     pub fn with_clock(max_sessions: usize, clock: Arc<dyn Clock>, key_policy: KeyPolicy) -> Store {
         Store {
@@ -145,21 +159,15 @@ impl Store {
                 Ok(loaded) => {
                     creates.extend(loaded.files.create_answer().cloned());
                     let keys = idempotency::table(self.key_policy);
-                    let mut remembered = loaded.remembered;
-                    // Oldest first, as the table's expiry expects.
-                    remembered.sort_by_key(|r| r.at_ms);
-                    for r in remembered {
-                        idempotency::remember(&keys, r);
-                    }
-                    let slot = Slot {
-                        id: loaded.id,
-                        created_at: loaded.created_at,
-                        last_used_ms: AtomicU64::new(now),
-                        state: Arc::new(tokio::sync::RwLock::new(loaded.session)),
+                    idempotency::restore(&keys, loaded.remembered);
+                    let slot = Slot::new(
+                        loaded.id,
+                        loaded.created_at,
+                        now,
+                        loaded.session,
                         keys,
-                        files: Some(Mutex::new(loaded.files)),
-                        removed: Default::default(),
-                    };
+                        Some(loaded.files),
+                    );
                     map.insert(id, Arc::new(slot));
                     recovery.loaded += 1;
                 }
@@ -170,20 +178,11 @@ impl Store {
                 }
             }
         }
-        // Oldest first, as the table's expiry expects.
-        creates.sort_by_key(|r| r.at_ms);
-        for r in creates {
-            idempotency::remember(&self.create_keys, r);
-        }
+        idempotency::restore(&self.create_keys, creates);
         self.max_sessions = self.max_sessions.max(map.len());
         self.sessions = RwLock::new(map);
         self.disk = Some(disk);
         Ok((self, recovery))
-    }
-
-    /// Whether sessions are kept on disk.
-    pub fn is_durable(&self) -> bool {
-        self.disk.is_some()
     }
 
     /// The fsync policy, when on disk.
@@ -196,20 +195,21 @@ impl Store {
         self.clock.now_ms()
     }
 
-    /// Adds a session, journaling its creation (and `site`, if it has one)
-    /// first; fails, adding nothing, when the store is full or the write fails.
+    /// Adds a session, journaling its creation (site included) first, with
+    /// the answer `remember` gives for its id, creation time and state;
+    /// fails, adding nothing, when the store is full or the write fails.
     pub fn insert(
         &self,
         session: Session,
-        remember: impl FnOnce(&str, &str) -> Option<Remembered>,
+        remember: impl FnOnce(&str, &str, &Session) -> Option<Remembered>,
     ) -> Result<(Arc<Slot>, Option<Remembered>), StoreError> {
         if self.len() >= self.max_sessions {
-            return Err(StoreError::Full(self.max_sessions));
+            return Err(SessionLimit(self.max_sessions).into());
         }
         let now = self.now_ms();
         let id = uuid::Uuid::new_v4().to_string();
         let created_at = crate::clock::rfc3339(now);
-        let answer = remember(&id, &created_at);
+        let answer = remember(&id, &created_at, &session);
         let files = match &self.disk {
             None => None,
             Some(disk) => {
@@ -219,23 +219,11 @@ impl Store {
                     created_at: created_at.clone(),
                     site: session.twin().map(|t| Box::new(SiteDoc::of(t.site()))),
                 }];
-                Some(Mutex::new(disk.create(
-                    &id,
-                    &created_at,
-                    changes,
-                    answer.clone(),
-                )?))
+                Some(disk.create(&id, &created_at, changes, answer.clone())?)
             }
         };
-        let slot = Arc::new(Slot {
-            id: id.clone(),
-            created_at,
-            last_used_ms: AtomicU64::new(now),
-            state: Arc::new(tokio::sync::RwLock::new(session)),
-            keys: idempotency::table(self.key_policy),
-            files,
-            removed: Default::default(),
-        });
+        let keys = idempotency::table(self.key_policy);
+        let slot = Arc::new(Slot::new(id.clone(), created_at, now, session, keys, files));
         // The files were written with no lock held; the limit is checked
         // again now that the map is locked.
         let mut map = self.sessions.write().unwrap_or_else(|e| e.into_inner());
@@ -247,7 +235,7 @@ impl Store {
                 tracing::error!(session = %id, error = %e,
                     "a session refused for the limit could not be deleted from disk");
             }
-            return Err(StoreError::Full(self.max_sessions));
+            return Err(SessionLimit(self.max_sessions).into());
         }
         map.insert(id, slot.clone());
         Ok((slot, answer))

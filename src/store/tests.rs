@@ -64,11 +64,11 @@ fn temp_dir(name: &str) -> std::path::PathBuf {
 fn the_store_holds_its_limit_and_expires_idle_sessions() {
     let clock = Arc::new(ManualClock::at(T0));
     let store = Store::with_clock(2, clock.clone(), KeyPolicy::default());
-    let (a, _) = store.insert(session(), |_, _| None).unwrap();
-    store.insert(session(), |_, _| None).unwrap();
+    let (a, _) = store.insert(session(), |_, _, _| None).unwrap();
+    store.insert(session(), |_, _, _| None).unwrap();
     assert!(matches!(
-        store.insert(session(), |_, _| None),
-        Err(StoreError::Full(2))
+        store.insert(session(), |_, _, _| None),
+        Err(StoreError::Full(SessionLimit(2)))
     ));
     assert!(store.get(&a.id).is_some());
     assert_eq!(store.expire(Duration::from_secs(3600)), 0);
@@ -279,8 +279,8 @@ fn a_durable_store_serves_every_session_as_it_was() {
         let dir = temp_dir(&format!("durable-{every}"));
         let clock = Arc::new(ManualClock::at(T0));
         let (store, _) = durable(&dir, clock.clone(), every);
-        let (a, _) = store.insert(with_site(), |_, _| None).unwrap();
-        let (b, _) = store.insert(session(), |_, _| None).unwrap();
+        let (a, _) = store.insert(with_site(), |_, _, _| None).unwrap();
+        let (b, _) = store.insert(session(), |_, _, _| None).unwrap();
         let mut ids = Vec::new();
         for k in 0..12 {
             clock.advance(Duration::from_secs(600));
@@ -352,8 +352,8 @@ fn a_torn_tail_is_dropped_and_damage_fails_only_its_session() {
     let dir = temp_dir("damage");
     let clock = Arc::new(ManualClock::at(T0));
     let (store, _) = durable(&dir, clock.clone(), 10_000);
-    let (a, _) = store.insert(with_site(), |_, _| None).unwrap();
-    let (b, _) = store.insert(with_site(), |_, _| None).unwrap();
+    let (a, _) = store.insert(with_site(), |_, _, _| None).unwrap();
+    let (b, _) = store.insert(with_site(), |_, _, _| None).unwrap();
     for slot in [&a, &b] {
         for k in 0..5 {
             observe(&store, slot, reading(&[("storage-1", k as f64 / 5.0)]));
@@ -391,7 +391,7 @@ fn a_snapshot_with_its_journal_still_full_counts_nothing_twice() {
     let dir = temp_dir("snapshot-crash");
     let clock = Arc::new(ManualClock::at(T0));
     let (store, _) = durable(&dir, clock.clone(), 10_000);
-    let (a, _) = store.insert(with_site(), |_, _| None).unwrap();
+    let (a, _) = store.insert(with_site(), |_, _, _| None).unwrap();
     for k in 0..6 {
         observe(&store, &a, reading(&[("storage-1", k as f64 / 6.0)]));
     }
