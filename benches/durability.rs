@@ -82,11 +82,10 @@ async fn throughput(args: &[&str], clients: usize, seconds: f64) -> (f64, f64, f
         lat.extend(t.await.unwrap());
     }
     lat.sort();
-    let pct = |p: f64| lat[((lat.len() as f64 - 1.0) * p).round() as usize].as_secs_f64() * 1e3;
     (
         lat.len() as f64 / start.elapsed().as_secs_f64(),
-        pct(0.5),
-        pct(0.99),
+        server::pct(&lat, 0.5),
+        server::pct(&lat, 0.99),
     )
 }
 

@@ -63,10 +63,6 @@ async fn run(
     }
 }
 
-fn pct(l: &[Duration], p: f64) -> f64 {
-    l[((l.len() as f64 - 1.0) * p).round() as usize].as_secs_f64() * 1e3
-}
-
 #[tokio::main(flavor = "multi_thread", worker_threads = 2)]
 async fn main() {
     let seconds = server::seconds(4.0);
@@ -136,8 +132,8 @@ async fn main() {
                 "{name:<24} {clients:>7} {:>9} {:>10.0} {:>9.2} {:>9.2} {:>7}",
                 r.requests,
                 r.requests as f64 / r.elapsed.as_secs_f64(),
-                pct(&r.latencies, 0.5),
-                pct(&r.latencies, 0.99),
+                server::pct(&r.latencies, 0.5),
+                server::pct(&r.latencies, 0.99),
                 r.errors
             );
         }

@@ -127,7 +127,11 @@ impl Twin {
 
     /// The reported state of obstacle `i`.
     pub fn belief_state(&self, i: usize) -> BeliefState {
-        let b = &self.beliefs[i];
+        self.state_of(i, &self.beliefs[i])
+    }
+
+    /// `b` reported as obstacle `i`'s belief.
+    fn state_of(&self, i: usize, b: &Belief) -> BeliefState {
         BeliefState {
             alpha: b.alpha(),
             beta: b.beta(),
@@ -139,21 +143,10 @@ impl Twin {
     /// Fuses one score per listed obstacle with `trust` and updates the field.
     /// Indices must be obstacle indices of this site.
     pub fn fuse(&mut self, readings: &[(usize, Score)], trust: Trust) -> Vec<Update> {
-        let updates = readings
-            .iter()
-            .map(|&(i, score)| {
-                let before = self.belief_state(i);
-                let evidence = self.beliefs[i].observe(score, trust);
-                Update {
-                    obstacle: i,
-                    score: score.get(),
-                    evidence,
-                    before,
-                    after: self.belief_state(i),
-                }
-            })
-            .collect();
-        self.refresh_gains(readings.iter().map(|r| r.0));
+        let updates = self.preview(readings, trust);
+        let evidence: Vec<(usize, Evidence)> =
+            updates.iter().map(|u| (u.obstacle, u.evidence)).collect();
+        self.add_evidence(&evidence);
         updates
     }
 
@@ -165,20 +158,14 @@ impl Twin {
             .iter()
             .map(|&(i, score)| {
                 let belief = scratch.entry(i).or_insert(self.beliefs[i]);
-                let state = |b: &Belief| BeliefState {
-                    alpha: b.alpha(),
-                    beta: b.beta(),
-                    mean: b.mean(),
-                    gain: b.gain(self.site.obstacles()[i].base_gain),
-                };
-                let before = state(belief);
+                let before = self.state_of(i, belief);
                 let evidence = belief.observe(score, trust);
                 Update {
                     obstacle: i,
                     score: score.get(),
                     evidence,
                     before,
-                    after: state(belief),
+                    after: self.state_of(i, belief),
                 }
             })
             .collect()

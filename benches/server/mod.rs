@@ -64,3 +64,8 @@ pub fn seconds(default: f64) -> f64 {
         .and_then(|s| s.parse().ok())
         .unwrap_or(default)
 }
+
+/// The `p` quantile of sorted latencies, milliseconds.
+pub fn pct(sorted: &[Duration], p: f64) -> f64 {
+    sorted[((sorted.len() as f64 - 1.0) * p).round() as usize].as_secs_f64() * 1e3
+}

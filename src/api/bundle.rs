@@ -24,7 +24,8 @@ pub struct Bundle {
 /// Most bytes one zip entry may inflate to: a bound on zip bombs.
 const MAX_ENTRY_BYTES: u64 = 256 << 20;
 
-fn invalid(message: impl Into<String>) -> ApiError {
+/// 422 `invalid_map`.
+pub fn invalid(message: impl Into<String>) -> ApiError {
     ApiError::new(StatusCode::UNPROCESSABLE_ENTITY, "invalid_map", message)
 }
 
@@ -44,9 +45,7 @@ impl Bundle {
             Bundle::from_multipart(req).await
         } else {
             let bytes = body_bytes(req, &()).await?;
-            tokio::task::spawn_blocking(move || Bundle::from_zip(&bytes))
-                .await
-                .map_err(|e| ApiError::internal(e.to_string()))?
+            super::blocking(move || Bundle::from_zip(&bytes)).await?
         }
     }
 
@@ -139,7 +138,7 @@ impl Bundle {
         let yaml =
             String::from_utf8(yaml.1.clone()).map_err(|_| invalid("the map YAML is not UTF-8"))?;
         let named = crate::nav2::MapYaml::parse(&yaml)
-            .map_err(|e| invalid(e.to_string()))?
+            .map_err(ApiError::from)?
             .image;
         let image = entries
             .iter()

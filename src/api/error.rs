@@ -249,6 +249,12 @@ impl From<SensorError> for ApiError {
     }
 }
 
+impl From<crate::nav2::MapError> for ApiError {
+    fn from(e: crate::nav2::MapError) -> Self {
+        super::bundle::invalid(e.to_string())
+    }
+}
+
 impl From<ImageTooLarge> for ApiError {
     fn from(e: ImageTooLarge) -> Self {
         ApiError::new(

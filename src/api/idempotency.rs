@@ -13,7 +13,7 @@ use serde::de::DeserializeOwned;
 use sha2::{Digest, Sha256};
 
 use super::error::ApiError;
-use super::extract::{body_bytes, parse_json};
+use super::extract::{body_bytes, parse_body};
 use crate::store::idempotency::{Begin, Claim, KeyTable, Remembered, begin};
 
 /// The request header.
@@ -51,23 +51,19 @@ impl<S: Send + Sync, T: DeserializeOwned> FromRequest<S> for Keyed<T> {
             .get(IDEMPOTENCY_KEY)
             .map(parse_key)
             .transpose()?;
-        let head = format!("{} {}\n", req.method(), req.uri());
+        let head = key
+            .is_some()
+            .then(|| format!("{} {}\n", req.method(), req.uri()));
         let bytes: Bytes = body_bytes(req, state).await?;
-        let key = key.map(|key| KeyedRequest {
+        let key = key.zip(head).map(|(key, head)| KeyedRequest {
             key,
             fingerprint: hex(&Sha256::new()
                 .chain_update(head.as_bytes())
                 .chain_update(&bytes)
                 .finalize()),
         });
-        // An empty body means "all defaults" where every field is optional.
-        let json: &[u8] = if bytes.iter().all(u8::is_ascii_whitespace) {
-            b"{}"
-        } else {
-            &bytes
-        };
         Ok(Keyed {
-            body: parse_json(json)?,
+            body: parse_body(&bytes)?,
             key,
         })
     }
@@ -96,7 +92,13 @@ fn parse_key(v: &HeaderValue) -> Result<String, ApiError> {
 }
 
 fn hex(bytes: &[u8]) -> String {
-    bytes.iter().map(|b| format!("{b:02x}")).collect()
+    use std::fmt::Write;
+    bytes
+        .iter()
+        .fold(String::with_capacity(2 * bytes.len()), |mut out, b| {
+            let _ = write!(out, "{b:02x}");
+            out
+        })
 }
 
 /// Runs `run` once per key of `table`: with no key it just runs; a new key

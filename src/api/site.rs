@@ -103,15 +103,8 @@ impl Source {
                 }
                 Source::Json(f, v) => semantic(f == SiteFormat::GeoJson, v)?,
                 Source::Nav2(b) => {
-                    let invalid = |e: crate::nav2::MapError| {
-                        ApiError::new(
-                            StatusCode::UNPROCESSABLE_ENTITY,
-                            "invalid_map",
-                            e.to_string(),
-                        )
-                    };
-                    let yaml = crate::nav2::MapYaml::parse(&b.yaml).map_err(invalid)?;
-                    let base = crate::nav2::read(&yaml, &b.image).map_err(invalid)?;
+                    let yaml = crate::nav2::MapYaml::parse(&b.yaml)?;
+                    let base = crate::nav2::read(&yaml, &b.image)?;
                     let mut draft = match b.site {
                         Some((geo, v)) => semantic(geo, v)?,
                         None => SiteDraft::default(),

@@ -309,6 +309,12 @@ impl SessionFiles {
     pub fn create_answer(&self) -> Option<&Remembered> {
         self.create_answer.as_ref()
     }
+
+    /// From now on every append fails as on a full disk (`/dev/full`).
+    #[cfg(test)]
+    pub fn fail_appends(&mut self) {
+        self.journal = Journal::open(Path::new("/dev/full"), 0).expect("/dev/full opens");
+    }
 }
 
 /// Reads session `id` back from `dir` at `now_ms`: the snapshot, then the

@@ -411,3 +411,35 @@ fn a_snapshot_with_its_journal_still_full_counts_nothing_twice() {
     assert_eq!(state(&back.get(&a.id).unwrap()), expect);
     std::fs::remove_dir_all(&dir).unwrap();
 }
+
+#[test]
+fn a_failed_journal_write_changes_nothing_and_answers_storage_unavailable() {
+    let dir = temp_dir("full-disk");
+    let clock = Arc::new(ManualClock::at(T0));
+    let (store, _) = durable(&dir, clock.clone(), 10_000);
+    let (a, _) = store.insert(with_site(), |_, _, _| None).unwrap();
+    observe(&store, &a, reading(&[("cement-1", 0.5)]));
+    let before = state(&a);
+    lock(a.files.as_ref().unwrap()).fail_appends();
+    {
+        let mut s = a.state.try_write().unwrap();
+        let o = s
+            .prepare(reading(&[("cement-1", 1.0)]), store.now_ms())
+            .unwrap();
+        let e = store
+            .persist(&a, vec![Change::Observed(Box::new(Stored::of(&o)))], None)
+            .unwrap_err();
+        // The service answers it 503 `storage_unavailable` and commits nothing.
+        let answer = crate::api::error::ApiError::from(e);
+        assert_eq!(
+            (answer.status.as_u16(), answer.code),
+            (503, "storage_unavailable")
+        );
+    }
+    assert_eq!(state(&a), before);
+    drop(store);
+    let (back, recovery) = durable(&dir, clock, 10_000);
+    assert!(recovery.failed.is_empty());
+    assert_eq!(state(&back.get(&a.id).unwrap()), before);
+    std::fs::remove_dir_all(&dir).unwrap();
+}

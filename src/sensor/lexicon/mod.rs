@@ -142,7 +142,9 @@ struct Profile {
 
 /// Profiles kept per thread: a session's obstacles are read again with every
 /// prompt, and a profile depends only on the obstacle's id, family and name.
-const PROFILE_CACHE: usize = 4096;
+/// Above the default obstacle limit (10,000), so that a whole site fits: a
+/// cache smaller than the site would be cleared in the middle of every read.
+const PROFILE_CACHE: usize = 16_384;
 
 /// A cached profile and the obstacle words it was made from.
 type CachedProfile = ([String; 3], Rc<Profile>);
