@@ -3,7 +3,7 @@
 
 mod common;
 
-use common::{Server, fixture};
+use common::{Server, code, fixture, route};
 use reqwest::{Method, StatusCode};
 use serde_json::{Value, json};
 
@@ -15,10 +15,6 @@ const OBSERVATION: &str = "/v1/sessions/{id}/observations/{oid}";
 const PROMPTS: &str = "/v1/sessions/{id}/prompts";
 const PLANS: &str = "/v1/sessions/{id}/plans";
 const COSTMAP: &str = "/v1/sessions/{id}/costmap.png";
-
-fn route(id: &str, tail: &str) -> String {
-    format!("/v1/sessions/{id}{tail}")
-}
 
 fn work_zone_plan() -> Value {
     json!({"start": [7.8, 11.25], "goal": [11.86, 11.66], "baseline": true})
@@ -42,10 +38,6 @@ async fn obstacle(server: &Server, id: &str, obstacle: &str) -> Value {
         .find(|o| o["id"] == obstacle)
         .unwrap()
         .clone()
-}
-
-fn code(body: &Value) -> &str {
-    body["code"].as_str().unwrap_or("")
 }
 
 #[tokio::test]

@@ -7,7 +7,7 @@ mod common;
 use std::sync::Arc;
 use std::time::Duration;
 
-use common::{Server, fixture};
+use common::{Server, code, fixture, route};
 use reqwest::StatusCode;
 use serde_json::{Value, json};
 use twinpath::clock::ManualClock;
@@ -18,14 +18,6 @@ const OBSERVATIONS: &str = "/v1/sessions/{id}/observations";
 const OBSERVATION: &str = "/v1/sessions/{id}/observations/{oid}";
 const OBSTACLES: &str = "/v1/sessions/{id}/obstacles";
 const T0: u64 = 1_800_000_000_000;
-
-fn route(id: &str, tail: &str) -> String {
-    format!("/v1/sessions/{id}{tail}")
-}
-
-fn code(v: &Value) -> &str {
-    v["code"].as_str().unwrap_or("")
-}
 
 /// α and β of obstacle `oid`.
 async fn belief(s: &Server, id: &str, oid: &str) -> (f64, f64) {

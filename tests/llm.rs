@@ -14,7 +14,7 @@ use std::sync::{Arc, Mutex};
 use std::time::{Duration, Instant};
 
 use axum::http::{HeaderMap, StatusCode as AxumStatus};
-use common::{Server, fixture};
+use common::{Server, code, fixture, route};
 use reqwest::StatusCode;
 use serde_json::{Value, json};
 
@@ -135,10 +135,6 @@ async fn twinpath(model: &FakeModel, retries: u32, timeout: f64) -> (Server, Str
     (s, id)
 }
 
-fn route(id: &str, tail: &str) -> String {
-    format!("/v1/sessions/{id}{tail}")
-}
-
 fn ids() -> Vec<String> {
     fixture("work-zone.site.json")["obstacles"]
         .as_array()
@@ -164,10 +160,6 @@ async fn prompt(s: &Server, id: &str, body: Value) -> (StatusCode, Value) {
 
 async fn beliefs(s: &Server, id: &str) -> Value {
     s.get(OBSTACLES, &route(id, "/obstacles")).await.1
-}
-
-fn code(v: &Value) -> &str {
-    v["code"].as_str().unwrap_or("")
 }
 
 #[tokio::test]

@@ -184,6 +184,16 @@ impl Server {
     }
 }
 
+/// The path of session `id`, then `tail`.
+pub fn route(id: &str, tail: &str) -> String {
+    format!("/v1/sessions/{id}{tail}")
+}
+
+/// The stable `code` of a problem body, or "" when there is none.
+pub fn code(body: &Value) -> &str {
+    body["code"].as_str().unwrap_or("")
+}
+
 /// A fixture site as JSON.
 pub fn fixture(name: &str) -> Value {
     let path = format!("{}/fixtures/{name}", env!("CARGO_MANIFEST_DIR"));
