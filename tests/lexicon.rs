@@ -4,7 +4,7 @@
 //! obstacle of each family.
 
 use serde::Deserialize;
-use twinpath::sensor::{Lexicon, ObstacleBrief};
+use twinpath::sensor::{Language, Lexicon, ObstacleBrief, Understanding};
 use twinpath::site::ObstacleKind;
 
 const FAMILIES: [&str; 5] = [
@@ -116,5 +116,58 @@ fn other_wordings_read_the_right_way() {
         "/tests/prompts/wordings.jsonl"
     ));
     assert!(lines >= 30, "only {lines} lines");
+    assert!(wrong.is_empty(), "misread:\n{}", wrong.join("\n"));
+}
+
+/// The lines of a test file of directions in `language`, with every prompt
+/// of it read in that language (or, for a line that mixes, in it and
+/// English).
+fn misread_in(file: &str, language: Language) -> (usize, Vec<String>) {
+    let path = format!("{}/tests/prompts/{file}", env!("CARGO_MANIFEST_DIR"));
+    let text = std::fs::read_to_string(&path).unwrap_or_else(|e| panic!("{path}: {e}"));
+    let mut wrong = Vec::new();
+    for line in text.lines().filter(|l| !l.trim().is_empty()) {
+        let d: Direction = serde_json::from_str(line).unwrap_or_else(|e| panic!("{line}: {e}"));
+        let prompts = match &d {
+            Direction::Pair { higher, lower, .. } => vec![higher, lower],
+            Direction::Within { prompt, .. } | Direction::Level { prompt, .. } => vec![prompt],
+        };
+        for p in prompts {
+            match Lexicon.understand(p, &site(), None) {
+                Understanding::Read { languages, .. } if languages.contains(&language) => {}
+                other => wrong.push(format!("{p:?} not read as {language:?}: {other:?}")),
+            }
+        }
+    }
+    let (lines, directions) = misread(&path);
+    wrong.extend(directions);
+    (lines, wrong)
+}
+
+#[test]
+fn spanish_paper_prompts_read_the_right_way() {
+    let (lines, wrong) = misread_in("paper.es.jsonl", Language::Spanish);
+    assert!(lines >= 10, "only {lines} lines");
+    assert!(wrong.is_empty(), "misread:\n{}", wrong.join("\n"));
+}
+
+#[test]
+fn spanish_wordings_read_the_right_way() {
+    let (lines, wrong) = misread_in("wordings.es.jsonl", Language::Spanish);
+    assert!(lines >= 40, "only {lines} lines");
+    assert!(wrong.is_empty(), "misread:\n{}", wrong.join("\n"));
+}
+
+#[test]
+fn german_paper_prompts_read_the_right_way() {
+    let (lines, wrong) = misread_in("paper.de.jsonl", Language::German);
+    assert!(lines >= 10, "only {lines} lines");
+    assert!(wrong.is_empty(), "misread:\n{}", wrong.join("\n"));
+}
+
+#[test]
+fn german_wordings_read_the_right_way() {
+    let (lines, wrong) = misread_in("wordings.de.jsonl", Language::German);
+    assert!(lines >= 40, "only {lines} lines");
     assert!(wrong.is_empty(), "misread:\n{}", wrong.join("\n"));
 }

@@ -11,7 +11,7 @@ pub mod answer;
 mod lexicon;
 pub mod llm;
 
-pub use lexicon::{Assessment, Lexicon};
+pub use lexicon::{Assessment, Language, Lexicon, Understanding};
 
 use std::collections::BTreeMap;
 use std::future::Future;
@@ -186,4 +186,19 @@ pub trait DangerSensor: Send + Sync {
         obstacles: &'a [ObstacleBrief],
         samples: u32,
     ) -> SensorFuture<'a>;
+
+    /// [`DangerSensor::read`] with the prompt's language given: `Some` makes a
+    /// sensor that detects languages (the lexicon) read every clause in it.
+    /// A sensor that reads any language by itself (a model) may ignore it, as
+    /// this default does.
+    fn read_in<'a>(
+        &'a self,
+        prompt: &'a str,
+        obstacles: &'a [ObstacleBrief],
+        samples: u32,
+        language: Option<Language>,
+    ) -> SensorFuture<'a> {
+        let _ = language;
+        self.read(prompt, obstacles, samples)
+    }
 }

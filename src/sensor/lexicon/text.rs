@@ -1,6 +1,11 @@
-//! Prompt text into clauses of normalised tokens: lower case, contractions
-//! expanded (`isn't` → `is not`), numbers parsed, and clause breaks at
-//! punctuation and at the conjunctions that join independent statements.
+//! Prompt text into clauses of tokens: lower case, contractions spelled out
+//! (`isn't` → `is not`), numbers parsed, and clause breaks at punctuation and
+//! at the conjunctions of the clause's language that join independent
+//! statements (`and`, `pero`, `aber`) or start an exception (`except`,
+//! `excepto`, `außer`).
+
+use super::language::{Language, Tongue};
+use super::words::{Vocabulary, vocabulary};
 
 /// One token of a prompt.
 #[derive(Debug, Clone, PartialEq)]
@@ -41,60 +46,121 @@ pub struct Clause {
     pub tokens: Vec<Token>,
 }
 
-/// Words that start a new statement within a sentence.
-/// (`yet`, `so` and `since` are left out: "not yet", "so busy", "since noon".)
-const STATEMENT_JOINS: &[&str] = &[
-    "and",
-    "but",
-    "while",
-    "whereas",
-    "although",
-    "though",
-    "however",
-    "because",
-    "whilst",
-    "meanwhile",
-];
+/// A clause as split, before its contractions are spelled out: words as
+/// written (lower case) and numbers.
+#[derive(Debug, Clone, PartialEq)]
+pub struct RawClause {
+    /// How it joins the previous clause.
+    pub join: Join,
+    /// Its words and numbers.
+    pub raw: Vec<Raw>,
+}
 
-/// Splits `text` into clauses. Sentences end at `.`, `!`, `?`, `;`, `:` and new
-/// lines; commas and the joining words split a sentence into statements.
+impl RawClause {
+    /// Its words, as written.
+    pub fn words(&self) -> impl Iterator<Item = &str> {
+        self.raw.iter().filter_map(|r| match r {
+            Raw::Word(w) => Some(w.as_str()),
+            _ => None,
+        })
+    }
+
+    /// The clause with its words spelled out as `tongue` contracts them.
+    pub fn spelled(&self, tongue: &Tongue) -> Clause {
+        let mut tokens = Vec::with_capacity(self.raw.len() + 2);
+        let mut words = Vec::new();
+        for r in &self.raw {
+            match r {
+                Raw::Word(w) => {
+                    tongue.expand(w, &mut words);
+                    tokens.extend(words.drain(..).map(Token::Word));
+                }
+                Raw::Number(n) => tokens.push(Token::Number(*n)),
+                Raw::Comma | Raw::SentenceEnd => {}
+            }
+        }
+        Clause {
+            join: self.join,
+            tokens,
+        }
+    }
+
+    /// Its text, for a reason.
+    pub fn text(&self) -> String {
+        self.raw
+            .iter()
+            .map(|r| match r {
+                Raw::Word(w) => w.clone(),
+                Raw::Number(n) => n.to_string(),
+                Raw::Comma | Raw::SentenceEnd => String::new(),
+            })
+            .collect::<Vec<_>>()
+            .join(" ")
+    }
+}
+
+/// Splits `text` into English clauses: how an obstacle's family, name and id
+/// are read.
 pub fn clauses(text: &str) -> Vec<Clause> {
+    clauses_in(text, Language::English)
+}
+
+/// Splits `text` into clauses of `language`. Sentences end at `.`, `!`, `?`,
+/// `;`, `:` and new lines; commas and the language's joining words split a
+/// sentence into statements.
+pub fn clauses_in(text: &str, language: Language) -> Vec<Clause> {
+    let tongue = language.tongue();
+    split(&raw_tokens(text), Join::Start, tongue)
+        .iter()
+        .map(|c| c.spelled(tongue))
+        .collect()
+}
+
+/// Splits `raw` at its punctuation and at the joins of `tongue`; the first
+/// clause joins as `first`.
+pub fn split(raw: &[Raw], first: Join, tongue: &Tongue) -> Vec<RawClause> {
+    let vocab: &Vocabulary = vocabulary(tongue.language);
+    let folded: Vec<String> = raw
+        .iter()
+        .map(|r| match r {
+            Raw::Word(w) => tongue.fold(w).into_owned(),
+            _ => String::new(),
+        })
+        .collect();
     let mut out = Vec::new();
-    let mut current = Clause {
-        join: Join::Start,
-        tokens: Vec::new(),
+    let mut current = RawClause {
+        join: first,
+        raw: Vec::new(),
     };
-    let flush = |current: &mut Clause, next: Join, out: &mut Vec<Clause>| {
+    let flush = |current: &mut RawClause, next: Join, out: &mut Vec<RawClause>| {
         let done = std::mem::replace(
             current,
-            Clause {
+            RawClause {
                 join: next,
-                tokens: Vec::new(),
+                raw: Vec::new(),
             },
         );
-        if !done.tokens.is_empty() {
+        if !done.raw.is_empty() {
             out.push(done);
         } else if done.join == Join::Exception {
             current.join = Join::Exception;
         }
     };
-    let raw = raw_tokens(text);
     let mut i = 0;
     while i < raw.len() {
         match &raw[i] {
             Raw::SentenceEnd => flush(&mut current, Join::Start, &mut out),
             Raw::Comma => flush(&mut current, Join::Statement, &mut out),
-            Raw::Word(w) if is_exception(&raw, i) => {
-                let skip = if w == "except" { 1 } else { 2 };
-                flush(&mut current, Join::Exception, &mut out);
-                i += skip;
-                continue;
+            Raw::Word(w) => {
+                let ahead: Vec<&str> = folded[i..].iter().take(4).map(String::as_str).collect();
+                if let Some((n, join)) = vocab.join_at(&ahead) {
+                    flush(&mut current, join, &mut out);
+                    i += n;
+                    continue;
+                }
+                current.raw.push(Raw::Word(w.clone()));
             }
-            Raw::Word(w) if STATEMENT_JOINS.contains(&w.as_str()) => {
-                flush(&mut current, Join::Statement, &mut out)
-            }
-            Raw::Word(w) => expand(w, &mut current.tokens),
-            Raw::Number(n) => current.tokens.push(Token::Number(*n)),
+            Raw::Number(n) => current.raw.push(Raw::Number(*n)),
         }
         i += 1;
     }
@@ -102,27 +168,21 @@ pub fn clauses(text: &str) -> Vec<Clause> {
     out
 }
 
-fn is_exception(raw: &[Raw], i: usize) -> bool {
-    let word = |k: usize| match raw.get(k) {
-        Some(Raw::Word(w)) => w.as_str(),
-        _ => "",
-    };
-    match word(i) {
-        "except" => true,
-        "apart" | "other" => word(i + 1) == "from" || word(i + 1) == "than",
-        _ => false,
-    }
-}
-
+/// A prompt's text as words, numbers and punctuation.
 #[derive(Debug, Clone, PartialEq)]
-enum Raw {
+pub enum Raw {
+    /// A word, lower case.
     Word(String),
+    /// A number in digits.
     Number(f64),
+    /// A break between statements: `,`, brackets, quotes, dashes.
     Comma,
+    /// The end of a sentence.
     SentenceEnd,
 }
 
-fn raw_tokens(text: &str) -> Vec<Raw> {
+/// `text` as raw tokens.
+pub fn raw_tokens(text: &str) -> Vec<Raw> {
     let text = text
         .to_lowercase()
         .replace(['\u{2019}', '\u{2018}', '`'], "'");
@@ -150,6 +210,7 @@ fn raw_tokens(text: &str) -> Vec<Raw> {
             let start = i;
             while i < chars.len()
                 && (chars[i].is_alphabetic()
+                    || is_mark(chars[i])
                     || (chars[i] == '\'' && chars.get(i + 1).is_some_and(|d| d.is_alphabetic())))
             {
                 i += 1;
@@ -167,59 +228,10 @@ fn raw_tokens(text: &str) -> Vec<Raw> {
     out
 }
 
-/// Pushes `word` with its contraction expanded.
-fn expand(word: &str, out: &mut Vec<Token>) {
-    let push = |w: &str, out: &mut Vec<Token>| out.push(Token::Word(w.to_string()));
-    match word {
-        "can't" | "cannot" => {
-            push("can", out);
-            push("not", out);
-        }
-        "won't" => {
-            push("will", out);
-            push("not", out);
-        }
-        "ain't" => {
-            push("is", out);
-            push("not", out);
-        }
-        _ => {
-            if let Some(base) = word.strip_suffix("n't") {
-                push(base, out);
-                push("not", out);
-            } else if let Some((base, tail)) = word.split_once('\'') {
-                push(base, out);
-                match tail {
-                    "re" => push("are", out),
-                    "ve" => push("have", out),
-                    "ll" => push("will", out),
-                    "d" => push("would", out),
-                    "m" => push("am", out),
-                    // "it's" is "it is"; a possessive "'s" adds nothing.
-                    "s" if matches!(base, "it" | "that" | "there" | "here" | "what" | "who") => {
-                        push("is", out)
-                    }
-                    _ => {}
-                }
-            } else {
-                push(word, out);
-            }
-        }
-    }
-}
-
-/// The singular of an English noun, near enough to match a word to a lexicon
-/// entry (`pallets` → `pallet`, `shelves` → `shelf`, `boxes` → `box`).
-pub fn singular(word: &str) -> &str {
-    if word.len() <= 3 || word.ends_with("ss") || word.ends_with("us") || word.ends_with("is") {
-        return word;
-    }
-    for suffix in ["ches", "shes", "sses", "xes", "zes"] {
-        if word.ends_with(suffix) {
-            return &word[..word.len() - 2];
-        }
-    }
-    word.strip_suffix('s').unwrap_or(word)
+/// A combining mark inside a word (an accent typed as a separate code point,
+/// `e` + U+0301): part of the word, folded away later.
+fn is_mark(c: char) -> bool {
+    unicode_normalization::char::is_combining_mark(c)
 }
 
 #[cfg(test)]
@@ -273,7 +285,7 @@ mod tests {
             ("walls", "wall"),
             ("gas", "gas"),
         ] {
-            assert_eq!(singular(p), s, "{p}");
+            assert_eq!(Language::English.tongue().singular(p), s, "{p}");
         }
     }
 }

@@ -1,11 +1,19 @@
 //! How long ago a clause says something happened, and what that age means for
-//! a material that cures (concrete, screed, paint).
+//! a material that cures (concrete, screed, paint). Each language says it in
+//! its own words ([`TimeWords`]): a quantity and a unit with a word after
+//! (`40 minutes ago`, `zwei Wochen alt`) or before (`hace cuarenta minutos`,
+//! `vor einer Stunde`, `seit drei Wochen`), or a word that dates the event by
+//! itself (`just`, `yesterday`, `recién`, `frisch`).
 //!
 //! Ages follow common site practice for concrete: too soft for foot traffic in
 //! the first day, for light vehicles for about a week, near design strength at
 //! 28 days (e.g. ACI 308R, "Guide to External Curing of Concrete").
 
+use std::borrow::Cow;
+
+use super::language::{Language, Tongue};
 use super::text::Token;
+use super::words::vocabulary;
 
 /// An age read from a clause, in days, with the words that said it.
 #[derive(Debug, Clone, PartialEq)]
@@ -19,156 +27,230 @@ pub struct Age {
     pub counted: bool,
 }
 
-const MINUTE: f64 = 1.0 / 1440.0;
+/// A minute in days, for the tables.
+pub const MINUTE: f64 = 1.0 / 1440.0;
 
-fn unit_days(word: &str) -> Option<f64> {
-    Some(match word {
-        "second" | "seconds" | "sec" | "secs" | "s" => MINUTE / 60.0,
-        "minute" | "minutes" | "min" | "mins" | "m" => MINUTE,
-        "hour" | "hours" | "hr" | "hrs" | "h" => 1.0 / 24.0,
-        "day" | "days" | "d" => 1.0,
-        "week" | "weeks" | "wk" | "wks" => 7.0,
-        "month" | "months" => 30.0,
-        "year" | "years" | "yr" | "yrs" => 365.0,
-        _ => return None,
-    })
+/// A language's [`TimeWords`](super::language::TimeWords), folded once.
+#[derive(Debug, Clone, Default)]
+pub struct Time {
+    units: Vec<(String, f64, bool)>,
+    numbers: Vec<(String, f64)>,
+    articles: Vec<(String, f64)>,
+    of: Vec<String>,
+    joiner: Option<String>,
+    after: Vec<String>,
+    before: Vec<String>,
+    during: Vec<String>,
+    approximate: Vec<String>,
+    phrases: Vec<(Vec<String>, f64)>,
 }
 
-fn number_word(word: &str) -> Option<f64> {
-    const SMALL: [&str; 20] = [
-        "zero",
-        "one",
-        "two",
-        "three",
-        "four",
-        "five",
-        "six",
-        "seven",
-        "eight",
-        "nine",
-        "ten",
-        "eleven",
-        "twelve",
-        "thirteen",
-        "fourteen",
-        "fifteen",
-        "sixteen",
-        "seventeen",
-        "eighteen",
-        "nineteen",
-    ];
-    const TENS: [&str; 8] = [
-        "twenty", "thirty", "forty", "fifty", "sixty", "seventy", "eighty", "ninety",
-    ];
-    if let Some(n) = SMALL.iter().position(|w| *w == word) {
-        return Some(n as f64);
-    }
-    if let Some(n) = TENS.iter().position(|w| *w == word) {
-        return Some(20.0 + 10.0 * n as f64);
-    }
-    Some(match word {
-        "a" | "an" | "single" => 1.0,
-        "couple" => 2.0,
-        "few" => 3.0,
-        "several" => 4.0,
-        "half" => 0.5,
-        "hundred" => 100.0,
-        _ => return None,
-    })
-}
-
-/// A quantity ending just before `end` (exclusive): digits, number words
-/// ("twenty five"), "a couple of", "a few", "half an".
-fn quantity_before(tokens: &[Token], end: usize) -> Option<(f64, usize)> {
-    let mut i = end;
-    // "a couple of hours": skip the "of".
-    if i > 0 && tokens[i - 1].word() == Some("of") {
-        i -= 1;
-    }
-    let mut total = None::<f64>;
-    let mut start = i;
-    while start > 0 {
-        let (n, article) = match &tokens[start - 1] {
-            Token::Number(n) => (*n, false),
-            Token::Word(w) => match number_word(w) {
-                Some(n) => (n, matches!(w.as_str(), "a" | "an")),
-                None => break,
-            },
-        };
-        total = Some(match total {
-            // "half an hour" is half of one; "a few", "a couple" are few, couple.
-            Some(t) if n == 0.5 => t * 0.5,
-            Some(t) if article => t,
-            // "twenty five".
-            Some(t) => t + n,
-            None => n,
-        });
-        start -= 1;
-    }
-    total.map(|t| (t, start))
-}
-
-fn words(tokens: &[Token], from: usize, to: usize) -> String {
-    tokens[from..to]
-        .iter()
-        .map(|t| match t {
-            Token::Word(w) => w.clone(),
-            Token::Number(n) => n.to_string(),
-        })
-        .collect::<Vec<_>>()
-        .join(" ")
-}
-
-/// The age a clause states, if any: "40 minutes ago", "three weeks old",
-/// "curing for two days", "yesterday", "this morning", "just poured".
-pub fn age(tokens: &[Token]) -> Option<Age> {
-    let word = |i: usize| tokens.get(i).and_then(Token::word).unwrap_or("");
-    for (i, t) in tokens.iter().enumerate() {
-        // "<quantity> <unit> ago|old|back" and "for|over <quantity> <unit>".
-        if let Some(unit) = t.word().and_then(unit_days) {
-            let next = word(i + 1);
-            let counted = quantity_before(tokens, i);
-            let after = matches!(next, "ago" | "old" | "back" | "earlier" | "since");
-            let during = counted
-                .map(|(_, s)| s > 0 && matches!(word(s - 1), "for" | "over"))
-                .unwrap_or(false);
-            if after || during {
-                let (n, start) = counted.unwrap_or((
-                    // "weeks ago" with no number: a few of them.
-                    if word(i).ends_with('s') { 3.0 } else { 1.0 },
-                    i,
-                ));
-                let end = if after { i + 2 } else { i + 1 };
-                return Some(Age {
-                    days: n * unit,
-                    phrase: words(tokens, start, end),
-                    counted: true,
-                });
-            }
+impl Time {
+    /// The time words of `tongue`, folded.
+    pub fn of(tongue: &Tongue) -> Time {
+        let t = &tongue.time;
+        let fold = |w: &str| tongue.fold(w).into_owned();
+        let list = |ws: &[&str]| ws.iter().map(|w| fold(w)).collect();
+        let valued = |ws: &[(&str, f64)]| ws.iter().map(|(w, v)| (fold(w), *v)).collect();
+        Time {
+            units: t.units.iter().map(|(w, d, p)| (fold(w), *d, *p)).collect(),
+            numbers: valued(t.numbers),
+            articles: valued(t.articles),
+            of: list(t.of),
+            joiner: t.number_joiner.map(fold),
+            after: list(t.after),
+            before: list(t.before),
+            during: list(t.during),
+            approximate: list(t.approximate),
+            phrases: t
+                .phrases
+                .iter()
+                .map(|(p, d)| (p.split(' ').map(fold).collect(), *d))
+                .collect(),
         }
     }
-    let phrase = |days: f64, text: &str| {
-        Some(Age {
-            days,
-            phrase: text.into(),
-            counted: false,
-        })
+
+    /// Every word these time words use.
+    pub fn words(&self) -> impl Iterator<Item = &str> {
+        (self.units.iter().map(|u| u.0.as_str()))
+            .chain(self.numbers.iter().map(|n| n.0.as_str()))
+            .chain(self.articles.iter().map(|a| a.0.as_str()))
+            .chain(
+                [
+                    &self.of,
+                    &self.after,
+                    &self.before,
+                    &self.during,
+                    &self.approximate,
+                ]
+                .into_iter()
+                .flatten()
+                .map(String::as_str),
+            )
+            .chain(
+                self.phrases
+                    .iter()
+                    .flat_map(|(p, _)| p.iter().map(String::as_str)),
+            )
+    }
+}
+
+fn has(list: &[String], word: &str) -> bool {
+    list.iter().any(|w| w == word)
+}
+
+/// A clause's words folded, with what they say about time.
+struct Words<'a> {
+    tokens: &'a [Token],
+    folded: Vec<Cow<'a, str>>,
+    time: &'a Time,
+}
+
+impl Words<'_> {
+    /// The folded word at `i`, or "" past the end or at a number.
+    fn at(&self, i: usize) -> &str {
+        self.folded.get(i).map_or("", |w| w.as_ref())
+    }
+
+    /// Days per unit and whether the unit is a plural, if `i` is a unit.
+    fn unit(&self, i: usize) -> Option<(f64, bool)> {
+        let w = self.at(i);
+        self.time
+            .units
+            .iter()
+            .find(|(u, _, _)| u == w)
+            .map(|(_, d, p)| (*d, *p))
+    }
+
+    /// The value of the number word at `i`, and whether it is an article.
+    fn number(&self, i: usize) -> Option<(f64, bool)> {
+        if let Token::Number(n) = self.tokens.get(i)? {
+            return Some((*n, false));
+        }
+        number_word(self.at(i), self.time)
+    }
+
+    /// A quantity ending just before `end` (exclusive): digits, number words
+    /// ("twenty five"), "a couple of", "a few", "half an": its value and
+    /// where it starts.
+    fn quantity_before(&self, end: usize) -> Option<(f64, usize)> {
+        let mut i = end;
+        // "a couple of hours": skip the "of".
+        if i > 0 && has(&self.time.of, self.at(i - 1)) {
+            i -= 1;
+        }
+        let mut total = None::<f64>;
+        let mut start = i;
+        while start > 0 {
+            let Some((n, article)) = self.number(start - 1) else {
+                break;
+            };
+            total = Some(match total {
+                // "half an hour" is half of one; "a few", "a couple" are few, couple.
+                Some(t) if n == 0.5 => t * 0.5,
+                Some(t) if article => t,
+                // "twenty five".
+                Some(t) => t + n,
+                None => n,
+            });
+            start -= 1;
+        }
+        total.map(|t| (t, start))
+    }
+
+    /// Where the word that makes the quantity at `start` an age stands
+    /// (`hace`, `vor`), over any words of approximation between.
+    fn marker_before(&self, start: usize) -> Option<usize> {
+        let mut k = start;
+        while k > 0 && has(&self.time.approximate, self.at(k - 1)) {
+            k -= 1;
+        }
+        (k > 0 && has(&self.time.before, self.at(k - 1))).then(|| k - 1)
+    }
+
+    /// The words from `from` to `to`, as written.
+    fn phrase(&self, from: usize, to: usize) -> String {
+        self.tokens[from..to.min(self.tokens.len())]
+            .iter()
+            .map(|t| match t {
+                Token::Word(w) => w.clone(),
+                Token::Number(n) => n.to_string(),
+            })
+            .collect::<Vec<_>>()
+            .join(" ")
+    }
+}
+
+/// The value of a number word, and whether it is an article; German writes
+/// `fünfundzwanzig` as one word.
+fn number_word(word: &str, time: &Time) -> Option<(f64, bool)> {
+    let value = |w: &str| time.numbers.iter().find(|(x, _)| x == w).map(|(_, n)| *n);
+    let article = |w: &str| time.articles.iter().find(|(x, _)| x == w).map(|(_, n)| *n);
+    if let Some(n) = value(word) {
+        return Some((n, false));
+    }
+    if let Some(n) = article(word) {
+        return Some((n, true));
+    }
+    // "fünfundzwanzig", "einundzwanzig".
+    let (a, b) = word.split_once(time.joiner.as_deref()?)?;
+    Some((value(a).or_else(|| article(a))? + value(b)?, false))
+}
+
+/// The age a clause states in `tongue`, if any: "40 minutes ago", "three
+/// weeks old", "curing for two days", "yesterday", "this morning", "just
+/// poured"; `hace cuarenta minutos`, `vor einer Stunde`, `seit drei Wochen`,
+/// `recién vaciado`, `frisch gegossen`.
+pub fn age(tokens: &[Token], language: Language) -> Option<Age> {
+    let tongue = language.tongue();
+    let words = Words {
+        tokens,
+        folded: tokens
+            .iter()
+            .map(|t| t.word().map_or(Cow::Borrowed(""), |w| tongue.fold(w)))
+            .collect(),
+        time: &vocabulary(language).time,
     };
-    for (i, t) in tokens.iter().enumerate() {
-        let (w, next) = (t.word().unwrap_or(""), word(i + 1));
-        match (w, next) {
-            ("just" | "freshly" | "newly" | "recently", _) => return phrase(0.02, w),
-            ("moments" | "minutes", "ago") => return phrase(0.02, "moments ago"),
-            ("this" | "earlier", "morning" | "afternoon" | "today") => {
-                return phrase(0.2, &format!("{w} {next}"));
+    counted_age(&words).or_else(|| dated(&words))
+}
+
+/// "<quantity> <unit> ago|old", "for|over <quantity> <unit>", "hace|vor|seit
+/// <quantity> <unit>".
+fn counted_age(w: &Words<'_>) -> Option<Age> {
+    for i in 0..w.tokens.len() {
+        let Some((unit, plural)) = w.unit(i) else {
+            continue;
+        };
+        let counted = w.quantity_before(i);
+        let start = counted.map_or(i, |(_, s)| s);
+        let after = has(&w.time.after, w.at(i + 1));
+        let during = counted.is_some() && start > 0 && has(&w.time.during, w.at(start - 1));
+        let marker = w.marker_before(start);
+        if after || during || marker.is_some() {
+            // "weeks ago" with no number: a few of them.
+            let n = counted.map_or(if plural { 3.0 } else { 1.0 }, |(n, _)| n);
+            let end = if after { i + 2 } else { i + 1 };
+            return Some(Age {
+                days: n * unit,
+                phrase: w.phrase(marker.unwrap_or(start), end),
+                counted: true,
+            });
+        }
+    }
+    None
+}
+
+/// A wording that dates the event by itself: "just", "yesterday", "recién".
+fn dated(w: &Words<'_>) -> Option<Age> {
+    for i in 0..w.tokens.len() {
+        for (wording, days) in &w.time.phrases {
+            if wording.iter().enumerate().all(|(k, x)| w.at(i + k) == x) {
+                return Some(Age {
+                    days: *days,
+                    phrase: w.phrase(i, i + wording.len()),
+                    counted: false,
+                });
             }
-            ("last", "night") | ("overnight", _) => return phrase(0.6, "last night"),
-            ("yesterday", _) => return phrase(1.0, "yesterday"),
-            ("last", "week") => return phrase(7.0, "last week"),
-            ("last", "month") => return phrase(30.0, "last month"),
-            ("long", "ago") => return phrase(60.0, "long ago"),
-            ("today", _) => return phrase(0.2, "today"),
-            _ => {}
         }
     }
     None
@@ -202,12 +284,18 @@ pub fn curing_weight(days: f64) -> f64 {
 
 #[cfg(test)]
 mod tests {
-    use super::super::text::clauses;
+    use super::super::language::Language;
+    use super::super::text::{clauses, clauses_in};
     use super::*;
 
     fn days(text: &str) -> Option<f64> {
         let c = &clauses(text)[0];
-        age(&c.tokens).map(|a| a.days)
+        age(&c.tokens, Language::English).map(|a| a.days)
+    }
+
+    fn days_in(language: Language, text: &str) -> Option<f64> {
+        let c = &clauses_in(text, language)[0];
+        age(&c.tokens, language).map(|a| a.days)
     }
 
     #[test]
@@ -231,6 +319,42 @@ mod tests {
         assert!(close(days("just poured"), 0.02));
         assert_eq!(days("the slab is dry"), None);
         assert_eq!(days("go for it"), None);
+    }
+
+    #[test]
+    fn ages_in_spanish_and_german() {
+        let close = |a: Option<f64>, b: f64| a.is_some_and(|a| (a - b).abs() < 1e-9);
+        let es = |t: &str| days_in(Language::Spanish, t);
+        let de = |t: &str| days_in(Language::German, t);
+        assert!(close(
+            es("vaciamos el cemento hace cuarenta minutos"),
+            40.0 / 1440.0
+        ));
+        assert!(close(es("hace 40 minutos"), 40.0 / 1440.0));
+        assert!(close(es("se vació hace media hora"), 0.5 / 24.0));
+        assert!(close(es("hace un par de horas"), 2.0 / 24.0));
+        assert!(close(es("la losa lleva tres semanas fraguando"), 21.0));
+        assert!(close(es("el mortero tiene dos días"), 2.0));
+        assert!(close(es("hace unos veinte minutos"), 20.0 / 1440.0));
+        assert!(close(es("hace semanas"), 21.0));
+        assert!(close(es("recién vaciado"), 0.02));
+        assert!(close(es("recien vaciado"), 0.02));
+        assert!(close(es("lo vaciamos ayer"), 1.0));
+        assert!(close(de("vor einer Stunde gegossen"), 1.0 / 24.0));
+        assert!(close(de("vor einer halben Stunde"), 0.5 / 24.0));
+        assert!(close(de("vor etwa zwei Stunden"), 2.0 / 24.0));
+        assert!(close(de("seit drei Wochen"), 21.0));
+        assert!(close(de("seit fünfundzwanzig Tagen"), 25.0));
+        assert!(close(de("seit fuenfundzwanzig Tagen"), 25.0));
+        assert!(close(de("der Estrich ist zwei Wochen alt"), 14.0));
+        assert!(close(de("frisch gegossen"), 0.02));
+        assert!(close(de("gestern betoniert"), 1.0));
+        assert_eq!(es("la losa está seca"), None);
+        assert_eq!(
+            de("vor der Werkbank"),
+            None,
+            "`vor` without a unit is a place"
+        );
     }
 
     #[test]

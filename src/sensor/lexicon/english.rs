@@ -1,0 +1,376 @@
+//! English: the lexicon's first language. Its wordings, joins, inflections,
+//! contractions and time words (see [`Tongue`] for what each table is).
+
+use super::language::{Contractions, Language, Plurals, TimeWords, Tongue};
+use super::time::MINUTE;
+use super::words::CueClass::*;
+use super::words::Lex::*;
+use super::words::{Concept, Lex, cue};
+
+/// English.
+pub static TONGUE: Tongue = Tongue {
+    language: Language::English,
+    entries: ENTRIES,
+    neutral: NEUTRAL,
+    // `yet`, `so` and `since` are left out: "not yet", "so busy", "since noon".
+    joins: &[
+        "and",
+        "but",
+        "while",
+        "whereas",
+        "although",
+        "though",
+        "however",
+        "because",
+        "whilst",
+        "meanwhile",
+    ],
+    exceptions: &["except", "apart from", "other than"],
+    folds: &[],
+    digraphs: &[],
+    inflections: &[
+        ("ing", &["ed", "", "e", "s"]),
+        ("ed", &["ing", "", "e", "s"]),
+        ("es", &["", "ed", "ing"]),
+        ("s", &["", "ed", "ing"]),
+        ("ly", &[""]),
+    ],
+    plurals: Plurals {
+        max_kept: 3,
+        keep: &["ss", "us", "is"],
+        strip: &[
+            ("ches", 2),
+            ("shes", 2),
+            ("sses", 2),
+            ("xes", 2),
+            ("zes", 2),
+            ("s", 1),
+        ],
+    },
+    contractions: Contractions {
+        whole: &[
+            ("can't", &["can", "not"]),
+            ("cannot", &["can", "not"]),
+            ("won't", &["will", "not"]),
+            ("ain't", &["is", "not"]),
+        ],
+        negative: Some(("n't", "not")),
+        clitics: &[
+            ("re", "are"),
+            ("ve", "have"),
+            ("ll", "will"),
+            ("d", "would"),
+            ("m", "am"),
+        ],
+        // "it's" is "it is"; a possessive "'s" adds nothing.
+        verb_clitic: Some(("s", "is", &["it", "that", "there", "here", "what", "who"])),
+    },
+    time: TimeWords {
+        units: &[
+            ("second", MINUTE / 60.0, false),
+            ("seconds", MINUTE / 60.0, true),
+            ("sec", MINUTE / 60.0, false),
+            ("secs", MINUTE / 60.0, true),
+            ("s", MINUTE / 60.0, true),
+            ("minute", MINUTE, false),
+            ("minutes", MINUTE, true),
+            ("min", MINUTE, false),
+            ("mins", MINUTE, true),
+            ("m", MINUTE, false),
+            ("hour", 1.0 / 24.0, false),
+            ("hours", 1.0 / 24.0, true),
+            ("hr", 1.0 / 24.0, false),
+            ("hrs", 1.0 / 24.0, true),
+            ("h", 1.0 / 24.0, false),
+            ("day", 1.0, false),
+            ("days", 1.0, true),
+            ("d", 1.0, false),
+            ("week", 7.0, false),
+            ("weeks", 7.0, true),
+            ("wk", 7.0, false),
+            ("wks", 7.0, true),
+            ("month", 30.0, false),
+            ("months", 30.0, true),
+            ("year", 365.0, false),
+            ("years", 365.0, true),
+            ("yr", 365.0, false),
+            ("yrs", 365.0, true),
+        ],
+        numbers: &[
+            ("zero", 0.0),
+            ("one", 1.0),
+            ("two", 2.0),
+            ("three", 3.0),
+            ("four", 4.0),
+            ("five", 5.0),
+            ("six", 6.0),
+            ("seven", 7.0),
+            ("eight", 8.0),
+            ("nine", 9.0),
+            ("ten", 10.0),
+            ("eleven", 11.0),
+            ("twelve", 12.0),
+            ("thirteen", 13.0),
+            ("fourteen", 14.0),
+            ("fifteen", 15.0),
+            ("sixteen", 16.0),
+            ("seventeen", 17.0),
+            ("eighteen", 18.0),
+            ("nineteen", 19.0),
+            ("twenty", 20.0),
+            ("thirty", 30.0),
+            ("forty", 40.0),
+            ("fifty", 50.0),
+            ("sixty", 60.0),
+            ("seventy", 70.0),
+            ("eighty", 80.0),
+            ("ninety", 90.0),
+            ("single", 1.0),
+            ("couple", 2.0),
+            ("few", 3.0),
+            ("several", 4.0),
+            ("half", 0.5),
+            ("hundred", 100.0),
+        ],
+        articles: &[("a", 1.0), ("an", 1.0)],
+        of: &["of"],
+        number_joiner: None,
+        after: &["ago", "old", "back", "earlier", "since"],
+        before: &[],
+        during: &["for", "over"],
+        approximate: &[],
+        phrases: &[
+            ("just", 0.02),
+            ("freshly", 0.02),
+            ("newly", 0.02),
+            ("recently", 0.02),
+            ("moments ago", 0.02),
+            ("minutes ago", 0.02),
+            ("this morning", 0.2),
+            ("this afternoon", 0.2),
+            ("earlier morning", 0.2),
+            ("earlier afternoon", 0.2),
+            ("earlier today", 0.2),
+            ("last night", 0.6),
+            ("overnight", 0.6),
+            ("yesterday", 1.0),
+            ("last week", 7.0),
+            ("last month", 30.0),
+            ("long ago", 60.0),
+            ("today", 0.2),
+        ],
+    },
+    negation_after: false,
+    compound_links: None,
+};
+
+/// Each entry: `|`-separated wordings (a wording may be several words) and
+/// what they mean, in order.
+static ENTRIES: &[(&str, &[Lex])] = &[
+    // Activity.
+    (
+        "busy|crowded|crowding|crowd|crowds|packed|bustling|hectic|congested|swarming|in full swing|full of people|full of workers|rush|rushed",
+        &[cue(1.3, Activity)],
+    ),
+    (
+        "ongoing|underway|under way|in progress|in use|in operation|going on|taking place|happening|active|operating|operational|running|working|occupied|undergoing|underwent|under construction|started|starting|begun|began|commenced|resumed|at work|on shift|staffed|manned|used|using",
+        &[cue(1.2, Activity)],
+    ),
+    (
+        "being installed|being built|being poured|being moved|being welded|being done|being carried out|being used|being worked on|being assembled|being delivered|being loaded|being unloaded|being cut",
+        &[cue(1.2, Activity)],
+    ),
+    (
+        "installing|building up|constructing|assembling|moving|lifting|loading|unloading|hauling|hammering|drilling|cutting|sawing|digging|excavating|demolishing|demolition|operate|operates|operated|delivering|delivery|deliveries|carrying|setting up|set up|sets up|work on|works on|working on|shift|traffic",
+        &[cue(1.0, Activity)],
+    ),
+    (
+        "activity|activities|work|job|jobs|task|tasks|installation|installations|construction|works|operation|operations|movement",
+        &[cue(0.5, Activity)],
+    ),
+    (
+        "people|person|persons|workers|worker|crew|crews|staff|team|teams|labourers|laborers|labourer|laborer|men|operatives|personnel|employees|contractors|subcontractors|tradesmen|trades|visitors|someone|somebody|anyone|anybody|operators|operator|foreman",
+        &[cue(0.6, Activity)],
+    ),
+    ("everyone|everybody", &[Site, cue(0.6, Activity)]),
+    // Hazard and warning.
+    (
+        "sparks|spark|sparking|hot work|fire|fires|flames|flame|burning|smoke|fumes|toxic|live wire|live wires|live cable|live cables|live wiring|energised|energized|exposed wire|exposed wires|exposed wiring|electrified|explosive|gas leak|arc flash",
+        &[cue(1.6, Hazard)],
+    ),
+    (
+        "dangerous|danger|hazard|hazards|hazardous|unsafe|risky|risk|unstable|collapsed|collapsing|falling|debris|slippery|slip|spill|spills|spilled|spilt|leak|leaks|leaking|leaked|flooded|flooding|puddle|puddles|oil|overhead work|suspended load|suspended loads|heavy lifting|heavy machinery|obstructed|cluttered|mess|messy|hot",
+        &[cue(1.4, Hazard)],
+    ),
+    (
+        "caution|careful|beware|warning|warned|avoid|keep away|stay away|keep clear|stay clear|keep out|stay out|do not enter|no entry|no access|restricted|cordoned|cordoned off|taped off|fenced off|roped off|closed off|blocked off|off limits|off-limits",
+        &[cue(1.3, Hazard)],
+    ),
+    (
+        "forklift|forklifts",
+        &[Target(Concept::Vehicle), cue(1.2, Hazard)],
+    ),
+    (
+        "crane|cranes|excavator|excavators|truck|trucks|loader|loaders|dumper|dumpers|vehicle|vehicles|scissor lift|boom lift",
+        &[Target(Concept::Vehicle), cue(0.8, Hazard)],
+    ),
+    // Curing: state, event, process.
+    (
+        "wet|fresh|uncured|soft|tacky|sticky|green concrete|not set",
+        &[cue(1.3, State)],
+    ),
+    (
+        "poured|pour|pours|pouring|cast|casting|laid|screeded|plastered|sprayed|painted|coated|applied|placed|finished pouring",
+        &[cue(1.1, Event)],
+    ),
+    (
+        "curing|drying|setting|hardening|still curing",
+        &[cue(1.0, Process)],
+    ),
+    (
+        "dry|dried|cured|hardened|fully cured|set hard|solid|walkable|drivable|safe to drive|safe to walk on",
+        &[cue(-1.3, State)],
+    ),
+    // Calm and completion.
+    (
+        "empty|deserted|vacant|unoccupied|abandoned|idle|unused|inactive|out of service|out of use|out of order|removed from service|taken out of service|decommissioned|shut down|shut off|switched off|turned off|powered off|powered down|de-energised|de-energized|deenergised|deenergized|isolated|locked out|tagged out|unplugged|disconnected|dismantled|no work|no activity|no one around|nobody around",
+        &[cue(-1.4, Calm)],
+    ),
+    (
+        "completed|complete|finished|done|ended|concluded|accomplished|wrapped up|all done|is over|are over|was over|were over|closed down",
+        &[cue(-1.4, Calm)],
+    ),
+    (
+        "quiet|calm|peaceful|closed|stopped|paused|halted|suspended|on hold|on break|day off|holiday|installed|built|removed|cleared|cleaned|cleaned up|tidied|secured|packed up|went home|gone home|left|gone|departed|off duty|not in use|safe|all clear|harmless|clear|secure",
+        &[cue(-1.2, Calm)],
+    ),
+    (
+        "fine|ok|okay|normal|stable|tidy|clean|good",
+        &[cue(-0.6, Calm)],
+    ),
+    // Negation and people's absence.
+    (
+        "not|no|never|without|none|neither|nor|no longer|not yet|nowhere|lack|lacks",
+        &[Negator],
+    ),
+    (
+        "nobody|no one|noone|no people|no workers|no crew|nothing",
+        &[Nobody],
+    ),
+    // Degree and certainty.
+    (
+        "very|extremely|really|super|highly|heavily|completely|totally|fully|entirely|absolutely|incredibly|so|too|lots|lot|many|much|plenty|full",
+        &[Modifier(1.3)],
+    ),
+    ("still", &[Modifier(1.15)]),
+    (
+        "quite|pretty|fairly|rather|mostly|largely|mainly|reasonably",
+        &[Modifier(0.85)],
+    ),
+    (
+        "slightly|somewhat|partly|partially|mildly|a bit|a little|a little bit|kind of|sort of|bit|some|few|a few|only",
+        &[Modifier(0.5)],
+    ),
+    (
+        "little|hardly|barely|scarcely|rarely|seldom",
+        &[Modifier(-0.5)],
+    ),
+    (
+        "might|may|maybe|possibly|perhaps|could|unsure|not sure|unclear|reportedly|apparently",
+        &[Hedge(0.6)],
+    ),
+    ("probably|likely|i think|seems|appears", &[Hedge(0.85)]),
+    (
+        "was|were|had|earlier|previously|used to|before|formerly",
+        &[Past],
+    ),
+    (
+        "will|going to|tomorrow|later|soon|tonight|upcoming|next week|next month|planned|expected|scheduled",
+        &[Future],
+    ),
+    // Scope: the whole site.
+    (
+        "work zone|work zones|workzone|workzones|works zone|work area|work areas|working area|workspace|workplace|site|sites|jobsite|job site|worksite|construction site|building site|building|area|areas|zone|zones|environment|everywhere|everything|whole|entire|all|place|premises|room|rooms|lab|laboratory|workshop|facility|elsewhere|overall|around here|in here|out here|floor plan|level|storey",
+        &[Site],
+    ),
+    // Things: families, names and their usual synonyms.
+    (
+        "wall|walls|partition|partitions|drywall|masonry|brick|bricks|brickwork|blockwork|column|columns|pillar|pillars|facade|curtain wall|formwork|mason|masons|bricklayer|bricklayers",
+        &[Target(Concept::Wall)],
+    ),
+    (
+        "workstation|workstations|work station|work stations|workbench|workbenches|bench|benches|desk|desks|work table|worktable|worktables|table|tables|cubicle|cube|cubes",
+        &[Target(Concept::Workstation)],
+    ),
+    (
+        "welding|weld|welds|welded|welder|welders|soldering|brazing|torch|torches",
+        &[Working(Concept::Welding)],
+    ),
+    (
+        "concrete|cement|slab|slabs|screed|mortar|grout|plaster|cement floor|concrete floor|floor|floors|floor slab|pour site|concreting",
+        &[Target(Concept::Cement)],
+    ),
+    (
+        "storage|store|stores|storeroom|pallet|pallets|rack|racks|racking|shelf|shelves|shelving|stock|stockpile|stockpiles|materials|material|crate|crates|box|boxes|container|containers|warehouse|supplies|inventory|laydown|lay down area",
+        &[Target(Concept::Storage)],
+    ),
+    (
+        "electrical|electric|electricity|conduit|conduits|cable|cables|cabling|wiring|wire|wires|electrician|electricians|switchboard|panel|panels|pipe|pipes|piping|plumbing|plumber|plumbers|duct|ducts|ductwork|hvac|mep|sprinkler|sprinklers|services",
+        &[Working(Concept::Services)],
+    ),
+    (
+        "chair|chairs|seat|seats|seating|furniture|sofa|stool|stools|couch",
+        &[Target(Concept::Furniture)],
+    ),
+    (
+        "grinder|grinders|grinding|angle grinder",
+        &[Working(Concept::Grinder)],
+    ),
+    (
+        "saw|saws|chainsaw|chainsaws|chain saw|circular saw|sawing",
+        &[Working(Concept::Saw)],
+    ),
+    (
+        "machine|machines|machinery|equipment|tool|tools|drill|drills|compressor|compressors|generator|generators|jackhammer|jackhammers|mixer|mixers|plant",
+        &[Working(Concept::Machinery)],
+    ),
+    (
+        "scaffold|scaffolds|scaffolding|ladder|ladders|platform|platforms|hoist|hoists",
+        &[Target(Concept::Scaffold)],
+    ),
+    (
+        "trench|trenches|pit|pits|hole|holes|excavation|excavations|opening|openings|shaft|shafts|manhole|manholes",
+        &[Target(Concept::Excavation)],
+    ),
+    (
+        "paint|paints|painting|epoxy|varnish|sealant|coating|coatings|lacquer|adhesive|glue|painter|painters",
+        &[Working(Concept::Paint)],
+    ),
+    (
+        "door|doors|doorway|doorways|window|windows|stair|stairs|staircase|stairway|ramp|ramps|gate|gates",
+        &[Target(Concept::Opening)],
+    ),
+];
+
+/// Words with no meaning here, known so that typo correction leaves them be.
+static NEUTRAL: &str = "the a an is are am be been being has have having do does did doing to of in on at by \
+    for with from into onto over under near next beside besides behind around between through \
+    across along toward towards up down out off it its they them their theirs there here this \
+    that these those we our ours us you your yours i my me he she his her him who whom whose \
+    which what when where why how please go goes going proceed proceeding head heading drive \
+    driving navigate continue continuing destination destinations goal goals robot robots path \
+    route way today now currently right moment according schedule scheduled plan as per usual \
+    also just yet already again even if then than else any each every other another more less \
+    most least same such own can should would must shall get gets got make makes made let lets \
+    one two three four five six seven eight nine ten hour hours minute minutes day days week \
+    weeks month months year years ago morning afternoon evening night last since until while \
+    about after above below inside outside within well will wall walk walking walked wait \
+    waiting call called tell told say said see seen look looks note noted report reported \
+    check checked know known think arrive arrived reach reached take taken bring brought keep \
+    kept stay stayed come came leave leaving time times first second third new old big small \
+    large long short high low side north south east west left-hand front back top bottom middle \
+    center centre corner end edge part parts piece pieces kind type unit units thing things \
+    item items object objects element elements basic generic default standard main general \
+    shared common usual regular metre metres meter meters foot feet inch inches number \
+    according schedules pretty dear hey hi hello thanks thank today's tonight's save saved \
+    tried try trying also guess sure true false yes";

@@ -1,0 +1,116 @@
+//! What every clause said about one obstacle, summed into its score, and the
+//! reason that tells it: the words read, their weights, the base rate, and the
+//! languages the prompt was read in.
+
+use std::borrow::Cow;
+
+use super::language::Language;
+use super::profile::Profile;
+use super::{Assessment, shift};
+
+/// Share of a site-wide remark that still reaches an obstacle the prompt also
+/// names on its own.
+const SITE_SPILL: f64 = 0.5;
+
+/// One piece of evidence, as the reason will tell it.
+#[derive(Debug, Clone)]
+pub struct Said {
+    /// The words read.
+    pub words: Cow<'static, str>,
+    /// Their weight, signed.
+    pub weight: f64,
+    /// Said of the whole site.
+    pub site: bool,
+    /// Read off the clause before an `except`, turned.
+    pub turned: bool,
+}
+
+/// What every clause said about one obstacle.
+#[derive(Debug, Clone, Default)]
+pub struct Evidence {
+    /// Summed weight of what was said of it by name.
+    pub specific: f64,
+    /// Summed weight of what was said of the whole site.
+    pub site: f64,
+    /// Whether any clause named it.
+    pub named: bool,
+    /// Everything said, in order.
+    pub said: Vec<Said>,
+}
+
+impl Evidence {
+    /// The score of obstacle `p` on this evidence, and its reason; the prompt
+    /// was read in `languages`.
+    pub fn assess(&self, p: &Profile, languages: &[Language]) -> Assessment {
+        let v = if self.named {
+            self.specific + SITE_SPILL * self.site
+        } else {
+            p.reach * self.site
+        };
+        let score = shift(p.base, v.tanh());
+        let kind = p.concepts.first().map_or("unknown kind", |c| c.name());
+        let mut reason = String::with_capacity(24 * self.said.len() + 60);
+        if self.said.is_empty() {
+            reason.push_str("not mentioned: base rate of ");
+            reason.push_str(kind);
+            reason.push(' ');
+            push_fixed(&mut reason, p.base, 100, false);
+        }
+        for (k, s) in self.said.iter().enumerate() {
+            if k > 0 {
+                reason.push_str(", ");
+            }
+            reason.push_str(if s.turned { "except \"" } else { "\"" });
+            reason.push_str(&s.words);
+            reason.push_str("\" ");
+            push_fixed(&mut reason, s.weight, 10, true);
+            if s.site {
+                reason.push_str(" (site-wide)");
+            }
+        }
+        if !self.said.is_empty() {
+            reason.push_str(" (base ");
+            push_fixed(&mut reason, p.base, 100, false);
+            reason.push_str(", ");
+            reason.push_str(kind);
+            reason.push(')');
+        }
+        push_languages(&mut reason, languages);
+        Assessment { score, reason }
+    }
+}
+
+/// Appends "; read in Spanish and English".
+pub fn push_languages(out: &mut String, languages: &[Language]) {
+    out.push_str("; read in ");
+    for (k, l) in languages.iter().enumerate() {
+        if k > 0 {
+            out.push_str(if k + 1 == languages.len() {
+                " and "
+            } else {
+                ", "
+            });
+        }
+        out.push_str(l.name());
+    }
+}
+
+/// Appends `x` with `log10(scale)` decimals (and a sign if `signed`), without
+/// the float formatter: reasons are written for every obstacle of every prompt.
+fn push_fixed(out: &mut String, x: f64, scale: i64, signed: bool) {
+    let n = (x * scale as f64).round() as i64;
+    if n < 0 {
+        out.push('-');
+    } else if signed {
+        out.push('+');
+    }
+    let (int, frac) = (n.abs() / scale, n.abs() % scale);
+    out.push_str(&int.to_string());
+    out.push('.');
+    let digits = if scale == 10 { 1 } else { 2 };
+    let f = frac.to_string();
+    for _ in f.len()..digits {
+        out.push('0');
+    }
+    out.push_str(&f);
+}

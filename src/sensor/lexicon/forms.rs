@@ -1,0 +1,165 @@
+//! Word forms a language's tables do not list: inflections (`crowding` →
+//! `crowded`, `ocupadas` → `ocupado`, `leeren` → `leer`) and, in a language
+//! that writes compounds as one word, the known words a compound is made of
+//! (`Schweißplatz` → `schweiß` + `platz`, `Lagerregale` → `lager` + `regale`).
+
+use super::language::Tongue;
+use super::words::Vocabulary;
+
+/// Shortest part of a compound, in letters.
+const MIN_PART: usize = 3;
+/// A part this short must mean something (not `der`, `ein`): it is too
+/// likely to be a chance run of letters.
+const SHORT_PART: usize = 3;
+/// Shortest word worth splitting.
+const MIN_COMPOUND: usize = 6;
+
+/// The listed word that `word` (folded) is an unlisted inflection of: the
+/// first of the language's suffix replacements that makes a known word.
+pub fn inflected(word: &str, tongue: &Tongue, vocab: &Vocabulary) -> Option<String> {
+    for (suffix, replacements) in tongue.inflections {
+        if let Some(stem) = word.strip_suffix(suffix).filter(|s| s.len() >= 3) {
+            for r in *replacements {
+                let candidate = format!("{stem}{r}");
+                if vocab.knows(&candidate) {
+                    return Some(candidate);
+                }
+            }
+        }
+    }
+    None
+}
+
+/// `word` (folded) as the fewest known words it is made of, two or more, with
+/// the language's linking letters allowed between them (`arbeit-s-platz`);
+/// `None` when the language writes no compounds or no split is known.
+/// `own` says whether a part is one of an obstacle's own words.
+pub fn compound(
+    word: &str,
+    tongue: &Tongue,
+    vocab: &Vocabulary,
+    own: &dyn Fn(&str) -> bool,
+) -> Option<Vec<String>> {
+    let links = tongue.compound_links?;
+    let ends: Vec<usize> = word
+        .char_indices()
+        .map(|(i, _)| i)
+        .chain([word.len()])
+        .collect();
+    if ends.len() <= MIN_COMPOUND {
+        return None;
+    }
+    // Only the last part inflects (`lager` + `regale`), so only it is tried
+    // for inflections: a word of n letters has n²/2 candidate parts.
+    let known = |part: &str, last: bool| {
+        let letters = part.chars().count();
+        letters >= MIN_PART
+            && (own(part)
+                || vocab
+                    .lookup(&[part])
+                    .filter(|(n, _, _)| *n == 1)
+                    .is_some_and(|(_, m, _)| letters > SHORT_PART || !is_neutral(m))
+                || (last && letters > SHORT_PART && inflected(part, tongue, vocab).is_some()))
+    };
+    // best[k]: the fewest parts that cover word[..ends[k]], and where the
+    // last of them starts and ends (before its linking letters).
+    let mut best: Vec<Option<(usize, usize, usize)>> = vec![None; ends.len()];
+    best[0] = Some((0, 0, 0));
+    for from in 0..ends.len() {
+        let Some((count, _, _)) = best[from] else {
+            continue;
+        };
+        for to in from + 1..ends.len() {
+            let part = &word[ends[from]..ends[to]];
+            if !known(part, to == ends.len() - 1) {
+                continue;
+            }
+            let mut reach = vec![to];
+            for link in links {
+                if word[ends[to]..].starts_with(link) && ends[to] + link.len() < word.len() {
+                    if let Some(k) = ends.iter().position(|e| *e == ends[to] + link.len()) {
+                        reach.push(k);
+                    }
+                }
+            }
+            for k in reach {
+                if best[k].is_none_or(|(c, _, _)| c > count + 1) {
+                    best[k] = Some((count + 1, from, to));
+                }
+            }
+        }
+    }
+    let mut parts = Vec::new();
+    let mut k = ends.len() - 1;
+    while k > 0 {
+        let (_, from, to) = best[k]?;
+        parts.push(word[ends[from]..ends[to]].to_string());
+        k = from;
+    }
+    parts.reverse();
+    (parts.len() >= 2).then_some(parts)
+}
+
+fn is_neutral(meaning: &[super::words::Lex]) -> bool {
+    meaning
+        .iter()
+        .all(|m| matches!(m, super::words::Lex::Neutral))
+}
+
+#[cfg(test)]
+mod tests {
+    use super::super::language::Language;
+    use super::super::words::vocabulary;
+    use super::*;
+
+    fn split(word: &str) -> Option<Vec<String>> {
+        let de = Language::German;
+        let folded = de.tongue().fold(word);
+        compound(&folded, de.tongue(), vocabulary(de), &|_| false)
+    }
+
+    #[test]
+    fn compounds_split_into_known_parts() {
+        assert_eq!(
+            split("schweißecke"),
+            Some(vec!["schweiss".to_string(), "ecke".to_string()])
+        );
+        assert_eq!(
+            split("betonwand"),
+            Some(vec!["beton".to_string(), "wand".to_string()])
+        );
+        assert_eq!(
+            split("lagerkisten"),
+            Some(vec!["lager".to_string(), "kisten".to_string()]),
+            "the last part inflects"
+        );
+        assert_eq!(split("lagerregale"), None, "a listed word, inflected");
+        assert_eq!(
+            split("arbeitsgerüst"),
+            Some(vec!["arbeit".to_string(), "gerust".to_string()]),
+            "a linking s between the parts"
+        );
+        assert_eq!(split("zzzzzzzzz"), None);
+        assert_eq!(split("wand"), None, "too short to be two words");
+        // English writes its compounds apart.
+        let en = Language::English;
+        assert_eq!(
+            compound("workbench", en.tongue(), vocabulary(en), &|_| false),
+            None
+        );
+    }
+
+    #[test]
+    fn inflections_reach_listed_words() {
+        let es = Language::Spanish;
+        let de = Language::German;
+        assert_eq!(
+            inflected("ocupadas", es.tongue(), vocabulary(es)).as_deref(),
+            Some("ocupado")
+        );
+        assert_eq!(
+            inflected("leeren", de.tongue(), vocabulary(de)).as_deref(),
+            Some("leer")
+        );
+    }
+}

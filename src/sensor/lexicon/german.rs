@@ -1,0 +1,417 @@
+//! German, as a site writes it. Compounds read as their known parts
+//! (`Lagerregale` → `lager` + `regale`, linking `s`, `es`, `n`, `en`, `e`
+//! allowed between); umlauts and `ß` are optional (`Schweissplatz`,
+//! `Werkbaenke`); a negation may follow the verb it turns (`die Schweißer
+//! arbeiten heute nicht`); and the present passive (`wird geschweißt`,
+//! `werden verlegt`) is work going on, where the same participle alone
+//! (`ist montiert`) is work done.
+
+use super::language::{Contractions, Language, Plurals, TimeWords, Tongue};
+use super::time::MINUTE;
+use super::words::CueClass::*;
+use super::words::Lex::*;
+use super::words::{Concept, Lex, cue};
+
+/// German.
+pub static TONGUE: Tongue = Tongue {
+    language: Language::German,
+    entries: ENTRIES,
+    neutral: NEUTRAL,
+    joins: &[
+        "und",
+        "aber",
+        "doch",
+        "jedoch",
+        "während",
+        "wohingegen",
+        "obwohl",
+        "obgleich",
+        "weil",
+        "denn",
+        "sondern",
+        "allerdings",
+        "trotzdem",
+        "dennoch",
+    ],
+    exceptions: &[
+        "außer",
+        "bis auf",
+        "abgesehen von",
+        "ausgenommen",
+        "mit ausnahme von",
+        "mit ausnahme der",
+        "mit ausnahme des",
+    ],
+    folds: &[("ß", "ss")],
+    digraphs: &[("ae", "a"), ("oe", "o"), ("ue", "u")],
+    inflections: &[
+        ("en", &["", "e"]),
+        ("em", &["", "e"]),
+        ("er", &["", "e"]),
+        ("es", &["", "e"]),
+        ("e", &[""]),
+        ("n", &[""]),
+        ("s", &[""]),
+        ("et", &["en", ""]),
+        ("t", &["en", "n"]),
+    ],
+    plurals: Plurals {
+        max_kept: 3,
+        keep: &["ss"],
+        strip: &[("en", 2), ("er", 2), ("e", 1), ("n", 1), ("s", 1)],
+    },
+    contractions: Contractions {
+        whole: &[],
+        negative: None,
+        clitics: &[],
+        verb_clitic: None,
+    },
+    time: TimeWords {
+        units: &[
+            ("sekunde", MINUTE / 60.0, false),
+            ("sekunden", MINUTE / 60.0, true),
+            ("sek", MINUTE / 60.0, false),
+            ("minute", MINUTE, false),
+            ("minuten", MINUTE, true),
+            ("min", MINUTE, false),
+            ("stunde", 1.0 / 24.0, false),
+            ("stunden", 1.0 / 24.0, true),
+            ("std", 1.0 / 24.0, false),
+            ("h", 1.0 / 24.0, false),
+            ("tag", 1.0, false),
+            ("tage", 1.0, true),
+            ("tagen", 1.0, true),
+            ("woche", 7.0, false),
+            ("wochen", 7.0, true),
+            ("monat", 30.0, false),
+            ("monate", 30.0, true),
+            ("monaten", 30.0, true),
+            ("jahr", 365.0, false),
+            ("jahre", 365.0, true),
+            ("jahren", 365.0, true),
+        ],
+        numbers: &[
+            ("null", 0.0),
+            ("eins", 1.0),
+            ("zwei", 2.0),
+            ("drei", 3.0),
+            ("vier", 4.0),
+            ("fünf", 5.0),
+            ("sechs", 6.0),
+            ("sieben", 7.0),
+            ("acht", 8.0),
+            ("neun", 9.0),
+            ("zehn", 10.0),
+            ("elf", 11.0),
+            ("zwölf", 12.0),
+            ("dreizehn", 13.0),
+            ("vierzehn", 14.0),
+            ("fünfzehn", 15.0),
+            ("sechzehn", 16.0),
+            ("siebzehn", 17.0),
+            ("achtzehn", 18.0),
+            ("neunzehn", 19.0),
+            ("zwanzig", 20.0),
+            ("dreißig", 30.0),
+            ("vierzig", 40.0),
+            ("fünfzig", 50.0),
+            ("sechzig", 60.0),
+            ("siebzig", 70.0),
+            ("achtzig", 80.0),
+            ("neunzig", 90.0),
+            ("hundert", 100.0),
+            ("paar", 3.0),
+            ("einige", 3.0),
+            ("einigen", 3.0),
+            ("mehrere", 4.0),
+            ("mehreren", 4.0),
+            ("halb", 0.5),
+            ("halbe", 0.5),
+            ("halben", 0.5),
+            ("halber", 0.5),
+            ("anderthalb", 1.5),
+            ("eineinhalb", 1.5),
+        ],
+        articles: &[
+            ("ein", 1.0),
+            ("eine", 1.0),
+            ("einer", 1.0),
+            ("einem", 1.0),
+            ("einen", 1.0),
+            ("eines", 1.0),
+        ],
+        of: &[],
+        number_joiner: Some("und"),
+        after: &["alt", "her"],
+        before: &["vor", "seit"],
+        during: &["für", "über"],
+        approximate: &[
+            "etwa",
+            "ungefähr",
+            "circa",
+            "ca",
+            "knapp",
+            "fast",
+            "gut",
+            "rund",
+            "über",
+            "mehr",
+            "als",
+            "weniger",
+            "nur",
+            "erst",
+            "schon",
+            "bereits",
+        ],
+        phrases: &[
+            ("frisch", 0.02),
+            ("gerade eben", 0.02),
+            ("soeben", 0.02),
+            ("eben erst", 0.02),
+            ("gerade", 0.02),
+            ("neu", 0.02),
+            ("kürzlich", 0.02),
+            ("vor kurzem", 0.05),
+            ("vorhin", 0.1),
+            ("heute morgen", 0.2),
+            ("heute früh", 0.2),
+            ("heute vormittag", 0.2),
+            ("heute nachmittag", 0.2),
+            ("letzte nacht", 0.6),
+            ("über nacht", 0.6),
+            ("gestern", 1.0),
+            ("vorgestern", 2.0),
+            ("letzte woche", 7.0),
+            ("letzten woche", 7.0),
+            ("vorige woche", 7.0),
+            ("letzten monat", 30.0),
+            ("vor langer zeit", 60.0),
+            ("längst", 60.0),
+            ("heute", 0.2),
+        ],
+    },
+    negation_after: true,
+    compound_links: Some(&["s", "es", "n", "en", "e"]),
+};
+
+/// Each entry: `|`-separated wordings (a wording may be several words) and
+/// what they mean, in order.
+static ENTRIES: &[(&str, &[Lex])] = &[
+    // Activity.
+    (
+        "belebt|voll|voller|überfüllt|gedrängt|hochbetrieb|viel los|voller leute|voller menschen|voller arbeiter|voll besetzt|stark frequentiert|hektisch|trubel|andrang|rappelvoll|ausgelastet|viel betrieb|reger betrieb|betriebsam|beschäftigt|viele leute|viele arbeiter|viel verkehr|gewusel",
+        &[cue(1.3, Activity)],
+    ),
+    (
+        "belegt|besetzt|im gange|in gang|im einsatz|in betrieb|in benutzung|in gebrauch|läuft|laufen|laufend|aktiv|arbeitet|arbeitend|tätig|im bau|begonnen|angefangen|gestartet|wieder aufgenommen|im dienst|auf schicht|benutzt|genutzt|verwendet|eingeschaltet|angeschaltet|unterwegs|passiert|geschieht|findet statt|finden statt|in arbeit|in bearbeitung|zugange|am arbeiten|am werk",
+        &[cue(1.2, Activity)],
+    ),
+    (
+        "installieren|verlegen|montieren|bauen|baut|aufbauen|zusammenbauen|bewegen|bewegt|heben|hebt|laden|lädt|beladen|entladen|abladen|ausladen|verladen|transportieren|hämmern|bohren|bohrt|schneiden|schneidet|sägen|sägt|gräbt|ausheben|abreißen|abriss|rückbau|liefern|liefert|lieferung|anlieferung|tragen|trägt|einrichten|aufstellen|rangieren|rangiert|verkehr|schicht|stapeln|stapelt",
+        &[cue(1.0, Activity)],
+    ),
+    ("arbeiten|betrieb", &[cue(0.8, Activity)]),
+    (
+        "arbeit|aktivität|aufgabe|installation|montage|bau|bauarbeiten|tätigkeit|bewegung|einsatz|verlegung",
+        &[cue(0.5, Activity)],
+    ),
+    (
+        "leute|menschen|personen|person|arbeiter|arbeiterin|arbeiterinnen|arbeitskräfte|handwerker|team|mannschaft|kolonne|trupp|crew|personal|mitarbeiter|mitarbeiterin|belegschaft|monteur|monteure|bauarbeiter|jemand|besucher|polier|vorarbeiter|bediener|fahrer|kollegen",
+        &[cue(0.6, Activity)],
+    ),
+    ("jeder|jede|jedermann", &[Site, cue(0.6, Activity)]),
+    // Work done, or going on after `wird`.
+    (
+        "installiert|montiert|eingebaut|aufgebaut|gebaut|errichtet|abgeladen|aufgestellt|geliefert|gearbeitet|angeschlossen",
+        &[Participle(-1.2, Calm)],
+    ),
+    ("verlegt", &[Participle(1.1, Event)]),
+    (
+        "geschweißt|gelötet",
+        &[Working(Concept::Welding), Participle(-1.0, Calm)],
+    ),
+    ("wird|werden", &[Progressive]),
+    // Hazard and warning.
+    (
+        "funken|funke|funkenflug|heißarbeiten|feuer|brand|flammen|flamme|brennt|brennend|rauch|qualm|dämpfe|rauchgase|giftig|spannungsführend|unter spannung|stromführend|offene leitung|blanke kabel|freiliegende kabel|blanke leitungen|explosiv|explosionsgefahr|gasleck|gasaustritt|lichtbogen",
+        &[cue(1.6, Hazard)],
+    ),
+    (
+        "gefährlich|gefahr|gefährdung|riskant|risiko|unsicher|instabil|wackelig|einsturzgefährdet|eingestürzt|einstürzen|einsturz|herabfallend|schutt|trümmer|rutschig|glatt|ausrutschen|verschüttet|ausgelaufen|auslaufen|leck|undicht|tropft|überflutet|überschwemmt|pfütze|öl|ölfleck|ölspur|schwebende last|schwebende lasten|schwere maschinen|versperrt|blockiert|unordentlich|chaos|heiß",
+        &[cue(1.4, Hazard)],
+    ),
+    (
+        "vorsicht|achtung|aufpassen|pass auf|passt auf|gefahrenbereich|warnung|gewarnt|meiden|meide|vermeiden|vermeide|ausweichen|fernhalten|fernbleiben|abstand halten|halte abstand|nicht betreten|betreten verboten|zutritt verboten|kein zutritt|nicht befahren|befahren verboten|durchfahrt verboten|gesperrt|abgesperrt|abgeriegelt|sperrzone|absperrung|eingeschränkt",
+        &[cue(1.3, Hazard)],
+    ),
+    (
+        "gabelstapler|stapler|hubwagen",
+        &[Target(Concept::Vehicle), cue(1.2, Hazard)],
+    ),
+    (
+        "kran|kräne|bagger|lkw|lastwagen|laster|radlader|dumper|muldenkipper|fahrzeug|hubsteiger|hebebühne|scherenbühne|teleskoplader",
+        &[Target(Concept::Vehicle), cue(0.8, Hazard)],
+    ),
+    // Curing: state, event, process.
+    (
+        "nass|feucht|frisch|weich|ungehärtet|nicht ausgehärtet|klebrig|noch weich|noch nass",
+        &[cue(1.3, State)],
+    ),
+    (
+        "gegossen|gießen|gießt|betoniert|betonieren|betonierung|betonage|guss|eingebracht|gestrichen|streichen|lackiert|beschichtet|aufgetragen|gespritzt|verputzt|gespachtelt",
+        &[cue(1.1, Event)],
+    ),
+    (
+        "härtet|härtet aus|aushärten|aushärtend|trocknet|trocknend|trocknen|bindet ab|abbinden|abbindend",
+        &[cue(1.0, Process)],
+    ),
+    (
+        "trocken|getrocknet|ausgetrocknet|ausgehärtet|gehärtet|erhärtet|abgebunden|fest|hart|tragfähig|begehbar|befahrbar|vollständig ausgehärtet|durchgehärtet",
+        &[cue(-1.3, State)],
+    ),
+    // Calm and completion.
+    (
+        "leer|menschenleer|verlassen|unbesetzt|unbenutzt|ungenutzt|inaktiv|stillgelegt|außer betrieb|außer dienst|ausgeschaltet|abgeschaltet|abgestellt|ausgestellt|stromlos|spannungsfrei|vom strom getrennt|abgeklemmt|freigeschaltet|getrennt|ausgesteckt|abgebaut|demontiert|keine arbeit|keine aktivität|nichts los|passiert nichts|tut sich nichts|steht still|stehen still|stillstand|verwaist",
+        &[cue(-1.4, Calm)],
+    ),
+    (
+        "fertig|abgeschlossen|beendet|erledigt|vollendet|vorbei|zu ende|fertiggestellt|fertig gestellt|feierabend|abgearbeitet",
+        &[cue(-1.4, Calm)],
+    ),
+    (
+        "ruhig|still|friedlich|geschlossen|gestoppt|angehalten|unterbrochen|pausiert|pause|in der pause|ausgesetzt|ruht|ruhen|ruhetag|frei|freier tag|haben frei|urlaub|feiertag|entfernt|geräumt|aufgeräumt|gereinigt|sauber gemacht|aufgewischt|weggeräumt|gesichert|gegangen|weg|nach hause gegangen|heimgegangen|abwesend|nicht da|sicher|ungefährlich|harmlos|alles klar|freigegeben|ist aus|sind aus|außer gefahr",
+        &[cue(-1.2, Calm)],
+    ),
+    (
+        "gut|normal|stabil|ordentlich|sauber|in ordnung|okay|ok|alles gut",
+        &[cue(-0.6, Calm)],
+    ),
+    // Negation and people's absence.
+    (
+        "nicht|nie|niemals|ohne|kein|keine|keinen|keinem|keines|weder|nicht mehr|nicht länger|noch nicht|nirgends|nirgendwo|gar nicht|überhaupt nicht",
+        &[Negator],
+    ),
+    (
+        "niemand|keiner|nichts|kein mensch|keine menschen|keine leute|keine arbeiter|kein personal|keine person|keine personen|niemand mehr|keiner mehr|keine seele",
+        &[Nobody],
+    ),
+    // Degree and certainty.
+    (
+        "sehr|extrem|äußerst|wirklich|richtig|total|völlig|vollständig|komplett|ganz|absolut|unglaublich|so|viel|viele|vielen|stark|jede menge|massenhaft|haufenweise|enorm|besonders",
+        &[Modifier(1.3)],
+    ),
+    ("noch|immer noch|weiterhin|nach wie vor", &[Modifier(1.15)]),
+    (
+        "ziemlich|recht|eher|überwiegend|größtenteils|hauptsächlich|relativ|ganz schön",
+        &[Modifier(0.85)],
+    ),
+    (
+        "etwas|leicht|teilweise|teils|ein bisschen|ein wenig|bisschen|wenige|nur|halb",
+        &[Modifier(0.5)],
+    ),
+    ("wenig|kaum|selten|spärlich", &[Modifier(-0.5)]),
+    (
+        "vielleicht|eventuell|möglicherweise|könnte|könnten|kann sein|womöglich|unklar|angeblich|anscheinend|unter umständen",
+        &[Hedge(0.6)],
+    ),
+    (
+        "wahrscheinlich|vermutlich|ich glaube|ich denke|scheint|scheinen|wohl|offenbar",
+        &[Hedge(0.85)],
+    ),
+    (
+        "war|waren|warst|wurde|wurden|hatte|hatten|vorher|früher|zuvor|vorhin|ehemals|einst|bis eben",
+        &[Past],
+    ),
+    (
+        "morgen|später|bald|nachher|demnächst|übermorgen|heute abend|heute nacht|nächste woche|nächsten woche|nächsten monat|geplant|vorgesehen|angesetzt|terminiert",
+        &[Future],
+    ),
+    // Scope: the whole site.
+    (
+        "arbeitsbereich|arbeitszone|bereich|zone|baustelle|baufeld|gelände|werksgelände|halle|werkhalle|werkstatt|raum|umgebung|arbeitsumgebung|überall|alles|alle|ganze|ganzen|ganzer|ganzes|gesamte|gesamten|gesamter|gebäude|etage|stockwerk|geschoss|hier|anlage|fläche|labor|werk|standort",
+        &[Site],
+    ),
+    // Things: families, names and their usual synonyms.
+    (
+        "wand|mauer|trennwand|zwischenwand|innenwand|außenwand|trockenbau|trockenbauwand|mauerwerk|ziegel|backstein|säule|stütze|pfeiler|fassade|schalung|vorhangfassade|maurer|rigips",
+        &[Target(Concept::Wall)],
+    ),
+    (
+        "arbeitsplatz|arbeitsstation|werkbank|arbeitstisch|werktisch|tisch|schreibtisch|werkplatz|montageplatz",
+        &[Target(Concept::Workstation)],
+    ),
+    (
+        "schweißen|schweißt|schweiß|schweißer|schweißerin|schweißarbeiten|schweißplatz|schweißstation|schweißstand|schweißgerät|schweißbrenner|schweißnaht|schweißerei|löten|lötet|lötkolben|brenner",
+        &[Working(Concept::Welding)],
+    ),
+    (
+        "beton|zement|estrich|bodenplatte|betonboden|betondecke|betonplatte|mörtel|putz|gips|spachtelmasse|zementboden|boden|fußboden|fundament|sohle",
+        &[Target(Concept::Cement)],
+    ),
+    (
+        "lager|lagerraum|lagerhalle|lagerfläche|lagerbereich|lagerregal|regal|palette|kiste|karton|container|behälter|material|materialien|materiallager|vorrat|baustoffe|stapel|gitterbox|depot",
+        &[Target(Concept::Storage)],
+    ),
+    (
+        "elektro|elektrik|elektrisch|strom|kabel|leitung|elektroleitung|verkabelung|kabelkanal|leerrohr|installationsrohr|elektriker|schaltschrank|verteiler|rohr|rohrleitung|sanitär|installateur|klempner|lüftung|lüftungskanal|heizung|sprinkler|haustechnik",
+        &[Working(Concept::Services)],
+    ),
+    (
+        "stuhl|sitz|sitzplatz|möbel|sofa|hocker|couch|sessel",
+        &[Target(Concept::Furniture)],
+    ),
+    (
+        "schleifer|schleifmaschine|flex|winkelschleifer|schleifen|schleift",
+        &[Working(Concept::Grinder)],
+    ),
+    (
+        "säge|kreissäge|kettensäge|motorsäge",
+        &[Working(Concept::Saw)],
+    ),
+    (
+        "maschine|gerät|werkzeug|bohrer|bohrmaschine|kompressor|generator|stromaggregat|presslufthammer|mischer|betonmischer",
+        &[Working(Concept::Machinery)],
+    ),
+    (
+        "gerüst|baugerüst|leiter|plattform|podest|arbeitsbühne|bühne",
+        &[Target(Concept::Scaffold)],
+    ),
+    (
+        "graben|grube|loch|baugrube|aushub|öffnung|schacht|deckenöffnung",
+        &[Target(Concept::Excavation)],
+    ),
+    (
+        "farbe|anstrich|lack|lackierung|epoxid|epoxidharz|versiegelung|beschichtung|kleber|klebstoff|maler",
+        &[Working(Concept::Paint)],
+    ),
+    (
+        "tür|tor|fenster|treppe|treppenhaus|rampe|durchgang|eingang|ausgang",
+        &[Target(Concept::Opening)],
+    ),
+    // Wordings whose words mean something else alone.
+    (
+        "nicht nur|heute morgen|heute früh|vor kurzem|nach hause|fahr los|fahre los|fahrt los|wie geplant",
+        &[Neutral],
+    ),
+];
+
+/// Words with no meaning here, known so that typo correction leaves them be.
+static NEUTRAL: &str = "der die das den dem des ein eine einen einem einer eines und oder in im ins \
+    an am auf aus bei beim mit nach von vom zu zum zur für über unter neben hinter vor zwischen \
+    durch gegen um bis seit ab entlang gegenüber innerhalb außerhalb nahe es er sie wir ihr ich \
+    du man sich uns euch mich dich ihm ihn ihnen dein deine deinem deinen deiner mein meine \
+    meinem meinen unser unsere euer ihre sein seine ist sind bin bist seid hat haben habe hast \
+    habt kann können soll sollte muss müssen darf bitte fahr fahre fahren fahrt los geh gehe \
+    gehen geht weiter weiterfahren ziel ziele zielort roboter route pfad strecke heute jetzt \
+    gerade derzeit zurzeit momentan aktuell moment laut zeitplan plan planmäßig gemäß wie üblich \
+    auch schon bereits wieder sogar wenn dann als also da dort dies diese dieser dieses diesem \
+    diesen jene welche was wer wo wann warum null eins zwei drei vier fünf sechs sieben acht \
+    neun zehn elf zwölf zwanzig dreißig vierzig fünfzig sechzig hundert paar einige mehrere \
+    halbe halben anderthalb stunde stunden minute minuten sekunde sekunden tag tage tagen woche \
+    wochen monat monate monaten jahr jahre jahren vormittag nachmittag abend nacht letzte \
+    letzten nächste erst zuerst danach ende anfang teil teile stück ding dinge sache sachen \
+    objekt element einheit art typ rest andere anderen seite norden süden osten westen links \
+    rechts vorne hinten oben unten mitte ecke rand neu neue neuen alt groß klein hoch niedrig \
+    lang kurz platz stelle ort station hause gemacht macht machen ja nein danke hallo etwa \
+    ungefähr circa knapp fast rund mehr weniger her kurzem langer zeit gestern vorgestern \
+    soeben eben kürzlich längst bauteil bauteile";

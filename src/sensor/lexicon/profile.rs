@@ -1,0 +1,264 @@
+//! What the lexicon knows of one obstacle before reading a prompt: the kinds
+//! of thing it is (from the words of its family and name, in any language
+//! read), its own words in each language, its id, its base rate and how far a
+//! site-wide remark reaches it; and how a prompt's words are read against a
+//! site's obstacles (typos, inflections, compounds of their words).
+
+use std::borrow::Cow;
+use std::cell::RefCell;
+use std::collections::{BTreeSet, HashMap};
+use std::rc::Rc;
+
+use super::forms;
+use super::language::Language;
+use super::text::{self, Clause, Token};
+use super::words::{self, Concept, Lex, vocabulary};
+use crate::sensor::ObstacleBrief;
+
+/// Base rate of an obstacle whose family and name match no known kind.
+const UNKNOWN_BASE_RATE: f64 = 0.4;
+
+/// What the lexicon knows of one obstacle before reading the prompt.
+#[derive(Debug, Clone)]
+pub struct Profile {
+    /// The kinds of thing it is, in order.
+    pub concepts: Vec<Concept>,
+    /// Per language (by [`Language::index`]), the singular words of its family
+    /// and name that point at it, folded.
+    pub words: [Vec<String>; 3],
+    /// Its id as tokens, to find it named verbatim.
+    pub id: Vec<Token>,
+    /// Danger before anyone speaks.
+    pub base: f64,
+    /// How much a site-wide remark moves it.
+    pub reach: f64,
+    /// Whether an age reads as curing time.
+    pub cures: bool,
+}
+
+/// Profiles kept per thread: a session's obstacles are read again with every
+/// prompt, and a profile depends only on the obstacle's id, family and name.
+/// Above the default obstacle limit (10,000), so that a whole site fits: a
+/// cache smaller than the site would be cleared in the middle of every read.
+const PROFILE_CACHE: usize = 16_384;
+
+/// A cached profile and the obstacle words it was made from.
+type CachedProfile = ([String; 3], Rc<Profile>);
+
+thread_local! {
+    static PROFILES: RefCell<HashMap<u64, CachedProfile>> = RefCell::new(HashMap::new());
+}
+
+/// What the words of an obstacle's family and name say, gathered.
+#[derive(Default)]
+struct Gathered {
+    concepts: BTreeSet<Concept>,
+    /// Cue weights the family gives itself ("dry", "live").
+    own: f64,
+}
+
+impl Profile {
+    /// The profile of `o`, from this thread's cache when it was made before.
+    pub fn cached(o: &ObstacleBrief) -> Rc<Profile> {
+        use std::hash::{Hash, Hasher};
+        let mut h = std::collections::hash_map::DefaultHasher::new();
+        (&o.id, &o.family, &o.name).hash(&mut h);
+        let key = h.finish();
+        PROFILES.with(|cache| {
+            let mut cache = cache.borrow_mut();
+            if let Some(([id, family, name], p)) = cache.get(&key)
+                && (id, family, name) == (&o.id, &o.family, &o.name)
+            {
+                return p.clone();
+            }
+            if cache.len() >= PROFILE_CACHE {
+                cache.clear();
+            }
+            let p = Rc::new(Profile::of(o));
+            let words = [o.id.clone(), o.family.clone(), o.name.clone()];
+            cache.insert(key, (words, p.clone()));
+            p
+        })
+    }
+
+    fn of(o: &ObstacleBrief) -> Profile {
+        let text = format!("{}, {}", o.family, o.name);
+        let mut gathered = Gathered::default();
+        let words = Language::ALL.map(|l| {
+            let mut words = Vec::new();
+            for clause in text::clauses_in(&text, l) {
+                gathered.read(&clause, l, &mut words);
+            }
+            words
+        });
+        let concepts: Vec<Concept> = gathered.concepts.into_iter().collect();
+        let base = concepts
+            .iter()
+            .map(|c| c.base_rate())
+            .fold(None, |m: Option<f64>, b| Some(m.map_or(b, |m| m.max(b))))
+            .unwrap_or(UNKNOWN_BASE_RATE);
+        // A family that says "dry" or "live" of itself shifts its base rate a little.
+        let base = super::shift(base, (0.3 * gathered.own).tanh());
+        let reach = if concepts.is_empty() {
+            1.0
+        } else {
+            concepts.iter().map(|c| c.reach()).fold(0.0, f64::max)
+        };
+        Profile {
+            reach,
+            cures: concepts.iter().any(|c| c.cures()),
+            id: text::clauses(&o.id)
+                .into_iter()
+                .flat_map(|c| c.tokens)
+                .collect(),
+            concepts,
+            words,
+            base,
+        }
+    }
+
+    /// Whether `word` (folded, in `language`) is one of its own words.
+    pub fn owns(&self, language: Language, word: &str) -> bool {
+        let w = language.tongue().singular(word);
+        self.words[language.index()].iter().any(|x| x == w)
+    }
+}
+
+impl Gathered {
+    /// Reads one clause of an obstacle's family and name in `language`,
+    /// adding the words that point at it to `words`. A word's meaning counts
+    /// in the first language of [`Language::ALL`] that lists it, so a family
+    /// in English reads as it always has.
+    fn read(&mut self, clause: &Clause, language: Language, words: &mut Vec<String>) {
+        let tongue = language.tongue();
+        let english = vocabulary(Language::English);
+        let raw: Vec<&str> = clause.tokens.iter().filter_map(Token::word).collect();
+        let ws: Vec<Cow<'_, str>> = raw.iter().map(|w| tongue.fold(w)).collect();
+        let ws: Vec<&str> = ws.iter().map(|w| w.as_ref()).collect();
+        let mut i = 0;
+        while i < ws.len() {
+            let (n, meaning) = meaning_at(&ws[i..], language);
+            let decides = language == Language::English || english.lookup(&raw[i..]).is_none();
+            for m in meaning.iter().filter(|_| decides) {
+                match m {
+                    Lex::Target(c) | Lex::Working(c) => {
+                        self.concepts.insert(*c);
+                    }
+                    Lex::Cue(w, _) => self.own += w,
+                    _ => {}
+                }
+            }
+            let pointing = meaning.is_empty()
+                || meaning
+                    .iter()
+                    .any(|m| matches!(m, Lex::Target(_) | Lex::Working(_)));
+            for w in &ws[i..i + n] {
+                if pointing && w.len() >= 3 {
+                    words.push(tongue.singular(w).to_string());
+                }
+            }
+            i += n;
+        }
+    }
+}
+
+/// What the words at the start of `ws` (folded) mean in `language`: the
+/// longest wording there, else an inflection of a listed word, else the
+/// meanings of a compound's parts; how many words that took.
+fn meaning_at(ws: &[&str], language: Language) -> (usize, Vec<Lex>) {
+    let tongue = language.tongue();
+    let vocab = vocabulary(language);
+    if let Some((n, meaning, _)) = vocab.lookup(ws) {
+        return (n, meaning.to_vec());
+    }
+    if let Some(listed) = forms::inflected(ws[0], tongue, vocab)
+        && let Some((_, meaning, _)) = vocab.lookup(&[listed.as_str()])
+    {
+        return (1, meaning.to_vec());
+    }
+    let parts = forms::compound(ws[0], tongue, vocab, &|_| false).unwrap_or_default();
+    let meaning = parts
+        .iter()
+        .flat_map(|p| {
+            let p = forms::inflected(p, tongue, vocab).unwrap_or_else(|| p.clone());
+            vocab
+                .lookup(&[p.as_str()])
+                .map(|(_, m, _)| m.to_vec())
+                .unwrap_or_default()
+        })
+        .filter(|m| !matches!(m, Lex::Neutral))
+        .collect();
+    (1, meaning)
+}
+
+/// Whether `word` (folded, in `language`) is a site's own: a word of an
+/// obstacle's family or name, or a word of its id.
+pub fn owned(profiles: &[Rc<Profile>], language: Language, word: &str) -> bool {
+    profiles
+        .iter()
+        .any(|p| p.owns(language, word) || p.id.iter().any(|t| t.word().is_some_and(|w| w == word)))
+}
+
+/// `word` as the lexicon should read it in `language`, folded: itself when
+/// known (to the lexicon or as an obstacle's word), else a listed inflection
+/// ("crowding" → "crowded"), else the one known word within a typo of it.
+pub fn normalise<'a>(word: &'a str, profiles: &[Rc<Profile>], language: Language) -> Cow<'a, str> {
+    let tongue = language.tongue();
+    let vocab = vocabulary(language);
+    let word = tongue.fold(word);
+    if vocab.words.contains(word.as_ref()) || profiles.iter().any(|p| p.owns(language, &word)) {
+        return word;
+    }
+    if let Some(listed) = forms::inflected(&word, tongue, vocab) {
+        return Cow::Owned(listed);
+    }
+    let Some(initial) = word.chars().next() else {
+        return word;
+    };
+    let known = vocab
+        .by_initial
+        .get(&initial)
+        .map(|v| v.as_slice())
+        .unwrap_or(&[]);
+    let own = profiles
+        .iter()
+        .flat_map(|p| p.words[language.index()].iter())
+        .filter(|w| w.starts_with(initial));
+    match words::correct(&word, known.iter().chain(own).map(String::as_str)) {
+        Some(fixed) => Cow::Owned(fixed.to_string()),
+        None => word,
+    }
+}
+
+/// `tokens` with each unknown compound word of `language` split into its
+/// known parts (`schweißplatz` → `schweiss`, `platz`); unchanged in a
+/// language that writes compounds apart.
+pub fn split_compounds<'t>(
+    tokens: &'t [Token],
+    profiles: &[Rc<Profile>],
+    language: Language,
+) -> Cow<'t, [Token]> {
+    let tongue = language.tongue();
+    if tongue.compound_links.is_none() {
+        return Cow::Borrowed(tokens);
+    }
+    let vocab = vocabulary(language);
+    let own = |w: &str| profiles.iter().any(|p| p.owns(language, w));
+    let mut out = Vec::with_capacity(tokens.len());
+    for t in tokens {
+        let parts = t.word().and_then(|w| {
+            let f = tongue.fold(w);
+            let known = vocab.words.contains(f.as_ref())
+                || own(&f)
+                || forms::inflected(&f, tongue, vocab).is_some();
+            (!known)
+                .then(|| forms::compound(&f, tongue, vocab, &own))
+                .flatten()
+        });
+        match parts {
+            Some(parts) => out.extend(parts.into_iter().map(Token::Word)),
+            None => out.push(t.clone()),
+        }
+    }
+    Cow::Owned(out)
+}
