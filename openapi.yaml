@@ -954,6 +954,10 @@ components:
         samples: {type: integer, minimum: 1, maximum: 16}
         half_life_s: {type: [number, "null"], exclusiveMinimum: 0, maximum: 3200000000, description: "This reading's half-life, seconds (else the session's)."}
         source: {type: string}
+        language:
+          type: string
+          enum: [en, es, de]
+          description: "The prompt's language (ISO 639-1): the lexicon reads every clause in it instead of detecting the language of each. A prompt that does not read as that language scores nothing (every obstacle `missing`). The `llm` sensor reads any language and ignores it."
 
     BeliefSnapshot:
       type: object
@@ -997,11 +1001,11 @@ components:
         missing:
           type: array
           items: {type: string}
-          description: Obstacles given no score; left as they were.
+          description: "Obstacles given no score; left as they were. Every obstacle when the lexicon reads the prompt in none of its languages (English, Spanish, German)."
         note: {type: string}
         reasons:
           type: object
-          description: Why the sensor gave each score, per obstacle id.
+          description: "Why the sensor gave each score, per obstacle id. The lexicon's end with the language it read the prompt in (`; read in Spanish`), or say why it read nothing."
           additionalProperties: {type: string}
         audit:
           type: object

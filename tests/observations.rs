@@ -1,5 +1,6 @@
 //! Readings: concurrent observations each counted once, and prompts read by
-//! the embedded sensor.
+//! the embedded sensor in each of its languages (or in none: then nothing
+//! moves).
 
 mod common;
 
@@ -116,4 +117,91 @@ async fn the_paper_scenario_through_prompts_and_the_embedded_sensor() {
         (StatusCode::UNPROCESSABLE_ENTITY, "sensor_not_configured")
     );
     assert_eq!(obstacle(&s, &id, "ws-1").await, before);
+}
+
+/// Every obstacle's belief in the session, by id.
+async fn beliefs(s: &Server, id: &str) -> Value {
+    let (_, obstacles) = s.get(common::OBSTACLES, &route(id, "/obstacles")).await;
+    obstacles
+}
+
+#[tokio::test]
+async fn prompts_in_spanish_and_german_read_in_their_language() {
+    let s = Server::start().await;
+    let id = s.session_with(fixture("work-zone.site.json")).await;
+    for (text, language) in [
+        (
+            "La estación de trabajo está ocupada hoy, ve a tu destino.",
+            "Spanish",
+        ),
+        (
+            "Der Arbeitsplatz ist heute belegt, fahre zum Ziel.",
+            "German",
+        ),
+    ] {
+        let (status, o) = s
+            .post(PROMPTS, &route(&id, "/prompts"), json!({"text": text}))
+            .await;
+        assert_eq!(status, StatusCode::CREATED, "{o}");
+        assert!(o["scores"]["ws-1"].as_f64().unwrap() > 0.6, "{text}: {o}");
+        let reason = o["reasons"]["ws-1"].as_str().unwrap();
+        assert!(reason.ends_with(&format!("read in {language}")), "{reason}");
+        assert!(o["missing"].as_array().unwrap().is_empty());
+    }
+}
+
+#[tokio::test]
+async fn a_prompt_in_another_language_moves_no_belief() {
+    let s = Server::start().await;
+    let id = s.session_with(fixture("work-zone.site.json")).await;
+    let before = beliefs(&s, &id).await;
+    let every: Vec<Value> = before["obstacles"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .map(|o| o["id"].clone())
+        .collect();
+    for body in [
+        json!({"text": "Le poste de travail est très occupé aujourd'hui, attention."}),
+        json!({"text": "Рабочая зона сегодня очень занята."}),
+        // English forced to read as German.
+        json!({"text": "The work zone is busy today.", "language": "de"}),
+    ] {
+        let (status, o) = s.post(PROMPTS, &route(&id, "/prompts"), body.clone()).await;
+        assert_eq!(status, StatusCode::CREATED, "{o}");
+        assert_eq!(o["missing"].as_array().unwrap(), &every, "{body}");
+        assert!(o["scores"].as_object().unwrap().is_empty(), "{o}");
+        assert!(o["updates"].as_array().unwrap().is_empty(), "{o}");
+        let reason = o["reasons"]["ws-1"].as_str().unwrap();
+        assert!(reason.starts_with("not read"), "{reason}");
+        assert!(o["note"].as_str().unwrap().starts_with("not read"), "{o}");
+    }
+    assert_eq!(beliefs(&s, &id).await, before, "no belief moved");
+    // The same English prompt, told it is English, reads.
+    let (_, o) = s
+        .post(
+            PROMPTS,
+            &route(&id, "/prompts"),
+            json!({"text": "The work zone is busy today.", "language": "en"}),
+        )
+        .await;
+    assert!(o["scores"]["ws-1"].as_f64().unwrap() > 0.6, "{o}");
+}
+
+#[tokio::test]
+async fn a_language_the_lexicon_does_not_read_cannot_be_asked_for() {
+    let s = Server::start().await;
+    let id = s.session_with(fixture("work-zone.site.json")).await;
+    let (status, problem) = s
+        .post(
+            PROMPTS,
+            &route(&id, "/prompts"),
+            json!({"text": "Le chantier est vide.", "language": "fr"}),
+        )
+        .await;
+    assert_eq!(
+        (status, code(&problem)),
+        (StatusCode::BAD_REQUEST, "malformed_json")
+    );
+    assert_eq!(problem["pointer"], "language", "{problem}");
 }

@@ -13,8 +13,7 @@ use super::error::{ApiError, Code};
 use super::extract::SessionPath;
 use super::idempotency::{Keyed, answer, once};
 use crate::belief::{HalfLife, Trust};
-use crate::sensor::ObstacleBrief;
-use crate::sensor::SensorKind;
+use crate::sensor::{Language, ObstacleBrief, SensorKind};
 use crate::store::Reading;
 
 /// Most repeated reads one prompt may ask for.
@@ -30,6 +29,9 @@ pub struct Prompt {
     samples: Option<u32>,
     half_life_s: Option<HalfLife>,
     source: Option<String>,
+    /// The prompt's language (`en`, `es`, `de`), when the lexicon should not
+    /// detect it.
+    language: Option<Language>,
 }
 
 /// `POST .../prompts` → 201 with the observation. With an
@@ -69,7 +71,7 @@ pub async fn create(
         let sensor = state.sensor(body.sensor);
         metrics::counter!("twinpath_sensor_calls_total", "sensor" => sensor.name().to_string())
             .increment(1);
-        let read = sensor.read(&text, &briefs, samples).await.inspect_err(|_| {
+        let read = sensor.read_in(&text, &briefs, samples, body.language).await.inspect_err(|_| {
             metrics::counter!("twinpath_sensor_failures_total", "sensor" => sensor.name().to_string()).increment(1);
         })?;
         let reading = Reading {

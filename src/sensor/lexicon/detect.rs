@@ -127,6 +127,14 @@ impl Counted<'_> {
         best
     }
 
+    /// The share of the words `language` knows as listed; 1 for no words.
+    fn exact(&self, language: Language) -> f64 {
+        match self.words.len() {
+            0 => 1.0,
+            n => self.known[language.index()] / n as f64,
+        }
+    }
+
     /// The share of the words `language` knows, typos counted half; 1 for no
     /// words.
     fn share(&self, language: Language) -> f64 {
@@ -291,7 +299,12 @@ impl Reader<'_, '_> {
                 self.read_in(&piece.raw, piece.join, other, depth + 1);
                 continue;
             }
-            let share = c.share(language);
+            // In a prompt that is not in the language, typos prove nothing.
+            let share = if self.strict {
+                c.exact(language)
+            } else {
+                c.share(language)
+            };
             let text = piece.text();
             if share < READABLE
                 && (self.strict || unreadable(&text, language, share, c.words.len()))

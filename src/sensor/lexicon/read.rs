@@ -201,10 +201,13 @@ impl Read {
 
     /// A negation that governed no cue: "nobody" means no one is there, and
     /// "no welders" means no welders; in a language whose negation may follow
-    /// its verb ("die Schweißer arbeiten nicht"), it turns the cues before it,
-    /// or says the work named before it is absent; else a bare "not" says
-    /// nothing.
+    /// its verb ("die Schweißer arbeiten nicht", "heute arbeitet niemand"), it
+    /// turns the cues before it, or says the work named before it is absent;
+    /// else a bare "not" says nothing.
     fn absent(&mut self, p: Pending, language: Language) {
+        if language.tongue().negation_after && !p.named && self.turn_before(p.after) {
+            return;
+        }
         if p.nobody || p.named {
             self.push_cue(
                 -1.3,
@@ -212,18 +215,21 @@ impl Read {
                 if p.nobody { "nobody" } else { "none" },
                 false,
             );
-        } else if language.tongue().negation_after {
-            let before = &mut self.cues[..p.after];
-            let mut turned = false;
-            for h in before.iter_mut().filter(|h| !h.negated) {
-                h.weight *= NEGATED;
-                h.negated = true;
-                turned = true;
-            }
-            if !turned && !self.fallback.is_empty() {
-                self.push_cue(-1.3, CueClass::Calm, "none", false);
-            }
+        } else if language.tongue().negation_after && !self.fallback.is_empty() {
+            self.push_cue(-1.3, CueClass::Calm, "none", false);
         }
+    }
+
+    /// Turns the cues before the first `n` not yet turned by a negation;
+    /// whether there were any.
+    fn turn_before(&mut self, n: usize) -> bool {
+        let mut turned = false;
+        for h in self.cues[..n].iter_mut().filter(|h| !h.negated) {
+            h.weight *= NEGATED;
+            h.negated = true;
+            turned = true;
+        }
+        turned
     }
 
     fn named_by_id(

@@ -3,6 +3,7 @@ use std::collections::BTreeMap;
 use proptest::prelude::*;
 
 use super::*;
+use crate::sensor::ObstacleBrief;
 use crate::site::ObstacleKind;
 
 fn site() -> Vec<ObstacleBrief> {
@@ -193,6 +194,347 @@ proptest! {
         let text = words.join(" ");
         for a in Lexicon.assess(&text, &site()) {
             prop_assert!((0.0..=1.0).contains(&a.score), "{text:?}: {}", a.score);
+        }
+    }
+}
+
+/// What `prompt` reads as: the languages and the scores by short name, or
+/// `None` when the lexicon reads it in none of its languages.
+fn reading(
+    prompt: &str,
+    forced: Option<Language>,
+) -> Option<(Vec<Language>, BTreeMap<&'static str, f64>)> {
+    let names = ["wall", "ws", "weld", "cement", "store"];
+    match Lexicon.understand(prompt, &site(), forced) {
+        Understanding::Read {
+            languages,
+            assessments,
+            ..
+        } => Some((
+            languages,
+            assessments
+                .iter()
+                .zip(names)
+                .map(|(a, n)| (n, a.score))
+                .collect(),
+        )),
+        Understanding::Unreadable { .. } => None,
+    }
+}
+
+fn read_in(language: Language, prompt: &str) -> BTreeMap<&'static str, f64> {
+    let (languages, scores) =
+        reading(prompt, None).unwrap_or_else(|| panic!("{prompt:?} not read"));
+    assert_eq!(languages, [language], "{prompt:?}");
+    scores
+}
+
+#[test]
+fn each_language_negates_in_its_own_forms() {
+    let b = base();
+    for (language, busy, calm) in [
+        (
+            Language::Spanish,
+            "Los soldadores están trabajando.",
+            [
+                "Los soldadores no están trabajando.",
+                "Nadie está soldando.",
+                "Los soldadores nunca trabajan a esta hora.",
+                "No hay ningún soldador trabajando.",
+            ],
+        ),
+        (
+            Language::German,
+            "Die Schweißer arbeiten.",
+            [
+                "Die Schweißer arbeiten nicht.",
+                "Niemand schweißt.",
+                "Die Schweißer arbeiten nie um diese Zeit.",
+                "Kein Schweißer ist bei der Arbeit.",
+            ],
+        ),
+    ] {
+        let busy = read_in(language, busy)["weld"];
+        assert!(busy > b["weld"], "{busy}");
+        for p in calm {
+            let s = read_in(language, p)["weld"];
+            assert!(s < b["weld"] && s < busy, "{p}: {s}");
+        }
+    }
+    assert!(read_in(Language::Spanish, "El piso no está seco.")["cement"] > base()["cement"]);
+    assert!(read_in(Language::German, "Der Boden ist nicht trocken.")["cement"] > base()["cement"]);
+}
+
+#[test]
+fn curing_ages_in_each_language() {
+    for (language, ages) in [
+        (
+            Language::Spanish,
+            [
+                "Vaciamos la losa hace cuarenta minutos.",
+                "Vaciamos la losa ayer.",
+                "Vaciamos la losa hace una semana.",
+                "La losa lleva tres semanas fraguando.",
+            ],
+        ),
+        (
+            Language::German,
+            [
+                "Der Estrich wurde vor einer Stunde gegossen.",
+                "Der Estrich wurde gestern gegossen.",
+                "Der Estrich wurde vor einer Woche gegossen.",
+                "Der Estrich härtet seit drei Wochen aus.",
+            ],
+        ),
+    ] {
+        let s: Vec<f64> = ages
+            .iter()
+            .map(|p| read_in(language, p)["cement"])
+            .collect();
+        assert!(s.windows(2).all(|w| w[0] >= w[1]), "{language:?}: {s:?}");
+        assert!(s[0] > 0.6 && s[3] < 0.4, "{language:?}: {s:?}");
+    }
+    assert!(read_in(Language::Spanish, "Concreto recién vaciado.")["cement"] > 0.6);
+    assert!(read_in(Language::German, "Frisch gegossener Beton.")["cement"] > 0.6);
+}
+
+#[test]
+fn accents_and_umlauts_are_optional() {
+    for (with, without) in [
+        (
+            "La estación de soldadura está ocupada.",
+            "La estacion de soldadura esta ocupada.",
+        ),
+        ("El almacén está vacío.", "El almacen esta vacio."),
+        (
+            "Der Schweißplatz ist belegt.",
+            "Der Schweissplatz ist belegt.",
+        ),
+        ("Die Werkbänke sind leer.", "Die Werkbaenke sind leer."),
+        ("Die Werkbänke sind leer.", "Die Werkbanke sind leer."),
+    ] {
+        assert_eq!(reading(with, None), reading(without, None), "{without}");
+    }
+}
+
+#[test]
+fn german_compounds_read_as_their_known_parts() {
+    let b = base();
+    assert!(
+        read_in(
+            Language::German,
+            "Die Lagerkisten sind umgekippt, Öl läuft aus."
+        )["store"]
+            > b["store"]
+    );
+    assert!(read_in(Language::German, "Der Betonestrich ist nass.")["cement"] > b["cement"]);
+    assert!(read_in(Language::German, "Die Schweißecke ist leer.")["weld"] < b["weld"]);
+    // A site whose families are German compounds, read in English and German.
+    let german: Vec<ObstacleBrief> = [
+        ("s1", "Schweißplatz"),
+        ("b1", "Betonboden"),
+        ("l1", "Lagerregal"),
+    ]
+    .iter()
+    .map(|(id, family)| ObstacleBrief {
+        id: id.to_string(),
+        family: family.to_string(),
+        name: family.to_string(),
+        kind: ObstacleKind::Solid,
+        description: None,
+        ifc_class: None,
+    })
+    .collect();
+    let scores =
+        |p: &str| -> Vec<f64> { Lexicon.assess(p, &german).iter().map(|a| a.score).collect() };
+    let quiet = scores("Go to the destination.");
+    assert!(
+        quiet[0] > quiet[2],
+        "a welding place starts higher than storage: {quiet:?}"
+    );
+    for (p, k) in [
+        ("The welding station is busy.", 0),
+        ("Am Schweißplatz fliegen Funken.", 0),
+        ("The concrete floor is wet.", 1),
+        ("Der Betonboden ist frisch gegossen.", 1),
+        ("The racks are being loaded by a forklift.", 2),
+        ("Am Lagerregal wird gerade abgeladen.", 2),
+    ] {
+        let s = scores(p);
+        assert!(s[k] > quiet[k], "{p}: {s:?}");
+    }
+}
+
+#[test]
+fn clauses_split_at_each_languages_conjunctions() {
+    let b = base();
+    for p in [
+        "La estación de trabajo está vacía pero los soldadores están ocupados.",
+        "La estación de trabajo está vacía aunque los soldadores están ocupados.",
+        "La estación de trabajo está vacía mientras los soldadores están ocupados.",
+        "Todo está tranquilo excepto la estación de soldadura.",
+        "Der Arbeitsplatz ist leer, aber die Schweißer sind beschäftigt.",
+        "Der Arbeitsplatz ist leer, während die Schweißer beschäftigt sind.",
+        "Alles ist ruhig außer dem Schweißplatz.",
+        "Nicht der Arbeitsplatz ist belegt, sondern der Schweißplatz ist belegt.",
+    ] {
+        let (_, s) = reading(p, None).unwrap();
+        assert!(s["weld"] > b["weld"] && s["weld"] > s["ws"], "{p}: {s:?}");
+    }
+    // `außer Betrieb` is out of service, not an exception.
+    assert!(read_in(Language::German, "Der Schweißplatz ist außer Betrieb.")["weld"] < b["weld"]);
+}
+
+#[test]
+fn a_prompt_that_mixes_languages_reads_each_clause_in_its_own() {
+    let (languages, s) = reading(
+        "The welding station is busy pero la mesa de trabajo está vacía",
+        None,
+    )
+    .unwrap();
+    assert_eq!(languages, [Language::English, Language::Spanish]);
+    assert!(
+        s["weld"] > base()["weld"] && s["ws"] < base()["ws"],
+        "{s:?}"
+    );
+    let (languages, s) = reading(
+        "Der Schweißplatz ist belegt; the workstation is empty.",
+        None,
+    )
+    .unwrap();
+    assert_eq!(languages, [Language::German, Language::English]);
+    assert!(
+        s["weld"] > base()["weld"] && s["ws"] < base()["ws"],
+        "{s:?}"
+    );
+}
+
+#[test]
+fn reasons_say_which_language_was_read() {
+    for (p, language) in [
+        ("The slab is wet.", "English"),
+        ("La losa está mojada.", "Spanish"),
+        ("Der Estrich ist nass.", "German"),
+        (
+            "The slab is wet, pero el almacén está vacío.",
+            "English and Spanish",
+        ),
+    ] {
+        for a in Lexicon.assess(p, &site()) {
+            assert!(
+                a.reason.ends_with(&format!("; read in {language}")),
+                "{p}: {}",
+                a.reason
+            );
+        }
+    }
+}
+
+#[test]
+fn a_prompt_in_no_language_it_reads_scores_nothing() {
+    for p in [
+        "Le poste de travail est très occupé aujourd'hui.",
+        "La stazione di saldatura è occupata oggi, attenzione.",
+        "Het lasstation is vandaag erg druk.",
+        "Рабочая зона сегодня очень занята.",
+        "工作区今天很忙，请注意安全。",
+    ] {
+        assert_eq!(reading(p, None), None, "{p}");
+        assert!(Lexicon.assess(p, &site()).is_empty(), "{p}");
+    }
+    // Told the language, a prompt in another one reads as nothing too.
+    assert_eq!(
+        reading("The work zone is busy today.", Some(Language::German)),
+        None
+    );
+    assert_eq!(
+        reading("The work zone is busy today.", Some(Language::English)),
+        reading("The work zone is busy today.", None)
+    );
+    // Told the language, every clause is read in it.
+    let (languages, _) = reading(
+        "The slab is wet, pero el almacén está vacío.",
+        Some(Language::Spanish),
+    )
+    .unwrap();
+    assert_eq!(languages, [Language::Spanish]);
+}
+
+#[test]
+fn a_readable_prompt_skips_only_its_unreadable_clause() {
+    let b = base();
+    let (languages, s) = reading(
+        "The welding station is busy. Le poste de travail est très occupé aujourd'hui.",
+        None,
+    )
+    .unwrap();
+    assert_eq!(languages, [Language::English]);
+    assert!(s["weld"] > b["weld"]);
+    assert_eq!(s["ws"], b["ws"], "the French clause moved nothing");
+    let Understanding::Read { skipped, .. } = Lexicon.understand(
+        "The welding station is busy. Le poste de travail est très occupé aujourd'hui.",
+        &site(),
+        None,
+    ) else {
+        panic!("read");
+    };
+    assert_eq!(skipped.len(), 1, "{skipped:?}");
+}
+
+/// Words of all three languages, for text that is partly readable.
+const WORDS: [&str; 24] = [
+    "busy",
+    "not",
+    "welding",
+    "40",
+    "minutes",
+    "ago",
+    "ocupado",
+    "nadie",
+    "hace",
+    "vaciado",
+    "pero",
+    "excepto",
+    "leer",
+    "nicht",
+    "vor",
+    "einer",
+    "Stunde",
+    "Schweißplatz",
+    "außer",
+    "aber",
+    "é",
+    "ß",
+    ",",
+    ".",
+];
+
+proptest! {
+    #[test]
+    fn any_unicode_reads_in_range_or_not_at_all(text in any::<String>(), forced in prop::option::of(prop::sample::select(Language::ALL.to_vec()))) {
+        match Lexicon.understand(&text, &site(), forced) {
+            Understanding::Read { assessments, languages, .. } => {
+                prop_assert_eq!(assessments.len(), site().len());
+                prop_assert!(!languages.is_empty());
+                for a in assessments {
+                    prop_assert!((0.0..=1.0).contains(&a.score), "{:?}: {}", text, a.score);
+                }
+            }
+            Understanding::Unreadable { forced: f } => prop_assert_eq!(f, forced),
+        }
+    }
+
+    #[test]
+    fn words_of_every_language_amid_any_unicode_read_in_range(
+        parts in prop::collection::vec(prop_oneof![
+            prop::sample::select(WORDS.to_vec()).prop_map(str::to_string),
+            "\\PC{0,6}",
+            any::<char>().prop_map(|c| c.to_string()),
+        ], 0..30),
+    ) {
+        let text = parts.join(" ");
+        for a in Lexicon.assess(&text, &site()) {
+            prop_assert!((0.0..=1.0).contains(&a.score), "{:?}: {}", text, a.score);
         }
     }
 }
