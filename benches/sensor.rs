@@ -1,7 +1,9 @@
 //! Criterion benchmarks of the sensors outside any model call: the embedded
-//! lexicon on a 20-obstacle site, and the service's work around a prompt on
-//! the work-zone fixture (obstacle briefs, reading a model's answer, fusing it
-//! into the session and updating the field).
+//! lexicon on a 20-obstacle site, in each language it reads (the same eight
+//! prompts in English, Spanish and German) and on prompts in languages it does
+//! not read, against English in the same run; and the service's work around a
+//! prompt on the work-zone fixture (obstacle briefs, reading a model's answer,
+//! fusing it into the session and updating the field).
 
 use std::hint::black_box;
 
@@ -20,6 +22,42 @@ const PROMPTS: [&str; 8] = [
     "Workzone is undergoing electrical conduits installation according to the schedule.",
     "The wrok zone is bussy today, be carefull near the pallets.",
     "Forklifts are unloading pallets at the storage area, keep clear of it.",
+];
+
+/// The English prompts in Spanish.
+const SPANISH: [&str; 8] = [
+    "La zona de trabajo está ocupada hoy; dirígete a tu destino.",
+    "La zona de obras está vacía, pero vertimos cemento hace 40 minutos, ve al destino",
+    "No hay nadie en las estaciones de trabajo, pero los soldadores están ocupados cerca del estante 3.",
+    "Todo está tranquilo excepto la estación de soldadura, que sigue echando chispas.",
+    "La losa se vació hace tres semanas y está totalmente curada; el almacén está cerrado.",
+    "En la zona de trabajo se están instalando conductos eléctricos según el cronograma.",
+    "La zona de trabajo esta muy ocupada hoy, cuidado cerca de las tarimas.",
+    "Los montacargas están descargando tarimas en el almacén, mantente alejado.",
+];
+
+/// The English prompts in German.
+const GERMAN: [&str; 8] = [
+    "Im Arbeitsbereich ist heute viel los; fahre zu deinem Ziel.",
+    "Der Arbeitsbereich ist leer, aber wir haben vor 40 Minuten Zement gegossen, fahre zum Ziel",
+    "An den Arbeitsplätzen ist niemand, aber die Schweißer sind beim Regal 3 beschäftigt.",
+    "Alles ist ruhig außer dem Schweißplatz, dort fliegen noch Funken.",
+    "Der Estrich wurde vor drei Wochen gegossen und ist vollständig ausgehärtet; das Lager ist geschlossen.",
+    "Im Arbeitsbereich werden laut Zeitplan Elektroleitungen verlegt.",
+    "Im Arbeitsbereich ist heute sehr viel los, Vorsicht bei den Paletten.",
+    "Gabelstapler laden Paletten im Lagerbereich ab, Abstand halten.",
+];
+
+/// Prompts in languages the lexicon does not read: each scores nothing.
+const UNREAD: [&str; 8] = [
+    "La zone de travail est très occupée aujourd'hui.",
+    "La zona di lavoro è vuota, ma abbiamo gettato il cemento quaranta minuti fa.",
+    "Het werkgebied is vandaag erg druk.",
+    "Рабочая зона сегодня очень занята.",
+    "Personne n'est aux postes de travail, mais les soudeurs sont occupés.",
+    "Tutto è tranquillo tranne la stazione di saldatura.",
+    "De vloer is drie weken geleden gestort.",
+    "工作区今天很忙。",
 ];
 
 fn twenty() -> Vec<ObstacleBrief> {
@@ -49,13 +87,28 @@ fn lexicon(c: &mut Criterion) {
     let site = twenty();
     let mut g = c.benchmark_group("sensor");
     g.throughput(Throughput::Elements(PROMPTS.len() as u64));
-    g.bench_function("lexicon_8_prompts_20_obstacles", |b| {
-        b.iter(|| {
-            for p in PROMPTS {
-                black_box(Lexicon.assess(p, &site));
-            }
-        })
-    });
+    for (name, prompts) in [
+        ("lexicon_8_prompts_20_obstacles", &PROMPTS),
+        ("lexicon_es_8_prompts_20_obstacles", &SPANISH),
+        ("lexicon_de_8_prompts_20_obstacles", &GERMAN),
+        ("lexicon_unread_8_prompts_20_obstacles", &UNREAD),
+    ] {
+        // Every prompt reads as the bench says it does, or the figure measures
+        // something else.
+        let read = prompts
+            .iter()
+            .filter(|p| !Lexicon.assess(p, &site).is_empty())
+            .count();
+        let expected = if prompts == &UNREAD { 0 } else { prompts.len() };
+        assert_eq!(read, expected, "{name}");
+        g.bench_function(name, |b| {
+            b.iter(|| {
+                for p in prompts {
+                    black_box(Lexicon.assess(p, &site));
+                }
+            })
+        });
+    }
     g.finish();
 }
 

@@ -61,34 +61,7 @@ pub fn compound(
                     .is_some_and(|(_, m, _)| letters > SHORT_PART || !is_neutral(m))
                 || (last && letters > SHORT_PART && inflected(part, tongue, vocab).is_some()))
     };
-    // best[k]: the fewest parts that cover word[..ends[k]], and where the
-    // last of them starts and ends (before its linking letters).
-    let mut best: Vec<Option<(usize, usize, usize)>> = vec![None; ends.len()];
-    best[0] = Some((0, 0, 0));
-    for from in 0..ends.len() {
-        let Some((count, _, _)) = best[from] else {
-            continue;
-        };
-        for to in from + 1..ends.len() {
-            let part = &word[ends[from]..ends[to]];
-            if !known(part, to == ends.len() - 1) {
-                continue;
-            }
-            let mut reach = vec![to];
-            for link in links {
-                if word[ends[to]..].starts_with(link) && ends[to] + link.len() < word.len() {
-                    if let Some(k) = ends.iter().position(|e| *e == ends[to] + link.len()) {
-                        reach.push(k);
-                    }
-                }
-            }
-            for k in reach {
-                if best[k].is_none_or(|(c, _, _)| c > count + 1) {
-                    best[k] = Some((count + 1, from, to));
-                }
-            }
-        }
-    }
+    let best = cover(word, &ends, links, known);
     let mut parts = Vec::new();
     let mut k = ends.len() - 1;
     while k > 0 {
@@ -98,6 +71,45 @@ pub fn compound(
     }
     parts.reverse();
     (parts.len() >= 2).then_some(parts)
+}
+
+/// One way to cover a word's start: how many parts, and where the last part
+/// starts and ends (before its linking letters), as indices into `ends`.
+type Step = (usize, usize, usize);
+
+/// For each char boundary `ends[k]`, the fewest known parts (each perhaps
+/// followed by linking letters) that cover `word[..ends[k]]`.
+fn cover(
+    word: &str,
+    ends: &[usize],
+    links: &[&str],
+    known: impl Fn(&str, bool) -> bool,
+) -> Vec<Option<Step>> {
+    let last = ends.len() - 1;
+    let mut best: Vec<Option<Step>> = vec![None; ends.len()];
+    best[0] = Some((0, 0, 0));
+    for from in 0..last {
+        let Some((count, _, _)) = best[from] else {
+            continue;
+        };
+        for to in from + 1..=last {
+            if !known(&word[ends[from]..ends[to]], to == last) {
+                continue;
+            }
+            // The part ends here, or after a linking letter that a part follows.
+            let linked = links.iter().filter_map(|link| {
+                let after = ends[to] + link.len();
+                let k = ends.binary_search(&after).ok()?;
+                (k < last && word[ends[to]..].starts_with(link)).then_some(k)
+            });
+            for k in std::iter::once(to).chain(linked) {
+                if best[k].is_none_or(|(c, _, _)| c > count + 1) {
+                    best[k] = Some((count + 1, from, to));
+                }
+            }
+        }
+    }
+    best
 }
 
 fn is_neutral(meaning: &[super::words::Lex]) -> bool {
