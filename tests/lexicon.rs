@@ -144,30 +144,30 @@ fn misread_in(file: &str, language: Language) -> (usize, Vec<String>) {
     (lines, wrong)
 }
 
+/// Every line of `file` reads the right way, in `language`, and there are
+/// at least `lines` of them.
+fn reads_right(file: &str, language: Language, lines: usize) {
+    let (n, wrong) = misread_in(file, language);
+    assert!(n >= lines, "{file}: only {n} lines");
+    assert!(wrong.is_empty(), "{file} misread:\n{}", wrong.join("\n"));
+}
+
 #[test]
 fn spanish_paper_prompts_read_the_right_way() {
-    let (lines, wrong) = misread_in("paper.es.jsonl", Language::Spanish);
-    assert!(lines >= 10, "only {lines} lines");
-    assert!(wrong.is_empty(), "misread:\n{}", wrong.join("\n"));
+    reads_right("paper.es.jsonl", Language::Spanish, 10);
 }
 
 #[test]
 fn spanish_wordings_read_the_right_way() {
-    let (lines, wrong) = misread_in("wordings.es.jsonl", Language::Spanish);
-    assert!(lines >= 40, "only {lines} lines");
-    assert!(wrong.is_empty(), "misread:\n{}", wrong.join("\n"));
+    reads_right("wordings.es.jsonl", Language::Spanish, 40);
 }
 
 #[test]
 fn german_paper_prompts_read_the_right_way() {
-    let (lines, wrong) = misread_in("paper.de.jsonl", Language::German);
-    assert!(lines >= 10, "only {lines} lines");
-    assert!(wrong.is_empty(), "misread:\n{}", wrong.join("\n"));
+    reads_right("paper.de.jsonl", Language::German, 10);
 }
 
 #[test]
 fn german_wordings_read_the_right_way() {
-    let (lines, wrong) = misread_in("wordings.de.jsonl", Language::German);
-    assert!(lines >= 40, "only {lines} lines");
-    assert!(wrong.is_empty(), "misread:\n{}", wrong.join("\n"));
+    reads_right("wordings.de.jsonl", Language::German, 40);
 }

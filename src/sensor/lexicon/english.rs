@@ -2,10 +2,9 @@
 //! contractions and time words (see [`Tongue`] for what each table is).
 
 use super::language::{Contractions, Language, Plurals, TimeWords, Tongue};
-use super::time::MINUTE;
-use super::words::CueClass::*;
-use super::words::Lex::*;
-use super::words::{Concept, Lex, cue};
+use super::time::{HOUR, MINUTE, MONTH, SECOND, WEEK, YEAR};
+use super::words::Lex;
+use super::words::meaning::*;
 
 /// English.
 pub static TONGUE: Tongue = Tongue {
@@ -67,34 +66,34 @@ pub static TONGUE: Tongue = Tongue {
     },
     time: TimeWords {
         units: &[
-            ("second", MINUTE / 60.0, false),
-            ("seconds", MINUTE / 60.0, true),
-            ("sec", MINUTE / 60.0, false),
-            ("secs", MINUTE / 60.0, true),
-            ("s", MINUTE / 60.0, true),
+            ("second", SECOND, false),
+            ("seconds", SECOND, true),
+            ("sec", SECOND, false),
+            ("secs", SECOND, true),
+            ("s", SECOND, true),
             ("minute", MINUTE, false),
             ("minutes", MINUTE, true),
             ("min", MINUTE, false),
             ("mins", MINUTE, true),
             ("m", MINUTE, false),
-            ("hour", 1.0 / 24.0, false),
-            ("hours", 1.0 / 24.0, true),
-            ("hr", 1.0 / 24.0, false),
-            ("hrs", 1.0 / 24.0, true),
-            ("h", 1.0 / 24.0, false),
+            ("hour", HOUR, false),
+            ("hours", HOUR, true),
+            ("hr", HOUR, false),
+            ("hrs", HOUR, true),
+            ("h", HOUR, false),
             ("day", 1.0, false),
             ("days", 1.0, true),
             ("d", 1.0, false),
-            ("week", 7.0, false),
-            ("weeks", 7.0, true),
-            ("wk", 7.0, false),
-            ("wks", 7.0, true),
-            ("month", 30.0, false),
-            ("months", 30.0, true),
-            ("year", 365.0, false),
-            ("years", 365.0, true),
-            ("yr", 365.0, false),
-            ("yrs", 365.0, true),
+            ("week", WEEK, false),
+            ("weeks", WEEK, true),
+            ("wk", WEEK, false),
+            ("wks", WEEK, true),
+            ("month", MONTH, false),
+            ("months", MONTH, true),
+            ("year", YEAR, false),
+            ("years", YEAR, true),
+            ("yr", YEAR, false),
+            ("yrs", YEAR, true),
         ],
         numbers: &[
             ("zero", 0.0),
@@ -170,185 +169,170 @@ static ENTRIES: &[(&str, &[Lex])] = &[
     // Activity.
     (
         "busy|crowded|crowding|crowd|crowds|packed|bustling|hectic|congested|swarming|in full swing|full of people|full of workers|rush|rushed",
-        &[cue(1.3, Activity)],
+        CROWDED,
     ),
     (
         "ongoing|underway|under way|in progress|in use|in operation|going on|taking place|happening|active|operating|operational|running|working|occupied|undergoing|underwent|under construction|started|starting|begun|began|commenced|resumed|at work|on shift|staffed|manned|used|using",
-        &[cue(1.2, Activity)],
+        ONGOING,
     ),
     (
         "being installed|being built|being poured|being moved|being welded|being done|being carried out|being used|being worked on|being assembled|being delivered|being loaded|being unloaded|being cut",
-        &[cue(1.2, Activity)],
+        ONGOING,
     ),
     (
         "installing|building up|constructing|assembling|moving|lifting|loading|unloading|hauling|hammering|drilling|cutting|sawing|digging|excavating|demolishing|demolition|operate|operates|operated|delivering|delivery|deliveries|carrying|setting up|set up|sets up|work on|works on|working on|shift|traffic",
-        &[cue(1.0, Activity)],
+        WORKING,
     ),
     (
         "activity|activities|work|job|jobs|task|tasks|installation|installations|construction|works|operation|operations|movement",
-        &[cue(0.5, Activity)],
+        WORK,
     ),
     (
         "people|person|persons|workers|worker|crew|crews|staff|team|teams|labourers|laborers|labourer|laborer|men|operatives|personnel|employees|contractors|subcontractors|tradesmen|trades|visitors|someone|somebody|anyone|anybody|operators|operator|foreman",
-        &[cue(0.6, Activity)],
+        PEOPLE,
     ),
-    ("everyone|everybody", &[Site, cue(0.6, Activity)]),
+    ("everyone|everybody", EVERYONE),
     // Hazard and warning.
     (
         "sparks|spark|sparking|hot work|fire|fires|flames|flame|burning|smoke|fumes|toxic|live wire|live wires|live cable|live cables|live wiring|energised|energized|exposed wire|exposed wires|exposed wiring|electrified|explosive|gas leak|arc flash",
-        &[cue(1.6, Hazard)],
+        FIRE,
     ),
     (
         "dangerous|danger|hazard|hazards|hazardous|unsafe|risky|risk|unstable|collapsed|collapsing|falling|debris|slippery|slip|spill|spills|spilled|spilt|leak|leaks|leaking|leaked|flooded|flooding|puddle|puddles|oil|overhead work|suspended load|suspended loads|heavy lifting|heavy machinery|obstructed|cluttered|mess|messy|hot",
-        &[cue(1.4, Hazard)],
+        HAZARD,
     ),
     (
         "caution|careful|beware|warning|warned|avoid|keep away|stay away|keep clear|stay clear|keep out|stay out|do not enter|no entry|no access|restricted|cordoned|cordoned off|taped off|fenced off|roped off|closed off|blocked off|off limits|off-limits",
-        &[cue(1.3, Hazard)],
+        WARNING,
     ),
-    (
-        "forklift|forklifts",
-        &[Target(Concept::Vehicle), cue(1.2, Hazard)],
-    ),
+    ("forklift|forklifts", FORKLIFT),
     (
         "crane|cranes|excavator|excavators|truck|trucks|loader|loaders|dumper|dumpers|vehicle|vehicles|scissor lift|boom lift",
-        &[Target(Concept::Vehicle), cue(0.8, Hazard)],
+        VEHICLE,
     ),
     // Curing: state, event, process.
     (
         "wet|fresh|uncured|soft|tacky|sticky|green concrete|not set",
-        &[cue(1.3, State)],
+        FRESH,
     ),
     (
         "poured|pour|pours|pouring|cast|casting|laid|screeded|plastered|sprayed|painted|coated|applied|placed|finished pouring",
-        &[cue(1.1, Event)],
+        POURED,
     ),
-    (
-        "curing|drying|setting|hardening|still curing",
-        &[cue(1.0, Process)],
-    ),
+    ("curing|drying|setting|hardening|still curing", CURING),
     (
         "dry|dried|cured|hardened|fully cured|set hard|solid|walkable|drivable|safe to drive|safe to walk on",
-        &[cue(-1.3, State)],
+        CURED,
     ),
     // Calm and completion.
     (
         "empty|deserted|vacant|unoccupied|abandoned|idle|unused|inactive|out of service|out of use|out of order|removed from service|taken out of service|decommissioned|shut down|shut off|switched off|turned off|powered off|powered down|de-energised|de-energized|deenergised|deenergized|isolated|locked out|tagged out|unplugged|disconnected|dismantled|no work|no activity|no one around|nobody around",
-        &[cue(-1.4, Calm)],
+        EMPTY,
     ),
     (
         "completed|complete|finished|done|ended|concluded|accomplished|wrapped up|all done|is over|are over|was over|were over|closed down",
-        &[cue(-1.4, Calm)],
+        FINISHED,
     ),
     (
         "quiet|calm|peaceful|closed|stopped|paused|halted|suspended|on hold|on break|day off|holiday|installed|built|removed|cleared|cleaned|cleaned up|tidied|secured|packed up|went home|gone home|left|gone|departed|off duty|not in use|safe|all clear|harmless|clear|secure",
-        &[cue(-1.2, Calm)],
+        QUIET,
     ),
-    (
-        "fine|ok|okay|normal|stable|tidy|clean|good",
-        &[cue(-0.6, Calm)],
-    ),
+    ("fine|ok|okay|normal|stable|tidy|clean|good", FINE),
     // Negation and people's absence.
     (
         "not|no|never|without|none|neither|nor|no longer|not yet|nowhere|lack|lacks",
-        &[Negator],
+        NOT,
     ),
     (
         "nobody|no one|noone|no people|no workers|no crew|nothing",
-        &[Nobody],
+        NOBODY,
     ),
     // Degree and certainty.
     (
         "very|extremely|really|super|highly|heavily|completely|totally|fully|entirely|absolutely|incredibly|so|too|lots|lot|many|much|plenty|full",
-        &[Modifier(1.3)],
+        VERY,
     ),
-    ("still", &[Modifier(1.15)]),
+    ("still", STILL),
     (
         "quite|pretty|fairly|rather|mostly|largely|mainly|reasonably",
-        &[Modifier(0.85)],
+        FAIRLY,
     ),
     (
         "slightly|somewhat|partly|partially|mildly|a bit|a little|a little bit|kind of|sort of|bit|some|few|a few|only",
-        &[Modifier(0.5)],
+        SLIGHTLY,
     ),
-    (
-        "little|hardly|barely|scarcely|rarely|seldom",
-        &[Modifier(-0.5)],
-    ),
+    ("little|hardly|barely|scarcely|rarely|seldom", LITTLE),
     (
         "might|may|maybe|possibly|perhaps|could|unsure|not sure|unclear|reportedly|apparently",
-        &[Hedge(0.6)],
+        MAYBE,
     ),
-    ("probably|likely|i think|seems|appears", &[Hedge(0.85)]),
+    ("probably|likely|i think|seems|appears", PROBABLY),
     (
         "was|were|had|earlier|previously|used to|before|formerly",
-        &[Past],
+        BEFORE,
     ),
     (
         "will|going to|tomorrow|later|soon|tonight|upcoming|next week|next month|planned|expected|scheduled",
-        &[Future],
+        LATER,
     ),
     // Scope: the whole site.
     (
         "work zone|work zones|workzone|workzones|works zone|work area|work areas|working area|workspace|workplace|site|sites|jobsite|job site|worksite|construction site|building site|building|area|areas|zone|zones|environment|everywhere|everything|whole|entire|all|place|premises|room|rooms|lab|laboratory|workshop|facility|elsewhere|overall|around here|in here|out here|floor plan|level|storey",
-        &[Site],
+        SITE,
     ),
     // Things: families, names and their usual synonyms.
     (
         "wall|walls|partition|partitions|drywall|masonry|brick|bricks|brickwork|blockwork|column|columns|pillar|pillars|facade|curtain wall|formwork|mason|masons|bricklayer|bricklayers",
-        &[Target(Concept::Wall)],
+        WALL,
     ),
     (
         "workstation|workstations|work station|work stations|workbench|workbenches|bench|benches|desk|desks|work table|worktable|worktables|table|tables|cubicle|cube|cubes",
-        &[Target(Concept::Workstation)],
+        WORKSTATION,
     ),
     (
         "welding|weld|welds|welded|welder|welders|soldering|brazing|torch|torches",
-        &[Working(Concept::Welding)],
+        WELDING,
     ),
     (
         "concrete|cement|slab|slabs|screed|mortar|grout|plaster|cement floor|concrete floor|floor|floors|floor slab|pour site|concreting",
-        &[Target(Concept::Cement)],
+        CEMENT,
     ),
     (
         "storage|store|stores|storeroom|pallet|pallets|rack|racks|racking|shelf|shelves|shelving|stock|stockpile|stockpiles|materials|material|crate|crates|box|boxes|container|containers|warehouse|supplies|inventory|laydown|lay down area",
-        &[Target(Concept::Storage)],
+        STORAGE,
     ),
     (
         "electrical|electric|electricity|conduit|conduits|cable|cables|cabling|wiring|wire|wires|electrician|electricians|switchboard|panel|panels|pipe|pipes|piping|plumbing|plumber|plumbers|duct|ducts|ductwork|hvac|mep|sprinkler|sprinklers|services",
-        &[Working(Concept::Services)],
+        SERVICES,
     ),
     (
         "chair|chairs|seat|seats|seating|furniture|sofa|stool|stools|couch",
-        &[Target(Concept::Furniture)],
+        FURNITURE,
     ),
-    (
-        "grinder|grinders|grinding|angle grinder",
-        &[Working(Concept::Grinder)],
-    ),
+    ("grinder|grinders|grinding|angle grinder", GRINDER),
     (
         "saw|saws|chainsaw|chainsaws|chain saw|circular saw|sawing",
-        &[Working(Concept::Saw)],
+        SAW,
     ),
     (
         "machine|machines|machinery|equipment|tool|tools|drill|drills|compressor|compressors|generator|generators|jackhammer|jackhammers|mixer|mixers|plant",
-        &[Working(Concept::Machinery)],
+        MACHINERY,
     ),
     (
         "scaffold|scaffolds|scaffolding|ladder|ladders|platform|platforms|hoist|hoists",
-        &[Target(Concept::Scaffold)],
+        SCAFFOLD,
     ),
     (
         "trench|trenches|pit|pits|hole|holes|excavation|excavations|opening|openings|shaft|shafts|manhole|manholes",
-        &[Target(Concept::Excavation)],
+        EXCAVATION,
     ),
     (
         "paint|paints|painting|epoxy|varnish|sealant|coating|coatings|lacquer|adhesive|glue|painter|painters",
-        &[Working(Concept::Paint)],
+        PAINT,
     ),
     (
         "door|doors|doorway|doorways|window|windows|stair|stairs|staircase|stairway|ramp|ramps|gate|gates",
-        &[Target(Concept::Opening)],
+        OPENING,
     ),
 ];
 

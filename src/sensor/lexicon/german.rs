@@ -7,10 +7,9 @@
 //! (`ist montiert`) is work done.
 
 use super::language::{Contractions, Language, Plurals, TimeWords, Tongue};
-use super::time::MINUTE;
-use super::words::CueClass::*;
-use super::words::Lex::*;
-use super::words::{Concept, Lex, cue};
+use super::time::{HOUR, MINUTE, MONTH, SECOND, WEEK, YEAR};
+use super::words::Lex;
+use super::words::meaning::*;
 
 /// German.
 pub static TONGUE: Tongue = Tongue {
@@ -60,35 +59,30 @@ pub static TONGUE: Tongue = Tongue {
         keep: &["ss"],
         strip: &[("en", 2), ("er", 2), ("e", 1), ("n", 1), ("s", 1)],
     },
-    contractions: Contractions {
-        whole: &[],
-        negative: None,
-        clitics: &[],
-        verb_clitic: None,
-    },
+    contractions: Contractions::NONE,
     time: TimeWords {
         units: &[
-            ("sekunde", MINUTE / 60.0, false),
-            ("sekunden", MINUTE / 60.0, true),
-            ("sek", MINUTE / 60.0, false),
+            ("sekunde", SECOND, false),
+            ("sekunden", SECOND, true),
+            ("sek", SECOND, false),
             ("minute", MINUTE, false),
             ("minuten", MINUTE, true),
             ("min", MINUTE, false),
-            ("stunde", 1.0 / 24.0, false),
-            ("stunden", 1.0 / 24.0, true),
-            ("std", 1.0 / 24.0, false),
-            ("h", 1.0 / 24.0, false),
+            ("stunde", HOUR, false),
+            ("stunden", HOUR, true),
+            ("std", HOUR, false),
+            ("h", HOUR, false),
             ("tag", 1.0, false),
             ("tage", 1.0, true),
             ("tagen", 1.0, true),
-            ("woche", 7.0, false),
-            ("wochen", 7.0, true),
-            ("monat", 30.0, false),
-            ("monate", 30.0, true),
-            ("monaten", 30.0, true),
-            ("jahr", 365.0, false),
-            ("jahre", 365.0, true),
-            ("jahren", 365.0, true),
+            ("woche", WEEK, false),
+            ("wochen", WEEK, true),
+            ("monat", MONTH, false),
+            ("monate", MONTH, true),
+            ("monaten", MONTH, true),
+            ("jahr", YEAR, false),
+            ("jahre", YEAR, true),
+            ("jahren", YEAR, true),
         ],
         numbers: &[
             ("null", 0.0),
@@ -200,198 +194,189 @@ static ENTRIES: &[(&str, &[Lex])] = &[
     // Activity.
     (
         "belebt|voll|voller|überfüllt|gedrängt|hochbetrieb|viel los|voller leute|voller menschen|voller arbeiter|voll besetzt|stark frequentiert|hektisch|trubel|andrang|rappelvoll|ausgelastet|viel betrieb|reger betrieb|betriebsam|beschäftigt|viele leute|viele arbeiter|viel verkehr|gewusel",
-        &[cue(1.3, Activity)],
+        CROWDED,
     ),
     (
         "belegt|besetzt|im gange|in gang|im einsatz|in betrieb|in benutzung|in gebrauch|läuft|laufen|laufend|aktiv|arbeitet|arbeitend|tätig|im bau|begonnen|angefangen|gestartet|wieder aufgenommen|im dienst|auf schicht|benutzt|genutzt|verwendet|eingeschaltet|angeschaltet|unterwegs|passiert|geschieht|findet statt|finden statt|in arbeit|in bearbeitung|zugange|am arbeiten|am werk",
-        &[cue(1.2, Activity)],
+        ONGOING,
     ),
     (
         "installieren|verlegen|montieren|bauen|baut|aufbauen|zusammenbauen|bewegen|bewegt|heben|hebt|laden|lädt|beladen|entladen|abladen|ausladen|verladen|transportieren|hämmern|bohren|bohrt|schneiden|schneidet|sägen|sägt|gräbt|ausheben|abreißen|abriss|rückbau|liefern|liefert|lieferung|anlieferung|tragen|trägt|einrichten|aufstellen|rangieren|rangiert|verkehr|schicht|stapeln|stapelt",
-        &[cue(1.0, Activity)],
+        WORKING,
     ),
-    ("arbeiten|betrieb", &[cue(0.8, Activity)]),
+    ("arbeiten|betrieb", WORK_DONE_OR_DOING),
     (
         "arbeit|aktivität|aufgabe|installation|montage|bau|bauarbeiten|tätigkeit|bewegung|einsatz|verlegung",
-        &[cue(0.5, Activity)],
+        WORK,
     ),
     (
         "leute|menschen|personen|person|arbeiter|arbeiterin|arbeiterinnen|arbeitskräfte|handwerker|team|mannschaft|kolonne|trupp|crew|personal|mitarbeiter|mitarbeiterin|belegschaft|monteur|monteure|bauarbeiter|jemand|besucher|polier|vorarbeiter|bediener|fahrer|kollegen",
-        &[cue(0.6, Activity)],
+        PEOPLE,
     ),
-    ("jeder|jede|jedermann", &[Site, cue(0.6, Activity)]),
+    ("jeder|jede|jedermann", EVERYONE),
     // Work done, or going on after `wird`.
     (
         "installiert|montiert|eingebaut|aufgebaut|gebaut|errichtet|abgeladen|aufgestellt|geliefert|gearbeitet|angeschlossen",
-        &[Participle(-1.2, Calm)],
+        DONE,
     ),
-    ("verlegt", &[Participle(1.1, Event)]),
-    (
-        "geschweißt|gelötet",
-        &[Working(Concept::Welding), Participle(-1.0, Calm)],
-    ),
-    ("wird|werden", &[Progressive]),
+    ("verlegt", LAID),
+    ("geschweißt|gelötet", WELDED),
+    ("wird|werden", PASSIVE),
     // Hazard and warning.
     (
         "funken|funke|funkenflug|heißarbeiten|feuer|brand|flammen|flamme|brennt|brennend|rauch|qualm|dämpfe|rauchgase|giftig|spannungsführend|unter spannung|stromführend|offene leitung|blanke kabel|freiliegende kabel|blanke leitungen|explosiv|explosionsgefahr|gasleck|gasaustritt|lichtbogen",
-        &[cue(1.6, Hazard)],
+        FIRE,
     ),
     (
         "gefährlich|gefahr|gefährdung|riskant|risiko|unsicher|instabil|wackelig|einsturzgefährdet|eingestürzt|einstürzen|einsturz|herabfallend|schutt|trümmer|rutschig|glatt|ausrutschen|verschüttet|ausgelaufen|auslaufen|leck|undicht|tropft|überflutet|überschwemmt|pfütze|öl|ölfleck|ölspur|schwebende last|schwebende lasten|schwere maschinen|versperrt|blockiert|unordentlich|chaos|heiß",
-        &[cue(1.4, Hazard)],
+        HAZARD,
     ),
     (
         "vorsicht|achtung|aufpassen|pass auf|passt auf|gefahrenbereich|warnung|gewarnt|meiden|meide|vermeiden|vermeide|ausweichen|fernhalten|fernbleiben|abstand halten|halte abstand|nicht betreten|betreten verboten|zutritt verboten|kein zutritt|nicht befahren|befahren verboten|durchfahrt verboten|gesperrt|abgesperrt|abgeriegelt|sperrzone|absperrung|eingeschränkt",
-        &[cue(1.3, Hazard)],
+        WARNING,
     ),
-    (
-        "gabelstapler|stapler|hubwagen",
-        &[Target(Concept::Vehicle), cue(1.2, Hazard)],
-    ),
+    ("gabelstapler|stapler|hubwagen", FORKLIFT),
     (
         "kran|kräne|bagger|lkw|lastwagen|laster|radlader|dumper|muldenkipper|fahrzeug|hubsteiger|hebebühne|scherenbühne|teleskoplader",
-        &[Target(Concept::Vehicle), cue(0.8, Hazard)],
+        VEHICLE,
     ),
     // Curing: state, event, process.
     (
         "nass|feucht|frisch|weich|ungehärtet|nicht ausgehärtet|klebrig|noch weich|noch nass",
-        &[cue(1.3, State)],
+        FRESH,
     ),
     (
         "gegossen|gießen|gießt|betoniert|betonieren|betonierung|betonage|guss|eingebracht|gestrichen|streichen|lackiert|beschichtet|aufgetragen|gespritzt|verputzt|gespachtelt",
-        &[cue(1.1, Event)],
+        POURED,
     ),
     (
         "härtet|härtet aus|aushärten|aushärtend|trocknet|trocknend|trocknen|bindet ab|abbinden|abbindend",
-        &[cue(1.0, Process)],
+        CURING,
     ),
     (
         "trocken|getrocknet|ausgetrocknet|ausgehärtet|gehärtet|erhärtet|abgebunden|fest|hart|tragfähig|begehbar|befahrbar|vollständig ausgehärtet|durchgehärtet",
-        &[cue(-1.3, State)],
+        CURED,
     ),
     // Calm and completion.
     (
         "leer|menschenleer|verlassen|unbesetzt|unbenutzt|ungenutzt|inaktiv|stillgelegt|außer betrieb|außer dienst|ausgeschaltet|abgeschaltet|abgestellt|ausgestellt|stromlos|spannungsfrei|vom strom getrennt|abgeklemmt|freigeschaltet|getrennt|ausgesteckt|abgebaut|demontiert|keine arbeit|keine aktivität|nichts los|passiert nichts|tut sich nichts|steht still|stehen still|stillstand|verwaist",
-        &[cue(-1.4, Calm)],
+        EMPTY,
     ),
     (
         "fertig|abgeschlossen|beendet|erledigt|vollendet|vorbei|zu ende|fertiggestellt|fertig gestellt|feierabend|abgearbeitet",
-        &[cue(-1.4, Calm)],
+        FINISHED,
     ),
     (
         "ruhig|still|friedlich|geschlossen|gestoppt|angehalten|unterbrochen|pausiert|pause|in der pause|ausgesetzt|ruht|ruhen|ruhetag|frei|freier tag|haben frei|urlaub|feiertag|entfernt|geräumt|aufgeräumt|gereinigt|sauber gemacht|aufgewischt|weggeräumt|gesichert|gegangen|weg|nach hause gegangen|heimgegangen|abwesend|nicht da|sicher|ungefährlich|harmlos|alles klar|freigegeben|ist aus|sind aus|außer gefahr",
-        &[cue(-1.2, Calm)],
+        QUIET,
     ),
     (
         "gut|normal|stabil|ordentlich|sauber|in ordnung|okay|ok|alles gut",
-        &[cue(-0.6, Calm)],
+        FINE,
     ),
     // Negation and people's absence.
     (
         "nicht|nie|niemals|ohne|kein|keine|keinen|keinem|keines|weder|nicht mehr|nicht länger|noch nicht|nirgends|nirgendwo|gar nicht|überhaupt nicht",
-        &[Negator],
+        NOT,
     ),
     (
         "niemand|keiner|nichts|kein mensch|keine menschen|keine leute|keine arbeiter|kein personal|keine person|keine personen|niemand mehr|keiner mehr|keine seele",
-        &[Nobody],
+        NOBODY,
     ),
     // Degree and certainty.
     (
         "sehr|extrem|äußerst|wirklich|richtig|total|völlig|vollständig|komplett|ganz|absolut|unglaublich|so|viel|viele|vielen|stark|jede menge|massenhaft|haufenweise|enorm|besonders",
-        &[Modifier(1.3)],
+        VERY,
     ),
-    ("noch|immer noch|weiterhin|nach wie vor", &[Modifier(1.15)]),
+    ("noch|immer noch|weiterhin|nach wie vor", STILL),
     (
         "ziemlich|recht|eher|überwiegend|größtenteils|hauptsächlich|relativ|ganz schön",
-        &[Modifier(0.85)],
+        FAIRLY,
     ),
     (
         "etwas|leicht|teilweise|teils|ein bisschen|ein wenig|bisschen|wenige|nur|halb",
-        &[Modifier(0.5)],
+        SLIGHTLY,
     ),
-    ("wenig|kaum|selten|spärlich", &[Modifier(-0.5)]),
+    ("wenig|kaum|selten|spärlich", LITTLE),
     (
         "vielleicht|eventuell|möglicherweise|könnte|könnten|kann sein|womöglich|unklar|angeblich|anscheinend|unter umständen",
-        &[Hedge(0.6)],
+        MAYBE,
     ),
     (
         "wahrscheinlich|vermutlich|ich glaube|ich denke|scheint|scheinen|wohl|offenbar",
-        &[Hedge(0.85)],
+        PROBABLY,
     ),
     (
         "war|waren|warst|wurde|wurden|hatte|hatten|vorher|früher|zuvor|vorhin|ehemals|einst|bis eben",
-        &[Past],
+        BEFORE,
     ),
     (
         "morgen|später|bald|nachher|demnächst|übermorgen|heute abend|heute nacht|nächste woche|nächsten woche|nächsten monat|geplant|vorgesehen|angesetzt|terminiert",
-        &[Future],
+        LATER,
     ),
     // Scope: the whole site.
     (
         "arbeitsbereich|arbeitszone|bereich|zone|baustelle|baufeld|gelände|werksgelände|halle|werkhalle|werkstatt|raum|umgebung|arbeitsumgebung|überall|alles|alle|ganze|ganzen|ganzer|ganzes|gesamte|gesamten|gesamter|gebäude|etage|stockwerk|geschoss|hier|anlage|fläche|labor|werk|standort",
-        &[Site],
+        SITE,
     ),
     // Things: families, names and their usual synonyms.
     (
         "wand|mauer|trennwand|zwischenwand|innenwand|außenwand|trockenbau|trockenbauwand|mauerwerk|ziegel|backstein|säule|stütze|pfeiler|fassade|schalung|vorhangfassade|maurer|rigips",
-        &[Target(Concept::Wall)],
+        WALL,
     ),
     (
         "arbeitsplatz|arbeitsstation|werkbank|arbeitstisch|werktisch|tisch|schreibtisch|werkplatz|montageplatz",
-        &[Target(Concept::Workstation)],
+        WORKSTATION,
     ),
     (
         "schweißen|schweißt|schweiß|schweißer|schweißerin|schweißarbeiten|schweißplatz|schweißstation|schweißstand|schweißgerät|schweißbrenner|schweißnaht|schweißerei|löten|lötet|lötkolben|brenner",
-        &[Working(Concept::Welding)],
+        WELDING,
     ),
     (
         "beton|zement|estrich|bodenplatte|betonboden|betondecke|betonplatte|mörtel|putz|gips|spachtelmasse|zementboden|boden|fußboden|fundament|sohle",
-        &[Target(Concept::Cement)],
+        CEMENT,
     ),
     (
         "lager|lagerraum|lagerhalle|lagerfläche|lagerbereich|lagerregal|regal|palette|kiste|karton|container|behälter|material|materialien|materiallager|vorrat|baustoffe|stapel|gitterbox|depot",
-        &[Target(Concept::Storage)],
+        STORAGE,
     ),
     (
         "elektro|elektrik|elektrisch|strom|kabel|leitung|elektroleitung|verkabelung|kabelkanal|leerrohr|installationsrohr|elektriker|schaltschrank|verteiler|rohr|rohrleitung|sanitär|installateur|klempner|lüftung|lüftungskanal|heizung|sprinkler|haustechnik",
-        &[Working(Concept::Services)],
+        SERVICES,
     ),
     (
         "stuhl|sitz|sitzplatz|möbel|sofa|hocker|couch|sessel",
-        &[Target(Concept::Furniture)],
+        FURNITURE,
     ),
     (
         "schleifer|schleifmaschine|flex|winkelschleifer|schleifen|schleift",
-        &[Working(Concept::Grinder)],
+        GRINDER,
     ),
-    (
-        "säge|kreissäge|kettensäge|motorsäge",
-        &[Working(Concept::Saw)],
-    ),
+    ("säge|kreissäge|kettensäge|motorsäge", SAW),
     (
         "maschine|gerät|werkzeug|bohrer|bohrmaschine|kompressor|generator|stromaggregat|presslufthammer|mischer|betonmischer",
-        &[Working(Concept::Machinery)],
+        MACHINERY,
     ),
     (
         "gerüst|baugerüst|leiter|plattform|podest|arbeitsbühne|bühne",
-        &[Target(Concept::Scaffold)],
+        SCAFFOLD,
     ),
     (
         "graben|grube|loch|baugrube|aushub|öffnung|schacht|deckenöffnung",
-        &[Target(Concept::Excavation)],
+        EXCAVATION,
     ),
     (
         "farbe|anstrich|lack|lackierung|epoxid|epoxidharz|versiegelung|beschichtung|kleber|klebstoff|maler",
-        &[Working(Concept::Paint)],
+        PAINT,
     ),
     (
         "tür|tor|fenster|treppe|treppenhaus|rampe|durchgang|eingang|ausgang",
-        &[Target(Concept::Opening)],
+        OPENING,
     ),
     // Wordings whose words mean something else alone.
     (
         "nicht nur|heute morgen|heute früh|vor kurzem|nach hause|fahr los|fahre los|fahrt los|wie geplant",
-        &[Neutral],
+        IDIOM,
     ),
 ];
 

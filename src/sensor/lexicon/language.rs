@@ -120,6 +120,7 @@ pub struct Plurals {
 }
 
 /// Contractions, spelled out.
+#[derive(Clone, Copy)]
 pub struct Contractions {
     /// Whole words and their spelled-out words.
     pub whole: &'static [(&'static str, &'static [&'static str])],
@@ -159,6 +160,17 @@ pub struct TimeWords {
     /// Wordings that date an event without a number, and their age in days
     /// (`just`, `yesterday`, `recién`, `frisch`), tried in order at each word.
     pub phrases: &'static [(&'static str, f64)],
+}
+
+impl Contractions {
+    /// A language that writes no contractions the lexicon needs spelled out
+    /// (its apostrophes still end a word: `geht's` is `geht`).
+    pub const NONE: Contractions = Contractions {
+        whole: &[],
+        negative: None,
+        clitics: &[],
+        verb_clitic: None,
+    };
 }
 
 impl Tongue {

@@ -6,10 +6,9 @@
 //! the inflections.
 
 use super::language::{Contractions, Language, Plurals, TimeWords, Tongue};
-use super::time::MINUTE;
-use super::words::CueClass::*;
-use super::words::Lex::*;
-use super::words::{Concept, Lex, cue};
+use super::time::{HOUR, MINUTE, MONTH, SECOND, WEEK, YEAR};
+use super::words::Lex;
+use super::words::meaning::*;
 
 /// Spanish.
 pub static TONGUE: Tongue = Tongue {
@@ -63,33 +62,28 @@ pub static TONGUE: Tongue = Tongue {
         keep: &[],
         strip: &[("ones", 2), ("res", 2), ("des", 2), ("les", 2), ("s", 1)],
     },
-    contractions: Contractions {
-        whole: &[],
-        negative: None,
-        clitics: &[],
-        verb_clitic: None,
-    },
+    contractions: Contractions::NONE,
     time: TimeWords {
         units: &[
-            ("segundo", MINUTE / 60.0, false),
-            ("segundos", MINUTE / 60.0, true),
-            ("seg", MINUTE / 60.0, false),
+            ("segundo", SECOND, false),
+            ("segundos", SECOND, true),
+            ("seg", SECOND, false),
             ("minuto", MINUTE, false),
             ("minutos", MINUTE, true),
             ("min", MINUTE, false),
             ("mins", MINUTE, true),
-            ("hora", 1.0 / 24.0, false),
-            ("horas", 1.0 / 24.0, true),
-            ("h", 1.0 / 24.0, false),
-            ("hs", 1.0 / 24.0, true),
+            ("hora", HOUR, false),
+            ("horas", HOUR, true),
+            ("h", HOUR, false),
+            ("hs", HOUR, true),
             ("día", 1.0, false),
             ("días", 1.0, true),
-            ("semana", 7.0, false),
-            ("semanas", 7.0, true),
-            ("mes", 30.0, false),
-            ("meses", 30.0, true),
-            ("año", 365.0, false),
-            ("años", 365.0, true),
+            ("semana", WEEK, false),
+            ("semanas", WEEK, true),
+            ("mes", MONTH, false),
+            ("meses", MONTH, true),
+            ("año", YEAR, false),
+            ("años", YEAR, true),
         ],
         numbers: &[
             ("cero", 0.0),
@@ -171,192 +165,183 @@ static ENTRIES: &[(&str, &[Lex])] = &[
     // Activity.
     (
         "ocupado|lleno|abarrotado|concurrido|atestado|saturado|ajetreado|bullicioso|congestionado|repleto|a tope|a reventar|lleno de gente|lleno de trabajadores|mucha gente|mucho personal|muchos trabajadores|mucho movimiento|en plena actividad|a pleno rendimiento|hasta arriba",
-        &[cue(1.3, Activity)],
+        CROWDED,
     ),
     (
         "en curso|en marcha|en progreso|en proceso|en funcionamiento|en operación|en uso|en servicio|en obra|en construcción|funcionando|operando|trabajando|trabajan|trabaja|activo|encendido|prendido|empezó|empezaron|comenzó|comenzaron|iniciado|arrancó|arrancaron|reanudado|de turno|en turno|usando|utilizando|usado|utilizado|siendo usado|siendo utilizado|pasando|sucediendo|ocurriendo|realizando|realizándose|llevando a cabo",
-        &[cue(1.2, Activity)],
+        ONGOING,
     ),
     (
         "instalando|instalan|construyendo|montando|montan|ensamblando|armando|moviendo|mueven|mueve|levantando|cargando|descargando|descargan|transportando|acarreando|martillando|taladrando|perforando|cortando|serrando|excavando|cavando|demoliendo|demolición|entregando|entrega|entregas|trasladando|maniobrando|maniobras|tráfico|manipulando|preparando|operan|opera",
-        &[cue(1.0, Activity)],
+        WORKING,
     ),
     (
         "actividad|trabajo|tarea|instalación|construcción|operación|movimiento|labor|faena|haciendo",
-        &[cue(0.5, Activity)],
+        WORK,
     ),
     (
         "gente|persona|personas|trabajador|obrero|operario|personal|equipo|cuadrilla|empleado|contratista|subcontratista|técnico|alguien|visitante|capataz|operador|peón|encargado",
-        &[cue(0.6, Activity)],
+        PEOPLE,
     ),
-    ("todo el mundo", &[Site, cue(0.6, Activity)]),
+    ("todo el mundo", EVERYONE),
     // Hazard and warning.
     (
         "chispa|chispas|chispeando|saltan chispas|trabajo en caliente|fuego|incendio|llamas|llama|ardiendo|quemando|humo|humos|gases|tóxico|cable vivo|cables vivos|cable expuesto|cables expuestos|cable pelado|cables pelados|con tensión|bajo tensión|energizado|electrificado|explosivo|fuga de gas|arco eléctrico",
-        &[cue(1.6, Hazard)],
+        FIRE,
     ),
     (
         "peligroso|peligro|riesgo|riesgoso|arriesgado|inseguro|inestable|derrumbado|derrumbarse|derrumbe|colapsado|colapsar|cayendo|caída|escombros|resbaladizo|resbaloso|derrame|derramado|fuga|gotea|goteando|inundado|inundación|charco|aceite|carga suspendida|cargas suspendidas|maquinaria pesada|obstruido|desordenado|caliente",
-        &[cue(1.4, Hazard)],
+        HAZARD,
     ),
     (
         "cuidado|precaución|atención|ojo|aviso|advertencia|evitar|evita|evítalo|evítala|evite|mantente alejado|mantenerse alejado|aléjate|no pases|no pasar|no pise|no pisar|no pises|no entrar|no entres|prohibido el paso|prohibido pasar|acceso restringido|restringido|acordonado|cercado|balizado|vallado|cerrado al paso|no pases por encima",
-        &[cue(1.3, Hazard)],
+        WARNING,
     ),
     (
         "montacargas|carretilla elevadora|carretilla|autoelevador|toro",
-        &[Target(Concept::Vehicle), cue(1.2, Hazard)],
+        FORKLIFT,
     ),
     (
         "grúa|excavadora|retroexcavadora|camión|camiones|cargadora|volquete|dumper|vehículo|plataforma elevadora|elevador|minicargadora",
-        &[Target(Concept::Vehicle), cue(0.8, Hazard)],
+        VEHICLE,
     ),
     // Curing: state, event, process.
     (
         "húmedo|mojado|fresco|blando|tierno|sin curar|sin fraguar|pegajoso|no fraguado",
-        &[cue(1.3, State)],
+        FRESH,
     ),
     (
         "vaciado|vaciamos|vaciaron|se vació|vaciar|vaciando|colado|colamos|colaron|coló|colar|colando|vertido|vertimos|vertieron|vertió|verter|vertiendo|echado|echamos|echaron|echó|hormigonado|hormigonamos|hormigonaron|hormigonar|hormigonando|aplicado|aplicamos|pintado|pintamos|pintaron|recubierto|rociado|colocado|colocamos|extendido|colada",
-        &[cue(1.1, Event)],
+        POURED,
     ),
     (
         "fraguando|curando|secando|secándose|endureciendo|endureciéndose|en fraguado|en curado|todavía fraguando|aún fraguando",
-        &[cue(1.0, Process)],
+        CURING,
     ),
     (
         "seco|curado|endurecido|endureció|fraguado|fraguó|duro|sólido|firme|transitable|pisable|se puede pisar|completamente curado|totalmente curado",
-        &[cue(-1.3, State)],
+        CURED,
     ),
     // Calm and completion.
     (
         "vacío|desierto|desocupado|deshabitado|abandonado|inactivo|sin uso|en desuso|parado|detenido|fuera de servicio|fuera de uso|fuera de funcionamiento|apagado|apagó|apagaron|desconectado|desconectaron|desenchufado|sin tensión|desenergizado|aislado|desmontado|desmantelado|sin actividad|sin trabajo|sin movimiento|sin nadie|no pasa nada|no hay actividad|no hay trabajo",
-        &[cue(-1.4, Calm)],
+        EMPTY,
     ),
     (
         "terminado|terminó|terminaron|terminamos|completado|completó|completaron|acabado|acabó|acabaron|finalizado|finalizó|concluido|concluyó|listo|hecho|se acabó|ha terminado|han terminado",
-        &[cue(-1.4, Calm)],
+        FINISHED,
     ),
     (
         "tranquilo|calmado|en calma|silencioso|cerrado|cerró|cerraron|pausado|fuera de peligro|en pausa|suspendido|en espera|en descanso|de descanso|día libre|el día libre|libre|feriado|festivo|vacaciones|retirado|despejado|limpiado|se limpió|limpiaron|recogido|recogieron|asegurado|se fue|se fueron|se han ido|se ha ido|se fue a casa|se fueron a casa|fueron a casa|se marcharon|se marchó|ausente|fuera de turno|seguro|todo despejado|inofensivo|libre de peligro|sin peligro|instalado|construido|montado",
-        &[cue(-1.2, Calm)],
+        QUIET,
     ),
     (
         "bien|normal|estable|ordenado|limpio|en orden|bueno|correcto|sin problemas",
-        &[cue(-0.6, Calm)],
+        FINE,
     ),
     // Negation and people's absence.
     (
         "no|nunca|jamás|sin|ni|tampoco|ya no|todavía no|aún no|ningún|ninguna|ninguno|ningunos|ningunas",
-        &[Negator],
+        NOT,
     ),
     (
         "nadie|nada|ninguna persona|ningún trabajador|ningún obrero|no hay gente|no hay trabajadores|no hay personal|sin gente|sin personal|sin trabajadores",
-        &[Nobody],
+        NOBODY,
     ),
     // Degree and certainty.
     (
         "muy|mucho|mucha|muchos|muchas|demasiado|demasiada|súper|tan|tanto|tanta|completamente|totalmente|extremadamente|realmente|montones|un montón",
-        &[Modifier(1.3)],
+        VERY,
     ),
     (
         "todavía|aún|sigue|siguen|seguimos|continúa|continúan",
-        &[Modifier(1.15)],
+        STILL,
     ),
     (
         "bastante|algo de|más bien|mayormente|casi|relativamente",
-        &[Modifier(0.85)],
+        FAIRLY,
     ),
     (
         "un poco|algo|ligeramente|parcialmente|en parte|algunos|algunas|unos pocos|solo|sólo|solamente|únicamente|medio",
-        &[Modifier(0.5)],
+        SLIGHTLY,
     ),
     (
         "poco|poca|pocos|pocas|apenas|casi nada|rara vez|escaso|escasa",
-        &[Modifier(-0.5)],
+        LITTLE,
     ),
     (
         "quizá|quizás|tal vez|a lo mejor|puede que|podría|podrían|posiblemente|no estoy seguro|no estoy segura|dudoso|al parecer|supuestamente",
-        &[Hedge(0.6)],
+        MAYBE,
     ),
     (
         "probablemente|seguramente|creo que|parece|parece que|parecen",
-        &[Hedge(0.85)],
+        PROBABLY,
     ),
     (
         "estaba|estaban|estuvo|estuvieron|era|eran|fue|fueron|había|habían|hubo|antes|anteriormente|previamente|solía|solían",
-        &[Past],
+        BEFORE,
     ),
     (
         "mañana|luego|más tarde|pronto|esta noche|próxima semana|próximo mes|previsto|programado|planeado|planificado|va a|van a|vamos a|voy a|será|serán|estará|estarán|habrá|después",
-        &[Future],
+        LATER,
     ),
     // Scope: the whole site.
     (
         "zona de trabajo|zona de obras|zona de obra|área de trabajo|espacio de trabajo|lugar de trabajo|área|zona|obra|obras|sitio|lugar|entorno|ambiente|edificio|nave|taller|planta|todo|todos|toda|todas|en todas partes|por todas partes|en general|aquí|por aquí|alrededores|recinto|predio|terreno|laboratorio|sala|cuarto",
-        &[Site],
+        SITE,
     ),
     // Things: families, names and their usual synonyms.
     (
         "muro|pared|tabique|tabiquería|mampostería|ladrillo|bloque|columna|pilar|fachada|encofrado|muro cortina|medianera|cerramiento|albañil|albañiles|albañilería",
-        &[Target(Concept::Wall)],
+        WALL,
     ),
     (
         "estación de trabajo|puesto de trabajo|banco de trabajo|mesa de trabajo|banco|mesa|escritorio|puesto|cubículo",
-        &[Target(Concept::Workstation)],
+        WORKSTATION,
     ),
     (
         "soldadura|soldar|soldando|soldado|soldador|soldadores|soldadora|suelda|sueldan|se suelda|soplete|estación de soldadura|puesto de soldadura|equipo de soldadura|máquina de soldar",
-        &[Working(Concept::Welding)],
+        WELDING,
     ),
     (
         "hormigón|concreto|cemento|losa|solera|mortero|lechada|yeso|enlucido|piso|suelo|forjado|piso de cemento|piso de concreto|suelo de hormigón|radier|contrapiso",
-        &[Target(Concept::Cement)],
+        CEMENT,
     ),
     (
         "almacén|almacenaje|almacenamiento|bodega|depósito|estantería|estante|anaquel|rack|racks|palé|palet|pallet|pallets|tarima|paleta|caja|contenedor|material|materiales|acopio|existencias|inventario|suministros|mercancía|cajón",
-        &[Target(Concept::Storage)],
+        STORAGE,
     ),
     (
         "eléctrico|electricidad|conducto|cable|cables|cableado|instalación eléctrica|electricista|electricistas|tablero|tablero eléctrico|cuadro eléctrico|tubería|tubo|fontanería|plomería|fontanero|plomero|ducto|climatización|rociador|canalización",
-        &[Working(Concept::Services)],
+        SERVICES,
     ),
     (
         "silla|asiento|mobiliario|mueble|muebles|sofá|taburete",
-        &[Target(Concept::Furniture)],
+        FURNITURE,
     ),
     (
         "amoladora|esmeril|esmeriladora|radial|pulidora|amolando|esmerilando",
-        &[Working(Concept::Grinder)],
+        GRINDER,
     ),
-    (
-        "sierra|motosierra|sierra circular|serrucho",
-        &[Working(Concept::Saw)],
-    ),
+    ("sierra|motosierra|sierra circular|serrucho", SAW),
     (
         "máquina|maquinaria|herramienta|herramientas|taladro|compresor|generador|martillo neumático|martillo percutor|hormigonera|mezcladora",
-        &[Working(Concept::Machinery)],
+        MACHINERY,
     ),
-    (
-        "andamio|andamiaje|escalera de mano|plataforma",
-        &[Target(Concept::Scaffold)],
-    ),
+    ("andamio|andamiaje|escalera de mano|plataforma", SCAFFOLD),
     (
         "zanja|pozo|hoyo|agujero|excavación|hueco|foso|arqueta|abertura",
-        &[Target(Concept::Excavation)],
+        EXCAVATION,
     ),
     (
         "pintura|pintando|pintar|epoxi|epóxico|barniz|sellador|sellante|recubrimiento|laca|adhesivo|pegamento|pintor|pintores",
-        &[Working(Concept::Paint)],
+        PAINT,
     ),
-    (
-        "puerta|ventana|escalera|escaleras|rampa|portón",
-        &[Target(Concept::Opening)],
-    ),
+    ("puerta|ventana|escalera|escaleras|rampa|portón", OPENING),
     // Wordings whose words mean something else alone.
     (
         "esta mañana|por la mañana|en la mañana|de la mañana|hace poco|menos de|al menos|por lo menos|acabamos de|acaban de|acaba de|acabo de|ahora mismo|en este momento|por favor|el resto|lo demás|de nuevo|a casa",
-        &[Neutral],
+        IDIOM,
     ),
 ];
 

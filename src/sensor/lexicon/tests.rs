@@ -387,26 +387,21 @@ fn clauses_split_at_each_languages_conjunctions() {
 
 #[test]
 fn a_prompt_that_mixes_languages_reads_each_clause_in_its_own() {
-    let (languages, s) = reading(
-        "The welding station is busy pero la mesa de trabajo está vacía",
-        None,
-    )
-    .unwrap();
-    assert_eq!(languages, [Language::English, Language::Spanish]);
-    assert!(
-        s["weld"] > base()["weld"] && s["ws"] < base()["ws"],
-        "{s:?}"
-    );
-    let (languages, s) = reading(
-        "Der Schweißplatz ist belegt; the workstation is empty.",
-        None,
-    )
-    .unwrap();
-    assert_eq!(languages, [Language::German, Language::English]);
-    assert!(
-        s["weld"] > base()["weld"] && s["ws"] < base()["ws"],
-        "{s:?}"
-    );
+    let b = base();
+    for (p, in_order) in [
+        (
+            "The welding station is busy pero la mesa de trabajo está vacía",
+            [Language::English, Language::Spanish],
+        ),
+        (
+            "Der Schweißplatz ist belegt; the workstation is empty.",
+            [Language::German, Language::English],
+        ),
+    ] {
+        let (languages, s) = reading(p, None).unwrap();
+        assert_eq!(languages, in_order, "{p}");
+        assert!(s["weld"] > b["weld"] && s["ws"] < b["ws"], "{p}: {s:?}");
+    }
 }
 
 #[test]

@@ -27,8 +27,18 @@ pub struct Age {
     pub counted: bool,
 }
 
-/// A minute in days, for the tables.
+/// Units in days, for the tables.
 pub const MINUTE: f64 = 1.0 / 1440.0;
+/// A second.
+pub const SECOND: f64 = MINUTE / 60.0;
+/// An hour.
+pub const HOUR: f64 = 1.0 / 24.0;
+/// A week.
+pub const WEEK: f64 = 7.0;
+/// A month, as a site counts one.
+pub const MONTH: f64 = 30.0;
+/// A year.
+pub const YEAR: f64 = 365.0;
 
 /// A language's [`TimeWords`](super::language::TimeWords), folded once.
 #[derive(Debug, Clone, Default)]

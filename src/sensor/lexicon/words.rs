@@ -169,6 +169,117 @@ pub const fn cue(w: f64, c: CueClass) -> Lex {
     Lex::Cue(w, c)
 }
 
+/// Meanings the tables of every language share, so that a word weighs the
+/// same in each: a language's table lists its words for each.
+pub mod meaning {
+    use super::Lex::*;
+    use super::{Concept, CueClass::*, Lex, cue};
+
+    /// Crowded, packed: people everywhere.
+    pub const CROWDED: &[Lex] = &[cue(1.3, Activity)];
+    /// Work going on, in use, running.
+    pub const ONGOING: &[Lex] = &[cue(1.2, Activity)];
+    /// A verb of work being done: installing, lifting, cutting.
+    pub const WORKING: &[Lex] = &[cue(1.0, Activity)];
+    /// Work as a noun: an activity, a task.
+    pub const WORK: &[Lex] = &[cue(0.5, Activity)];
+    /// Work that a word may say is done or going on (German `Arbeiten`, `Betrieb`).
+    pub const WORK_DONE_OR_DOING: &[Lex] = &[cue(0.8, Activity)];
+    /// People: workers, a crew, someone.
+    pub const PEOPLE: &[Lex] = &[cue(0.6, Activity)];
+    /// Everyone: people all over the site.
+    pub const EVERYONE: &[Lex] = &[Site, cue(0.6, Activity)];
+    /// Sparks, fire, live wires.
+    pub const FIRE: &[Lex] = &[cue(1.6, Hazard)];
+    /// A hazard: unstable, spilled, slippery.
+    pub const HAZARD: &[Lex] = &[cue(1.4, Hazard)];
+    /// A warning: caution, keep away, no entry.
+    pub const WARNING: &[Lex] = &[cue(1.3, Hazard)];
+    /// A forklift: a vehicle and a hazard of its own.
+    pub const FORKLIFT: &[Lex] = &[Target(Concept::Vehicle), cue(1.2, Hazard)];
+    /// Another site vehicle.
+    pub const VEHICLE: &[Lex] = &[Target(Concept::Vehicle), cue(0.8, Hazard)];
+    /// A curing material still fresh: wet, soft.
+    pub const FRESH: &[Lex] = &[cue(1.3, State)];
+    /// The event that starts a cure: poured, cast, painted.
+    pub const POURED: &[Lex] = &[cue(1.1, Event)];
+    /// A cure going on: curing, drying.
+    pub const CURING: &[Lex] = &[cue(1.0, Process)];
+    /// A cure done: dry, hardened, walkable.
+    pub const CURED: &[Lex] = &[cue(-1.3, State)];
+    /// Empty, idle, switched off.
+    pub const EMPTY: &[Lex] = &[cue(-1.4, Calm)];
+    /// Finished, completed, done.
+    pub const FINISHED: &[Lex] = &[cue(-1.4, Calm)];
+    /// Quiet, closed, gone home, safe.
+    pub const QUIET: &[Lex] = &[cue(-1.2, Calm)];
+    /// Fine, normal, stable.
+    pub const FINE: &[Lex] = &[cue(-0.6, Calm)];
+    /// A negation.
+    pub const NOT: &[Lex] = &[Negator];
+    /// No one there.
+    pub const NOBODY: &[Lex] = &[Nobody];
+    /// Very, a lot of.
+    pub const VERY: &[Lex] = &[Modifier(1.3)];
+    /// Still.
+    pub const STILL: &[Lex] = &[Modifier(1.15)];
+    /// Fairly, mostly.
+    pub const FAIRLY: &[Lex] = &[Modifier(0.85)];
+    /// Slightly, a few, only.
+    pub const SLIGHTLY: &[Lex] = &[Modifier(0.5)];
+    /// Little, hardly.
+    pub const LITTLE: &[Lex] = &[Modifier(-0.5)];
+    /// Maybe, might.
+    pub const MAYBE: &[Lex] = &[Hedge(0.6)];
+    /// Probably, it seems.
+    pub const PROBABLY: &[Lex] = &[Hedge(0.85)];
+    /// The past.
+    pub const BEFORE: &[Lex] = &[Past];
+    /// The future.
+    pub const LATER: &[Lex] = &[Future];
+    /// The whole site.
+    pub const SITE: &[Lex] = &[Site];
+    /// Walls and structure.
+    pub const WALL: &[Lex] = &[Target(Concept::Wall)];
+    /// Workstations and benches.
+    pub const WORKSTATION: &[Lex] = &[Target(Concept::Workstation)];
+    /// Welding, and a sign of it going on.
+    pub const WELDING: &[Lex] = &[Working(Concept::Welding)];
+    /// Concrete, cement, screed, floors.
+    pub const CEMENT: &[Lex] = &[Target(Concept::Cement)];
+    /// Storage, pallets, racks.
+    pub const STORAGE: &[Lex] = &[Target(Concept::Storage)];
+    /// Electrical and mechanical services, and a sign of that work.
+    pub const SERVICES: &[Lex] = &[Working(Concept::Services)];
+    /// Chairs and furniture.
+    pub const FURNITURE: &[Lex] = &[Target(Concept::Furniture)];
+    /// Grinders, and grinding.
+    pub const GRINDER: &[Lex] = &[Working(Concept::Grinder)];
+    /// Saws, and sawing.
+    pub const SAW: &[Lex] = &[Working(Concept::Saw)];
+    /// Machines and tools, and their use.
+    pub const MACHINERY: &[Lex] = &[Working(Concept::Machinery)];
+    /// Scaffolds and ladders.
+    pub const SCAFFOLD: &[Lex] = &[Target(Concept::Scaffold)];
+    /// Trenches, pits, openings in the floor.
+    pub const EXCAVATION: &[Lex] = &[Target(Concept::Excavation)];
+    /// Paint and coatings, and painting.
+    pub const PAINT: &[Lex] = &[Working(Concept::Paint)];
+    /// Doors, windows, stairs.
+    pub const OPENING: &[Lex] = &[Target(Concept::Opening)];
+    /// A wording whose words mean something else alone ("esta mañana" is
+    /// this morning, "mañana" tomorrow): known, with nothing to say.
+    pub const IDIOM: &[Lex] = &[Neutral];
+    /// A participle of work done, or being done after a present passive.
+    pub const DONE: &[Lex] = &[Participle(-1.2, Calm)];
+    /// Laid (screed, cable): a pour, or laying going on after a present passive.
+    pub const LAID: &[Lex] = &[Participle(1.1, Event)];
+    /// Welded: welding, done or (after a present passive) going on.
+    pub const WELDED: &[Lex] = &[Working(Concept::Welding), Participle(-1.0, Calm)];
+    /// A present passive auxiliary.
+    pub const PASSIVE: &[Lex] = &[Progressive];
+}
+
 /// The words after the first (folded), what they mean, and the whole wording
 /// as written.
 pub type Wording = (Vec<String>, &'static [Lex], &'static str);
