@@ -14,8 +14,6 @@
 //! An obstacle's own words and ids belong to the site, not to a language, and
 //! are not counted.
 
-use std::collections::HashMap;
-
 use super::forms;
 use super::language::Language;
 use super::text::{self, Clause, Join, Raw, RawClause};
@@ -23,6 +21,10 @@ use super::words::{correct, vocabulary};
 
 /// Share of the words its language must know for a prompt to be read.
 const READABLE: f64 = 0.5;
+/// Share of a clause's words its language must know, as listed, for the
+/// clause to be read in a prompt that is in another language: a shared word
+/// or two (`la zona` in Italian) is not Spanish.
+const READABLE_AMID_OTHERS: f64 = 0.75;
 /// What a typo of a known word counts for, of a known word.
 const TYPO: f64 = 0.5;
 /// How many more of a clause's words another language must know for the
@@ -32,9 +34,11 @@ const SWITCH: f64 = 2.0;
 /// read in the language around it.
 const SKIPPABLE: usize = 3;
 
-/// Whether a folded word of a language is one of the site's own (a family or
-/// name word, an id).
-pub type Own<'a> = dyn Fn(Language, &str) -> bool + 'a;
+/// What is known of a word as written (lower case): which languages know it,
+/// by [`Language::index`], or `None` for a word of the site's own (a family or
+/// name word, an id), which belongs to no language. [`kinds`] for a site with
+/// no words of its own.
+pub type Kinds<'a> = dyn Fn(&str) -> Option<[bool; 3]> + 'a;
 
 /// A prompt's clauses with the languages they read in.
 #[derive(Debug, Clone, PartialEq)]
@@ -56,36 +60,21 @@ pub struct Unreadable {
     pub best: (Language, f64),
 }
 
-/// What is known of each word seen: which languages know it, and whether it
-/// is the site's. Each word is looked up once however many clauses count it.
-struct Lookup<'o, 'a> {
-    own: &'o Own<'a>,
-    seen: HashMap<String, Option<[bool; 3]>>,
+/// Counts words by the languages that know them.
+struct Lookup<'k, 'a> {
+    kinds: &'k Kinds<'a>,
 }
 
 impl Lookup<'_, '_> {
-    /// Which languages know `word`; `None` for a word of the site's.
-    fn of(&mut self, word: &str) -> Option<[bool; 3]> {
-        if let Some(k) = self.seen.get(word) {
-            return *k;
-        }
-        let own = Language::ALL
-            .iter()
-            .any(|l| (self.own)(*l, &l.tongue().fold(word)));
-        let k = (!own).then(|| Language::ALL.map(|l| knows(l, word)));
-        self.seen.insert(word.to_string(), k);
-        k
-    }
-
     /// How many of `words` each language knows.
-    fn count<'w>(&mut self, words: impl Iterator<Item = &'w str>) -> Counted<'w> {
+    fn count<'w>(&self, words: impl Iterator<Item = &'w str>) -> Counted<'w> {
         let mut counted = Counted {
             words: Vec::new(),
             kinds: Vec::new(),
             known: [0.0; 3],
         };
         for w in words {
-            let Some(k) = self.of(w) else {
+            let Some(k) = (self.kinds)(w) else {
                 continue;
             };
             counted.words.push(w);
@@ -98,6 +87,11 @@ impl Lookup<'_, '_> {
         }
         counted
     }
+}
+
+/// Which languages know `word` (lower case, as written).
+pub fn kinds(word: &str) -> [bool; 3] {
+    Language::ALL.map(|l| knows(l, word))
 }
 
 /// How many of some words (not the site's own) each language knows.
@@ -162,14 +156,18 @@ impl Counted<'_> {
 fn knows(language: Language, word: &str) -> bool {
     let tongue = language.tongue();
     let vocab = vocabulary(language);
-    let mut parts = Vec::new();
-    tongue.expand(word, &mut parts);
-    parts.iter().all(|p| {
+    let known = |p: &str| {
         let f = tongue.fold(p);
         vocab.known.contains(f.as_ref())
             || forms::inflected(&f, tongue, vocab).is_some()
             || forms::compound(&f, tongue, vocab, &|_| false).is_some()
-    })
+    };
+    if !word.contains('\'') {
+        return known(word);
+    }
+    let mut parts = Vec::new();
+    tongue.expand(word, &mut parts);
+    parts.iter().all(|p| known(p))
 }
 
 /// What a general language identifier says of a text.
@@ -231,13 +229,10 @@ fn is_typo(language: Language, word: &str) -> bool {
 pub fn clauses(
     text: &str,
     forced: Option<Language>,
-    own: &Own<'_>,
+    kinds: &Kinds<'_>,
 ) -> Result<Detected, Unreadable> {
     let raw = text::raw_tokens(text);
-    let mut lookup = Lookup {
-        own,
-        seen: HashMap::new(),
-    };
+    let lookup = Lookup { kinds };
     let whole = lookup.count(words(&raw));
     let mut language = forced.unwrap_or_else(|| whole.best());
     let mut share = whole.share(language);
@@ -279,8 +274,8 @@ fn words(raw: &[Raw]) -> impl Iterator<Item = &str> {
 }
 
 /// Gives each clause of a prompt its language.
-struct Reader<'o, 'a> {
-    lookup: Lookup<'o, 'a>,
+struct Reader<'k, 'a> {
+    lookup: Lookup<'k, 'a>,
     /// Every clause in the forced language.
     fixed: bool,
     /// The whole prompt reads badly: skip any unreadable clause, short too.
@@ -299,16 +294,15 @@ impl Reader<'_, '_> {
                 self.read_in(&piece.raw, piece.join, other, depth + 1);
                 continue;
             }
-            // In a prompt that is not in the language, typos prove nothing.
-            let share = if self.strict {
-                c.exact(language)
-            } else {
-                c.share(language)
-            };
             let text = piece.text();
-            if share < READABLE
-                && (self.strict || unreadable(&text, language, share, c.words.len()))
-            {
+            // In a prompt that is not in the language, typos prove nothing.
+            let skip = if self.strict {
+                c.exact(language) < READABLE_AMID_OTHERS
+            } else {
+                let share = c.share(language);
+                share < READABLE && unreadable(&text, language, share, c.words.len())
+            };
+            if skip {
                 self.out.skipped.push(text);
                 continue;
             }
@@ -350,7 +344,8 @@ mod tests {
     use super::*;
 
     fn languages(text: &str) -> Result<Vec<Language>, Unreadable> {
-        clauses(text, None, &|_, _| false).map(|d| d.clauses.iter().map(|(_, l)| *l).collect())
+        clauses(text, None, &|w| Some(kinds(w)))
+            .map(|d| d.clauses.iter().map(|(_, l)| *l).collect())
     }
 
     #[test]
@@ -389,8 +384,8 @@ mod tests {
             assert!(languages(text).is_err(), "{text}");
         }
         // Forced into a language it is not in.
-        let forced = clauses("The work zone is busy.", Some(Language::German), &|_, _| {
-            false
+        let forced = clauses("The work zone is busy.", Some(Language::German), &|w| {
+            Some(kinds(w))
         });
         assert_eq!(forced.map_err(|u| u.forced), Err(Some(Language::German)));
     }
@@ -400,7 +395,7 @@ mod tests {
         let d = clauses(
             "The welding station is busy. Le poste de travail est très occupé.",
             None,
-            &|_, _| false,
+            &|w| Some(kinds(w)),
         )
         .unwrap();
         assert_eq!(d.clauses.len(), 1);

@@ -61,7 +61,9 @@ pub fn compound(
                     .is_some_and(|(_, m, _)| letters > SHORT_PART || !is_neutral(m))
                 || (last && letters > SHORT_PART && inflected(part, tongue, vocab).is_some()))
     };
-    let best = cover(word, &ends, links, known);
+    let best = cover(word, &ends, links, known, |prefix| {
+        vocab.stems.contains(prefix)
+    });
     let mut parts = Vec::new();
     let mut k = ends.len() - 1;
     while k > 0 {
@@ -78,12 +80,15 @@ pub fn compound(
 type Step = (usize, usize, usize);
 
 /// For each char boundary `ends[k]`, the fewest known parts (each perhaps
-/// followed by linking letters) that cover `word[..ends[k]]`.
+/// followed by linking letters) that cover `word[..ends[k]]`. A part before
+/// the last grows only while `stem` says a listed word starts so: most words
+/// are no compound, and are given up after a letter or two.
 fn cover(
     word: &str,
     ends: &[usize],
     links: &[&str],
     known: impl Fn(&str, bool) -> bool,
+    stem: impl Fn(&str) -> bool,
 ) -> Vec<Option<Step>> {
     let last = ends.len() - 1;
     let mut best: Vec<Option<Step>> = vec![None; ends.len()];
@@ -93,7 +98,16 @@ fn cover(
             continue;
         };
         for to in from + 1..=last {
-            if !known(&word[ends[from]..ends[to]], to == last) {
+            let part = &word[ends[from]..ends[to]];
+            if to < last && to - from >= MIN_PART && !stem(part) {
+                // No listed word starts so; the rest can only be the last part.
+                let better = best[last].is_none_or(|(c, _, _)| c > count + 1);
+                if better && known(&word[ends[from]..], true) {
+                    best[last] = Some((count + 1, from, last));
+                }
+                break;
+            }
+            if !known(part, to == last) {
                 continue;
             }
             // The part ends here, or after a linking letter that a part follows.

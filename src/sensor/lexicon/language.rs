@@ -218,6 +218,10 @@ impl Tongue {
     /// Pushes `word` with its contraction spelled out.
     pub fn expand(&self, word: &str, out: &mut Vec<String>) {
         let c = &self.contractions;
+        if !word.contains('\'') && c.whole.is_empty() && c.negative.is_none() {
+            out.push(word.to_string());
+            return;
+        }
         if let Some((_, words)) = c.whole.iter().find(|(w, _)| *w == word) {
             out.extend(words.iter().map(|w| w.to_string()));
         } else if let Some((base, not)) = c

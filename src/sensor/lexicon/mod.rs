@@ -33,10 +33,9 @@ mod words;
 pub use language::Language;
 
 use std::collections::BTreeSet;
-use std::rc::Rc;
 
 use self::evidence::Evidence;
-use self::profile::Profile;
+use self::profile::Site;
 use self::read::{Hit, Read};
 use self::text::Join;
 use super::{DangerSensor, ObstacleBrief, SensorFuture, SensorReading};
@@ -94,9 +93,10 @@ impl Lexicon {
         obstacles: &[ObstacleBrief],
         language: Option<Language>,
     ) -> Understanding {
-        let profiles: Vec<Rc<Profile>> = obstacles.iter().map(Profile::cached).collect();
-        let own = |l: Language, w: &str| profile::owned(&profiles, l, w);
-        let detected = match detect::clauses(prompt, language, &own) {
+        let site = Site::of(obstacles);
+        let profiles = &site.profiles;
+        let kinds = |w: &str| site.kinds(w);
+        let detected = match detect::clauses(prompt, language, &kinds) {
             Ok(d) => d,
             Err(u) => return Understanding::Unreadable { forced: u.forced },
         };
@@ -108,7 +108,7 @@ impl Lexicon {
             if !languages.contains(language) {
                 languages.push(*language);
             }
-            let mut read = Read::of(clause, *language, &profiles);
+            let mut read = Read::of(clause, *language, &site);
             if clause.join == Join::Exception
                 && read.cues.is_empty()
                 && let Some(prev) = &previous
@@ -134,7 +134,7 @@ impl Lexicon {
                 }
             }
             carried.clear();
-            read.record(&profiles, &mut evidence);
+            read.record(profiles, &mut evidence);
             previous = Some(read);
         }
         if languages.is_empty() {

@@ -6,13 +6,13 @@
 
 use std::borrow::Cow;
 use std::cell::RefCell;
-use std::collections::{BTreeSet, HashMap};
+use std::collections::{BTreeSet, HashMap, HashSet};
 use std::rc::Rc;
 
-use super::forms;
 use super::language::Language;
 use super::text::{self, Clause, Token};
 use super::words::{self, Concept, Lex, vocabulary};
+use super::{detect, forms};
 use crate::sensor::ObstacleBrief;
 
 /// Base rate of an obstacle whose family and name match no known kind.
@@ -116,11 +116,123 @@ impl Profile {
             base,
         }
     }
+}
 
-    /// Whether `word` (folded, in `language`) is one of its own words.
-    pub fn owns(&self, language: Language, word: &str) -> bool {
+/// A site's obstacles as the lexicon reads them: their profiles, in order,
+/// and, per language, an index of the words that point at them.
+pub struct Site {
+    /// One profile per obstacle, in the site's order.
+    pub profiles: Vec<Rc<Profile>>,
+    /// The id, family and name of each obstacle, to know the site again.
+    keys: Vec<[String; 3]>,
+    /// Per language: an obstacle's own word → the obstacles it points at.
+    words: [HashMap<String, Vec<usize>>; 3],
+    /// The words of the obstacles' ids.
+    ids: HashSet<String>,
+    /// Which languages know each word seen in this site's prompts (`None`
+    /// for the site's own words): looked up once, not once a prompt.
+    kinds: RefCell<HashMap<String, Option<[bool; 3]>>>,
+}
+
+/// Words whose languages a site remembers, at most: past it, it forgets.
+const KINDS_KEPT: usize = 65_536;
+
+thread_local! {
+    /// The site read last on this thread: a session's prompts read one site
+    /// again and again, and its index costs more than a prompt.
+    static LAST_SITE: RefCell<Option<Rc<Site>>> = const { RefCell::new(None) };
+}
+
+impl Site {
+    /// The site of `obstacles`, from this thread's last one when it is the same.
+    pub fn of(obstacles: &[ObstacleBrief]) -> Rc<Site> {
+        LAST_SITE.with(|last| {
+            let mut last = last.borrow_mut();
+            if let Some(site) = last.as_ref()
+                && site.keys.len() == obstacles.len()
+                && site
+                    .keys
+                    .iter()
+                    .zip(obstacles)
+                    .all(|([id, family, name], o)| {
+                        (id, family, name) == (&o.id, &o.family, &o.name)
+                    })
+            {
+                return site.clone();
+            }
+            let site = Rc::new(Site::index(obstacles));
+            *last = Some(site.clone());
+            site
+        })
+    }
+
+    fn index(obstacles: &[ObstacleBrief]) -> Site {
+        let profiles: Vec<Rc<Profile>> = obstacles.iter().map(Profile::cached).collect();
+        let mut words: [HashMap<String, Vec<usize>>; 3] = Default::default();
+        let mut ids = HashSet::new();
+        for (o, p) in profiles.iter().enumerate() {
+            for l in Language::ALL {
+                for w in &p.words[l.index()] {
+                    let named = words[l.index()].entry(w.clone()).or_default();
+                    if named.last() != Some(&o) {
+                        named.push(o);
+                    }
+                }
+            }
+            ids.extend(p.id.iter().filter_map(Token::word).map(str::to_string));
+        }
+        Site {
+            profiles,
+            keys: obstacles
+                .iter()
+                .map(|o| [o.id.clone(), o.family.clone(), o.name.clone()])
+                .collect(),
+            words,
+            ids,
+            kinds: RefCell::new(HashMap::new()),
+        }
+    }
+
+    /// Which languages know `word` (lower case, as written), or `None` for
+    /// a word of the site's own.
+    pub fn kinds(&self, word: &str) -> Option<[bool; 3]> {
+        if let Some(k) = self.kinds.borrow().get(word) {
+            return *k;
+        }
+        let own = Language::ALL
+            .iter()
+            .any(|l| self.owned(*l, &l.tongue().fold(word)));
+        let k = (!own).then(|| detect::kinds(word));
+        let mut kinds = self.kinds.borrow_mut();
+        if kinds.len() >= KINDS_KEPT {
+            kinds.clear();
+        }
+        kinds.insert(word.to_string(), k);
+        k
+    }
+
+    /// The obstacles `word` (folded, in `language`) is an own word of.
+    pub fn named(&self, language: Language, word: &str) -> &[usize] {
         let w = language.tongue().singular(word);
-        self.words[language.index()].iter().any(|x| x == w)
+        self.words[language.index()]
+            .get(w)
+            .map_or(&[], |v| v.as_slice())
+    }
+
+    /// Whether `word` (folded, in `language`) is an obstacle's own word.
+    pub fn owns(&self, language: Language, word: &str) -> bool {
+        !self.named(language, word).is_empty()
+    }
+
+    /// Whether `word` (folded, in `language`) belongs to the site, not to a
+    /// language: an obstacle's own word, or a word of an id.
+    pub fn owned(&self, language: Language, word: &str) -> bool {
+        self.owns(language, word) || self.ids.contains(word)
+    }
+
+    /// Every own word of the site in `language`.
+    pub fn words(&self, language: Language) -> impl Iterator<Item = &str> {
+        self.words[language.index()].keys().map(String::as_str)
     }
 }
 
@@ -191,22 +303,14 @@ fn meaning_at(ws: &[&str], language: Language) -> (usize, Vec<Lex>) {
     (1, meaning)
 }
 
-/// Whether `word` (folded, in `language`) is a site's own: a word of an
-/// obstacle's family or name, or a word of its id.
-pub fn owned(profiles: &[Rc<Profile>], language: Language, word: &str) -> bool {
-    profiles
-        .iter()
-        .any(|p| p.owns(language, word) || p.id.iter().any(|t| t.word().is_some_and(|w| w == word)))
-}
-
 /// `word` as the lexicon should read it in `language`, folded: itself when
 /// known (to the lexicon or as an obstacle's word), else a listed inflection
 /// ("crowding" → "crowded"), else the one known word within a typo of it.
-pub fn normalise<'a>(word: &'a str, profiles: &[Rc<Profile>], language: Language) -> Cow<'a, str> {
+pub fn normalise<'a>(word: &'a str, site: &Site, language: Language) -> Cow<'a, str> {
     let tongue = language.tongue();
     let vocab = vocabulary(language);
     let word = tongue.fold(word);
-    if vocab.words.contains(word.as_ref()) || profiles.iter().any(|p| p.owns(language, &word)) {
+    if vocab.words.contains(word.as_ref()) || site.owns(language, &word) {
         return word;
     }
     if let Some(listed) = forms::inflected(&word, tongue, vocab) {
@@ -220,11 +324,8 @@ pub fn normalise<'a>(word: &'a str, profiles: &[Rc<Profile>], language: Language
         .get(&initial)
         .map(|v| v.as_slice())
         .unwrap_or(&[]);
-    let own = profiles
-        .iter()
-        .flat_map(|p| p.words[language.index()].iter())
-        .filter(|w| w.starts_with(initial));
-    match words::correct(&word, known.iter().chain(own).map(String::as_str)) {
+    let own = site.words(language).filter(|w| w.starts_with(initial));
+    match words::correct(&word, known.iter().map(String::as_str).chain(own)) {
         Some(fixed) => Cow::Owned(fixed.to_string()),
         None => word,
     }
@@ -235,7 +336,7 @@ pub fn normalise<'a>(word: &'a str, profiles: &[Rc<Profile>], language: Language
 /// language that writes compounds apart.
 pub fn split_compounds<'t>(
     tokens: &'t [Token],
-    profiles: &[Rc<Profile>],
+    site: &Site,
     language: Language,
 ) -> Cow<'t, [Token]> {
     let tongue = language.tongue();
@@ -243,7 +344,7 @@ pub fn split_compounds<'t>(
         return Cow::Borrowed(tokens);
     }
     let vocab = vocabulary(language);
-    let own = |w: &str| profiles.iter().any(|p| p.owns(language, w));
+    let own = |w: &str| site.owns(language, w);
     let mut out = Vec::with_capacity(tokens.len());
     for t in tokens {
         let parts = t.word().and_then(|w| {

@@ -9,7 +9,7 @@ use std::rc::Rc;
 
 use super::evidence::{Evidence, Said};
 use super::language::Language;
-use super::profile::{self, Profile};
+use super::profile::{self, Profile, Site};
 use super::text::{Clause, Token};
 use super::time::{self, Age};
 use super::words::{Concept, CueClass, Lex, vocabulary};
@@ -86,10 +86,11 @@ struct Pending {
 }
 
 impl Read {
-    /// What `clause`, in `language`, says about the obstacles of `profiles`.
-    pub fn of(clause: &Clause, language: Language, profiles: &[Rc<Profile>]) -> Read {
+    /// What `clause`, in `language`, says about the obstacles of `site`.
+    pub fn of(clause: &Clause, language: Language, site: &Site) -> Read {
+        let profiles = &site.profiles;
         let vocab = vocabulary(language);
-        let tokens = profile::split_compounds(&clause.tokens, profiles, language);
+        let tokens = profile::split_compounds(&clause.tokens, site, language);
         let tokens: &[Token] = &tokens;
         let mut read = Read {
             hedge: 1.0,
@@ -102,7 +103,7 @@ impl Read {
             .iter()
             .map(|t| {
                 t.word().map_or(Cow::Borrowed("#"), |w| {
-                    profile::normalise(w, profiles, language)
+                    profile::normalise(w, site, language)
                 })
             })
             .collect();
@@ -127,7 +128,7 @@ impl Read {
                 continue;
             }
             let Some((n, meaning, wording)) = vocab.lookup(run) else {
-                if read.named_by_word(word, profiles, language) {
+                if read.named_by_word(word, site, language) {
                     negation = negation.map(|p| Pending { named: true, ..p });
                 }
                 i += 1;
@@ -256,15 +257,10 @@ impl Read {
         longest
     }
 
-    fn named_by_word(&mut self, word: &str, profiles: &[Rc<Profile>], language: Language) -> bool {
-        let mut any = false;
-        for (o, p) in profiles.iter().enumerate() {
-            if p.owns(language, word) {
-                self.targets.insert(o);
-                any = true;
-            }
-        }
-        any
+    fn named_by_word(&mut self, word: &str, site: &Site, language: Language) -> bool {
+        let named = site.named(language, word);
+        self.targets.extend(named.iter().copied());
+        !named.is_empty()
     }
 
     fn named_by_concept(&mut self, c: Concept, profiles: &[Rc<Profile>]) -> Vec<usize> {

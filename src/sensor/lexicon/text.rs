@@ -120,11 +120,11 @@ pub fn clauses_in(text: &str, language: Language) -> Vec<Clause> {
 /// clause joins as `first`.
 pub fn split(raw: &[Raw], first: Join, tongue: &Tongue) -> Vec<RawClause> {
     let vocab: &Vocabulary = vocabulary(tongue.language);
-    let folded: Vec<String> = raw
+    let folded: Vec<std::borrow::Cow<'_, str>> = raw
         .iter()
         .map(|r| match r {
-            Raw::Word(w) => tongue.fold(w).into_owned(),
-            _ => String::new(),
+            Raw::Word(w) => tongue.fold(w),
+            _ => std::borrow::Cow::Borrowed(""),
         })
         .collect();
     let mut out = Vec::new();
@@ -152,8 +152,12 @@ pub fn split(raw: &[Raw], first: Join, tongue: &Tongue) -> Vec<RawClause> {
             Raw::SentenceEnd => flush(&mut current, Join::Start, &mut out),
             Raw::Comma => flush(&mut current, Join::Statement, &mut out),
             Raw::Word(w) => {
-                let ahead: Vec<&str> = folded[i..].iter().take(4).map(String::as_str).collect();
-                if let Some((n, join)) = vocab.join_at(&ahead) {
+                let mut ahead = [""; 4];
+                let n = (raw.len() - i).min(ahead.len());
+                for (a, w) in ahead.iter_mut().zip(&folded[i..i + n]) {
+                    *a = w.as_ref();
+                }
+                if let Some((n, join)) = vocab.join_at(&ahead[..n]) {
                     flush(&mut current, join, &mut out);
                     i += n;
                     continue;

@@ -302,6 +302,9 @@ pub struct Vocabulary {
     pub joins: Vec<(Vec<String>, Join)>,
     /// How the language says how long ago, folded.
     pub time: Time,
+    /// In a language that compounds, every start (three letters or more) of
+    /// a listed single word: where a compound's part may still be growing.
+    pub stems: HashSet<String>,
 }
 
 static VOCABULARIES: LazyLock<[Vocabulary; 3]> =
@@ -367,6 +370,11 @@ impl Vocabulary {
                 .collect();
         joins.sort_by_key(|(w, _)| std::cmp::Reverse(w.len()));
         let time = Time::of(tongue);
+        let stems = if tongue.compound_links.is_some() {
+            stems(&phrases)
+        } else {
+            HashSet::new()
+        };
         let known = (words.iter().cloned())
             .chain(joins.iter().flat_map(|(w, _)| w.clone()))
             .chain(time.words().map(str::to_string))
@@ -378,6 +386,7 @@ impl Vocabulary {
             known,
             joins,
             time,
+            stems,
         }
     }
 
@@ -413,6 +422,18 @@ impl Vocabulary {
             _ => Some((n, join)),
         }
     }
+}
+
+/// Every start of three letters or more of each single-word wording.
+fn stems(phrases: &HashMap<String, Vec<Wording>>) -> HashSet<String> {
+    let mut stems = HashSet::new();
+    for (first, v) in phrases {
+        if v.iter().any(|(rest, _, _)| rest.is_empty()) {
+            let ends = first.char_indices().map(|(i, _)| i).chain([first.len()]);
+            stems.extend(ends.skip(3).map(|e| first[..e].to_string()));
+        }
+    }
+    stems
 }
 
 /// The one known word within a typo of `word`: one edit for words of four to
