@@ -195,19 +195,20 @@ fn identify(text: &str) -> Identified {
     }
 }
 
-/// Whether `text`, of which `language` knows `share` of the words, cannot be
-/// read in `language`: too few words known, the identifier names no language
-/// of the lexicon's or another one, and there are enough words to tell (or
-/// the identifier is sure it is another language, as it is of Chinese,
-/// written without spaces).
-fn unreadable(text: &str, language: Language, share: f64, words: usize) -> bool {
-    if share >= READABLE {
+/// Whether words `c` of `text` cannot be read in `language`: too few of
+/// them known, and the identifier names another language or, unsure, there
+/// are enough words to tell (it is sure of Chinese, written without spaces,
+/// however few the words). Typos are counted only where the identifier leaves
+/// it open: each costs a scan of the language's words.
+fn unreadable(text: &str, c: &Counted<'_>, language: Language) -> bool {
+    if c.exact(language) >= READABLE {
         return false;
     }
+    let enough = c.words.len() >= SKIPPABLE;
     match identify(text) {
-        Identified::Read(l) => l != language && words >= SKIPPABLE,
+        Identified::Read(l) if l == language => false,
         Identified::Foreign => true,
-        Identified::Unsure => words >= SKIPPABLE,
+        Identified::Read(_) | Identified::Unsure => enough && c.share(language) < READABLE,
     }
 }
 
@@ -235,16 +236,14 @@ pub fn clauses(
     let lookup = Lookup { kinds };
     let whole = lookup.count(words(&raw));
     let mut language = forced.unwrap_or_else(|| whole.best());
-    let mut share = whole.share(language);
-    if share < READABLE
+    if whole.exact(language) < READABLE
         && forced.is_none()
         && let Identified::Read(named) = identify(text)
     {
         // The tables know too little of it: the identifier knows its language.
         language = named;
-        share = whole.share(language);
     }
-    let strict = unreadable(text, language, share, whole.words.len());
+    let strict = unreadable(text, &whole, language);
     let mut reader = Reader {
         lookup,
         fixed: forced.is_some(),
@@ -260,7 +259,7 @@ pub fn clauses(
     if out.clauses.is_empty() && !out.skipped.is_empty() {
         return Err(Unreadable {
             forced,
-            best: (language, share),
+            best: (language, whole.exact(language)),
         });
     }
     Ok(out)
@@ -299,8 +298,7 @@ impl Reader<'_, '_> {
             let skip = if self.strict {
                 c.exact(language) < READABLE_AMID_OTHERS
             } else {
-                let share = c.share(language);
-                share < READABLE && unreadable(&text, language, share, c.words.len())
+                c.share(language) < READABLE && unreadable(&text, &c, language)
             };
             if skip {
                 self.out.skipped.push(text);
