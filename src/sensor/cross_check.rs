@@ -14,7 +14,7 @@ use std::collections::BTreeMap;
 
 use serde::{Deserialize, Serialize};
 
-use super::{Lexicon, ObstacleBrief};
+use super::{Language, Lexicon, ObstacleBrief, Understanding};
 
 /// Two scores further apart than this disagree. Half the scale: the lexicon
 /// reads a prompt it has no cues in at the family's base rate (0.2 to 0.6), so
@@ -60,14 +60,20 @@ pub struct Disagreements {
 }
 
 /// The obstacles of `scores` (a model's reading of `prompt` about
-/// `obstacles`) where the lexicon's score differs by more than [`MARGIN`],
-/// marked [`DisagreementAction::Flag`]; `None` when there are none.
+/// `obstacles`) where the lexicon's score, read in `language` when one was
+/// forced, differs by more than [`MARGIN`], marked
+/// [`DisagreementAction::Flag`]; `None` when there are none, and when the
+/// lexicon cannot read the prompt (it has no second opinion to give then).
 pub fn cross_check(
     prompt: &str,
     obstacles: &[ObstacleBrief],
     scores: &BTreeMap<String, f64>,
+    language: Option<Language>,
 ) -> Option<Disagreements> {
-    let second = Lexicon.assess(prompt, obstacles);
+    let second = match Lexicon.understand(prompt, obstacles, language) {
+        Understanding::Read { assessments, .. } => assessments,
+        Understanding::Unreadable { .. } => return None,
+    };
     let found: BTreeMap<String, Disagreement> = obstacles
         .iter()
         .zip(second)
@@ -117,7 +123,7 @@ mod tests {
         let far = (lexicon[0].score - MARGIN - 0.01).max(0.0);
         assert!(lexicon[0].score - far > MARGIN, "the prompt reads hot");
         let scores = BTreeMap::from([("weld".to_string(), far), ("w".to_string(), near)]);
-        let found = cross_check(prompt, &site, &scores).unwrap();
+        let found = cross_check(prompt, &site, &scores, None).unwrap();
         assert_eq!(found.margin, MARGIN);
         assert_eq!(found.action, DisagreementAction::Flag);
         assert_eq!(found.obstacles.keys().collect::<Vec<_>>(), ["weld"]);
@@ -126,6 +132,30 @@ mod tests {
         assert_eq!(d.lexicon_reason, lexicon[0].reason);
         // An obstacle the model did not score is not compared.
         let only_wall = BTreeMap::from([("w".to_string(), near)]);
-        assert_eq!(cross_check(prompt, &site, &only_wall), None);
+        assert_eq!(cross_check(prompt, &site, &only_wall, None), None);
+    }
+
+    #[test]
+    fn a_forced_language_is_the_one_the_lexicon_reads_in() {
+        let site = [brief("weld", "Welding-Station"), brief("w", "Walls")];
+        let prompt = "Están soldando ahora mismo en la estación de soldadura.";
+        let read = Lexicon.assess(prompt, &site);
+        assert!(
+            read[0].score > 0.5,
+            "the Spanish prompt reads hot: {read:?}"
+        );
+        // A model that reads it cold disagrees with the lexicon reading Spanish…
+        let scores = BTreeMap::from([("weld".to_string(), 0.0)]);
+        let spanish = cross_check(prompt, &site, &scores, Some(Language::Spanish));
+        assert_eq!(
+            spanish.unwrap().obstacles.keys().collect::<Vec<_>>(),
+            ["weld"]
+        );
+        // …and is not second-guessed by a lexicon forced to read it as German,
+        // which cannot read it at all.
+        assert_eq!(
+            cross_check(prompt, &site, &scores, Some(Language::German)),
+            None
+        );
     }
 }

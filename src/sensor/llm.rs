@@ -30,7 +30,7 @@ use serde_json::{Value, json};
 use tokio::sync::Semaphore;
 
 use super::{
-    Audit, Clamped, DangerSensor, FailedSample, ObstacleBrief, SensorError, SensorFuture,
+    Audit, Clamped, DangerSensor, FailedSample, Language, ObstacleBrief, SensorError, SensorFuture,
     SensorKind, SensorReading, answer, cross_check,
 };
 
@@ -649,6 +649,18 @@ impl DangerSensor for Llm {
         obstacles: &'a [ObstacleBrief],
         samples: u32,
     ) -> SensorFuture<'a> {
+        self.read_in(prompt, obstacles, samples, None)
+    }
+
+    /// The model reads any language by itself; a forced `language` is the one
+    /// the lexicon's cross-check reads the prompt in.
+    fn read_in<'a>(
+        &'a self,
+        prompt: &'a str,
+        obstacles: &'a [ObstacleBrief],
+        samples: u32,
+        language: Option<Language>,
+    ) -> SensorFuture<'a> {
         Box::pin(async move {
             let clock = Instant::now();
             let body = self.request(prompt, obstacles);
@@ -656,7 +668,8 @@ impl DangerSensor for Llm {
             let (got, failed) = self.samples(body, obstacles, k).await?;
             let mut reading = combine(got, k > 1, clock.elapsed());
             reading.failed_samples = failed;
-            reading.disagreements = cross_check::cross_check(prompt, obstacles, &reading.scores);
+            reading.disagreements =
+                cross_check::cross_check(prompt, obstacles, &reading.scores, language);
             Ok(reading)
         })
     }

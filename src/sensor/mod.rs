@@ -13,7 +13,7 @@ mod lexicon;
 pub mod llm;
 
 pub use cross_check::{Disagreement, DisagreementAction, Disagreements};
-pub use lexicon::{Assessment, Lexicon};
+pub use lexicon::{Assessment, Language, Lexicon, Understanding};
 
 use std::collections::BTreeMap;
 use std::future::Future;
@@ -241,4 +241,19 @@ pub trait DangerSensor: Send + Sync {
         obstacles: &'a [ObstacleBrief],
         samples: u32,
     ) -> SensorFuture<'a>;
+
+    /// [`DangerSensor::read`] with the prompt's language given: `Some` makes a
+    /// sensor that detects languages (the lexicon) read every clause in it.
+    /// A sensor that reads any language by itself (a model) may ignore it, as
+    /// this default does.
+    fn read_in<'a>(
+        &'a self,
+        prompt: &'a str,
+        obstacles: &'a [ObstacleBrief],
+        samples: u32,
+        language: Option<Language>,
+    ) -> SensorFuture<'a> {
+        let _ = language;
+        self.read(prompt, obstacles, samples)
+    }
 }
