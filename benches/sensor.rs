@@ -194,7 +194,7 @@ fn overhead(c: &mut Criterion) {
     let briefs = ObstacleBrief::all(base.twin().unwrap().site());
     let scores = answer::read(&text, &briefs).unwrap().scores;
     g.bench_function("llm_cross_check_work_zone", |b| {
-        b.iter(|| black_box(cross_check::cross_check(PROMPTS[0], &briefs, &scores)))
+        b.iter(|| black_box(cross_check::cross_check(PROMPTS[0], &briefs, &scores, None)))
     });
     let llm = Llm::new(LlmConfig {
         base_url: "http://127.0.0.1:9/v1".into(),
