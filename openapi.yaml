@@ -892,10 +892,13 @@ components:
                   type: array
                   items:
                     type: object
-                    required: [global_id, class, reason]
+                    description: "An element not read, or known to be incomplete (by GlobalId), or a broken record of the file (GlobalId empty), by entity number and line."
+                    required: [global_id, class, entity, line, reason]
                     properties:
                       global_id: {type: string}
                       class: {type: string}
+                      entity: {type: [integer, "null"], minimum: 0, description: "Its instance number, #N."}
+                      line: {type: [integer, "null"], minimum: 1, description: "The line its record starts on."}
                       reason: {type: string}
                 outside_band: {type: integer, minimum: 0}
 

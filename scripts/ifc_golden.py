@@ -1,7 +1,9 @@
 #!/usr/bin/env python3
 """Golden plan footprints of real IFC files, computed with IfcOpenShell.
 
-For each IFC file in ../shared/ifc/ (read in place, never copied) this writes
+For each IFC file in ../shared/ifc/ (read in place, never copied), and each
+of the project's own IFC fixtures in fixtures/ifc/ (small files written for
+cases the shared ones lack: sweeps), this writes
 fixtures/golden/ifc/<stem>.json with, for the ground-floor storey, the plan
 footprint of every element's part inside the robot height band, so the Rust
 importer can be checked against an independent implementation.
@@ -43,12 +45,12 @@ How to run (from the repo root; the virtualenv lives outside the repo)
 -----------------------------------------------------------------------
     python3 -m venv /tmp/ifc-venv
     /tmp/ifc-venv/bin/pip install ifcopenshell==0.9.0.post1 shapely==2.2.0 numpy==2.4.6
-    /tmp/ifc-venv/bin/python scripts/ifc_golden.py            # all three files
+    /tmp/ifc-venv/bin/python scripts/ifc_golden.py            # all files
     /tmp/ifc-venv/bin/python scripts/ifc_golden.py --ifc-dir ../shared/ifc --out fixtures/golden/ifc
 
 Options: --ifc-dir (default: ../shared/ifc beside the repo, else
 /work/shared/ifc), --out (default fixtures/golden/ifc), FILE... to limit the
-run to some file names. Single-threaded; 6-10 s for all three files on a busy
+run to some file names (a name in fixtures/ifc/ is read from there). Single-threaded; 6-10 s for all three files on a busy
 2-core machine, ~160 MB of memory. trimesh is not needed: the slicing is done
 here with numpy and shapely.
 """
@@ -76,6 +78,7 @@ import ifcopenshell.util.unit
 
 REPO = Path(__file__).resolve().parent.parent
 FILES = ["duplex_A_20110907.ifc", "AC20-FZK-Haus.ifc", "bsi-wall-standard-case.ifc"]
+OWN = REPO / "fixtures" / "ifc"  # the project's own IFC fixtures
 
 # Reference figures from ../shared/ifc/README.md (IfcOpenShell 0.9).
 REFERENCE = {
@@ -242,7 +245,9 @@ def section(tris, level):
             j = (i + 1) % 3
             if ab[i] != ab[j]:
                 pts.append(_lerp_z(t[i], t[j], level)[:2])
-        if len(pts) != 2 or np.allclose(pts[0], pts[1], atol=1e-12):
+        # rtol=0: a relative tolerance would drop segments shorter than
+        # ~0.2 mm at 20 m coordinates (numpy's default rtol is 1e-5).
+        if len(pts) != 2 or np.allclose(pts[0], pts[1], rtol=0, atol=1e-12):
             continue
         n = np.cross(t[1] - t[0], t[2] - t[0])
         tangent = np.array([-n[1], n[0]])  # CCW around the solid's inside
@@ -462,13 +467,16 @@ def main(argv=None):
         default_dir = Path("/work/shared/ifc")
     ap.add_argument("--ifc-dir", type=Path, default=default_dir)
     ap.add_argument("--out", type=Path, default=REPO / "fixtures" / "golden" / "ifc")
-    ap.add_argument("files", nargs="*", default=FILES)
+    ap.add_argument("files", nargs="*", default=None)
     a = ap.parse_args(argv)
+    own = sorted(p.name for p in OWN.glob("*.ifc"))
+    names = a.files or FILES + own
 
     total = time.time()
     rows = []
-    for name in a.files:
-        res, dt, out = process(a.ifc_dir / name, a.out)
+    for name in names:
+        where = OWN if name in own and not (a.ifc_dir / name).exists() else a.ifc_dir
+        res, dt, out = process(where / name, a.out)
         ref = REFERENCE.get(name, {})
         print(f"{name}: storey {res['storey']['name']!r} at {res['storey']['elevation']} m, "
               f"band {res['band']}, {dt:.1f} s -> {os.path.relpath(out)}")

@@ -1,6 +1,7 @@
 //! The IFC importer against an independent reader: per-element band
-//! footprints of the shared IFC files as IfcOpenShell computes them
-//! (`scripts/ifc_golden.py`, written to `fixtures/golden/ifc/`).
+//! footprints of the shared IFC files, and of the project's own sweep
+//! fixture, as IfcOpenShell computes them (`scripts/ifc_golden.py`, written
+//! to `fixtures/golden/ifc/`); and files with broken records read leniently.
 
 use geo::{Area, BooleanOps, Coord, LineString, MultiPolygon, Polygon};
 use serde_json::Value;
@@ -61,10 +62,21 @@ fn golden(stem: &str) -> Value {
     serde_json::from_str(&std::fs::read_to_string(path).unwrap()).unwrap()
 }
 
+/// The text of a shared IFC file (read in place), or of one of the
+/// project's own fixtures in `fixtures/ifc/`.
+fn text(stem: &str) -> String {
+    let root = env!("CARGO_MANIFEST_DIR");
+    let own = format!("{root}/fixtures/ifc/{stem}.ifc");
+    let path = if std::path::Path::new(&own).exists() {
+        own
+    } else {
+        format!("{root}/../shared/ifc/{stem}.ifc")
+    };
+    std::fs::read_to_string(&path).unwrap_or_else(|e| panic!("{path}: {e}"))
+}
+
 fn import(stem: &str) -> ifc::IfcImport {
-    let path = format!("{}/../shared/ifc/{stem}.ifc", env!("CARGO_MANIFEST_DIR"));
-    let text = std::fs::read_to_string(&path).unwrap_or_else(|e| panic!("{path}: {e}"));
-    ifc::read(&text, &IfcOptions::default()).unwrap()
+    ifc::read(&text(stem), &IfcOptions::default()).unwrap()
 }
 
 /// Intersection over union of each golden element of `classes` with ours
@@ -214,36 +226,199 @@ fn malformed_files_are_errors_not_panics() {
         let e = ifc::read(&text[..end], &IfcOptions::default()).unwrap_err();
         assert!(e.to_string().contains("truncated"), "cut at {cut}: {e}");
     }
-    // A dangling reference and a cycle in a real file name the entity and
-    // its line.
-    let line_of = |text: &str, needle: &str| text[..text.find(needle).unwrap()].lines().count() + 1;
-    let first = text.find("\n#").unwrap() + 1;
-    let record = &text[first..=first + text[first..].find(";").unwrap()];
-    let id = &record[1..record.find('=').unwrap()];
-    let dangling = text.replacen(
-        record,
-        &format!("{record}\n#9999991=IFCLABEL(#9999990);"),
-        1,
-    );
-    let e = ifc::read(&dangling, &IfcOptions::default())
-        .unwrap_err()
-        .to_string();
-    let line = line_of(&dangling, "#9999991=");
+    // Not STEP at all, and a file with storeys asked for one it lacks.
+    let e = ifc::read("<html></html>", &IfcOptions::default()).unwrap_err();
+    assert!(e.to_string().contains("not a STEP file"), "{e}");
+    let opts = IfcOptions {
+        storey: Some("Ground".into()),
+        ..Default::default()
+    };
+    let e = ifc::read(&crate::text("bsi-wall-standard-case"), &opts).unwrap_err();
     assert!(
-        e.contains(&format!("line {line}, entity #9999991")) && e.contains("#9999990"),
+        e.to_string()
+            .contains("no storey `Ground`: the file has none"),
         "{e}"
     );
-    let cycle = text.replacen(
-        record,
-        &format!("{record}\n#9999991=IFCLABEL(#9999992);\n#9999992=IFCLABEL((#{id},#9999991));"),
+}
+
+/// The line a record `#id=` starts on in `text`.
+fn line_of(text: &str, id: u32) -> usize {
+    let at = text
+        .find(&format!("\n#{id}="))
+        .or_else(|| text.find(&format!("\n#{id} =")))
+        .unwrap();
+    text[..at].lines().count() + 1
+}
+
+/// `text` with record `#id`'s text after `=` replaced by `record`.
+fn with_record(text: &str, id: u32, record: &str) -> String {
+    let at = text.find(&format!("\n#{id}=")).unwrap() + 1;
+    let end = at + text[at..].find(';').unwrap() + 1;
+    format!("{}#{id}={record};{}", &text[..at], &text[end..])
+}
+
+/// Obstacles by id with their footprints' areas.
+fn areas(import: &ifc::IfcImport) -> std::collections::BTreeMap<String, f64> {
+    import
+        .draft
+        .obstacles
+        .iter()
+        .map(|o| {
+            (
+                o.id.clone(),
+                ours(o.footprint.as_ref().unwrap()).unsigned_area(),
+            )
+        })
+        .collect()
+}
+
+#[test]
+fn a_broken_record_no_geometry_needs_is_a_warning() {
+    let duplex = text("duplex_A_20110907");
+    let whole = areas(&import("duplex_A_20110907"));
+    // The window style refers to a property set the file never defines, as
+    // the sample the issue names does; in another copy its record is cut
+    // short by a stray byte; in a third two records refer in a cycle.
+    let style = 6413;
+    let dangling = duplex.replacen("(#6412),(#6410,#6411)", "(#9999990),(#6410,#6411)", 1);
+    let syntax = duplex.replacen("(#6412),(#6410,#6411)", "(#6412 ?),(#6410,#6411)", 1);
+    let cycle = duplex.replacen(
+        "ENDSEC;\nEND-ISO",
+        "#9999991=IFCLABEL(#9999992);\n#9999992=IFCLABEL((#6413,#9999991));\nENDSEC;\nEND-ISO",
         1,
     );
-    let e = ifc::read(&cycle, &IfcOptions::default())
-        .unwrap_err()
-        .to_string();
+    for (file, entity, says) in [
+        (&dangling, style, "#9999990"),
+        (&syntax, style, "'?'"),
+        (&cycle, 9999991, "#9999991 → #9999992 → #9999991"),
+    ] {
+        let read = ifc::read(file, &IfcOptions::default()).unwrap();
+        assert_eq!(areas(&read), whole, "every element is read as before");
+        let w = read
+            .warnings
+            .iter()
+            .find(|w| w.entity == Some(entity))
+            .unwrap_or_else(|| panic!("no warning for #{entity}: {:?}", read.warnings));
+        assert_eq!(w.line, Some(line_of(file, entity)), "{w:?}");
+        assert!(w.reason.contains(says), "{w:?}");
+        if entity == style {
+            assert_eq!(w.class, "IfcWindowStyle");
+        }
+    }
+}
+
+#[test]
+fn an_element_on_a_broken_record_is_skipped_with_a_warning() {
+    let fzk = text("AC20-FZK-Haus");
+    let whole = areas(&import("AC20-FZK-Haus"));
+    // The wall's body (#15037) refers to a representation that is not there.
+    let wall = "2XPyKWY018sA1ygZKgQPtU";
+    let broken = with_record(&fzk, 15037, " IFCPRODUCTDEFINITIONSHAPE($,$,(#9999990))");
+    let read = ifc::read(&broken, &IfcOptions::default()).unwrap();
+    let mut expected = whole.clone();
+    assert!(expected.remove(wall).is_some());
+    assert_eq!(areas(&read), expected, "only the wall is left out");
+    let skipped = read.warnings.iter().find(|w| w.global_id == wall).unwrap();
+    assert_eq!(skipped.class, "IfcWallStandardCase");
+    assert_eq!(skipped.line, Some(line_of(&broken, 15042)));
     assert!(
-        e.contains("cycle") && e.contains("#9999991 → #9999992 → #9999991"),
+        skipped.reason.contains("geometry") && skipped.reason.contains("#15037"),
+        "{skipped:?}"
+    );
+    let record = read
+        .warnings
+        .iter()
+        .find(|w| w.entity == Some(15037))
+        .unwrap();
+    assert_eq!(record.line, Some(line_of(&broken, 15037)));
+    // A placement broken by bad syntax skips the same way.
+    let placement = with_record(&fzk, 14983, " IFCLOCALPLACEMENT(#38,#14982 .X.)");
+    let read = ifc::read(&placement, &IfcOptions::default()).unwrap();
+    let skipped = read.warnings.iter().find(|w| w.global_id == wall).unwrap();
+    assert!(skipped.reason.contains("placement"), "{skipped:?}");
+    assert!(!areas(&read).contains_key(wall));
+}
+
+#[test]
+fn nothing_usable_left_is_an_error_naming_the_record() {
+    let bsi = text("bsi-wall-standard-case");
+    let first = bsi.find("IFCWALLSTANDARDCASE(").unwrap();
+    let id: u32 = {
+        let hash = bsi[..first].rfind('#').unwrap();
+        bsi[hash + 1..first]
+            .trim_end_matches(['=', ' '])
+            .parse()
+            .unwrap()
+    };
+    let broken = bsi.replacen("IFCWALLSTANDARDCASE(", "IFCWALLSTANDARDCASE(?,", 1);
+    let e = ifc::read(&broken, &IfcOptions::default()).unwrap_err();
+    let shown = e.to_string();
+    assert!(
+        shown.contains(&format!("line {}, entity #{id}", line_of(&broken, id))),
+        "{shown}"
+    );
+}
+
+#[test]
+fn a_file_of_faces_alone_has_no_building_elements() {
+    let faces = "ISO-10303-21;\nHEADER;\nFILE_DESCRIPTION((''),'2;1');\nFILE_NAME('f','',(''),(''),'','','');\nFILE_SCHEMA(('IFC4'));\nENDSEC;\nDATA;\n\
+        #1=IFCCARTESIANPOINT((0.,0.,0.));\n#2=IFCCARTESIANPOINT((1.,0.,0.));\n#3=IFCCARTESIANPOINT((0.,1.,0.));\n\
+        #4=IFCPOLYLOOP((#1,#2,#3));\n#5=IFCFACEOUTERBOUND(#4,.T.);\n#6=IFCFACE((#5));\nENDSEC;\nEND-ISO-10303-21;\n";
+    let e = ifc::read(faces, &IfcOptions::default()).unwrap_err();
+    assert!(
+        e.to_string().contains("no building elements on any storey"),
         "{e}"
+    );
+}
+
+#[test]
+fn sweeps_follow_their_whole_directrix_as_ifcopenshell() {
+    // Polylines (with and without the solid's parameters), a composite
+    // curve with an arc, a trimmed circle and a hollow disk; each cut at
+    // the band as IfcOpenShell cuts it, and never smaller.
+    let read = import("sweeps");
+    assert!(read.warnings.is_empty(), "{:?}", read.warnings);
+    let golden = golden("sweeps");
+    let elements = golden["elements"].as_array().unwrap();
+    assert_eq!(elements.len(), 6);
+    let ours_by_id = areas(&read);
+    for (id, iou) in ious("sweeps", &|_| true) {
+        let theirs = elements
+            .iter()
+            .find(|e| e["GlobalId"] == id.as_str())
+            .unwrap()["area"]
+            .as_f64()
+            .unwrap();
+        let mine = ours_by_id[&id];
+        assert!(
+            iou >= 0.97,
+            "{id}: IoU {iou}, {mine} m² against {theirs} m²"
+        );
+        assert!(
+            mine >= theirs * 0.999,
+            "{id}: {mine} m² is smaller than IfcOpenShell's {theirs} m²"
+        );
+    }
+}
+
+#[test]
+fn a_hairpin_sweep_is_warned_of() {
+    // The parapet's polyline turned back on itself: a 170° turn.
+    let sharp = text("sweeps").replacen(
+        "#114=IFCCARTESIANPOINT((2.,4.,0.));",
+        "#114=IFCCARTESIANPOINT((5.3,0.,0.));",
+        1,
+    );
+    let read = ifc::read(&sharp, &IfcOptions::default()).unwrap();
+    let w = read
+        .warnings
+        .iter()
+        .find(|w| w.global_id == "1SwpParapet00000000000")
+        .unwrap_or_else(|| panic!("{:?}", read.warnings));
+    assert!(w.reason.contains("sharper than"), "{w:?}");
+    assert!(
+        areas(&read).contains_key("1SwpParapet00000000000"),
+        "still an obstacle"
     );
 }
 

@@ -244,3 +244,68 @@ async fn an_ifc_house_becomes_a_site_of_its_ground_floor() {
     let (_, session) = s.get(SESSION, &route(&id, "")).await;
     assert_eq!(session["site"]["obstacles"], upper["obstacles"]);
 }
+
+#[tokio::test]
+async fn ifc_files_are_read_leniently_and_refused_with_reasons() {
+    let s = Server::start().await;
+    let (_, created) = s.post("/v1/sessions", "/v1/sessions", json!({})).await;
+    let id = created["id"].as_str().unwrap().to_string();
+    let shared = |stem: &str| {
+        let path = format!("{}/../shared/ifc/{stem}.ifc", env!("CARGO_MANIFEST_DIR"));
+        std::fs::read_to_string(path).unwrap()
+    };
+    // A window style refers to a property set the file never defines: the
+    // house is read, and the record is a warning naming its line.
+    let duplex = shared("duplex_A_20110907").replacen("(#6412),(#6410", "(#9999990),(#6410", 1);
+    let (status, uploaded) = s
+        .put_raw(SITE, &route(&id, "/site"), "model/ifc", duplex.clone())
+        .await;
+    assert_eq!(status, StatusCode::OK, "{uploaded}");
+    let warnings = uploaded["ifc"]["warnings"].as_array().unwrap();
+    let style = warnings.iter().find(|w| w["entity"] == 6413).unwrap();
+    assert_eq!(style["class"], "IfcWindowStyle");
+    assert!(style["line"].as_u64().unwrap() > 1);
+    assert!(style["reason"].as_str().unwrap().contains("#9999990"));
+    // A file of faces alone: no building elements on any storey.
+    let faces = "ISO-10303-21;\nHEADER;\nFILE_SCHEMA(('IFC4'));\nENDSEC;\nDATA;\n\
+        #1=IFCCARTESIANPOINT((0.,0.,0.));\n#2=IFCCARTESIANPOINT((1.,0.,0.));\n\
+        #3=IFCCARTESIANPOINT((0.,1.,0.));\n#4=IFCPOLYLOOP((#1,#2,#3));\n\
+        #5=IFCFACEOUTERBOUND(#4,.T.);\n#6=IFCFACE((#5));\nENDSEC;\nEND-ISO-10303-21;\n";
+    let (status, problem) = s
+        .put_raw(SITE, &route(&id, "/site"), "model/ifc", faces)
+        .await;
+    assert_eq!(
+        (status, code(&problem)),
+        (StatusCode::UNPROCESSABLE_ENTITY, "invalid_ifc")
+    );
+    assert!(
+        problem["detail"]
+            .as_str()
+            .unwrap()
+            .contains("no building elements on any storey"),
+        "{problem}"
+    );
+    // A storey asked of a file that has none.
+    let (status, problem) = s
+        .put_raw(
+            SITE,
+            &format!("{}?storey=Ground", route(&id, "/site")),
+            "model/ifc",
+            shared("bsi-wall-standard-case"),
+        )
+        .await;
+    assert_eq!(
+        (status, code(&problem)),
+        (StatusCode::UNPROCESSABLE_ENTITY, "invalid_ifc")
+    );
+    assert!(
+        problem["detail"]
+            .as_str()
+            .unwrap()
+            .contains("the file has none"),
+        "{problem}"
+    );
+    // Neither failure changed the site.
+    let (_, session) = s.get(SESSION, &route(&id, "")).await;
+    assert_eq!(session["site"]["obstacles"], uploaded["obstacles"]);
+}

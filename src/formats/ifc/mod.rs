@@ -6,11 +6,19 @@
 //! files, see the README): world coordinates in metres, openings subtracted.
 //! This module checks the file ([`step`]), picks the storey and walks
 //! containment (IFC's `IfcRelContainedInSpatialStructure` and
-//! `IfcRelAggregates`); `section.rs` cuts each element's mesh at the band.
+//! `IfcRelAggregates`); `section.rs` cuts each element's mesh at the band;
+//! `sweep.rs` meshes swept solids along their whole directrix.
+//!
+//! A file is read leniently, as IfcOpenShell reads it: a broken record
+//! (bad syntax inside it, a dangling reference, a cycle) is a warning
+//! naming its line and entity; an element whose placement, geometry or
+//! openings depend on one is skipped with a warning naming both; the file
+//! fails only when it is not STEP, is truncated, or nothing usable remains.
 
 pub mod step;
 
 mod section;
+mod sweep;
 
 use std::collections::{HashMap, HashSet};
 
@@ -24,7 +32,9 @@ use thiserror::Error;
 
 use crate::site::{ObstacleDraft, ObstacleKind, SiteDraft};
 pub use section::union_all;
-use step::StepError;
+pub use step::BrokenRecord;
+use step::{Checked, StepError};
+pub use sweep::MITRE_LIMIT;
 
 /// Classes that are never obstacles: voids, spaces, passable doors, notes.
 const SKIP: &[&str] = &[
@@ -111,28 +121,34 @@ pub struct Storey {
     pub elements: usize,
 }
 
-/// An element whose geometry could not be read: reported, never dropped
-/// silently.
+/// What was not read, or not read whole: an element whose geometry could
+/// not be cut, or is known to be incomplete, or a broken record of the
+/// file. Reported, never dropped silently.
 #[derive(Debug, Clone, PartialEq, Serialize)]
 pub struct Warning {
-    /// GlobalId.
+    /// The element's GlobalId; empty for a broken record.
     pub global_id: String,
-    /// IFC class.
+    /// IFC class, as the schema spells it (`IfcWindowStyle`).
     pub class: String,
+    /// Its instance number in the file, if known.
+    pub entity: Option<u32>,
+    /// The line its record starts on, if known.
+    pub line: Option<usize>,
     /// What went wrong.
     pub reason: String,
 }
 
-/// A record of the file that does not decode.
-#[derive(Debug, Clone, PartialEq, Error)]
-#[error("entity #{id} ({class}): {reason}")]
-pub struct BrokenRecord {
-    /// Its instance number.
-    pub id: u32,
-    /// Its class, as the schema spells it.
-    pub class: String,
-    /// What the decoder said.
-    pub reason: String,
+impl Warning {
+    /// A broken record, as a warning.
+    fn broken(b: &BrokenRecord) -> Warning {
+        Warning {
+            global_id: String::new(),
+            class: display_class(&b.class),
+            entity: b.entity,
+            line: Some(b.line),
+            reason: format!("the record is broken, left out: {}", b.reason),
+        }
+    }
 }
 
 /// Why an IFC file cannot be read at all.
@@ -142,7 +158,8 @@ pub enum IfcError {
     #[error("IFC: malformed STEP file: {0}")]
     Step(StepError),
     /// It has no storey by the name or elevation asked for.
-    #[error("IFC: no storey `{wanted}`: the file has {}", .storeys.join(", "))]
+    #[error("IFC: no storey `{wanted}`: the file has {}",
+        if .storeys.is_empty() { "none".to_string() } else { .storeys.join(", ") })]
     NoStorey {
         /// The storey asked for.
         wanted: String,
@@ -152,6 +169,11 @@ pub enum IfcError {
     /// Records are broken and no element could be read.
     #[error("IFC: no element could be read; the first bad record is {0}")]
     NothingRead(BrokenRecord),
+    /// Nothing in the file (or the storey asked for) is a building element
+    /// with geometry: faces, curves or types alone.
+    #[error("IFC: no building elements on {}: nothing to cut",
+        .0.as_ref().map_or("any storey".to_string(), |s| format!("storey `{s}`")))]
+    NoElements(Option<String>),
 }
 
 /// What an IFC file gave.
@@ -205,57 +227,85 @@ impl IfcImport {
 
 /// What one element of the storey gave.
 enum Cut {
-    /// An obstacle.
-    Obstacle(ObstacleDraft),
-    /// Its geometry could not be read.
+    /// An obstacle, and warnings of what is known to be missing from it.
+    Obstacle(ObstacleDraft, Vec<Warning>),
+    /// Its geometry could not be read, or depends on a broken record.
     Warning(Warning),
     /// Nothing of it is inside the band.
     OutsideBand,
-    /// Its record does not decode.
-    Broken(BrokenRecord),
-    /// Not an obstacle by its class, or a body-less aggregate.
+    /// Not an obstacle by its class, a body-less aggregate, or a broken
+    /// record (warned of as one).
     Skipped,
 }
 
-/// Reads an IFC file.
+/// Reads an IFC file: fails when it is not STEP or truncated
+/// ([`IfcError::Step`]), names no storey it has ([`IfcError::NoStorey`]),
+/// holds no building element there ([`IfcError::NoElements`]), or every
+/// element is broken ([`IfcError::NothingRead`]); anything less is a
+/// [`Warning`] beside what was read.
 pub fn read(text: &str, options: &IfcOptions) -> Result<IfcImport, IfcError> {
-    // The mesher skips what it cannot scan; a malformed file is refused
-    // first, by line and entity.
-    step::check(text).map_err(IfcError::Step)?;
+    // The mesher skips what it cannot scan, silently; the check names every
+    // broken record first, and the mesher is shown the file without them.
+    let checked = step::check(text).map_err(IfcError::Step)?;
+    let clean = checked.sanitized(text);
+    let text = clean.as_ref();
     let index = build_entity_index(text);
     let mut decoder = EntityDecoder::with_index(text, index);
     let scale = decoder.length_unit_scale();
-    let router = GeometryRouter::with_units(text, &mut decoder);
+    let mut router = GeometryRouter::with_units(text, &mut decoder);
+    let notes = sweep::register(&mut router, scale);
     let voids = void_index_from_content(text, &mut decoder);
     let model = Model::scan(text, &mut decoder, scale);
-    let mesh =
-        |e: &DecodedEntity, d: &mut EntityDecoder| router.process_element_with_voids(e, d, &voids);
+    if let Some(b) = model.units.and_then(|u| checked.fault_under(u)) {
+        // Every length of the file is in its units.
+        return Err(IfcError::NothingRead(b.clone()));
+    }
+    let mesh = |e: &DecodedEntity, d: &mut EntityDecoder| {
+        let mesh = router.process_element_with_voids(e, d, &voids);
+        let mut incomplete = notes.take();
+        let dropped = router.take_unsupported_items();
+        if !dropped.is_empty() {
+            let mut items: Vec<String> = dropped
+                .iter()
+                .map(|(class, n)| format!("{} × {n}", display_class(class)))
+                .collect();
+            items.sort();
+            incomplete.push(format!(
+                "representation items not meshed ({}): it is smaller than drawn",
+                items.join(", ")
+            ));
+        }
+        mesh.map(|m| (m, incomplete))
+    };
     let (storey, members) = model.choose(options)?;
     let elevation = storey.as_ref().map_or(0.0, |s| s.elevation);
     let band = [elevation + options.band.low, elevation + options.band.high];
     let mut obstacles = Vec::new();
     let mut warnings = Vec::new();
     let mut outside_band = 0;
-    let mut broken = Vec::new();
+    let mut elements = 0;
     for id in members {
-        match model.cut(id, &mut decoder, mesh, band) {
-            Cut::Obstacle(o) => obstacles.push(o),
+        let cut = model.cut(id, &mut decoder, &checked, mesh, band);
+        elements += usize::from(!matches!(cut, Cut::Skipped));
+        match cut {
+            Cut::Obstacle(o, incomplete) => {
+                warnings.extend(incomplete);
+                obstacles.push(o);
+            }
             Cut::Warning(w) => warnings.push(w),
             Cut::OutsideBand => outside_band += 1,
-            Cut::Broken(b) => broken.push(b),
             Cut::Skipped => {}
         }
     }
     if obstacles.is_empty()
-        && let Some(first) = broken.first()
+        && let Some(first) = checked.broken.first()
     {
         return Err(IfcError::NothingRead(first.clone()));
     }
-    warnings.extend(broken.into_iter().map(|b| Warning {
-        global_id: String::new(),
-        class: String::new(),
-        reason: b.to_string(),
-    }));
+    if elements == 0 {
+        return Err(IfcError::NoElements(options.storey.clone()));
+    }
+    warnings.extend(checked.broken.iter().map(Warning::broken));
     Ok(IfcImport {
         draft: SiteDraft {
             name: model.project.clone(),
@@ -304,7 +354,11 @@ struct Model {
     parts: HashMap<u32, Vec<u32>>,
     /// Element → the name of its type.
     type_name: HashMap<u32, String>,
+    /// Element → the openings voiding it.
+    voids: HashMap<u32, Vec<u32>>,
     project: Option<String>,
+    /// The project's unit assignment, which every length depends on.
+    units: Option<u32>,
 }
 
 impl Model {
@@ -315,7 +369,9 @@ impl Model {
             contained: HashMap::new(),
             parts: HashMap::new(),
             type_name: HashMap::new(),
+            voids: HashMap::new(),
             project: None,
+            units: None,
         };
         let mut scanner = EntityScanner::new(text);
         let mut relations = Vec::new();
@@ -326,12 +382,14 @@ impl Model {
                 "IFCBUILDINGSTOREY" => storey_ids.push(id),
                 "IFCRELCONTAINEDINSPATIALSTRUCTURE"
                 | "IFCRELAGGREGATES"
-                | "IFCRELDEFINESBYTYPE" => relations.push((id, class.clone())),
+                | "IFCRELDEFINESBYTYPE"
+                | "IFCRELVOIDSELEMENT" => relations.push((id, class.clone())),
                 "IFCPROJECT" => {
-                    m.project = decoder
-                        .decode_by_id(id)
-                        .ok()
-                        .and_then(|e| e.get_string(2).map(str::to_string))
+                    let project = decoder.decode_by_id(id).ok();
+                    m.project = project
+                        .as_ref()
+                        .and_then(|e| e.get_string(2).map(str::to_string));
+                    m.units = project.and_then(|e| e.get_ref(8));
                 }
                 _ => {}
             }
@@ -350,6 +408,11 @@ impl Model {
                 "IFCRELAGGREGATES" => {
                     if let (Some(whole), Some(parts)) = (e.get_ref(4), e.get_refs(5)) {
                         m.parts.entry(whole).or_default().extend(parts);
+                    }
+                }
+                "IFCRELVOIDSELEMENT" => {
+                    if let (Some(host), Some(opening)) = (e.get_ref(4), e.get_ref(5)) {
+                        m.voids.entry(host).or_default().push(opening);
                     }
                 }
                 _ => {
@@ -421,6 +484,12 @@ impl Model {
     /// The storey to cut and its members.
     fn choose(&self, options: &IfcOptions) -> Result<(Option<Storey>, Vec<u32>), IfcError> {
         if self.levels.is_empty() {
+            if let Some(want) = &options.storey {
+                return Err(IfcError::NoStorey {
+                    wanted: want.clone(),
+                    storeys: Vec::new(),
+                });
+            }
             // No storeys (a single-element file): every product, in file
             // order so that obstacles come out in the same order every time.
             let mut all: Vec<u32> = self.class.keys().copied().collect();
@@ -451,12 +520,14 @@ impl Model {
     }
 
     /// What element `id` gives when its mesh is cut at `band` (absolute
-    /// elevations); `mesh` meshes a decoded element, openings subtracted.
+    /// elevations); `mesh` meshes a decoded element, openings subtracted,
+    /// and says what it knows to be missing from the mesh.
     fn cut<E: std::fmt::Display>(
         &self,
         id: u32,
         decoder: &mut EntityDecoder,
-        mesh: impl Fn(&DecodedEntity, &mut EntityDecoder) -> Result<Mesh, E>,
+        checked: &Checked,
+        mesh: impl Fn(&DecodedEntity, &mut EntityDecoder) -> Result<(Mesh, Vec<String>), E>,
         band: [f64; 2],
     ) -> Cut {
         let Some(class) = self.class.get(&id) else {
@@ -466,32 +537,29 @@ impl Model {
             return Cut::Skipped;
         }
         let ifc_class = display_class(class);
+        let warning = |global_id: &str, reason: String| Warning {
+            global_id: global_id.to_string(),
+            class: ifc_class.clone(),
+            entity: Some(id),
+            line: checked.line_of(id),
+            reason,
+        };
         let entity = match decoder.decode_by_id(id) {
             Ok(e) => e,
-            // A broken record is named, not skipped in silence.
-            Err(e) => {
-                return Cut::Broken(BrokenRecord {
-                    id,
-                    class: ifc_class,
-                    reason: e.to_string(),
-                });
-            }
+            Err(e) => return Cut::Warning(warning("", format!("its record does not decode: {e}"))),
         };
         if entity.get_ref(6).is_none() {
             // No body of its own: an aggregate (a stair) whose parts are
             // members in their own right.
             return Cut::Skipped;
         }
-        let global_id = entity.get_string(0).unwrap_or("").to_string();
-        let warn = |reason: String| {
-            Cut::Warning(Warning {
-                global_id: global_id.clone(),
-                class: ifc_class.clone(),
-                reason,
-            })
-        };
-        let mesh = match mesh(&entity, decoder) {
-            Ok(m) if m.indices.is_empty() => {
+        let global_id = entity.get_string(0).unwrap_or("");
+        let warn = |reason: String| Cut::Warning(warning(global_id, reason));
+        if let Some(reason) = self.depends_on_broken(&entity, checked, decoder) {
+            return warn(reason);
+        }
+        let (mesh, incomplete) = match mesh(&entity, decoder) {
+            Ok((m, _)) if m.indices.is_empty() => {
                 return warn("the representation meshes to nothing".into());
             }
             Ok(m) => m,
@@ -505,17 +573,57 @@ impl Model {
             Ok(f) => f,
             Err(e) => return warn(format!("its section is not a valid polygon: {e}")),
         };
-        Cut::Obstacle(ObstacleDraft {
+        let incomplete = incomplete
+            .into_iter()
+            .map(|r| warning(global_id, r))
+            .collect();
+        let obstacle = ObstacleDraft {
             family: self.family(id, &entity, &ifc_class),
             description: None,
             name: entity.get_string(2).map(str::to_string),
-            ifc_class: Some(ifc_class),
-            id: global_id,
+            ifc_class: Some(ifc_class.clone()),
+            id: global_id.to_string(),
             kind: ObstacleKind::Solid,
             gain: None,
             prior: None,
             footprint: Ok(footprint),
-        })
+        };
+        Cut::Obstacle(obstacle, incomplete)
+    }
+
+    /// Why an element cannot be cut as the file means it: its placement
+    /// (slot 5), its geometry (slot 6) or an opening cut from it depends on
+    /// a broken record. Its owner history and type do not count.
+    fn depends_on_broken(
+        &self,
+        element: &DecodedEntity,
+        checked: &Checked,
+        decoder: &mut EntityDecoder,
+    ) -> Option<String> {
+        if checked.broken.is_empty() {
+            return None;
+        }
+        let under =
+            |slot: usize, e: &DecodedEntity| e.get_ref(slot).and_then(|r| checked.fault_under(r));
+        for (slot, what) in [(5, "placement"), (6, "geometry")] {
+            if let Some(b) = under(slot, element) {
+                return Some(format!(
+                    "skipped: its {what} depends on a broken record, {b}"
+                ));
+            }
+        }
+        for &opening in self.voids.get(&element.id).into_iter().flatten() {
+            let fault = match decoder.decode_by_id(opening) {
+                Ok(o) => under(5, &o).or_else(|| under(6, &o)),
+                Err(_) => checked.fault_under(opening),
+            };
+            if let Some(b) = fault {
+                return Some(format!(
+                    "skipped: its opening #{opening} depends on a broken record, {b}"
+                ));
+            }
+        }
+        None
     }
 
     /// The storey nearest elevation `z`, among those holding elements if
