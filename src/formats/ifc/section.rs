@@ -82,17 +82,25 @@ pub fn section(vertices: &[[f64; 3]], indices: &[u32], band: [f64; 2]) -> MultiP
     union_all(&pieces)
 }
 
-/// The union of `pieces`, pairwise in a balanced tree. (`geo::unary_union`
-/// came out empty on some furniture meshes of the shared files where
-/// pairwise unions give IfcOpenShell's area exactly.)
+/// The union of `pieces`, in one overlay pass (i_overlay, through
+/// `geo::unary_union`). Every ring is oriented first (exteriors
+/// counter-clockwise, holes clockwise): the pass fills by the sign of the
+/// winding number, picked from the first ring, so projected faces of both
+/// windings (a solid's top and bottom) would otherwise cancel where they
+/// overlap, and a union came out empty. One pass instead of a balanced tree
+/// of pairwise unions is what keeps a model of thousands of hollow members
+/// within its second (README, "IFC import").
 pub fn union_all(pieces: &[GeoPolygon<f64>]) -> MultiPolygon<f64> {
-    use geo::BooleanOps;
+    use geo::orient::{Direction, Orient};
     match pieces {
         [] => MultiPolygon::new(vec![]),
-        [one] => MultiPolygon::new(vec![one.clone()]),
+        [one] => MultiPolygon::new(vec![one.orient(Direction::Default)]),
         _ => {
-            let (a, b) = pieces.split_at(pieces.len() / 2);
-            union_all(a).union(&union_all(b))
+            let oriented: Vec<GeoPolygon<f64>> = pieces
+                .iter()
+                .map(|p| p.orient(Direction::Default))
+                .collect();
+            geo::unary_union(&oriented)
         }
     }
 }
