@@ -144,6 +144,31 @@ paths:
   /v1/sessions/{id}/site:
     parameters:
       - $ref: "#/components/parameters/SessionId"
+    get:
+      tags: [sessions]
+      operationId: exportSite
+      summary: The site as native JSON, as it is, beliefs included.
+      description: |
+        Every setting explicit (name, resolution, robot radius, bounds) and
+        each obstacle with its base `gain` and its current belief as its
+        `prior` (`alpha`, `beta`), so that the document uploaded to a new
+        session (`PUT .../site`) gives the same site, the same beliefs and
+        the same plans. A site over a Nav2 map is 409 `not_exportable`:
+        native JSON has no base map.
+      responses:
+        "200":
+          description: The site.
+          content:
+            application/json:
+              schema: {$ref: "#/components/schemas/Site"}
+        "401": {$ref: "#/components/responses/Unauthorized"}
+        "404": {$ref: "#/components/responses/NotFound"}
+        "409":
+          description: "`no_site`, or `not_exportable`: the site lies over a Nav2 map."
+          content:
+            application/problem+json:
+              schema: {$ref: "#/components/schemas/Problem"}
+        "503": {$ref: "#/components/responses/Timeout"}
     put:
       tags: [sessions]
       operationId: uploadSite
@@ -649,6 +674,7 @@ components:
             - not_found
             - method_not_allowed
             - no_site
+            - not_exportable
             - payload_too_large
             - prompt_too_long
             - unsupported_media_type

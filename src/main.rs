@@ -11,7 +11,8 @@ use serde::Serialize;
 
 use twinpath::belief::{Score, Trust};
 use twinpath::field::InfluenceRadius;
-use twinpath::formats::{self, ImportOptions, geojson, nav2};
+use twinpath::formats::ifc::{Band, IfcOptions};
+use twinpath::formats::{self, ImportOptions, geojson, native, nav2};
 use twinpath::grid::Connectivity;
 use twinpath::planner::{Algorithm, CostModel, Gamma, Heuristic, Scratch, SearchParams, Weight};
 use twinpath::scenario;
@@ -64,16 +65,55 @@ struct ConvertArgs {
     /// What to write.
     #[arg(long, value_enum)]
     to: ConvertTo,
-    /// Where: a file for `geojson` (default standard output), a directory for
-    /// `nav2` (it receives map.yaml and map.pgm).
+    /// Where: a file for `geojson` and `native` (default standard output), a
+    /// directory for `nav2` (it receives map.yaml and map.pgm).
     #[arg(long)]
     out: Option<PathBuf>,
+    #[command(flatten)]
+    cut: CutArgs,
 }
 
 #[derive(Clone, Copy, clap::ValueEnum)]
 enum ConvertTo {
+    /// GeoJSON (RFC 7946), in site metres.
     Geojson,
+    /// A Nav2 map: map.yaml and map.pgm.
     Nav2,
+    /// Native site JSON, every setting explicit: reads back as the same site.
+    Native,
+}
+
+/// Where an IFC model is cut, as the HTTP upload's `storey`, `band_low` and
+/// `band_high` queries; other formats ignore it.
+#[derive(clap::Args)]
+#[command(allow_negative_numbers = true)]
+struct CutArgs {
+    /// IFC: the storey to cut, by name or elevation in metres [default: the
+    /// one nearest 0 that holds elements].
+    #[arg(long)]
+    storey: Option<String>,
+    /// IFC: the robot's height band above the storey, metres: LOW,HIGH
+    /// [default: 0.05,1.8].
+    #[arg(long, value_parser = parse_band, allow_hyphen_values = true)]
+    band: Option<Band>,
+}
+
+impl CutArgs {
+    /// The import options these flags give.
+    fn options(&self) -> ImportOptions {
+        ImportOptions {
+            ifc: IfcOptions {
+                band: self.band.unwrap_or_default(),
+                storey: self.storey.clone(),
+            },
+            ..ImportOptions::default()
+        }
+    }
+}
+
+fn parse_band(s: &str) -> Result<Band, String> {
+    let p = parse_point(s).map_err(|_| format!("expected LOW,HIGH metres, got `{s}`"))?;
+    Band::new(p.x, p.y).map_err(|e| e.to_string())
 }
 
 #[derive(clap::Args)]
@@ -130,6 +170,8 @@ struct PlanArgs {
     /// Print JSON (the HTTP contract's field names) instead of a table.
     #[arg(long)]
     json: bool,
+    #[command(flatten)]
+    cut: CutArgs,
 }
 
 impl PlanArgs {
@@ -295,17 +337,25 @@ struct ObstacleOutput {
 }
 
 /// A site file in any format, named by its extension or, where that names
-/// none (`.json`), by its content: an IFC model's ground floor at the default
-/// band, its warnings printed.
-fn read_site(path: &std::path::Path) -> Result<twinpath::site::Site> {
+/// none (`.json`), by its content: an IFC model cut where `options` say, its
+/// warnings printed.
+fn read_site(path: &std::path::Path, options: &ImportOptions) -> Result<twinpath::site::Site> {
     let bytes = std::fs::read(path).with_context(|| format!("reading {}", path.display()))?;
     let name = path.file_name().map(|n| n.to_string_lossy());
     let site = formats::detect(None, name.as_deref(), &bytes)
-        .and_then(|format| formats::import(format, &bytes, &ImportOptions::default()))
+        .and_then(|format| formats::import(format, &bytes, options))
         .and_then(|import| {
             // Elements that could not be cut are named, never dropped silently.
             for w in import.report.ifc.iter().flat_map(|i| &i.warnings) {
-                eprintln!("warning: {} {}: {}", w.class, w.global_id, w.reason);
+                let line = w.line.map(|l| format!("line {l}, ")).unwrap_or_default();
+                let entity = w
+                    .entity
+                    .map(|e| format!("entity #{e} "))
+                    .unwrap_or_default();
+                eprintln!(
+                    "warning: {line}{entity}{} {}: {}",
+                    w.class, w.global_id, w.reason
+                );
             }
             import.build()
         });
@@ -314,15 +364,25 @@ fn read_site(path: &std::path::Path) -> Result<twinpath::site::Site> {
 }
 
 fn convert(args: ConvertArgs) -> Result<()> {
-    let site = read_site(&args.site)?;
-    match args.to {
-        ConvertTo::Geojson => {
-            let text = geojson::write(&site, |_| serde_json::Map::new()).to_string();
-            match &args.out {
-                Some(path) => std::fs::write(path, text)
-                    .with_context(|| format!("writing {}", path.display()))?,
-                None => println!("{text}"),
+    let site = read_site(&args.site, &args.cut.options())?;
+    let write = |text: String| -> Result<()> {
+        match &args.out {
+            Some(path) => {
+                std::fs::write(path, text).with_context(|| format!("writing {}", path.display()))
             }
+            None => {
+                println!("{text}");
+                Ok(())
+            }
+        }
+    };
+    match args.to {
+        ConvertTo::Geojson => write(geojson::write(&site, |_| serde_json::Map::new()).to_string())?,
+        ConvertTo::Native => {
+            if site.base().is_some() {
+                bail!("a site over a Nav2 map has no native JSON form: convert it --to nav2");
+            }
+            write(serde_json::to_string_pretty(&native::write(&site))?)?
         }
         ConvertTo::Nav2 => {
             let dir = args
@@ -340,7 +400,7 @@ fn convert(args: ConvertArgs) -> Result<()> {
 }
 
 fn plan(args: PlanArgs) -> Result<()> {
-    let site = read_site(&args.site)?;
+    let site = read_site(&args.site, &args.cut.options())?;
     let settings = args.settings()?;
     let mut twin = settings.twin(site);
     let trust = settings.trust;

@@ -271,26 +271,103 @@ fn convert_reads_ifc() {
 }
 
 #[test]
-fn convert_names_the_line_of_a_broken_ifc() {
+fn convert_warns_of_a_broken_ifc_record_and_refuses_a_truncated_file() {
     let text = std::fs::read_to_string(concat!(
         env!("CARGO_MANIFEST_DIR"),
-        "/../shared/ifc/bsi-wall-standard-case.ifc"
+        "/../shared/ifc/AC20-FZK-Haus.ifc"
     ))
     .unwrap();
     let dir = std::env::temp_dir().join(format!("twinpath-cli-ifc-{}", std::process::id()));
     std::fs::create_dir_all(&dir).unwrap();
     let broken = dir.join("broken.ifc");
+    let end = text.rfind("ENDSEC;").unwrap();
     std::fs::write(
         &broken,
-        text.replacen("#1=", "#1=IFCLABEL(#777777);\n#0=", 1),
+        format!(
+            "{}#9999991=IFCLABEL(#777777);\n{}",
+            &text[..end],
+            &text[end..]
+        ),
     )
     .unwrap();
     let (code, out, err) = twinpath(&["convert", broken.to_str().unwrap(), "--to", "geojson"]);
-    assert_eq!(code, 2, "{out}");
+    assert_eq!(code, 0, "{err}");
+    assert!(serde_json::from_str::<serde_json::Value>(&out).is_ok());
+    let line = text[..end].lines().count() + 1;
     assert!(
-        err.contains("entity #1") && err.contains("#777777"),
+        err.contains(&format!("line {line}, entity #9999991")) && err.contains("#777777"),
         "{err}"
     );
+    let cut = dir.join("cut.ifc");
+    std::fs::write(&cut, &text[..text.len() / 2]).unwrap();
+    let (code, _, err) = twinpath(&["convert", cut.to_str().unwrap(), "--to", "geojson"]);
+    assert_eq!(code, 2);
+    assert!(err.contains("line ") && err.contains("truncated"), "{err}");
+    std::fs::remove_dir_all(&dir).unwrap();
+}
+
+#[test]
+fn convert_and_plan_cut_an_ifc_where_told() {
+    let ifc = concat!(
+        env!("CARGO_MANIFEST_DIR"),
+        "/../shared/ifc/AC20-FZK-Haus.ifc"
+    );
+    let features = |extra: &[&str]| {
+        let mut args = vec!["convert", ifc, "--to", "geojson"];
+        args.extend_from_slice(extra);
+        let (code, out, err) = twinpath(&args);
+        assert_eq!(code, 0, "{extra:?}: {err}");
+        let doc: serde_json::Value = serde_json::from_str(&out).unwrap();
+        let ids: std::collections::BTreeSet<String> = doc["features"]
+            .as_array()
+            .unwrap()
+            .iter()
+            .map(|f| f["properties"]["id"].as_str().unwrap().to_string())
+            .collect();
+        ids
+    };
+    let ground = features(&[]);
+    let upper = features(&["--storey", "Dachgeschoss"]);
+    assert!(
+        !upper.is_empty() && upper.is_disjoint(&ground),
+        "another storey's elements"
+    );
+    // A band below the window sills leaves the windows out.
+    let low = features(&["--band", "0.05,0.3"]);
+    assert!(!low.is_empty() && low.len() < ground.len() && low.is_subset(&ground));
+    let (code, _, err) = twinpath(&["convert", ifc, "--to", "geojson", "--band", "1.8,0.05"]);
+    assert_eq!(code, 2);
+    assert!(err.contains("band"), "{err}");
+    let (code, _, err) = twinpath(&[
+        "plan", "--site", ifc, "--storey", "Keller", "--start", "1,1", "--goal", "2,2",
+    ]);
+    assert_eq!(code, 2);
+    assert!(err.contains("no storey `Keller`"), "{err}");
+}
+
+#[test]
+fn convert_to_native_reads_back_as_the_same_site() {
+    let dir = std::env::temp_dir().join(format!("twinpath-cli-native-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    let geo = dir.join("work-zone.geojson");
+    let (code, _, err) = to_geojson(&geo);
+    assert_eq!(code, 0, "{err}");
+    let native = dir.join("again.json");
+    let (code, _, err) = twinpath(&[
+        "convert",
+        geo.to_str().unwrap(),
+        "--to",
+        "native",
+        "--out",
+        native.to_str().unwrap(),
+    ]);
+    assert_eq!(code, 0, "{err}");
+    let doc = json(&std::fs::read_to_string(&native).unwrap());
+    assert!(
+        doc["resolution"].is_number() && doc["bounds"]["min"].is_array(),
+        "{doc}"
+    );
+    assert!((plan_on(native.to_str().unwrap()) - plan_on(SITE)).abs() < 1e-9);
     std::fs::remove_dir_all(&dir).unwrap();
 }
 

@@ -1,5 +1,6 @@
-//! A site out and back in: GeoJSON export and upload (and plans drawn as
-//! GeoJSON), and Nav2 map bundles uploaded zipped or as multipart.
+//! A site out and back in: native JSON export (beliefs included) and
+//! upload, GeoJSON export and upload (and plans drawn as GeoJSON), and Nav2
+//! map bundles uploaded zipped or as multipart.
 
 mod common;
 
@@ -157,6 +158,12 @@ async fn a_nav2_map_out_and_in_is_the_same_map_alone_or_under_obstacles() {
     );
     let (status, plan) = s.post(PLANS, &route(&b, "/plans"), work_zone_plan()).await;
     assert_eq!(status, StatusCode::OK, "{plan}");
+    // Native JSON has no base map: such a site is not exported as it.
+    let (status, _, problem) = s.send(Method::GET, SITE, &route(&b, "/site"), None).await;
+    assert_eq!(
+        (status, code(&problem)),
+        (StatusCode::CONFLICT, "not_exportable")
+    );
     let (status, problem) = s
         .post(
             PLANS,
@@ -261,4 +268,63 @@ async fn a_nav2_map_out_and_in_is_the_same_map_alone_or_under_obstacles() {
         pgm,
         "a failed upload changed nothing"
     );
+}
+
+#[tokio::test]
+async fn a_site_exported_as_native_json_uploads_again_as_it_was() {
+    let s = Server::start().await;
+    let a = s.session_with(fixture("work-zone.site.json")).await;
+    // Beliefs moved away from the prior, unevenly.
+    let (status, _) = s
+        .post(
+            OBSERVATIONS,
+            &route(&a, "/observations"),
+            json!({"scores": {"ws-1": 1.0, "wall-4": 0.2}, "trust": 3}),
+        )
+        .await;
+    assert_eq!(status, StatusCode::CREATED);
+    let (status, headers, doc) = s.send(Method::GET, SITE, &route(&a, "/site"), None).await;
+    assert_eq!(status, StatusCode::OK, "{doc}");
+    assert_eq!(headers["content-type"], "application/json");
+    // Uploaded to a session whose own prior differs: the document's priors win.
+    let (_, created) = s
+        .post(
+            "/v1/sessions",
+            "/v1/sessions",
+            json!({"settings": {"prior": {"alpha": 4, "beta": 1}}}),
+        )
+        .await;
+    let b = created["id"].as_str().unwrap().to_string();
+    let (status, uploaded) = s
+        .put_raw(
+            SITE,
+            &route(&b, "/site"),
+            "application/json",
+            doc.to_string(),
+        )
+        .await;
+    assert_eq!(status, StatusCode::OK, "{uploaded}");
+    let (_, before) = s.get(OBSTACLES, &route(&a, "/obstacles")).await;
+    let (_, after) = s.get(OBSTACLES, &route(&b, "/obstacles")).await;
+    assert_eq!(after, before, "the same obstacles with the same beliefs");
+    let moved = before["obstacles"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .find(|o| o["id"] == "ws-1")
+        .unwrap();
+    assert!(moved["mean"].as_f64().unwrap() > 0.7, "{moved}");
+    assert!(
+        s.bytes(&route(&a, "/costmap.png?layer=combined")).await
+            == s.bytes(&route(&b, "/costmap.png?layer=combined")).await,
+        "the same cost field"
+    );
+    let plan = json!({"start": [7.8, 11.25], "goal": [11.86, 11.66], "baseline": true});
+    let (_, pa) = s.post(PLANS, &route(&a, "/plans"), plan.clone()).await;
+    let (_, pb) = s.post(PLANS, &route(&b, "/plans"), plan).await;
+    assert_eq!(pa["path"], pb["path"]);
+    assert_eq!(pa["metrics"]["cost"], pb["metrics"]["cost"]);
+    // And out again, the same document.
+    let (_, _, again) = s.send(Method::GET, SITE, &route(&b, "/site"), None).await;
+    assert_eq!(again, doc);
 }

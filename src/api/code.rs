@@ -48,6 +48,7 @@ codes! {
     NotFound = "not_found", NOT_FOUND, "No such route";
     MethodNotAllowed = "method_not_allowed", METHOD_NOT_ALLOWED, "The route does not take this method";
     NoSite = "no_site", CONFLICT, "The session has no site yet";
+    NotExportable = "not_exportable", CONFLICT, "The site has no export in that form";
     PayloadTooLarge = "payload_too_large", PAYLOAD_TOO_LARGE, "The body is over the limit";
     PromptTooLong = "prompt_too_long", PAYLOAD_TOO_LARGE, "The prompt is over the limit";
     UnsupportedMediaType = "unsupported_media_type", UNSUPPORTED_MEDIA_TYPE, "Not a site format";

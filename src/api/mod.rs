@@ -164,7 +164,10 @@ pub fn app(state: Arc<AppState>) -> Router {
             "/sessions/{id}",
             get(sessions::read).delete(sessions::remove),
         )
-        .route("/sessions/{id}/site", put(site::upload))
+        .route(
+            "/sessions/{id}/site",
+            put(site::upload).get(site::export_native),
+        )
         .route("/sessions/{id}/obstacles", get(site::obstacles))
         .route("/sessions/{id}/site.geojson", get(site::export_geojson))
         .route("/sessions/{id}/nav2/map.yaml", get(nav2::map_yaml))

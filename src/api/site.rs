@@ -1,4 +1,5 @@
-//! `PUT /v1/sessions/{id}/site` and `GET /v1/sessions/{id}/obstacles`.
+//! `PUT /v1/sessions/{id}/site`, `GET /v1/sessions/{id}/site` (native JSON),
+//! `GET /v1/sessions/{id}/obstacles` and `GET /v1/sessions/{id}/site.geojson`.
 
 use std::sync::Arc;
 
@@ -9,12 +10,13 @@ use axum::response::{IntoResponse, Response};
 use serde::{Deserialize, Serialize};
 
 use super::AppState;
+use super::code::Code;
 use super::error::ApiError;
 use super::extract::{QueryParams, SessionPath, SessionTwin, body_bytes};
 use crate::formats::ifc::{Band, IfcOptions, IfcReport};
 use crate::formats::nav2::bundle::Parts;
-use crate::formats::{self, Format, ImportError, ImportOptions, Overrides, geojson};
-use crate::site::{ObstacleKind, SiteLimits};
+use crate::formats::{self, Format, ImportError, ImportOptions, Overrides, geojson, native};
+use crate::site::{ObstacleKind, Prior, SiteLimits};
 use crate::store::SiteSummary;
 
 /// Answer of a site upload.
@@ -247,6 +249,38 @@ pub async fn export_geojson(
         })
         .await?;
     Ok(geo_json(doc))
+}
+
+/// `GET /v1/sessions/{id}/site`: the site as native JSON, as it is: every
+/// setting explicit and each obstacle's current belief as its `prior`, so
+/// that the document uploaded to a new session gives the same site, the
+/// same beliefs and the same plans. A site over a Nav2 map is 409
+/// `not_exportable` (native JSON has no base map). Written on the work pool.
+pub async fn export_native(
+    State(state): State<Arc<AppState>>,
+    Path(id): Path<String>,
+    SessionTwin(twin, _): SessionTwin,
+) -> Result<Response, ApiError> {
+    if twin.site().base().is_some() {
+        return Err(ApiError::new(
+            Code::NotExportable,
+            "the site lies over a Nav2 map, which native JSON cannot carry: \
+             export it as a Nav2 map (GET .../nav2/map.yaml, .../nav2/map.pgm)",
+        ));
+    }
+    let doc = state
+        .work(Some(&id), move |_| {
+            native::write_with(twin.site(), |i| {
+                let b = twin.belief_state(i);
+                Some(Prior {
+                    alpha: b.alpha,
+                    beta: b.beta,
+                })
+            })
+            .to_string()
+        })
+        .await?;
+    Ok(([(header::CONTENT_TYPE, "application/json")], doc).into_response())
 }
 
 /// `doc`, GeoJSON text, as an `application/geo+json` response.

@@ -116,11 +116,20 @@ impl RawSite {
 /// were parsed. A base map is not part of native JSON (see
 /// [`crate::site::basemap`]).
 pub fn write(site: &Site) -> Value {
+    write_with(site, |i| site.obstacles()[i].prior)
+}
+
+/// The site as native JSON as [`write`] writes it, each obstacle `i` with
+/// the prior `prior(i)` gives (none: the session's): an export of a session
+/// gives each its current belief, so the document uploaded to a new session
+/// starts where this one stands.
+pub fn write_with(site: &Site, prior: impl Fn(usize) -> Option<Prior>) -> Value {
     let b = site.bounds().aabb();
     let obstacles: Vec<Value> = site
         .obstacles()
         .iter()
-        .map(|o| {
+        .enumerate()
+        .map(|(i, o)| {
             let mut v = json!({
                 "id": o.id, "family": o.family, "name": o.name, "kind": o.kind,
                 "gain": o.base_gain, "footprint": footprint(&o.footprint),
@@ -131,7 +140,7 @@ pub fn write(site: &Site) -> Value {
             if let Some(c) = &o.ifc_class {
                 v["ifc_class"] = json!(c);
             }
-            if let Some(p) = o.prior {
+            if let Some(p) = prior(i) {
                 v["prior"] = json!(p);
             }
             v
