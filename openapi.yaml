@@ -263,16 +263,31 @@ paths:
         rectangles as their corners, circles as 128-vertex polygons;
         properties `id`, `family`, `name`, `description`, `kind`, `gain` (the
         base gain λ⁰), `prior`, and the current `alpha`, `beta`, `mean` and
-        `current_gain`.
+        `current_gain`. Coordinates are the site's local metres by default;
+        `crs=wgs84` writes WGS 84 longitude and latitude (RFC 7946) for a
+        georeferenced site (an IFC model's `IfcMapConversion`, or its
+        `IfcSite` reference latitude and longitude), with `bbox` in degrees
+        and without `resolution` and `robot_radius`: for GIS tools, not for
+        uploading back.
+      parameters:
+        - name: crs
+          in: query
+          description: "The coordinates: `local` (site metres, the default) or `wgs84` (longitude, latitude; 409 `not_exportable` for a site that is not georeferenced)."
+          schema: {type: string, enum: [local, wgs84]}
       responses:
         "200":
           description: The site.
           content:
             application/geo+json:
               schema: {$ref: "#/components/schemas/SiteGeoJson"}
+        "400": {$ref: "#/components/responses/Malformed"}
         "401": {$ref: "#/components/responses/Unauthorized"}
         "404": {$ref: "#/components/responses/NotFound"}
-        "409": {$ref: "#/components/responses/NoSite"}
+        "409":
+          description: "`no_site`, or `not_exportable`: `crs=wgs84` of a site that is not georeferenced."
+          content:
+            application/problem+json:
+              schema: {$ref: "#/components/schemas/Problem"}
         "503": {$ref: "#/components/responses/Timeout"}
 
   /v1/sessions/{id}/nav2/map.yaml:
@@ -868,9 +883,32 @@ components:
           properties:
             min: {$ref: "#/components/schemas/Position"}
             max: {$ref: "#/components/schemas/Position"}
+        georeference: {$ref: "#/components/schemas/Georeference"}
         obstacles:
           type: array
           items: {$ref: "#/components/schemas/ObstacleInput"}
+
+    Georeference:
+      description: "Where the site's metres lie on the Earth (from an IFC model): a map conversion to a projected CRS, or a reference point with true north."
+      oneOf:
+        - type: object
+          required: [type, epsg, eastings, northings, x_axis, scale]
+          additionalProperties: false
+          properties:
+            type: {const: map_conversion}
+            epsg: {type: integer, minimum: 0, maximum: 65535, description: "The map CRS, e.g. 25832 (ETRS89 / UTM 32N)."}
+            eastings: {type: number}
+            northings: {type: number}
+            x_axis: {$ref: "#/components/schemas/Position"}
+            scale: {type: number, exclusiveMinimum: 0, description: Map metres per site metre.}
+        - type: object
+          required: [type, latitude, longitude, true_north]
+          additionalProperties: false
+          properties:
+            type: {const: reference_point}
+            latitude: {type: number, minimum: -90, maximum: 90}
+            longitude: {type: number, minimum: -180, maximum: 180}
+            true_north: {$ref: "#/components/schemas/Position"}
 
     SiteSummary:
       type: object

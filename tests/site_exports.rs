@@ -328,3 +328,119 @@ async fn a_site_exported_as_native_json_uploads_again_as_it_was() {
     let (_, _, again) = s.send(Method::GET, SITE, &route(&b, "/site"), None).await;
     assert_eq!(again, doc);
 }
+
+#[tokio::test]
+async fn a_georeferenced_ifc_exports_longitude_and_latitude() {
+    let s = Server::start().await;
+    let (_, created) = s.post("/v1/sessions", "/v1/sessions", json!({})).await;
+    let id = created["id"].as_str().unwrap().to_string();
+    let shared = |stem: &str| {
+        let path = format!("{}/../shared/ifc/{stem}.ifc", env!("CARGO_MANIFEST_DIR"));
+        std::fs::read_to_string(path).unwrap()
+    };
+    let get = |query: &'static str| {
+        let (s, path) = (&s, route(&id, &format!("/site.geojson{query}")));
+        async move {
+            s.send(Method::GET, "/v1/sessions/{id}/site.geojson", &path, None)
+                .await
+        }
+    };
+    let positions = |doc: &Value| -> Vec<[f64; 2]> {
+        fn walk(v: &Value, out: &mut Vec<[f64; 2]>) {
+            match v.as_array() {
+                Some(a) if a.first().is_some_and(Value::is_number) => {
+                    out.push([a[0].as_f64().unwrap(), a[1].as_f64().unwrap()])
+                }
+                Some(a) => a.iter().for_each(|x| walk(x, out)),
+                None => {}
+            }
+        }
+        let mut out = Vec::new();
+        for f in doc["features"].as_array().unwrap() {
+            walk(&f["geometry"]["coordinates"], &mut out);
+        }
+        out
+    };
+    // FZK-Haus: its IfcSite stands at 49°6'1.566" N, 8°26'11.5404" E.
+    let (status, uploaded) = s
+        .put_raw(
+            SITE,
+            &route(&id, "/site"),
+            "model/ifc",
+            shared("AC20-FZK-Haus"),
+        )
+        .await;
+    assert_eq!(status, StatusCode::OK, "{uploaded}");
+    let (status, _, local) = get("").await;
+    assert_eq!(status, StatusCode::OK);
+    let (status, _, wgs84) = get("?crs=wgs84").await;
+    assert_eq!(status, StatusCode::OK, "{wgs84}");
+    let (lat0, lon0): (f64, f64) = (
+        49.0 + 6.0 / 60.0 + 1.566 / 3600.0,
+        8.0 + 26.0 / 60.0 + 11.5404 / 3600.0,
+    );
+    let (metres, degrees) = (positions(&local), positions(&wgs84));
+    assert_eq!(metres.len(), degrees.len());
+    // Each position, turned back into metres east and north of the origin
+    // on a sphere of the mean radius, is where the local export puts it,
+    // turned by the model's true north (to the sphere's approximation: 0.5%
+    // of 12 m).
+    let (_, _, native) = s.send(Method::GET, SITE, &route(&id, "/site"), None).await;
+    let north = &native["georeference"]["true_north"];
+    let (nx, ny) = (north[0].as_f64().unwrap(), north[1].as_f64().unwrap());
+    let len = nx.hypot(ny);
+    let (nx, ny) = (nx / len, ny / len);
+    assert!(nx.abs() > 0.1, "FZK-Haus is not drawn north up");
+    let r = 6_371_000.0_f64;
+    for (m, d) in metres.iter().zip(&degrees) {
+        let east = (d[0] - lon0).to_radians() * r * lat0.to_radians().cos();
+        let north = (d[1] - lat0).to_radians() * r;
+        let (want_east, want_north) = (m[0] * ny - m[1] * nx, m[0] * nx + m[1] * ny);
+        assert!(
+            (east - want_east).abs() < 0.06 && (north - want_north).abs() < 0.06,
+            "{m:?} → {d:?}"
+        );
+    }
+    let bbox = wgs84["bbox"].as_array().unwrap();
+    assert!((bbox[0].as_f64().unwrap() - lon0).abs() < 1e-3, "{bbox:?}");
+    assert!(wgs84.get("resolution").is_none());
+    // The native export carries the georeference, so the site uploads again
+    // georeferenced.
+    assert_eq!(native["georeference"]["type"], "reference_point");
+    // A map conversion (ETRS89 / UTM 32N) wins over the reference point.
+    let fzk = shared("AC20-FZK-Haus");
+    let end = fzk.rfind("ENDSEC;").unwrap();
+    let utm = format!(
+        "{}#9999990=IFCPROJECTEDCRS('EPSG:25832',$,$,$,$,$,$);\n\
+         #9999991=IFCMAPCONVERSION(#100,#9999990,500000.,5540000.,0.,0.,1.,1.);\n{}",
+        &fzk[..end],
+        &fzk[end..]
+    );
+    let (status, _) = s
+        .put_raw(SITE, &route(&id, "/site"), "model/ifc", utm)
+        .await;
+    assert_eq!(status, StatusCode::OK);
+    let (_, _, wgs84) = get("?crs=wgs84").await;
+    let degrees = positions(&wgs84);
+    // The local x axis runs north on the map: site (x, y) is 9° E plus
+    // −y metres east and 50° N plus x metres north, near enough.
+    for (m, d) in metres.iter().zip(&degrees) {
+        let east = (d[0] - 9.0).to_radians() * r * 50.0_f64.to_radians().cos();
+        assert!((east + m[1]).abs() < 0.5, "{m:?} → {d:?}");
+        assert!((d[1] - 50.0).abs() < 0.05, "{d:?}");
+    }
+    // A site that is not georeferenced has no WGS 84 export.
+    let plain = s.session_with(fixture("work-zone.site.json")).await;
+    let (status, _, problem) = s
+        .send(
+            Method::GET,
+            "/v1/sessions/{id}/site.geojson",
+            &route(&plain, "/site.geojson?crs=wgs84"),
+            None,
+        )
+        .await;
+    assert_eq!(
+        (status, code(&problem)),
+        (StatusCode::CONFLICT, "not_exportable")
+    );
+}

@@ -45,6 +45,7 @@ pub fn big_site(n: usize) -> Site {
         bounds: Some(([0.0, 0.0], [100.0, 100.0])),
         obstacles,
         base: None,
+        georeference: None,
     };
     Site::build(draft, &SiteLimits::default()).expect("bench site is valid")
 }

@@ -224,17 +224,56 @@ pub async fn obstacles(SessionTwin(twin, _): SessionTwin) -> Json<Obstacles> {
     Json(Obstacles { obstacles })
 }
 
+/// The coordinates a GeoJSON export is written in.
+#[derive(Debug, Clone, Copy, Default, PartialEq, Eq, Deserialize)]
+#[serde(rename_all = "lowercase")]
+pub enum Crs {
+    /// The site's own metres (x east, y north): the default, and what
+    /// uploads back.
+    #[default]
+    Local,
+    /// WGS 84 longitude and latitude, degrees, as RFC 7946 requires: for a
+    /// georeferenced site.
+    Wgs84,
+}
+
+/// Query of a GeoJSON export.
+#[derive(Debug, Default, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct GeoJsonQuery {
+    /// The coordinates to write in.
+    #[serde(default)]
+    crs: Crs,
+}
+
 /// `GET /v1/sessions/{id}/site.geojson`: the site as GeoJSON, each obstacle
-/// with its current `alpha`, `beta`, `mean` and `gain`.
+/// with its current `alpha`, `beta`, `mean` and `gain`; in site metres, or
+/// with `crs=wgs84` in longitude and latitude (409 `not_exportable` for a
+/// site that is not georeferenced, or whose map CRS cannot be converted).
 /// Written on the work pool within the session's share.
 pub async fn export_geojson(
     State(state): State<Arc<AppState>>,
     Path(id): Path<String>,
     SessionTwin(twin, _): SessionTwin,
+    QueryParams(q): QueryParams<GeoJsonQuery>,
 ) -> Result<Response, ApiError> {
+    let to_wgs84 = match (q.crs, twin.site().georeference()) {
+        (Crs::Local, _) => None,
+        (Crs::Wgs84, None) => {
+            return Err(ApiError::new(
+                Code::NotExportable,
+                "the site is not georeferenced (no IfcMapConversion or IfcSite reference \
+                 latitude and longitude): it has no WGS 84 coordinates",
+            ));
+        }
+        (Crs::Wgs84, Some(g)) => Some(
+            g.to_wgs84()
+                .map_err(|e| ApiError::new(Code::NotExportable, e.to_string()))?,
+        ),
+    };
     let doc = state
         .work(Some(&id), move |_| {
-            geojson::write(twin.site(), |i| {
+            let doc = geojson::write(twin.site(), |i| {
                 let b = twin.belief_state(i);
                 let mut m = serde_json::Map::new();
                 m.insert("alpha".into(), b.alpha.into());
@@ -242,10 +281,14 @@ pub async fn export_geojson(
                 m.insert("mean".into(), b.mean.into());
                 m.insert("current_gain".into(), b.gain.into());
                 m
-            })
+            });
+            let doc = match to_wgs84 {
+                Some(f) => geojson::in_wgs84(doc, f),
+                None => doc,
+            };
             // Written on the worker too: for a large site, the text is most
             // of the cost.
-            .to_string()
+            doc.to_string()
         })
         .await?;
     Ok(geo_json(doc))

@@ -147,6 +147,7 @@ pub fn draft(value: Value) -> Result<SiteDraft, SiteError> {
         bounds,
         obstacles,
         base: None,
+        georeference: None,
     })
 }
 
@@ -228,6 +229,52 @@ pub fn write(site: &Site, extra: impl Fn(usize) -> Map<String, Value>) -> Value 
         "bbox": [b.min.x, b.min.y, b.max.x, b.max.y],
         "features": features,
     })
+}
+
+/// `doc`, a FeatureCollection [`write`] wrote in site metres, with every
+/// position mapped by `to_wgs84` to longitude and latitude (RFC 7946 §4),
+/// its `bbox` recomputed in degrees, and the members that are site metres
+/// (`resolution`, `robot_radius`) left out: a document for GIS tools, not
+/// for uploading back.
+pub fn in_wgs84(mut doc: Value, to_wgs84: impl Fn([f64; 2]) -> [f64; 2]) -> Value {
+    let mut bbox = [
+        f64::INFINITY,
+        f64::INFINITY,
+        f64::NEG_INFINITY,
+        f64::NEG_INFINITY,
+    ];
+    let mut visit = |p: &mut Value| {
+        if let (Some(x), Some(y)) = (p[0].as_f64(), p[1].as_f64()) {
+            let [lon, lat] = to_wgs84([x, y]);
+            bbox = [
+                bbox[0].min(lon),
+                bbox[1].min(lat),
+                bbox[2].max(lon),
+                bbox[3].max(lat),
+            ];
+            *p = json!([lon, lat]);
+        }
+    };
+    if let Some(features) = doc["features"].as_array_mut() {
+        for f in features {
+            positions(&mut f["geometry"]["coordinates"], &mut visit);
+        }
+    }
+    if let Some(m) = doc.as_object_mut() {
+        m.remove("resolution");
+        m.remove("robot_radius");
+        m.insert("bbox".into(), json!(bbox));
+    }
+    doc
+}
+
+/// Calls `visit` on every position (an array of numbers) nested in `v`.
+fn positions(v: &mut Value, visit: &mut impl FnMut(&mut Value)) {
+    match v.as_array_mut() {
+        Some(a) if a.first().is_some_and(Value::is_number) => visit(v),
+        Some(a) => a.iter_mut().for_each(|x| positions(x, visit)),
+        None => {}
+    }
 }
 
 /// A path as a LineString feature with `properties`. A one-cell path (start

@@ -13,6 +13,7 @@ use serde_json::{Value, json};
 use super::json::typed;
 use super::shape::{RawFootprint, geometry};
 use crate::site::footprint::Footprint;
+use crate::site::georef::Georeference;
 use crate::site::{
     MAX_SITE_VERTICES, ObstacleDraft, ObstacleKind, Prior, Site, SiteDraft, SiteError, SiteLimits,
 };
@@ -24,6 +25,7 @@ struct RawSite {
     resolution: Option<f64>,
     robot_radius: Option<f64>,
     bounds: Option<RawBounds>,
+    georeference: Option<Georeference>,
     obstacles: Vec<RawObstacle>,
 }
 
@@ -107,6 +109,7 @@ impl RawSite {
                 })
                 .collect(),
             base: None,
+            georeference: self.georeference,
         }
     }
 }
@@ -146,13 +149,17 @@ pub fn write_with(site: &Site, prior: impl Fn(usize) -> Option<Prior>) -> Value 
             v
         })
         .collect();
-    json!({
+    let mut doc = json!({
         "name": site.name(),
         "resolution": site.resolution(),
         "robot_radius": site.robot_radius(),
         "bounds": {"min": [b.min.x, b.min.y], "max": [b.max.x, b.max.y]},
         "obstacles": obstacles,
-    })
+    });
+    if let Some(g) = site.georeference() {
+        doc["georeference"] = json!(g);
+    }
+    doc
 }
 
 fn footprint(f: &Footprint) -> Value {

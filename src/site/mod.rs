@@ -10,6 +10,7 @@
 
 pub mod basemap;
 pub mod footprint;
+pub mod georef;
 
 use serde::{Deserialize, Serialize};
 use thiserror::Error;
@@ -184,6 +185,8 @@ pub struct SiteDraft {
     /// given, its extent is the default bounds and its resolution the default
     /// cell size, so cells and pixels align.
     pub base: Option<basemap::BaseMap>,
+    /// Where the site's metres lie on the Earth, if the source says.
+    pub georeference: Option<georef::Georeference>,
 }
 
 /// Why a site is not valid. Each variant names the offending field or obstacle.
@@ -276,6 +279,9 @@ pub enum SiteError {
     /// The base map is not a valid raster.
     #[error("base map: {0}")]
     Map(#[from] basemap::BaseMapError),
+    /// The georeference has a number out of range.
+    #[error(transparent)]
+    Georeference(#[from] georef::GeorefError),
     /// More obstacles than allowed.
     #[error("{count} obstacles exceed the limit of {limit}")]
     TooManyObstacles {
@@ -309,6 +315,7 @@ pub struct Site {
     bounds: Bounds,
     obstacles: Vec<Obstacle>,
     base: Option<std::sync::Arc<basemap::BaseMap>>,
+    georeference: Option<georef::Georeference>,
 }
 
 impl Site {
@@ -342,6 +349,9 @@ impl Site {
         if vertices > MAX_SITE_VERTICES {
             return Err(SiteError::TooManyVertices(vertices));
         }
+        if let Some(g) = &draft.georeference {
+            g.check()?;
+        }
         let obstacles = build_obstacles(draft.obstacles)?;
         let bounds = match (draft.bounds, &draft.base) {
             (Some((min, max)), _) => Bounds::new(min, max)?,
@@ -369,6 +379,7 @@ impl Site {
             bounds,
             obstacles,
             base: draft.base.map(std::sync::Arc::new),
+            georeference: draft.georeference,
         };
         let (width, height) = site.grid_size();
         // Searches index cells with u32.
@@ -411,6 +422,11 @@ impl Site {
     /// The base occupancy layer, if the site has one.
     pub fn base(&self) -> Option<&basemap::BaseMap> {
         self.base.as_deref()
+    }
+
+    /// Where the site's metres lie on the Earth, if its source said.
+    pub fn georeference(&self) -> Option<&georef::Georeference> {
+        self.georeference.as_ref()
     }
 
     /// Index of the obstacle with this id.

@@ -30,6 +30,7 @@ use ifc_lite_geometry::{GeometryRouter, Mesh, void_index_from_content};
 use serde::Serialize;
 use thiserror::Error;
 
+use crate::site::georef::Georeference;
 use crate::site::{ObstacleDraft, ObstacleKind, SiteDraft};
 pub use section::union_all;
 pub use step::BrokenRecord;
@@ -310,6 +311,7 @@ pub fn read(text: &str, options: &IfcOptions) -> Result<IfcImport, IfcError> {
         draft: SiteDraft {
             name: model.project.clone(),
             obstacles,
+            georeference: model.georeference(&mut decoder),
             ..Default::default()
         },
         storeys: model.levels.iter().map(|l| l.storey.clone()).collect(),
@@ -359,6 +361,13 @@ struct Model {
     project: Option<String>,
     /// The project's unit assignment, which every length depends on.
     units: Option<u32>,
+    /// The project's first representation context (its true north).
+    context: Option<u32>,
+    /// The first `IfcMapConversion` and `IfcSite`, for the georeference.
+    map_conversion: Option<u32>,
+    site: Option<u32>,
+    /// Metres per file length unit.
+    scale: f64,
 }
 
 impl Model {
@@ -372,6 +381,10 @@ impl Model {
             voids: HashMap::new(),
             project: None,
             units: None,
+            context: None,
+            map_conversion: None,
+            site: None,
+            scale,
         };
         let mut scanner = EntityScanner::new(text);
         let mut relations = Vec::new();
@@ -389,7 +402,17 @@ impl Model {
                     m.project = project
                         .as_ref()
                         .and_then(|e| e.get_string(2).map(str::to_string));
-                    m.units = project.and_then(|e| e.get_ref(8));
+                    m.units = project.as_ref().and_then(|e| e.get_ref(8));
+                    m.context = project
+                        .as_ref()
+                        .and_then(|e| e.get_refs(7))
+                        .and_then(|c| c.first().copied());
+                }
+                "IFCMAPCONVERSION" => {
+                    m.map_conversion.get_or_insert(id);
+                }
+                "IFCSITE" => {
+                    m.site.get_or_insert(id);
                 }
                 _ => {}
             }
@@ -441,6 +464,65 @@ impl Model {
             m.levels.push(Level { storey, members });
         }
         m
+    }
+
+    /// Where the model lies on the Earth: its `IfcMapConversion` to a map
+    /// CRS named by an EPSG code, else its site's reference latitude and
+    /// longitude with the true north of its context; `None` when neither
+    /// reads.
+    fn georeference(&self, decoder: &mut EntityDecoder) -> Option<Georeference> {
+        if let Some(g) = self.map_conversion.and_then(|id| self.map(id, decoder)) {
+            return Some(g);
+        }
+        let site = decoder.decode_by_id(self.site?).ok()?;
+        // IfcCompoundPlaneAngleMeasure: degrees, minutes, seconds and
+        // millionths of a second, all of one sign.
+        let angle = |slot: usize| -> Option<f64> {
+            let parts: Vec<f64> = site
+                .get_list(slot)?
+                .iter()
+                .filter_map(|v| v.as_float())
+                .collect();
+            let scale = [1.0, 60.0, 3600.0, 3.6e9];
+            (!parts.is_empty()).then(|| parts.iter().zip(scale).map(|(p, s)| p / s).sum())
+        };
+        let (latitude, longitude) = (angle(9)?, angle(10)?);
+        let true_north = self
+            .context
+            .and_then(|c| decoder.decode_by_id(c).ok())
+            .and_then(|c| c.get_ref(5))
+            .and_then(|d| decoder.decode_by_id(d).ok())
+            .and_then(|d| {
+                let r = d.get_list(0)?;
+                Some([r.first()?.as_float()?, r.get(1)?.as_float()?])
+            })
+            .unwrap_or([0.0, 1.0]);
+        let g = Georeference::ReferencePoint {
+            latitude,
+            longitude,
+            true_north,
+        };
+        g.check().is_ok().then_some(g)
+    }
+
+    /// An `IfcMapConversion` (SourceCRS, TargetCRS, Eastings, Northings,
+    /// OrthogonalHeight, XAxisAbscissa, XAxisOrdinate, Scale) to a CRS named
+    /// `EPSG:n`.
+    fn map(&self, id: u32, decoder: &mut EntityDecoder) -> Option<Georeference> {
+        let e = decoder.decode_by_id(id).ok()?;
+        let crs = decoder.decode_by_id(e.get_ref(1)?).ok()?;
+        let name = crs.get_string(0)?.trim().to_ascii_uppercase();
+        let epsg = name.strip_prefix("EPSG:")?.trim().parse().ok()?;
+        let g = Georeference::MapConversion {
+            epsg,
+            eastings: e.get_float(2)?,
+            northings: e.get_float(3)?,
+            x_axis: [e.get_float(5).unwrap_or(1.0), e.get_float(6).unwrap_or(0.0)],
+            // Scale takes file units to map metres; a site metre is
+            // 1 / scale file units.
+            scale: e.get_float(7).unwrap_or(1.0) / self.scale,
+        };
+        g.check().is_ok().then_some(g)
     }
 
     /// Everything a structure holds: its contained elements, those of the
