@@ -144,6 +144,31 @@ paths:
   /v1/sessions/{id}/site:
     parameters:
       - $ref: "#/components/parameters/SessionId"
+    get:
+      tags: [sessions]
+      operationId: exportSite
+      summary: The site as native JSON, as it is, beliefs included.
+      description: |
+        Every setting explicit (name, resolution, robot radius, bounds) and
+        each obstacle with its base `gain` and its current belief as its
+        `prior` (`alpha`, `beta`), so that the document uploaded to a new
+        session (`PUT .../site`) gives the same site, the same beliefs and
+        the same plans. A site over a Nav2 map is 409 `not_exportable`:
+        native JSON has no base map.
+      responses:
+        "200":
+          description: The site.
+          content:
+            application/json:
+              schema: {$ref: "#/components/schemas/Site"}
+        "401": {$ref: "#/components/responses/Unauthorized"}
+        "404": {$ref: "#/components/responses/NotFound"}
+        "409":
+          description: "`no_site`, or `not_exportable`: the site lies over a Nav2 map."
+          content:
+            application/problem+json:
+              schema: {$ref: "#/components/schemas/Problem"}
+        "503": {$ref: "#/components/responses/Timeout"}
     put:
       tags: [sessions]
       operationId: uploadSite
@@ -242,16 +267,31 @@ paths:
         rectangles as their corners, circles as 128-vertex polygons;
         properties `id`, `family`, `name`, `description`, `kind`, `gain` (the
         base gain λ⁰), `prior`, and the current `alpha`, `beta`, `mean` and
-        `current_gain`.
+        `current_gain`. Coordinates are the site's local metres by default;
+        `crs=wgs84` writes WGS 84 longitude and latitude (RFC 7946) for a
+        georeferenced site (an IFC model's `IfcMapConversion`, or its
+        `IfcSite` reference latitude and longitude), with `bbox` in degrees
+        and without `resolution` and `robot_radius`: for GIS tools, not for
+        uploading back.
+      parameters:
+        - name: crs
+          in: query
+          description: "The coordinates: `local` (site metres, the default) or `wgs84` (longitude, latitude; 409 `not_exportable` for a site that is not georeferenced)."
+          schema: {type: string, enum: [local, wgs84]}
       responses:
         "200":
           description: The site.
           content:
             application/geo+json:
               schema: {$ref: "#/components/schemas/SiteGeoJson"}
+        "400": {$ref: "#/components/responses/Malformed"}
         "401": {$ref: "#/components/responses/Unauthorized"}
         "404": {$ref: "#/components/responses/NotFound"}
-        "409": {$ref: "#/components/responses/NoSite"}
+        "409":
+          description: "`no_site`, or `not_exportable`: `crs=wgs84` of a site that is not georeferenced."
+          content:
+            application/problem+json:
+              schema: {$ref: "#/components/schemas/Problem"}
         "503": {$ref: "#/components/responses/Timeout"}
 
   /v1/sessions/{id}/nav2/map.yaml:
@@ -666,6 +706,7 @@ components:
             - not_found
             - method_not_allowed
             - no_site
+            - not_exportable
             - payload_too_large
             - prompt_too_long
             - unsupported_media_type
@@ -928,9 +969,32 @@ components:
           properties:
             min: {$ref: "#/components/schemas/Position"}
             max: {$ref: "#/components/schemas/Position"}
+        georeference: {$ref: "#/components/schemas/Georeference"}
         obstacles:
           type: array
           items: {$ref: "#/components/schemas/ObstacleInput"}
+
+    Georeference:
+      description: "Where the site's metres lie on the Earth (from an IFC model): a map conversion to a projected CRS, or a reference point with true north."
+      oneOf:
+        - type: object
+          required: [type, epsg, eastings, northings, x_axis, scale]
+          additionalProperties: false
+          properties:
+            type: {const: map_conversion}
+            epsg: {type: integer, minimum: 0, maximum: 65535, description: "The map CRS, e.g. 25832 (ETRS89 / UTM 32N)."}
+            eastings: {type: number}
+            northings: {type: number}
+            x_axis: {$ref: "#/components/schemas/Position"}
+            scale: {type: number, exclusiveMinimum: 0, description: Map metres per site metre.}
+        - type: object
+          required: [type, latitude, longitude, true_north]
+          additionalProperties: false
+          properties:
+            type: {const: reference_point}
+            latitude: {type: number, minimum: -90, maximum: 90}
+            longitude: {type: number, minimum: -180, maximum: 180}
+            true_north: {$ref: "#/components/schemas/Position"}
 
     SiteSummary:
       type: object
@@ -978,10 +1042,13 @@ components:
                   type: array
                   items:
                     type: object
-                    required: [global_id, class, reason]
+                    description: "An element not read, or known to be incomplete (by GlobalId), or a broken record of the file (GlobalId empty), by entity number and line."
+                    required: [global_id, class, entity, line, reason]
                     properties:
                       global_id: {type: string}
                       class: {type: string}
+                      entity: {type: [integer, "null"], minimum: 0, description: "Its instance number, #N."}
+                      line: {type: [integer, "null"], minimum: 1, description: "The line its record starts on."}
                       reason: {type: string}
                 outside_band: {type: integer, minimum: 0}
 

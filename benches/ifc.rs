@@ -1,6 +1,8 @@
 //! Criterion benchmarks of the IFC importer on the shared files (read in
-//! place from `../shared/ifc/`): parse, mesh, pick the storey and cut every
-//! element at the robot band. Target: the 2.4 MB Duplex in at most 1 s.
+//! place from `../shared/ifc/`) and on a synthetic steel frame of 2,000
+//! hollow columns and beams written here: parse, mesh, pick the storey and
+//! cut every element at the robot band. Targets: the 2.4 MB Duplex, and the
+//! steel frame, each in at most 1 s.
 
 use std::hint::black_box;
 
@@ -22,6 +24,10 @@ fn import(c: &mut Criterion) {
             b.iter(|| black_box(read(&text, &IfcOptions::default()).unwrap()))
         });
     }
+    let steel = twinpath::scenario::steel_frame(2000);
+    g.bench_function("steel_frame_2000", |b| {
+        b.iter(|| black_box(read(&steel, &IfcOptions::default()).unwrap()))
+    });
     g.finish();
 }
 

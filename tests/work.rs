@@ -206,6 +206,38 @@ async fn a_site_build_past_its_timeout_stops() {
     assert!(r.json::<Value>().await.unwrap()["site"].is_null());
 }
 
+/// An IFC import stops between elements: a 24,000-member steel frame takes
+/// seconds to mesh and cut, and past the 1 s timeout the read gives up part
+/// way. (Read whole, it would fail on the obstacle limit instead, and count
+/// no stopped work.)
+#[tokio::test(flavor = "multi_thread", worker_threads = 2)]
+async fn an_ifc_import_past_its_timeout_stops_between_elements() {
+    let s = Served::start(&["--request-timeout-secs", "1"]).await;
+    let r = s
+        .client
+        .post(s.url("/v1/sessions"))
+        .json(&json!({}))
+        .send()
+        .await
+        .unwrap();
+    let id = r.json::<Value>().await.unwrap()["id"]
+        .as_str()
+        .unwrap()
+        .to_string();
+    let r = s
+        .client
+        .put(s.url(&format!("/v1/sessions/{id}/site")))
+        .header("content-type", "application/x-step")
+        .body(twinpath::scenario::steel_frame(24_000))
+        .send()
+        .await
+        .unwrap();
+    assert_eq!(r.status(), StatusCode::SERVICE_UNAVAILABLE);
+    assert_eq!(r.json::<Value>().await.unwrap()["code"], "timeout");
+    s.until("twinpath_work_stopped_total", |n| n == 1.0).await;
+    s.until("twinpath_work_running", |n| n == 0.0).await;
+}
+
 #[tokio::test(flavor = "multi_thread", worker_threads = 2)]
 async fn a_client_that_goes_away_cancels_its_plan() {
     let s = Served::start(&[]).await;

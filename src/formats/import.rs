@@ -6,7 +6,7 @@ use serde_json::Value;
 
 use super::error::ImportError;
 use super::format::Format;
-use super::ifc::{self, IfcReport};
+use super::ifc::{self, IfcError, IfcReport};
 use super::nav2::{self, bundle::Bundle};
 use super::options::ImportOptions;
 use super::{geojson, json, native};
@@ -64,8 +64,12 @@ pub fn import(
         }
         Format::Ifc => {
             let text = String::from_utf8_lossy(bytes);
-            let (draft, report) = ifc::read(&text, &options.ifc)?.into_parts();
-            options.stop.check()?;
+            let (draft, report) = ifc::read_until(&text, &options.ifc, &options.stop)
+                .map_err(|e| match e {
+                    IfcError::Stopped(s) => ImportError::Stopped(s),
+                    e => ImportError::Ifc(e),
+                })?
+                .into_parts();
             let report = Report { ifc: Some(report) };
             Ok(Import::new(draft, report, options))
         }

@@ -13,6 +13,7 @@ use serde_json::{Value, json};
 use super::json::typed;
 use super::shape::{RawFootprint, geometry};
 use crate::site::footprint::Footprint;
+use crate::site::georef::Georeference;
 use crate::site::{
     MAX_SITE_VERTICES, ObstacleDraft, ObstacleKind, Prior, Site, SiteDraft, SiteError, SiteLimits,
 };
@@ -24,6 +25,7 @@ struct RawSite {
     resolution: Option<f64>,
     robot_radius: Option<f64>,
     bounds: Option<RawBounds>,
+    georeference: Option<Georeference>,
     obstacles: Vec<RawObstacle>,
 }
 
@@ -107,6 +109,7 @@ impl RawSite {
                 })
                 .collect(),
             base: None,
+            georeference: self.georeference,
         }
     }
 }
@@ -116,11 +119,20 @@ impl RawSite {
 /// were parsed. A base map is not part of native JSON (see
 /// [`crate::site::basemap`]).
 pub fn write(site: &Site) -> Value {
+    write_with(site, |i| site.obstacles()[i].prior)
+}
+
+/// The site as native JSON as [`write`] writes it, each obstacle `i` with
+/// the prior `prior(i)` gives (none: the session's): an export of a session
+/// gives each its current belief, so the document uploaded to a new session
+/// starts where this one stands.
+pub fn write_with(site: &Site, prior: impl Fn(usize) -> Option<Prior>) -> Value {
     let b = site.bounds().aabb();
     let obstacles: Vec<Value> = site
         .obstacles()
         .iter()
-        .map(|o| {
+        .enumerate()
+        .map(|(i, o)| {
             let mut v = json!({
                 "id": o.id, "family": o.family, "name": o.name, "kind": o.kind,
                 "gain": o.base_gain, "footprint": footprint(&o.footprint),
@@ -131,19 +143,23 @@ pub fn write(site: &Site) -> Value {
             if let Some(c) = &o.ifc_class {
                 v["ifc_class"] = json!(c);
             }
-            if let Some(p) = o.prior {
+            if let Some(p) = prior(i) {
                 v["prior"] = json!(p);
             }
             v
         })
         .collect();
-    json!({
+    let mut doc = json!({
         "name": site.name(),
         "resolution": site.resolution(),
         "robot_radius": site.robot_radius(),
         "bounds": {"min": [b.min.x, b.min.y], "max": [b.max.x, b.max.y]},
         "obstacles": obstacles,
-    })
+    });
+    if let Some(g) = site.georeference() {
+        doc["georeference"] = json!(g);
+    }
+    doc
 }
 
 fn footprint(f: &Footprint) -> Value {
