@@ -12,12 +12,10 @@ use criterion::{Criterion, criterion_group, criterion_main};
 use twinpath::ageing::Ageing;
 use twinpath::belief::{Evidence, HalfLife, Score, Trust};
 use twinpath::field::InfluenceRadius;
-use twinpath::formats::native;
 use twinpath::planner::{NEVER, Scratch, SearchParams, search};
 use twinpath::safety::{self, Fading, MaxRisk, Safety, Searcher};
 use twinpath::scenario;
-use twinpath::site::{Point, SiteLimits};
-use twinpath::twin::Twin;
+use twinpath::site::Point;
 
 fn exposure_on_fixtures(c: &mut Criterion) {
     let mut g = c.benchmark_group("exposure_fixtures");
@@ -71,26 +69,11 @@ fn exposure_on_the_big_site(c: &mut Criterion) {
     g.finish();
 }
 
-/// The corridor of `tests/safety.rs`: one door, a welding station beside it.
-fn corridor() -> Twin {
-    let rect = |id: &str, c: [f64; 2], size: [f64; 2], beta: f64| {
-        serde_json::json!({"id": id, "family": id, "prior": {"alpha": 1, "beta": beta},
-            "footprint": {"type": "Rectangle", "center": c, "size": size}})
-    };
-    let site = serde_json::json!({"resolution": 0.1, "robot_radius": 0.15,
-        "bounds": {"min": [0, 0], "max": [10, 6]},
-        "obstacles": [rect("wall-s", [5.0, 1.35], [0.1, 2.7], 99.0),
-            rect("wall-n", [5.0, 4.65], [0.1, 2.7], 99.0),
-            rect("weld", [5.3, 2.35], [0.5, 0.5], 19.0)]});
-    let site = native::parse(&site.to_string(), &SiteLimits::default()).unwrap();
-    Twin::new(site, InfluenceRadius::default())
-}
-
 fn too_dangerous_with_clears_at(c: &mut Criterion) {
     const NOW: u64 = 1_800_000_000_000;
     let ends = (Point::new(1.0, 3.0), Point::new(9.0, 3.0));
     let params = SearchParams::default();
-    let mut twin = corridor();
+    let mut twin = scenario::corridor();
     let mut scratch = Scratch::new();
     let prior = twin.plan(ends.0, ends.1, &params, &mut scratch).unwrap();
     let safety = Safety {

@@ -91,6 +91,26 @@ pub fn twin(scenario: &Scenario, radius: InfluenceRadius) -> Twin {
     )
 }
 
+/// The one-door corridor of the safety verdicts (`tests/safety.rs` builds the
+/// same site over HTTP): 10 × 6 m at 0.1 m, a wall at x = 5 with a 0.6 m door,
+/// and a welding station (obstacle 2) against the wall beside the door, so
+/// every route from (1, 3) to (9, 3) passes within 0.45 m of it. Walls are
+/// believed safe (prior mean 0.01), the station calm (0.05).
+pub fn corridor() -> Twin {
+    let rect = |id: &str, c: [f64; 2], size: [f64; 2], beta: f64| {
+        serde_json::json!({"id": id, "family": id, "prior": {"alpha": 1, "beta": beta},
+            "footprint": {"type": "Rectangle", "center": c, "size": size}})
+    };
+    let site = serde_json::json!({"resolution": 0.1, "robot_radius": 0.15,
+        "bounds": {"min": [0, 0], "max": [10, 6]},
+        "obstacles": [rect("wall-s", [5.0, 1.35], [0.1, 2.7], 99.0),
+            rect("wall-n", [5.0, 4.65], [0.1, 2.7], 99.0),
+            rect("weld", [5.3, 2.35], [0.5, 0.5], 19.0)]});
+    let site = native::parse(&site.to_string(), &SiteLimits::default())
+        .expect("the corridor is a valid site");
+    Twin::new(site, InfluenceRadius::default())
+}
+
 /// Plans every variant of `scenario` (each from the priors) and the A* baseline.
 pub fn run(
     scenario: &Scenario,

@@ -141,29 +141,10 @@ impl Probe<'_> {
 mod tests {
     use super::*;
     use crate::belief::{Evidence, HalfLife, Score, Trust};
-    use crate::field::InfluenceRadius;
-    use crate::formats::native;
     use crate::planner::NEVER;
     use crate::safety::{MaxRisk, assess};
-    use crate::site::SiteLimits;
-    use serde_json::json;
 
     const NOW: u64 = 1_800_000_000_000;
-
-    /// One door in a wall, a welding station beside it (as `tests/safety.rs`).
-    fn corridor() -> Twin {
-        let rect = |id: &str, c: [f64; 2], size: [f64; 2], beta: f64| {
-            json!({"id": id, "family": id, "prior": {"alpha": 1, "beta": beta},
-                "footprint": {"type": "Rectangle", "center": c, "size": size}})
-        };
-        let site = json!({"resolution": 0.1, "robot_radius": 0.15,
-            "bounds": {"min": [0, 0], "max": [10, 6]},
-            "obstacles": [rect("wall-s", [5.0, 1.35], [0.1, 2.7], 99.0),
-                rect("wall-n", [5.0, 4.65], [0.1, 2.7], 99.0),
-                rect("weld", [5.3, 2.35], [0.5, 0.5], 19.0)]});
-        let site = native::parse(&site.to_string(), &SiteLimits::default()).unwrap();
-        Twin::new(site, InfluenceRadius::default())
-    }
 
     /// Whether the verdict at `t_ms` meets `safety`.
     fn clear_at(twin: &Twin, ageing: &Ageing, t_ms: u64, moment: &Moment<'_>) -> bool {
@@ -179,7 +160,7 @@ mod tests {
     fn fading_danger_clears_within_a_minute_of_the_moment_said_in_the_probes_said() {
         let ends = (Point::new(1.0, 3.0), Point::new(9.0, 3.0));
         let params = SearchParams::default();
-        let mut twin = corridor();
+        let mut twin = crate::scenario::corridor();
         let mut scratch = crate::planner::Scratch::new();
         let calm = twin.plan(ends.0, ends.1, &params, &mut scratch).unwrap();
         let mut ageing = Ageing::new();
