@@ -26,8 +26,64 @@ tags:
   - name: evidence
   - name: planning
   - name: maps
+  - name: live
+  - name: viewer
 
 paths:
+  /:
+    get:
+      tags: [viewer]
+      operationId: viewer
+      summary: The viewer, a page for people.
+      description: |
+        A browser client of this API, embedded in the binary: pick or create a
+        session, upload a site, see it drawn to scale with each obstacle coloured
+        by its posterior mean, tap a start and a goal to plan (with the A*
+        baseline beside it), fuse prompts, retract readings, and watch every
+        change live through the event stream. `/?session=<id>` opens a session,
+        `&start=x,y&goal=x,y` plans at once. The page itself needs no key; it
+        asks for one and sends it as `Authorization: Bearer` on its `/v1` calls.
+        Served with `Content-Security-Policy: default-src 'self'` (nothing from
+        elsewhere, no inline code).
+      security: [{}]
+      responses:
+        "200":
+          description: The viewer's page.
+          headers:
+            Content-Security-Policy:
+              schema: {type: string}
+              description: "`default-src 'self'; object-src 'none'; base-uri 'none'; form-action 'none'; frame-ancestors 'none'`."
+          content:
+            text/html:
+              schema: {type: string}
+  /viewer/{name}:
+    get:
+      tags: [viewer]
+      operationId: viewerAsset
+      summary: A file of the viewer (its script modules, style sheet and icon).
+      security: [{}]
+      parameters:
+        - name: name
+          in: path
+          required: true
+          schema: {type: string, enum: [index.html, viewer.css, viewer.js, api.js, map.js, icon.svg]}
+      responses:
+        "200":
+          description: The file.
+          content:
+            text/html:
+              schema: {type: string}
+            text/css:
+              schema: {type: string}
+            text/javascript:
+              schema: {type: string}
+            image/svg+xml:
+              schema: {type: string}
+        "404":
+          description: "`not_found`: the viewer has no such file."
+          content:
+            application/problem+json:
+              schema: {$ref: "#/components/schemas/Problem"}
   /healthz:
     get:
       tags: [operations]
@@ -76,6 +132,53 @@ paths:
               schema: {type: string}
 
   /v1/sessions:
+    get:
+      tags: [sessions]
+      operationId: listSessions
+      summary: Every session a page at a time, newest first.
+      description: |
+        Each session as `GET /v1/sessions/{id}` reports it: name, creation time,
+        settings, site summary (or null) and observation count. Newest first, by
+        creation time then id. Cursor pagination: unless it is the last page,
+        the answer's `next` is the path of the page after it, also sent as
+        `Link: <next>; rel="next"`; follow it until there is no `next`.
+        Sessions created meanwhile are not on later pages (they are newer than
+        the cursor); deleted ones are simply not there. Listing does not count
+        as using a session: no idle time is reset.
+      parameters:
+        - name: limit
+          in: query
+          required: false
+          schema: {type: integer, minimum: 1, maximum: 1000, default: 100}
+          description: Most sessions in the page (at most `TWINPATH_MAX_PAGE_SIZE`, default 1,000); out of range is 422 `invalid_value`, not a number 400 `malformed_query`.
+        - name: after
+          in: query
+          required: false
+          schema: {type: string}
+          description: 'A cursor from a `next` link (`{created_at},{id}` of the last session seen); the page starts after that session. Not of that form: 400 `malformed_query`.'
+      responses:
+        "200":
+          description: A page of the sessions.
+          headers:
+            Link:
+              schema: {type: string}
+              description: '`<next>; rel="next"`, unless this is the last page.'
+          content:
+            application/json:
+              schema:
+                type: object
+                required: [sessions]
+                properties:
+                  sessions:
+                    type: array
+                    items: {$ref: "#/components/schemas/Session"}
+                  next:
+                    type: string
+                    description: 'The path of the next page, e.g. `/v1/sessions?after=2026-05-04T10:00:00.000Z,3f1c…&limit=100`; absent on the last page.'
+        "400": {$ref: "#/components/responses/Malformed"}
+        "401": {$ref: "#/components/responses/Unauthorized"}
+        "422": {$ref: "#/components/responses/Invalid"}
+        "503": {$ref: "#/components/responses/Timeout"}
     post:
       tags: [sessions]
       operationId: createSession
@@ -546,6 +649,73 @@ paths:
         "422": {$ref: "#/components/responses/Invalid"}
         "503": {$ref: "#/components/responses/Timeout"}
 
+  /v1/sessions/{id}/events:
+    parameters:
+      - $ref: "#/components/parameters/SessionId"
+    get:
+      tags: [live]
+      operationId: sessionEvents
+      summary: The session's changes, live, as server-sent events.
+      description: |
+        A `text/event-stream` (WHATWG HTML §9.2) that stays open: one event per
+        change committed to the session, in the order they were made, from the
+        moment the stream opens. Open it first, then read the state, and no
+        change is missed. Event types and their `data` (JSON):
+
+        - `observation`: an observation was fused (a prompt or direct scores);
+          the data is the observation, as its POST answered.
+        - `retraction`: an observation was retracted; `{"id": <its id>}`.
+        - `site`: the site was uploaded or replaced; `{"site": SiteSummary,
+          "replayed": n}` (observations replayed onto it).
+        - `deleted`: the session was deleted (or expired); `{"id": <session
+          id>}`. The last event: the stream ends after it.
+        - `reset`: sent first when `Last-Event-ID` names an event no longer
+          kept (the session keeps its newest `TWINPATH_EVENTS_REPLAY` events,
+          default 128), one from before a restart, or one of another session;
+          `{"detail": ...}`. What was missed is gone: read the state again.
+          Its `id` is the newest event's, so the stream goes on from there.
+
+        Every event has an `id`; send the last one seen back as the
+        `Last-Event-ID` header (as `EventSource` does by itself) and the stream
+        resumes after it with no gap. Ids are opaque (`{stream}-{n}`). Ageing
+        evidence (a `half_life_s`) changes beliefs with time, not by events.
+
+        The stream opens with a comment and `retry: 2000`; a quiet stream sends
+        a comment line (`: heartbeat`) every `TWINPATH_EVENTS_HEARTBEAT_SECS`
+        (default 15, at most half of `TWINPATH_KEEP_ALIVE_SECS`), which keeps
+        the connection open. It ends when the server shuts down; reconnect with
+        the last id. An open stream keeps its session from expiring. At most
+        `TWINPATH_EVENTS_MAX_SUBSCRIBERS` streams (default 16) are open on one
+        session at once; past it 503 `too_many_subscribers`.
+
+        Same keys as all of `/v1`: a browser reads the stream with `fetch`, the
+        key in the `Authorization` header, never in the URL.
+      parameters:
+        - name: Last-Event-ID
+          in: header
+          required: false
+          schema: {type: string}
+          description: The `id` of the last event seen; the stream resumes after it.
+      responses:
+        "200":
+          description: The stream, open until the session is deleted or the server stops.
+          content:
+            text/event-stream:
+              schema:
+                type: string
+                description: 'Events such as `id: 3f2a9c0b17de-4\nevent: observation\ndata: {...}\n\n`, and comment lines.'
+        "401": {$ref: "#/components/responses/Unauthorized"}
+        "404": {$ref: "#/components/responses/NotFound"}
+        "503":
+          description: "`too_many_subscribers`: the session has `TWINPATH_EVENTS_MAX_SUBSCRIBERS` streams open; a place frees when one closes (a client gone without closing is noticed at its next heartbeat). Or `timeout`, `overloaded`."
+          headers:
+            Retry-After:
+              description: Seconds to wait before retrying (one heartbeat period).
+              schema: {type: integer, minimum: 1}
+          content:
+            application/problem+json:
+              schema: {$ref: "#/components/schemas/Problem"}
+
 components:
   securitySchemes:
     bearer:
@@ -674,6 +844,7 @@ components:
             - sensor_bad_answer
             - timeout
             - overloaded
+            - too_many_subscribers
             - storage_unavailable
             - sensor_timeout
             - internal
@@ -760,6 +931,32 @@ components:
           type: integer
           minimum: 0
           description: Observations in the history.
+
+    SiteEvent:
+      type: object
+      description: "`data` of a `site` event."
+      required: [site, replayed]
+      properties:
+        site: {$ref: "#/components/schemas/SiteSummary"}
+        replayed: {type: integer, minimum: 0, description: Observations replayed onto the new site.}
+    RetractionEvent:
+      type: object
+      description: "`data` of a `retraction` event."
+      required: [id]
+      properties:
+        id: {type: integer, minimum: 1, description: The observation retracted.}
+    DeletedEvent:
+      type: object
+      description: "`data` of a `deleted` event, the last of a stream."
+      required: [id]
+      properties:
+        id: {type: string, description: The session.}
+    ResetEvent:
+      type: object
+      description: "`data` of a `reset` event: events were missed; read the state again."
+      required: [detail]
+      properties:
+        detail: {type: string}
 
     Position:
       type: array

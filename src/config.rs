@@ -149,6 +149,19 @@ pub struct ServeConfig {
     /// Most observations one page of `GET .../observations` holds (`limit`).
     #[arg(long, env = "TWINPATH_MAX_PAGE_SIZE", default_value_t = 1_000)]
     pub max_page_size: usize,
+    /// Events of a session kept for resuming its event stream
+    /// (`Last-Event-ID`); a client further behind is sent `reset`.
+    #[arg(long, env = "TWINPATH_EVENTS_REPLAY", default_value_t = crate::store::events::DEFAULT_REPLAY, value_parser = at_least_one)]
+    pub events_replay: usize,
+    /// Most event streams open on one session at once; past it 503
+    /// `too_many_subscribers`.
+    #[arg(long, env = "TWINPATH_EVENTS_MAX_SUBSCRIBERS", default_value_t = crate::store::events::DEFAULT_MAX_SUBSCRIBERS, value_parser = at_least_one)]
+    pub events_max_subscribers: usize,
+    /// An event stream with nothing to say sends a heartbeat (a comment
+    /// line) this often, seconds; at most half the keep-alive, so a quiet
+    /// stream is never closed as idle.
+    #[arg(long, env = "TWINPATH_EVENTS_HEARTBEAT_SECS", default_value_t = 15.0, value_parser = positive_secs)]
+    pub events_heartbeat_secs: f64,
     /// Log format; the level comes from `RUST_LOG` (default `info`).
     #[arg(long, env = "TWINPATH_LOG_FORMAT", value_enum, default_value = "text")]
     pub log_format: LogFormat,
@@ -220,6 +233,21 @@ impl ServeConfig {
                 .max_connections
                 .map_or(derived, |m| usize::try_from(m).unwrap_or(usize::MAX)),
         }
+    }
+
+    /// The bounds of each session's events.
+    pub fn event_limits(&self) -> crate::store::EventLimits {
+        crate::store::EventLimits {
+            replay: self.events_replay,
+            max_subscribers: self.events_max_subscribers,
+        }
+    }
+
+    /// How often a quiet event stream sends a heartbeat: the flag's period,
+    /// at most half the keep-alive (a connection that writes nothing for the
+    /// keep-alive is closed).
+    pub fn heartbeat(&self) -> Duration {
+        Duration::from_secs_f64(self.events_heartbeat_secs.min(self.keep_alive_secs / 2.0))
     }
 
     /// The idle time after which a session is dropped.

@@ -73,6 +73,7 @@ codes! {
     SensorBadAnswer = "sensor_bad_answer", BAD_GATEWAY, "The model answered without readable scores";
     Timeout = "timeout", SERVICE_UNAVAILABLE, "The request took longer than the server allows";
     Overloaded = "overloaded", SERVICE_UNAVAILABLE, "The server is busy: retry after the Retry-After seconds";
+    TooManySubscribers = "too_many_subscribers", SERVICE_UNAVAILABLE, "The session has its limit of event streams open";
     StorageUnavailable = "storage_unavailable", SERVICE_UNAVAILABLE, "The change could not be written to disk";
     SensorTimeout = "sensor_timeout", GATEWAY_TIMEOUT, "The model server did not answer in time";
     Internal = "internal", INTERNAL_SERVER_ERROR, "Internal error";

@@ -16,6 +16,12 @@
 //! sockets can never lock out a client that has something to ask, such as a
 //! health check. Only when every open connection is busy with a request is a
 //! new one refused (closed at once).
+//!
+//! An answer whose body is still being written (a large image, an event
+//! stream that lasts hours) keeps its connection busy: it is never evicted,
+//! and is closed only when no byte of it has left for the keep-alive time (a
+//! client that stopped reading), so an event stream lives as long as its
+//! heartbeats flow.
 
 use std::collections::HashMap;
 use std::future::Future;
@@ -69,6 +75,9 @@ enum Phase {
     Body,
     /// A handler has the request (bounded by the request timeout instead).
     Handling,
+    /// The answer's body is being written; its clock restarts with every
+    /// byte that leaves.
+    Answering,
 }
 
 impl Phase {
@@ -78,6 +87,7 @@ impl Phase {
             Phase::Head => "header",
             Phase::Body => "body",
             Phase::Handling => "handling",
+            Phase::Answering => "answering",
         }
     }
 }
@@ -131,7 +141,7 @@ impl Watch {
     /// Bytes left: an answer still being taken up is not idleness.
     fn wrote(&self) {
         let mut clock = self.clock();
-        if clock.phase == Phase::Idle {
+        if matches!(clock.phase, Phase::Idle | Phase::Answering) {
             clock.since = Instant::now();
         }
     }
@@ -140,7 +150,7 @@ impl Watch {
     fn deadline(&self, t: &Timeouts) -> Option<(Instant, Phase)> {
         let clock = self.clock();
         let limit = match clock.phase {
-            Phase::Idle => t.idle,
+            Phase::Idle | Phase::Answering => t.idle,
             Phase::Head => t.header,
             Phase::Body => t.body,
             Phase::Handling => return None,
@@ -299,8 +309,15 @@ async fn connection(
                 })
             });
             let response = app.oneshot(req).await;
-            watch.enter(None, Phase::Idle);
-            response
+            watch.enter(None, Phase::Answering);
+            response.map(|r| {
+                r.map(|inner| {
+                    Body::new(Answered {
+                        inner,
+                        watch: watch.clone(),
+                    })
+                })
+            })
         }
     });
     let conn = hyper::server::conn::http1::Builder::new()
@@ -444,6 +461,49 @@ impl HttpBody for Tracked {
 }
 
 impl Drop for Tracked {
+    fn drop(&mut self) {
+        self.done();
+    }
+}
+
+/// An answer's body that tells its [`Watch`] when it has been written to the
+/// end (or dropped), which makes the connection idle.
+struct Answered {
+    inner: Body,
+    watch: Arc<Watch>,
+}
+
+impl Answered {
+    fn done(&self) {
+        self.watch.enter(Some(Phase::Answering), Phase::Idle);
+    }
+}
+
+impl HttpBody for Answered {
+    type Data = Bytes;
+    type Error = axum::Error;
+
+    fn poll_frame(
+        mut self: Pin<&mut Self>,
+        cx: &mut Context<'_>,
+    ) -> Poll<Option<Result<Frame<Bytes>, axum::Error>>> {
+        let polled = Pin::new(&mut self.inner).poll_frame(cx);
+        if matches!(polled, Poll::Ready(None | Some(Err(_)))) {
+            self.done();
+        }
+        polled
+    }
+
+    fn is_end_stream(&self) -> bool {
+        self.inner.is_end_stream()
+    }
+
+    fn size_hint(&self) -> SizeHint {
+        self.inner.size_hint()
+    }
+}
+
+impl Drop for Answered {
     fn drop(&mut self) {
         self.done();
     }

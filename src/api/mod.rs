@@ -13,6 +13,7 @@ pub mod code;
 pub mod connections;
 pub mod costmap;
 pub mod error;
+pub mod events;
 pub mod extract;
 pub mod idempotency;
 pub mod middleware;
@@ -20,11 +21,13 @@ pub mod nav2;
 pub mod nofile;
 pub mod observations;
 pub mod ops;
+pub mod page;
 pub mod plans;
 pub mod prompts;
 pub mod server;
 pub mod sessions;
 pub mod site;
+pub mod viewer;
 
 use std::sync::Arc;
 
@@ -57,6 +60,8 @@ pub struct AppState {
     pub pool: Pool,
     /// The memory budget of renders in flight.
     pub budget: Budget,
+    /// Ends open event streams at shutdown.
+    pub closing: events::Closing,
 }
 
 impl AppState {
@@ -92,6 +97,7 @@ impl AppState {
             metrics: ops::metrics_handle(),
             pool: Pool::new(config.pool_limits()),
             budget: Budget::new(config.render_memory_bytes),
+            closing: events::Closing::new(),
             config,
         })
     }
@@ -154,12 +160,13 @@ impl AppState {
 fn empty_store(config: &ServeConfig, clock: Arc<dyn crate::clock::Clock>) -> Store {
     Store::with_clock(config.max_sessions, clock, config.key_policy())
         .with_max_observations(config.max_observations)
+        .with_event_limits(config.event_limits())
 }
 
 /// The whole application: every route, inside the middleware stack.
 pub fn app(state: Arc<AppState>) -> Router {
     let v1 = Router::new()
-        .route("/sessions", post(sessions::create))
+        .route("/sessions", post(sessions::create).get(sessions::list))
         .route(
             "/sessions/{id}",
             get(sessions::read).delete(sessions::remove),
@@ -180,11 +187,14 @@ pub fn app(state: Arc<AppState>) -> Router {
         )
         .route("/sessions/{id}/prompts", post(prompts::create))
         .route("/sessions/{id}/plans", post(plans::create))
-        .route("/sessions/{id}/costmap.png", get(costmap::render));
+        .route("/sessions/{id}/costmap.png", get(costmap::render))
+        .route("/sessions/{id}/events", get(events::stream));
     let routes = Router::new()
         .route("/healthz", get(ops::healthz))
         .route("/openapi.yaml", get(ops::openapi))
         .route("/metrics", get(ops::metrics))
+        .route("/", get(viewer::index))
+        .route("/viewer/{name}", get(viewer::asset))
         .nest("/v1", v1)
         .fallback(|| async { ApiError::for_status(StatusCode::NOT_FOUND) })
         .method_not_allowed_fallback(|| async {

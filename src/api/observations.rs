@@ -4,16 +4,16 @@
 use std::collections::BTreeMap;
 use std::sync::Arc;
 
-use axum::Json;
 use axum::extract::{Path, State};
-use axum::http::{HeaderValue, StatusCode, header};
-use axum::response::{IntoResponse, Response};
+use axum::http::StatusCode;
+use axum::response::Response;
 use serde::{Deserialize, Serialize};
 
 use super::AppState;
 use super::error::{ApiError, Code};
 use super::extract::{QueryParams, SessionPath};
 use super::idempotency::{Keyed, answer, once};
+use super::page::{self, PageLimit};
 use crate::belief::{HalfLife, Score, Trust};
 use crate::store::{Observation, Reading};
 
@@ -50,29 +50,6 @@ pub async fn create(
     .await
 }
 
-/// Observations a page holds when the request names no `limit`.
-pub const DEFAULT_PAGE_SIZE: usize = 100;
-
-/// A page size: a whole number from 1 (the upper bound is the server's
-/// `--max-page-size`, checked by the handler).
-#[derive(Debug, Clone, Copy, PartialEq)]
-pub struct PageLimit(usize);
-
-impl PageLimit {
-    /// Parses a page size.
-    pub fn new(value: f64) -> Result<PageLimit, String> {
-        if value.fract() == 0.0 && (1.0..=u32::MAX as f64).contains(&value) {
-            Ok(PageLimit(value as usize))
-        } else {
-            Err(format!(
-                "`limit` must be a whole number from 1, got {value}"
-            ))
-        }
-    }
-}
-
-crate::param::range_checked!(PageLimit, PageLimit::new);
-
 /// Query of `GET .../observations`.
 #[derive(Debug, Deserialize)]
 #[serde(deny_unknown_fields)]
@@ -94,7 +71,7 @@ pub struct History {
 }
 
 /// `GET .../observations?limit=&after=`: oldest first, at most `limit`
-/// (default [`DEFAULT_PAGE_SIZE`], at most `--max-page-size`) after id
+/// (default [`page::DEFAULT_PAGE_SIZE`], at most `--max-page-size`) after id
 /// `after`. Unless it is the last page, the answer's `next` (and its `Link`
 /// header, `rel="next"`) is the path of the page after it.
 pub async fn list(
@@ -102,13 +79,7 @@ pub async fn list(
     SessionPath(slot): SessionPath,
     QueryParams(q): QueryParams<HistoryQuery>,
 ) -> Result<Response, ApiError> {
-    let max = state.config.max_page_size.max(1);
-    let limit = q.limit.map_or(DEFAULT_PAGE_SIZE.min(max), |l| l.0);
-    if limit > max {
-        return Err(ApiError::invalid(format!(
-            "`limit` must be 1 to {max}, got {limit}"
-        )));
-    }
+    let limit = PageLimit::within(q.limit, state.config.max_page_size)?;
     let (observations, more) = slot.page(q.after, limit).await;
     let next = match observations.last() {
         Some(last) if more => Some(format!(
@@ -118,14 +89,13 @@ pub async fn list(
         )),
         _ => None,
     };
-    let link = next
-        .as_ref()
-        .and_then(|n| HeaderValue::from_str(&format!("<{n}>; rel=\"next\"")).ok());
-    let mut response = Json(History { observations, next }).into_response();
-    if let Some(link) = link {
-        response.headers_mut().insert(header::LINK, link);
-    }
-    Ok(response)
+    Ok(page::answer(
+        History {
+            observations,
+            next: next.clone(),
+        },
+        next.as_deref(),
+    ))
 }
 
 /// `DELETE .../observations/{oid}` → 204; the beliefs are as if it never happened.

@@ -55,6 +55,12 @@ pub async fn serve_on(
     limits: Limits,
     shutdown: impl std::future::Future<Output = ()>,
 ) {
+    let closing = state.clone();
+    let shutdown = async move {
+        shutdown.await;
+        // Event streams never end by themselves: the drain would wait on them.
+        closing.closing.close();
+    };
     super::connections::serve(listener, app(state), limits, shutdown).await;
 }
 

@@ -1,4 +1,4 @@
-//! `/v1/sessions` and `/v1/sessions/{id}`: create, read, delete.
+//! `/v1/sessions` and `/v1/sessions/{id}`: create, list, read, delete.
 
 use std::sync::Arc;
 
@@ -6,12 +6,13 @@ use axum::Json;
 use axum::extract::State;
 use axum::http::StatusCode;
 use axum::response::Response;
-use serde::Deserialize;
+use serde::{Deserialize, Serialize};
 
 use super::AppState;
 use super::error::ApiError;
-use super::extract::SessionPath;
+use super::extract::{QueryParams, SessionPath};
 use super::idempotency::{Keyed, answer, once};
+use super::page::{self, PageLimit};
 use crate::formats::native;
 use crate::store::{Session, SessionView, Settings, SettingsPatch};
 use crate::task::blocking;
@@ -56,6 +57,84 @@ pub async fn create(
         Ok(answer(&created, false))
     })
     .await
+}
+
+/// Where a page of the session list starts: after the session created at
+/// `created_at` with id `id`. Written `{created_at},{id}` (the `next` link
+/// of the page before).
+#[derive(Debug, Clone, PartialEq, Eq, Deserialize)]
+#[serde(try_from = "String")]
+pub struct SessionCursor {
+    created_at: String,
+    id: String,
+}
+
+impl TryFrom<String> for SessionCursor {
+    type Error = String;
+
+    fn try_from(text: String) -> Result<SessionCursor, String> {
+        let fault = || format!("`after` must be a `next` link's cursor, got `{text}`");
+        let (created_at, id) = text.rsplit_once(',').ok_or_else(fault)?;
+        humantime::parse_rfc3339(created_at).map_err(|_| fault())?;
+        Ok(SessionCursor {
+            created_at: created_at.to_string(),
+            id: id.to_string(),
+        })
+    }
+}
+
+/// Query of `GET /v1/sessions`.
+#[derive(Debug, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct ListQuery {
+    /// Most sessions in the page.
+    limit: Option<PageLimit>,
+    /// The page starts after this session.
+    after: Option<SessionCursor>,
+}
+
+/// A page of the session list.
+#[derive(Debug, Serialize)]
+pub struct Sessions {
+    sessions: Vec<SessionView>,
+    /// The next page, while there is one.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    next: Option<String>,
+}
+
+/// `GET /v1/sessions?limit=&after=`: newest first, at most `limit` (default
+/// [`page::DEFAULT_PAGE_SIZE`], at most `--max-page-size`); unless it is the
+/// last page, `next` (and a `Link` header, `rel="next"`) is the path of the
+/// page after it.
+pub async fn list(
+    State(state): State<Arc<AppState>>,
+    QueryParams(q): QueryParams<ListQuery>,
+) -> Result<Response, ApiError> {
+    let limit = PageLimit::within(q.limit, state.config.max_page_size)?;
+    let after = q
+        .after
+        .as_ref()
+        .map(|c| (c.created_at.as_str(), c.id.as_str()));
+    let (slots, more) = state.store.page(after, limit);
+    let mut sessions = Vec::with_capacity(slots.len());
+    for slot in &slots {
+        sessions.push(slot.view().await);
+    }
+    let next = match slots.last() {
+        Some(last) if more => Some(format!(
+            "/v1/sessions?after={},{}&limit={limit}",
+            last.created_at(),
+            last.id()
+        )),
+        _ => None,
+    };
+    Ok(page::answer(
+        Sessions {
+            sessions,
+            next: next.clone(),
+        },
+        next.as_deref(),
+    ))
 }
 
 /// `GET /v1/sessions/{id}`.

@@ -13,6 +13,7 @@
 //! that is acknowledged is on disk under the fsync policy.
 
 pub mod durable;
+pub mod events;
 pub mod idempotency;
 pub mod session;
 pub mod settings;
@@ -26,6 +27,7 @@ use std::sync::{Arc, Mutex, RwLock};
 use std::time::Duration;
 
 pub use durable::{Change, Disk, SiteDoc};
+pub use events::{EventKind, EventLimits, Events, Item, SubscribeError, Subscription};
 pub use idempotency::{Begin, Claim, KeyPolicy, KeyTable, Remembered};
 pub use session::{
     Applied, BeliefSnapshot, Checked, Observation, ObservationKind, ObstacleUpdate, Reading,
@@ -53,6 +55,8 @@ pub struct Slot {
     /// Set once the session is deleted: a writer that waited for its lock
     /// through the deletion must not write.
     removed: std::sync::atomic::AtomicBool,
+    /// The changes committed, for subscribers.
+    events: Arc<Events>,
 }
 
 impl Slot {
@@ -63,6 +67,7 @@ impl Slot {
         session: Session,
         keys: KeyTable,
         files: Option<durable::SessionFiles>,
+        events: EventLimits,
     ) -> Slot {
         Slot {
             id,
@@ -72,6 +77,7 @@ impl Slot {
             keys,
             files: files.map(Mutex::new),
             removed: Default::default(),
+            events: Arc::new(Events::new(events)),
         }
     }
 
@@ -83,6 +89,11 @@ impl Slot {
     /// Creation time (RFC 3339, UTC).
     pub fn created_at(&self) -> &str {
         &self.created_at
+    }
+
+    /// The session's events: what the store committed, for subscribers.
+    pub fn events(&self) -> &Arc<Events> {
+        &self.events
     }
 
     /// Looks up an idempotency key of a request to this session, claiming it
@@ -121,7 +132,12 @@ impl Slot {
             .ok_or(SessionError::NoSite)
     }
 
+    /// How long the session has been unused: never while a subscriber
+    /// watches it (a live view is a use).
     fn idle_for(&self, now: u64) -> Duration {
+        if self.events.subscribers() > 0 {
+            return Duration::ZERO;
+        }
         Duration::from_millis(now.saturating_sub(self.last_used_ms.load(Ordering::Relaxed)))
     }
 }
@@ -182,6 +198,8 @@ pub struct Store {
     /// Keys of `POST /v1/sessions`, which has no session yet to hold them.
     create_keys: KeyTable,
     disk: Option<Disk>,
+    /// The bounds of each session's events.
+    event_limits: EventLimits,
 }
 
 /// What [`Store::open`] found on disk.
@@ -205,7 +223,15 @@ impl Store {
             max_observations: DEFAULT_MAX_OBSERVATIONS,
             create_keys: idempotency::table(key_policy),
             disk: None,
+            event_limits: EventLimits::default(),
         }
+    }
+
+    /// This store with each session's events bounded by `limits` (default
+    /// [`EventLimits::default`]).
+    pub fn with_event_limits(mut self, limits: EventLimits) -> Store {
+        self.event_limits = limits;
+        self
     }
 
     /// This store with at most `max` observations per session (default
@@ -244,6 +270,7 @@ impl Store {
                         loaded.session,
                         keys,
                         Some(loaded.files),
+                        self.event_limits,
                     );
                     map.insert(id, Arc::new(slot));
                     recovery.loaded += 1;
@@ -340,7 +367,15 @@ impl Store {
             .await?
         };
         let keys = idempotency::table(self.key_policy);
-        let slot = Arc::new(Slot::new(id.clone(), created_at, now, session, keys, files));
+        let slot = Arc::new(Slot::new(
+            id.clone(),
+            created_at,
+            now,
+            session,
+            keys,
+            files,
+            self.event_limits,
+        ));
         // The files were written with no lock held; the limit is checked
         // again now that the map is locked.
         let mut map = self.sessions.write().unwrap_or_else(|e| e.into_inner());
@@ -420,6 +455,9 @@ impl Store {
             let remember = claim.is_some().then(|| answer.clone()).flatten();
             persist(disk.as_ref(), &slot, Change::of(&checked), remember)?;
             let applied = session.apply(checked, now);
+            // Published under the lock, so events keep the changes' order.
+            let (kind, data) = event_of(applied, answer.as_ref(), &session)?;
+            slot.events.publish(kind, data);
             // Remembered before any snapshot, which keeps only answered keys.
             if let (Some(c), Some(a)) = (claim, &answer) {
                 c.complete(a.clone());
@@ -490,7 +528,7 @@ impl Store {
     }
 
     /// [`Store::remove`], if `still` holds of the slot once its writes in
-    /// flight are done.
+    /// flight are done. Its last event is `deleted`.
     fn remove_if(&self, id: &str, still: impl Fn(&Slot) -> bool) -> io::Result<bool> {
         let Some(slot) = self.read_map().get(id).cloned() else {
             return Ok(false);
@@ -506,6 +544,8 @@ impl Store {
             disk.delete(id)?;
         }
         slot.removed.store(true, Ordering::SeqCst);
+        let gone = serde_json::json!({ "id": id }).to_string();
+        slot.events.publish(EventKind::Deleted, gone);
         self.sessions
             .write()
             .unwrap_or_else(|e| e.into_inner())
@@ -536,6 +576,24 @@ impl Store {
                 }
             })
             .count()
+    }
+
+    /// A page of the sessions, newest first (by creation time, then id): at
+    /// most `limit` of those after `after` (a creation time and id, as a
+    /// previous page's last session has them), and whether more follow.
+    /// Listing is not a use: no session's idle time is reset.
+    pub fn page(&self, after: Option<(&str, &str)>, limit: usize) -> (Vec<Arc<Slot>>, bool) {
+        let mut slots: Vec<Arc<Slot>> = self
+            .read_map()
+            .values()
+            .filter(|s| after.is_none_or(|a| (s.created_at(), s.id()) < a))
+            .cloned()
+            .collect();
+        // RFC 3339 times of one width in UTC order as their text does.
+        slots.sort_unstable_by(|a, b| (b.created_at(), b.id()).cmp(&(a.created_at(), a.id())));
+        let more = slots.len() > limit;
+        slots.truncate(limit);
+        (slots, more)
     }
 
     /// Number of sessions.
@@ -584,6 +642,33 @@ fn load_all(
                 })
             })
             .collect()
+    })
+}
+
+/// The event an applied change publishes: the observation as answered, the
+/// id retracted, or the new site's summary with how many observations were
+/// replayed onto it.
+fn event_of(
+    applied: Applied,
+    answer: Option<&Remembered>,
+    session: &Session,
+) -> Result<(EventKind, String), serde_json::Error> {
+    Ok(match applied {
+        Applied::Observed(_) => (
+            EventKind::Observation,
+            answer.map_or_else(String::new, |a| a.body.clone()),
+        ),
+        Applied::Retracted(id) => (
+            EventKind::Retraction,
+            serde_json::json!({ "id": id }).to_string(),
+        ),
+        Applied::Site { replayed } => (
+            EventKind::Site,
+            serde_json::to_string(&serde_json::json!({
+                "site": session.twin().map(|t| SiteSummary::of(t)),
+                "replayed": replayed,
+            }))?,
+        ),
     })
 }
 

@@ -273,8 +273,8 @@ pub enum Checked {
 pub enum Applied {
     /// The observation with this id joined the history.
     Observed(u64),
-    /// An observation left the history.
-    Retracted,
+    /// The observation with this id left the history.
+    Retracted(u64),
     /// The site was replaced; this many observations were replayed onto it.
     Site {
         /// Observations that touched at least one obstacle of the new site.
@@ -512,7 +512,7 @@ impl Session {
             Checked::Retract(id) => {
                 self.retract(id, now_ms)
                     .expect("a checked retraction names an observation held");
-                Applied::Retracted
+                Applied::Retracted(id)
             }
             Checked::Site(twin) => Applied::Site {
                 replayed: self.set_twin(*twin, now_ms),

@@ -643,3 +643,78 @@ fn a_page_is_the_observations_after_its_cursor() {
     );
     assert_eq!(ids(s.page(6, 2)), (vec![], false));
 }
+
+#[test]
+fn a_watched_session_does_not_expire() {
+    let clock = Arc::new(ManualClock::at(T0));
+    let store = Store::with_clock(4, clock.clone(), KeyPolicy::default());
+    let (slot, _) = insert(&store, with_site()).unwrap();
+    let watcher = slot.events().subscribe(None).unwrap();
+    clock.advance(Duration::from_secs(7200));
+    assert_eq!(store.expire(Duration::from_secs(3600)), 0);
+    assert!(store.get(&slot.id).is_some());
+    // `get` marked it used: idle again, and unwatched, it goes.
+    drop(watcher);
+    clock.advance(Duration::from_secs(3601));
+    assert_eq!(store.expire(Duration::from_secs(3600)), 1);
+    assert_eq!(
+        slot.events().subscribe(None).unwrap_err(),
+        SubscribeError::Gone
+    );
+}
+
+#[test]
+fn every_committed_change_is_published_in_order_and_nothing_else() {
+    let clock = Arc::new(ManualClock::at(T0));
+    let store = Store::with_clock(4, clock, KeyPolicy::default());
+    let (slot, _) = insert(&store, with_site()).unwrap();
+    let mut watcher = slot.events().subscribe(None).unwrap();
+    let first = observe(&store, &slot, reading(&[("cement-1", 0.9)]));
+    // Refused: names no obstacle of the site. Publishes nothing.
+    assert!(run(store.observe(&slot, reading(&[("nope", 0.9)]), None)).is_err());
+    retract(&store, &slot, first);
+    let twin = Settings::default().twin(fixture_site());
+    run(store.set_site(&slot, twin)).unwrap();
+    let id = slot.id.clone();
+    assert!(store.remove(&id).unwrap());
+    let kinds: Vec<(u64, EventKind)> = run(async {
+        let mut out = Vec::new();
+        while let Some(Item::Event(e)) = watcher.next().await {
+            out.push((e.seq, e.kind));
+        }
+        out
+    });
+    assert_eq!(
+        kinds,
+        [
+            (1, EventKind::Observation),
+            (2, EventKind::Retraction),
+            (3, EventKind::Site),
+            (4, EventKind::Deleted)
+        ]
+    );
+}
+
+#[test]
+fn a_replayed_journal_publishes_nothing() {
+    let dir = temp_dir("events-replay");
+    let clock = Arc::new(ManualClock::at(T0));
+    let id = {
+        let (store, _) = durable(&dir, clock.clone(), 1_000);
+        let (slot, _) = insert(&store, with_site()).unwrap();
+        observe(&store, &slot, reading(&[("cement-1", 0.9)]));
+        slot.id.clone()
+    };
+    let (store, recovery) = durable(&dir, clock, 1_000);
+    assert_eq!(recovery.loaded, 1);
+    let slot = store.get(&id).unwrap();
+    // Resuming from before any event finds none: the replay added none.
+    let mut watcher = slot
+        .events()
+        .subscribe(Some(&slot.events().id_of(0)))
+        .unwrap();
+    assert!(store.remove(&id).unwrap());
+    let first = run(watcher.next()).unwrap();
+    assert!(matches!(first, Item::Event(e) if e.seq == 1 && e.kind == EventKind::Deleted));
+    let _ = std::fs::remove_dir_all(&dir);
+}
