@@ -702,8 +702,30 @@ paths:
           content:
             text/event-stream:
               schema:
-                type: string
-                description: 'Events such as `id: 3f2a9c0b17de-4\nevent: observation\ndata: {...}\n\n`, and comment lines.'
+                description: 'One event of the stream (comment lines, the heartbeats, are not events), e.g. `id: 3f2a9c0b17de-4`, `event: observation`, `data: {...}`, then a blank line. `data` is JSON, by `event`.'
+                type: object
+                required: [event, id, data]
+                properties:
+                  id: {type: string, description: "Send the last one seen back as `Last-Event-ID`."}
+                  retry: {type: integer, minimum: 0}
+                  event: {type: string, enum: [observation, retraction, site, deleted, reset]}
+                  data: {type: string, contentMediaType: application/json}
+                oneOf:
+                  - properties:
+                      event: {const: observation}
+                      data: {contentSchema: {$ref: "#/components/schemas/Observation"}}
+                  - properties:
+                      event: {const: retraction}
+                      data: {contentSchema: {$ref: "#/components/schemas/RetractionEvent"}}
+                  - properties:
+                      event: {const: site}
+                      data: {contentSchema: {$ref: "#/components/schemas/SiteEvent"}}
+                  - properties:
+                      event: {const: deleted}
+                      data: {contentSchema: {$ref: "#/components/schemas/DeletedEvent"}}
+                  - properties:
+                      event: {const: reset}
+                      data: {contentSchema: {$ref: "#/components/schemas/ResetEvent"}}
         "401": {$ref: "#/components/responses/Unauthorized"}
         "404": {$ref: "#/components/responses/NotFound"}
         "503":

@@ -241,6 +241,10 @@ async fn a_resume_older_than_the_ring_is_reset_and_one_inside_it_is_not() {
     // An id of another session's stream (or of none) is reset too.
     let mut foreign = Stream::open(&server, &id, Some("0123456789ab-3")).await;
     assert_eq!(foreign.event().await.event, "reset");
+    // An empty one is none: the stream starts now.
+    let mut fresh = Stream::open(&server, &id, Some("")).await;
+    let next = observe(&server, &id, 0.6).await;
+    assert_eq!(fresh.event().await.json(), next);
 }
 
 #[tokio::test]

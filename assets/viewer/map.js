@@ -7,7 +7,7 @@
 const SVG = "http://www.w3.org/2000/svg";
 
 /** Danger ramp, mean 0 → 1 (the legend's stops). */
-const RAMP = [[44, 123, 182], [171, 217, 233], [255, 255, 191], [253, 174, 97], [215, 25, 28]];
+const RAMP = [[44, 123, 182], [145, 191, 219], [254, 224, 144], [252, 141, 89], [215, 25, 28]];
 
 /** The ramp's colour at `t` in [0, 1], as CSS. */
 export function colour(t) {
@@ -221,7 +221,8 @@ async function clearLight(blob) {
     const [r, g, b] = [d[i], d[i + 1], d[i + 2]];
     if (r === 255 && g === 255 && b === 255) d[i + 3] = 0;
     else if (r === g && g === b && r > 0) d[i + 3] = 0;
-    else if (r + g + b > 0) d[i + 3] = Math.round(255 * Math.min(1, Math.max(0, (740 - r - g - b) / 420)));
+    // Lifted at the light end, where a sequential ramp's steps are faint.
+    else if (r + g + b > 0) d[i + 3] = Math.round(255 * Math.sqrt(Math.min(1, Math.max(0, (714 - r - g - b) / 450))));
   }
   return createImageBitmap(pixels);
 }

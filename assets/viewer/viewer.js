@@ -68,6 +68,7 @@ async function open(id, ends) {
   $("session").value = id || "";
   $("share").disabled = !id;
   $("share-link").hidden = true;
+  $("hint").textContent = "Tap a start, then a goal.";
   renderPlan();
   $("prompt-result").replaceChildren();
   if (!id) { map.setSite(null); $("beliefs").replaceChildren(); $("history").replaceChildren(); writeUrl(); return; }
@@ -333,8 +334,9 @@ async function sendPrompt(event) {
 
 function renderReading(o) {
   const table = document.createElement("table");
-  table.appendChild(row("th", ["obstacle", "score", "why", "mean before → after"], [1]));
-  const updates = [...o.updates].sort((a, b) => b.after.mean - a.after.mean || a.obstacle.localeCompare(b.obstacle));
+  table.appendChild(row("th", ["obstacle", "score", "why", "mean: before → after"], [1]));
+  const updates = [...o.updates].sort((a, b) =>
+    b.after.mean - a.after.mean || name(a.obstacle).localeCompare(name(b.obstacle), undefined, { numeric: true }));
   for (const u of updates) {
     const sd = o.score_sd && o.score_sd[u.obstacle];
     table.appendChild(row("td", [
@@ -352,7 +354,8 @@ function renderReading(o) {
 }
 
 function renderBeliefs() {
-  const rows = [...state.obstacles].sort((a, b) => b.mean - a.mean || a.id.localeCompare(b.id));
+  const byName = (a, b) => (a.name || a.id).localeCompare(b.name || b.id, undefined, { numeric: true });
+  const rows = [...state.obstacles].sort((a, b) => b.mean - a.mean || byName(a, b));
   $("beliefs").replaceChildren(...rows.map((o) => {
     const r = document.createElement("div");
     r.className = "belief";
@@ -449,12 +452,17 @@ function readUrl() {
 function wire() {
   const keyField = $("key");
   keyField.value = key.get();
-  keyField.addEventListener("change", () => {
-    key.set(keyField.value.trim());
+  const useKey = () => {
+    const value = keyField.value.trim();
+    const wanted = keyField.closest(".key").classList.contains("wanted");
+    if (value === key.get() && !wanted) return;
+    key.set(value);
     keyField.closest(".key").classList.remove("wanted");
     say("");
     start().catch(fail);
-  });
+  };
+  keyField.addEventListener("change", useKey);
+  $("key-form").addEventListener("submit", (e) => { e.preventDefault(); useKey(); });
   $("session").addEventListener("change", (e) => open(e.target.value).catch(fail));
   $("create").addEventListener("submit", (e) => {
     e.preventDefault();

@@ -60,7 +60,11 @@ pub async fn stream(
     SessionPath(slot): SessionPath,
     headers: HeaderMap,
 ) -> Result<Response, ApiError> {
-    let last = headers.get("last-event-id").and_then(|v| v.to_str().ok());
+    // An empty id is no id (as `EventSource` sends none before its first).
+    let last = headers
+        .get("last-event-id")
+        .and_then(|v| v.to_str().ok())
+        .filter(|v| !v.trim().is_empty());
     let heartbeat = state.config.heartbeat();
     let subscription = slot.events().subscribe(last).map_err(|e| match e {
         SubscribeError::Full(_) => ApiError::new(
