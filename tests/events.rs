@@ -442,3 +442,29 @@ async fn the_servers_shutdown_ends_open_streams() {
         .expect("the server stops within the bound")
         .unwrap();
 }
+
+#[tokio::test]
+async fn a_dashboard_on_another_origin_may_resume_with_last_event_id() {
+    let server = Server::with(|c| c.cors_origins = vec!["https://dash.example".into()]).await;
+    let id = session(&server).await;
+    let res = server
+        .client
+        .request(
+            reqwest::Method::OPTIONS,
+            format!("{}{}", server.base, route(&id, "/events")),
+        )
+        .header("origin", "https://dash.example")
+        .header("access-control-request-method", "GET")
+        .header(
+            "access-control-request-headers",
+            "authorization,last-event-id",
+        )
+        .send()
+        .await
+        .unwrap();
+    let allowed = res.headers()["access-control-allow-headers"]
+        .to_str()
+        .unwrap()
+        .to_lowercase();
+    assert!(allowed.contains("last-event-id"), "{allowed}");
+}

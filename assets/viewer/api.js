@@ -56,12 +56,22 @@ export async function request(method, path, { json, body, type, as } = {}) {
   return res.json();
 }
 
-/** Every item of a paginated list, following `next` up to `maxPages` pages. */
-export async function all(path, field, maxPages = 20) {
+/**
+ * The items of a paginated list, following `next` up to `maxPages` pages;
+ * `limit` is asked for, and left to the server when it allows fewer.
+ */
+export async function all(path, field, { limit, maxPages = 20 } = {}) {
   const items = [];
-  let next = path;
+  let next = limit ? `${path}${path.includes("?") ? "&" : "?"}limit=${limit}` : path;
   for (let page = 0; next && page < maxPages; page++) {
-    const answer = await request("GET", next);
+    let answer;
+    try {
+      answer = await request("GET", next);
+    } catch (e) {
+      if (!(page === 0 && limit && e.code === "invalid_value")) throw e;
+      next = path;
+      answer = await request("GET", next);
+    }
     items.push(...answer[field]);
     next = answer.next;
   }

@@ -49,7 +49,7 @@ const api = (method, tail, opts) => request(method, path(tail), opts);
 // ---- sessions -----------------------------------------------------------------
 
 async function listSessions() {
-  const { items } = await all("/v1/sessions?limit=100", "sessions", 10);
+  const { items } = await all("/v1/sessions", "sessions", { limit: 100, maxPages: 10 });
   const select = $("session");
   const keep = state.session;
   select.replaceChildren(new Option("(none)", ""));
@@ -385,7 +385,8 @@ function renderBeliefs() {
 }
 
 async function loadHistory() {
-  const { items, complete } = await all(path("/observations?limit=1000"), "observations", 10);
+  // The history pages oldest first: up to ten pages are read.
+  const { items, complete } = await all(path("/observations"), "observations", { limit: 1000, maxPages: 10 });
   const list = $("history");
   const shown = items.slice(-200).reverse();
   list.replaceChildren(...shown.map((o) => {
@@ -406,8 +407,15 @@ async function loadHistory() {
     li.append(meta, text, button);
     return li;
   }));
-  if (!items.length) list.replaceChildren(p("Nothing fused yet.", "muted"));
-  if (!complete || items.length > shown.length) list.appendChild(p(`The newest ${shown.length} are shown.`, "muted small"));
+  const note = (text, cls) => {
+    const li = document.createElement("li");
+    li.className = "note " + cls;
+    li.textContent = text;
+    list.appendChild(li);
+  };
+  if (!items.length) note("Nothing fused yet.", "muted");
+  if (!complete) note(`The first ${items.length} readings were read; the newest ${shown.length} of them are shown.`, "muted small");
+  else if (items.length > shown.length) note(`The newest ${shown.length} of ${items.length} are shown.`, "muted small");
 }
 
 async function retract(id, button) {

@@ -302,22 +302,11 @@ async fn connection(
                 Phase::Body
             };
             watch.enter(None, phase);
-            let req = req.map(|inner| {
-                Body::new(Tracked {
-                    inner,
-                    watch: watch.clone(),
-                })
-            });
+            let req = req.map(|inner| Reported::new(inner, &watch, Phase::Body, Phase::Handling));
             let response = app.oneshot(req).await;
             watch.enter(None, Phase::Answering);
-            response.map(|r| {
-                r.map(|inner| {
-                    Body::new(Answered {
-                        inner,
-                        watch: watch.clone(),
-                    })
-                })
-            })
+            response
+                .map(|r| r.map(|inner| Reported::new(inner, &watch, Phase::Answering, Phase::Idle)))
         }
     });
     let conn = hyper::server::conn::http1::Builder::new()
@@ -418,27 +407,44 @@ impl Watched {
     }
 }
 
-/// A request body that tells its [`Watch`] when it has been read to the end
-/// (or put down unread), which stops the body clock.
-struct Tracked {
-    inner: Incoming,
+/// A body that moves its connection's [`Watch`] from phase `from` to `to`
+/// once it has been read to the end (or put down unread): the end of a
+/// request's body stops the body clock, the end of an answer's makes the
+/// connection idle.
+struct Reported<B> {
+    inner: B,
     watch: Arc<Watch>,
+    from: Phase,
+    to: Phase,
 }
 
-impl Tracked {
+impl<B> Reported<B> {
+    fn new(inner: B, watch: &Arc<Watch>, from: Phase, to: Phase) -> Body
+    where
+        B: HttpBody<Data = Bytes> + Send + Unpin + 'static,
+        B::Error: Into<axum::BoxError>,
+    {
+        Body::new(Reported {
+            inner,
+            watch: watch.clone(),
+            from,
+            to,
+        })
+    }
+
     fn done(&self) {
-        self.watch.enter(Some(Phase::Body), Phase::Handling);
+        self.watch.enter(Some(self.from), self.to);
     }
 }
 
-impl HttpBody for Tracked {
+impl<B: HttpBody<Data = Bytes> + Unpin> HttpBody for Reported<B> {
     type Data = Bytes;
-    type Error = hyper::Error;
+    type Error = B::Error;
 
     fn poll_frame(
         mut self: Pin<&mut Self>,
         cx: &mut Context<'_>,
-    ) -> Poll<Option<Result<Frame<Bytes>, hyper::Error>>> {
+    ) -> Poll<Option<Result<Frame<Bytes>, B::Error>>> {
         let polled = Pin::new(&mut self.inner).poll_frame(cx);
         let ended = match &polled {
             Poll::Ready(None | Some(Err(_))) => true,
@@ -460,50 +466,7 @@ impl HttpBody for Tracked {
     }
 }
 
-impl Drop for Tracked {
-    fn drop(&mut self) {
-        self.done();
-    }
-}
-
-/// An answer's body that tells its [`Watch`] when it has been written to the
-/// end (or dropped), which makes the connection idle.
-struct Answered {
-    inner: Body,
-    watch: Arc<Watch>,
-}
-
-impl Answered {
-    fn done(&self) {
-        self.watch.enter(Some(Phase::Answering), Phase::Idle);
-    }
-}
-
-impl HttpBody for Answered {
-    type Data = Bytes;
-    type Error = axum::Error;
-
-    fn poll_frame(
-        mut self: Pin<&mut Self>,
-        cx: &mut Context<'_>,
-    ) -> Poll<Option<Result<Frame<Bytes>, axum::Error>>> {
-        let polled = Pin::new(&mut self.inner).poll_frame(cx);
-        if matches!(polled, Poll::Ready(None | Some(Err(_)))) {
-            self.done();
-        }
-        polled
-    }
-
-    fn is_end_stream(&self) -> bool {
-        self.inner.is_end_stream()
-    }
-
-    fn size_hint(&self) -> SizeHint {
-        self.inner.size_hint()
-    }
-}
-
-impl Drop for Answered {
+impl<B> Drop for Reported<B> {
     fn drop(&mut self) {
         self.done();
     }

@@ -82,6 +82,8 @@ fn cors(config: &ServeConfig) -> Option<CorsLayer> {
             header::AUTHORIZATION,
             header::CONTENT_TYPE,
             idempotency::IDEMPOTENCY_KEY,
+            // A dashboard on another origin resumes its event stream with it.
+            axum::http::HeaderName::from_static("last-event-id"),
         ])
         .expose_headers(expose);
     Some(if origins.contains(&"*") {
