@@ -302,11 +302,12 @@ async fn connection(
                 Phase::Body
             };
             watch.enter(None, phase);
-            let req = req.map(|inner| Reported::new(inner, &watch, Phase::Body, Phase::Handling));
+            let req = req.map(|inner| Reported::body(inner, &watch, Phase::Body, Phase::Handling));
             let response = app.oneshot(req).await;
             watch.enter(None, Phase::Answering);
-            response
-                .map(|r| r.map(|inner| Reported::new(inner, &watch, Phase::Answering, Phase::Idle)))
+            response.map(|r| {
+                r.map(|inner| Reported::body(inner, &watch, Phase::Answering, Phase::Idle))
+            })
         }
     });
     let conn = hyper::server::conn::http1::Builder::new()
@@ -419,7 +420,7 @@ struct Reported<B> {
 }
 
 impl<B> Reported<B> {
-    fn new(inner: B, watch: &Arc<Watch>, from: Phase, to: Phase) -> Body
+    fn body(inner: B, watch: &Arc<Watch>, from: Phase, to: Phase) -> Body
     where
         B: HttpBody<Data = Bytes> + Send + Unpin + 'static,
         B::Error: Into<axum::BoxError>,
