@@ -16,6 +16,12 @@
 //! sockets can never lock out a client that has something to ask, such as a
 //! health check. Only when every open connection is busy with a request is a
 //! new one refused (closed at once).
+//!
+//! An answer whose body is still being written (a large image, an event
+//! stream that lasts hours) keeps its connection busy: it is never evicted,
+//! and is closed only when no byte of it has left for the keep-alive time (a
+//! client that stopped reading), so an event stream lives as long as its
+//! heartbeats flow.
 
 use std::collections::HashMap;
 use std::future::Future;
@@ -69,6 +75,9 @@ enum Phase {
     Body,
     /// A handler has the request (bounded by the request timeout instead).
     Handling,
+    /// The answer's body is being written; its clock restarts with every
+    /// byte that leaves.
+    Answering,
 }
 
 impl Phase {
@@ -78,6 +87,7 @@ impl Phase {
             Phase::Head => "header",
             Phase::Body => "body",
             Phase::Handling => "handling",
+            Phase::Answering => "answering",
         }
     }
 }
@@ -131,7 +141,7 @@ impl Watch {
     /// Bytes left: an answer still being taken up is not idleness.
     fn wrote(&self) {
         let mut clock = self.clock();
-        if clock.phase == Phase::Idle {
+        if matches!(clock.phase, Phase::Idle | Phase::Answering) {
             clock.since = Instant::now();
         }
     }
@@ -140,7 +150,7 @@ impl Watch {
     fn deadline(&self, t: &Timeouts) -> Option<(Instant, Phase)> {
         let clock = self.clock();
         let limit = match clock.phase {
-            Phase::Idle => t.idle,
+            Phase::Idle | Phase::Answering => t.idle,
             Phase::Head => t.header,
             Phase::Body => t.body,
             Phase::Handling => return None,
@@ -292,15 +302,12 @@ async fn connection(
                 Phase::Body
             };
             watch.enter(None, phase);
-            let req = req.map(|inner| {
-                Body::new(Tracked {
-                    inner,
-                    watch: watch.clone(),
-                })
-            });
+            let req = req.map(|inner| Reported::body(inner, &watch, Phase::Body, Phase::Handling));
             let response = app.oneshot(req).await;
-            watch.enter(None, Phase::Idle);
-            response
+            watch.enter(None, Phase::Answering);
+            response.map(|r| {
+                r.map(|inner| Reported::body(inner, &watch, Phase::Answering, Phase::Idle))
+            })
         }
     });
     let conn = hyper::server::conn::http1::Builder::new()
@@ -401,27 +408,44 @@ impl Watched {
     }
 }
 
-/// A request body that tells its [`Watch`] when it has been read to the end
-/// (or put down unread), which stops the body clock.
-struct Tracked {
-    inner: Incoming,
+/// A body that moves its connection's [`Watch`] from phase `from` to `to`
+/// once it has been read to the end (or put down unread): the end of a
+/// request's body stops the body clock, the end of an answer's makes the
+/// connection idle.
+struct Reported<B> {
+    inner: B,
     watch: Arc<Watch>,
+    from: Phase,
+    to: Phase,
 }
 
-impl Tracked {
+impl<B> Reported<B> {
+    fn body(inner: B, watch: &Arc<Watch>, from: Phase, to: Phase) -> Body
+    where
+        B: HttpBody<Data = Bytes> + Send + Unpin + 'static,
+        B::Error: Into<axum::BoxError>,
+    {
+        Body::new(Reported {
+            inner,
+            watch: watch.clone(),
+            from,
+            to,
+        })
+    }
+
     fn done(&self) {
-        self.watch.enter(Some(Phase::Body), Phase::Handling);
+        self.watch.enter(Some(self.from), self.to);
     }
 }
 
-impl HttpBody for Tracked {
+impl<B: HttpBody<Data = Bytes> + Unpin> HttpBody for Reported<B> {
     type Data = Bytes;
-    type Error = hyper::Error;
+    type Error = B::Error;
 
     fn poll_frame(
         mut self: Pin<&mut Self>,
         cx: &mut Context<'_>,
-    ) -> Poll<Option<Result<Frame<Bytes>, hyper::Error>>> {
+    ) -> Poll<Option<Result<Frame<Bytes>, B::Error>>> {
         let polled = Pin::new(&mut self.inner).poll_frame(cx);
         let ended = match &polled {
             Poll::Ready(None | Some(Err(_))) => true,
@@ -443,7 +467,7 @@ impl HttpBody for Tracked {
     }
 }
 
-impl Drop for Tracked {
+impl<B> Drop for Reported<B> {
     fn drop(&mut self) {
         self.done();
     }
