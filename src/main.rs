@@ -111,9 +111,9 @@ struct PlanArgs {
     /// Informed-queue factor w2 (>= 1) [default: 2].
     #[arg(long, value_parser = number(|w| Weight::new("w2", w)))]
     w2: Option<Weight>,
-    /// The informed queue's heuristic (MHA* only): guided (the distance left,
-    /// priced at each cell's cost rate) or potential (the paper's h1 = F)
-    /// [default: guided].
+    /// The informed queue's heuristic (MHA* only): guided (h1 = h0 + F, the
+    /// octile distance left plus the potential at the cell) or potential
+    /// (the paper's h1 = F) [default: guided].
     #[arg(long, value_parser = named::<Heuristic>)]
     heuristic: Option<Heuristic>,
     /// How the potential enters a step's cost: per-metre or per-cell
@@ -216,8 +216,12 @@ fn serve(config: twinpath::config::ServeConfig) -> Result<()> {
 fn init_logging(format: twinpath::config::LogFormat) {
     use tracing_subscriber::EnvFilter;
     let filter = EnvFilter::try_from_default_env().unwrap_or_else(|_| EnvFilter::new("info"));
+    // Colours only for a person at a terminal: a file, a pipe or a container
+    // log gets plain text.
+    let ansi = std::io::IsTerminal::is_terminal(&std::io::stderr());
     let builder = tracing_subscriber::fmt()
         .with_env_filter(filter)
+        .with_ansi(ansi)
         .with_writer(std::io::stderr);
     match format {
         twinpath::config::LogFormat::Json => builder.json().init(),

@@ -201,6 +201,36 @@ fn serve_logs_json_answers_healthcheck_and_stops_on_sigterm() {
     assert!(err.contains("unhealthy"), "{err}");
 }
 
+/// Text logs into a pipe (a file, `docker logs`, CI) carry no ANSI colour
+/// codes: they are for a terminal only.
+#[test]
+fn text_logs_into_a_pipe_have_no_colour_codes() {
+    use std::io::{BufRead, BufReader};
+    let port = std::net::TcpListener::bind("127.0.0.1:0")
+        .unwrap()
+        .local_addr()
+        .unwrap()
+        .port();
+    let mut server = Command::new(env!("CARGO_BIN_EXE_twinpath"))
+        .args(["serve", "--bind", &format!("127.0.0.1:{port}")])
+        .env("TWINPATH_LOG_FORMAT", "text")
+        .env("RUST_LOG", "info")
+        .env_remove("NO_COLOR")
+        .stderr(std::process::Stdio::piped())
+        .spawn()
+        .unwrap();
+    let mut lines = BufReader::new(server.stderr.take().unwrap()).lines();
+    // The start-up lines: the memory-only warning and the listening address.
+    let first: Vec<String> = lines.by_ref().take(2).map_while(Result::ok).collect();
+    server.kill().unwrap();
+    server.wait().unwrap();
+    assert_eq!(first.len(), 2, "{first:?}");
+    assert!(first.iter().any(|l| l.contains("INFO") || l.contains("WARN")), "{first:?}");
+    for line in &first {
+        assert!(!line.contains('\u{1b}'), "an escape code in {line:?}");
+    }
+}
+
 #[test]
 fn plan_reads_a_prompt_with_the_embedded_sensor() {
     let length = |prompt: &str| {

@@ -407,15 +407,15 @@ async fn an_injected_prompt_moves_only_known_obstacles_within_trust() {
     );
 }
 
-/// Runs only when `TWINPATH_LLM_E2E_URL` names a real OpenAI-compatible server
+/// Against the real OpenAI-compatible server `TWINPATH_LLM_E2E_URL` names
 /// (with `TWINPATH_LLM_E2E_MODEL`, default `smollm2`): the plumbing, not the
-/// model's judgement.
+/// model's judgement. Ignored, so it is counted as not run rather than passed;
+/// run it with `--ignored`, where a missing URL fails it.
 #[tokio::test]
+#[ignore = "needs a real model server: set TWINPATH_LLM_E2E_URL and pass --ignored"]
 async fn end_to_end_against_a_real_model() {
-    let Ok(url) = std::env::var("TWINPATH_LLM_E2E_URL") else {
-        eprintln!("TWINPATH_LLM_E2E_URL is not set: skipped");
-        return;
-    };
+    let url = std::env::var("TWINPATH_LLM_E2E_URL")
+        .expect("TWINPATH_LLM_E2E_URL names the model server's /v1 base URL");
     let model = std::env::var("TWINPATH_LLM_E2E_MODEL").unwrap_or_else(|_| "smollm2".into());
     let s = Server::with(|c| {
         c.llm_base_url = Some(url);
