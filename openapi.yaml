@@ -627,13 +627,23 @@ components:
   schemas:
     Problem:
       type: object
-      description: RFC 9457 problem details.
+      description: RFC 9457 problem details, with the extension members `code` and `pointer`.
       required: [type, title, status, detail, code]
       properties:
-        type: {type: string}
-        title: {type: string}
-        status: {type: integer}
-        detail: {type: string}
+        type:
+          type: string
+          format: uri
+          description: "The problem type: `https://twinpath.dev/problems/{code}`, an identifier (not fetched); every type, its status and title are listed at `/docs#problems`."
+          examples: ["https://twinpath.dev/problems/no_path"]
+        title:
+          type: string
+          description: The code's own one-line summary, the same for every answer with that code.
+        status: {type: integer, description: The HTTP status of this answer.}
+        detail: {type: string, description: "What went wrong this time, for a person."}
+        instance:
+          type: string
+          description: The path of the request this answer is for.
+          examples: ["/v1/sessions/0b7c4b5e-1f0a-4d36-9f5e-7a1c2e3d4f50/plans"]
         code:
           type: string
           description: Stable machine code; the README's error table says when each is answered.
@@ -679,7 +689,8 @@ components:
             - internal
         pointer:
           type: string
-          description: JSON path of the fault in the request body.
+          description: "Where in the request body the fault is, as an RFC 6901 JSON pointer (`/start/1`, `/scores/ws-1`); absent when the fault is not in the body or is the whole body."
+          examples: ["/start/1"]
 
     Prior:
       type: object

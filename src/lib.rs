@@ -20,7 +20,8 @@
 //! - [`scenario`]: the paper's three scenarios, for the demo and golden tests;
 //! - [`render`]: cost-map images of a twin's layers.
 //!
-//! - [`param`]: range-checked parameters that parse through serde.
+//! - [`param`]: range-checked parameters that parse through serde;
+//! - [`pointer`]: RFC 6901 JSON pointers, naming where a fault is.
 //!
 //! Around it, the service: [`config`] (settings), [`store`] (sessions in
 //! memory and, through [`journal`], on disk; the one place state changes),
@@ -40,6 +41,7 @@ pub mod grid;
 pub mod journal;
 pub mod param;
 pub mod planner;
+pub mod pointer;
 pub mod render;
 pub mod scenario;
 pub mod sensor;

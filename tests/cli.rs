@@ -225,7 +225,12 @@ fn text_logs_into_a_pipe_have_no_colour_codes() {
     server.kill().unwrap();
     server.wait().unwrap();
     assert_eq!(first.len(), 2, "{first:?}");
-    assert!(first.iter().any(|l| l.contains("INFO") || l.contains("WARN")), "{first:?}");
+    assert!(
+        first
+            .iter()
+            .any(|l| l.contains("INFO") || l.contains("WARN")),
+        "{first:?}"
+    );
     for line in &first {
         assert!(!line.contains('\u{1b}'), "an escape code in {line:?}");
     }

@@ -5,8 +5,8 @@
 mod common;
 
 use common::{
-    COSTMAP, OBSERVATION, OBSERVATIONS, PLANS, PROMPTS, Server, code, fixture, merged, obstacle,
-    route, work_zone_plan,
+    COSTMAP, OBSERVATION, OBSERVATIONS, PLANS, PROMPTS, SESSION, Server, code, fixture, merged,
+    obstacle, route, work_zone_plan,
 };
 use reqwest::{Method, StatusCode};
 use serde_json::{Value, json};
@@ -84,7 +84,7 @@ async fn bad_input_gets_the_documented_problem_and_changes_nothing() {
     let (_, problem) = s
         .post(OBSERVATIONS, &obs, json!({"scores": {"ws-1": "high"}}))
         .await;
-    assert_eq!(problem["pointer"], "scores.ws-1");
+    assert_eq!(problem["pointer"], "/scores/ws-1");
     let ws = obstacle(&s, &id, "ws-1").await;
     assert_eq!(
         (ws["alpha"].as_f64(), ws["beta"].as_f64()),
@@ -188,6 +188,74 @@ async fn bad_input_gets_the_documented_problem_and_changes_nothing() {
         (status, code(&problem)),
         (StatusCode::UNPROCESSABLE_ENTITY, "invalid_value")
     );
+}
+
+/// Problem bodies as RFC 9457 reads them: `pointer` an RFC 6901 pointer
+/// that finds the faulty value in the body sent, `title` the code's own
+/// (the same for every answer with that code), `type` the code under the
+/// documented namespace, `instance` the path of the request.
+#[tokio::test]
+async fn problems_point_into_the_body_and_name_their_instance() {
+    let s = Server::start().await;
+    let id = s.session_with(fixture("work-zone.site.json")).await;
+    let plans = route(&id, "/plans");
+    let cases = [
+        (
+            json!({"start": [7.8, "north"], "goal": [11.86, 11.66]}),
+            "malformed_json",
+            "/start/1",
+        ),
+        (
+            json!({"start": [7.8, 11.25], "goal": [11.86, 11.66], "w2": 0.5}),
+            "invalid_value",
+            "/w2",
+        ),
+    ];
+    let mut titles = std::collections::HashMap::new();
+    for (body, expected, pointer) in cases {
+        let (_, problem) = s.post(PLANS, &plans, body.clone()).await;
+        assert_eq!(code(&problem), expected, "{problem}");
+        assert_eq!(problem["pointer"], pointer, "{problem}");
+        let faulty = body.pointer(problem["pointer"].as_str().unwrap());
+        assert!(faulty.is_some(), "{pointer} finds nothing in {body}");
+        assert_eq!(problem["instance"], plans.as_str());
+        assert_eq!(
+            problem["type"],
+            format!("https://twinpath.dev/problems/{expected}")
+        );
+        titles.insert(expected, problem["title"].clone());
+    }
+    // The same code twice: the same title, whatever the detail.
+    let (_, again) = s
+        .post(
+            PLANS,
+            &plans,
+            json!({"start": [7.8, 11.25], "goal": [11.86, 11.66], "gamma": -2}),
+        )
+        .await;
+    assert_eq!(again["title"], titles["invalid_value"]);
+    assert_ne!(titles["invalid_value"], titles["malformed_json"]);
+    // A key with a `/` in it is escaped as RFC 6901 says.
+    let obs = route(&id, "/observations");
+    let (_, problem) = s
+        .post(OBSERVATIONS, &obs, json!({"scores": {"a/b~c": "high"}}))
+        .await;
+    assert_eq!(problem["pointer"], "/scores/a~1b~0c");
+    // Problems no handler made (no route, a bare status from a layer) name
+    // their instance too.
+    let res = s
+        .client
+        .get(format!("{}/v2/nothing", s.base))
+        .send()
+        .await
+        .unwrap();
+    assert_eq!(
+        res.json::<Value>().await.unwrap()["instance"],
+        "/v2/nothing"
+    );
+    let (status, problem) = s.get(SESSION, "/v1/sessions/nope").await;
+    assert_eq!(status, StatusCode::NOT_FOUND);
+    assert_eq!(problem["instance"], "/v1/sessions/nope");
 }
 
 #[tokio::test]

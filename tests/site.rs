@@ -53,7 +53,7 @@ async fn invalid_sites_are_refused_naming_the_fault() {
         (status, code(&problem)),
         (StatusCode::BAD_REQUEST, "malformed_json")
     );
-    assert_eq!(problem["pointer"], "obstacles[0].footprint.type");
+    assert_eq!(problem["pointer"], "/obstacles/0/footprint/type");
     let (status, problem) = s
         .put_raw(SITE, &route(&id, "/site"), "model/ifc", "ISO-10303-21;")
         .await;
@@ -77,7 +77,7 @@ async fn invalid_sites_are_refused_naming_the_fault() {
         problem["pointer"]
             .as_str()
             .unwrap()
-            .starts_with("site.obstacles[0]"),
+            .starts_with("/site/obstacles/0"),
         "{problem}"
     );
     let (status, problem) = s

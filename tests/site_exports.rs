@@ -104,7 +104,7 @@ async fn geojson_out_and_in_is_the_same_site_and_plans_draw_as_linestrings() {
         (status, code(&problem)),
         (StatusCode::BAD_REQUEST, "malformed_json")
     );
-    assert_eq!(problem["pointer"], "features[3].geometry");
+    assert_eq!(problem["pointer"], "/features/3/geometry");
     let (status, problem) = s
         .put_raw(SITE, &route(&a, "/site"), "text/csv", "x,y")
         .await;

@@ -138,6 +138,10 @@ mod tests {
             SiteError::TooManyVertices(2),
             SiteError::NoBounds,
             SiteError::Resolution(0.0),
+            SiteError::Malformed {
+                path: crate::pointer::JsonPointer::root(),
+                message: String::new(),
+            },
         ];
         let names = plan
             .iter()

@@ -2,7 +2,12 @@
 //!
 //! Handlers return `Result<_, ApiError>` and use `?`: core errors convert with
 //! `From`, each to its status and code. Internal errors are logged with their
-//! cause and shown only as "internal error".
+//! cause and shown only as "internal error". The members are RFC 9457's:
+//! `type` (`https://twinpath.dev/problems/{code}`, an identifier), `title`
+//! (the code's own, from [`Code::title`]), `status`, `detail`, `instance`
+//! (the request's path, added by the middleware that sees the request:
+//! [`ApiError::respond`]), and the extensions `code` and `pointer` (an RFC
+//! 6901 JSON pointer into the request body).
 
 use axum::http::{HeaderValue, StatusCode, header};
 
@@ -15,6 +20,7 @@ use crate::formats::nav2::MapError;
 use crate::formats::nav2::bundle::BundleError;
 use crate::formats::nav2::image::ImageError;
 use crate::planner::PlanError;
+use crate::pointer::JsonPointer;
 use crate::render::ImageTooLarge;
 use crate::sensor::SensorError;
 use crate::site::SiteError;
@@ -34,8 +40,8 @@ pub struct ApiError {
     pub code: Code,
     /// What went wrong, for a person.
     pub detail: String,
-    /// JSON path of the fault in the request body, when known.
-    pub pointer: Option<String>,
+    /// Where in the request body the fault is, when known.
+    pub pointer: Option<JsonPointer>,
     /// Seconds after which a retry may succeed, sent as `Retry-After`.
     pub retry_after: Option<u64>,
 }
@@ -44,6 +50,9 @@ pub struct ApiError {
 /// this often, so a retry after it may find room.
 pub const SESSION_RETRY_SECS: u64 = 60;
 
+/// The namespace of problem types: `type` is this followed by the code.
+pub const PROBLEM_TYPES: &str = "https://twinpath.dev/problems/";
+
 #[derive(Serialize)]
 struct Problem<'a> {
     #[serde(rename = "type")]
@@ -51,6 +60,8 @@ struct Problem<'a> {
     title: &'a str,
     status: u16,
     detail: &'a str,
+    #[serde(skip_serializing_if = "Option::is_none")]
+    instance: Option<&'a str>,
     code: &'a str,
     #[serde(skip_serializing_if = "Option::is_none")]
     pointer: Option<&'a str>,
@@ -83,26 +94,26 @@ impl ApiError {
     }
 
     /// 400 `malformed_json`: the body is not the JSON this endpoint takes.
-    pub fn malformed(path: String, message: String) -> Self {
-        ApiError::new(Code::MalformedJson, message).at(path)
+    pub fn malformed(at: JsonPointer, message: String) -> Self {
+        ApiError::new(Code::MalformedJson, message).at(at)
     }
 
-    /// The same error at JSON path `path` of the body (none for the root).
-    pub fn at(self, path: String) -> Self {
-        let pointer = (!path.is_empty() && path != ".").then_some(path);
+    /// The same error at `pointer` in the body (none for the whole body).
+    pub fn at(self, pointer: JsonPointer) -> Self {
+        let pointer = (!pointer.is_root()).then_some(pointer);
         ApiError { pointer, ..self }
     }
 
-    /// The same error for a body nested under field `field` of the request.
+    /// The same error for a body nested under member `field` of the request.
     pub fn under(self, field: &str) -> Self {
         if self.pointer.is_none() && self.code != Code::MalformedJson {
             return self;
         }
-        let pointer = Some(match &self.pointer {
-            Some(p) => format!("{field}.{p}"),
-            None => field.to_string(),
-        });
-        ApiError { pointer, ..self }
+        let inner = self.pointer.clone().unwrap_or_default();
+        ApiError {
+            pointer: Some(inner.under(field)),
+            ..self
+        }
     }
 
     /// 422 `invalid_value`: well-formed, out of range.
@@ -148,19 +159,33 @@ impl ApiError {
 }
 
 impl IntoResponse for ApiError {
+    /// The problem without `instance`; the error rides along in the
+    /// response's extensions so the middleware that sees the request can
+    /// answer it again with one ([`ApiError::respond`]).
     fn into_response(self) -> Response {
+        let mut response = self.respond(None);
+        response.extensions_mut().insert(self);
+        response
+    }
+}
+
+impl ApiError {
+    /// The problem+json answer, with `instance` when the request's path is
+    /// known.
+    pub fn respond(&self, instance: Option<&str>) -> Response {
         let title = self.code.title();
         let detail = match &self.pointer {
             Some(p) => format!("at `{p}`: {}", self.detail),
             None => self.detail.clone(),
         };
         let body = Problem {
-            kind: format!("https://twinpath.dev/problems/{}", self.code),
+            kind: format!("{PROBLEM_TYPES}{}", self.code),
             title,
             status: self.status.as_u16(),
             detail: &detail,
+            instance,
             code: self.code.as_str(),
-            pointer: self.pointer.as_deref(),
+            pointer: self.pointer.as_ref().map(JsonPointer::as_str),
         };
         let json = serde_json::to_vec(&body).unwrap_or_else(|_| b"{}".to_vec());
         let mut response = (self.status, json).into_response();

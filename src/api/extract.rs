@@ -12,6 +12,7 @@ use serde::de::DeserializeOwned;
 use super::AppState;
 use super::error::{ApiError, Code};
 use crate::param;
+use crate::pointer::JsonPointer;
 use crate::store::{Settings, Slot};
 use crate::twin::Twin;
 
@@ -20,16 +21,16 @@ use crate::twin::Twin;
 #[derive(Debug)]
 pub struct JsonBody<T>(pub T);
 
-/// Parses `bytes` as `T`, naming the path of a fault: 400 `malformed_json`
-/// for the wrong shape, 422 `invalid_value` for a value out of range.
+/// Parses `bytes` as `T`, pointing at a fault: 400 `malformed_json` for the
+/// wrong shape, 422 `invalid_value` for a value out of range.
 pub fn parse_json<T: DeserializeOwned>(bytes: &[u8]) -> Result<T, ApiError> {
     let de = &mut serde_json::Deserializer::from_slice(bytes);
     let (parsed, out_of_range) = param::capture(|| serde_path_to_error::deserialize(de));
     parsed.map_err(|e| {
-        let path = e.path().to_string();
+        let at = JsonPointer::at(e.path());
         match out_of_range {
-            Some(range) => ApiError::invalid(range.0).at(path),
-            None => ApiError::malformed(path, e.into_inner().to_string()),
+            Some(range) => ApiError::invalid(range.0).at(at),
+            None => ApiError::malformed(at, e.into_inner().to_string()),
         }
     })
 }

@@ -23,14 +23,15 @@ use super::idempotency;
 use crate::config::ServeConfig;
 
 /// `router` inside the whole stack, innermost first: body limit → timeout
-/// of reads → problem bodies → panics → metrics (outside the two, so
-/// timeouts and panics are counted) → gzip → CORS → trace → request id.
+/// of reads → panics → problem bodies (outside panics, so a panic's answer
+/// names its `instance` too) → metrics (outside the three, so timeouts and
+/// panics are counted) → gzip → CORS → trace → request id.
 pub fn apply(router: Router<Arc<AppState>>, state: &Arc<AppState>) -> Router<Arc<AppState>> {
     router
         .layer(axum::extract::DefaultBodyLimit::max(state.config.max_body_bytes))
         .layer(middleware::from_fn_with_state(state.clone(), timeout_reads))
-        .layer(middleware::from_fn(problem_bodies))
         .layer(CatchPanicLayer::custom(|_| ApiError::internal("a handler panicked").into_response()))
+        .layer(middleware::from_fn(problem_bodies))
         .layer(middleware::from_fn(record_metrics))
         .layer(CompressionLayer::new())
         .layer(tower::util::option_layer(cors(&state.config)))
@@ -151,16 +152,22 @@ async fn require_key(
     }
 }
 
-/// Gives bare error statuses from layers (timeout, body limit) a problem body.
+/// Gives every error answer its problem body with `instance`, the request's
+/// path: an [`ApiError`] is answered again with it, and a bare error status
+/// from a layer (timeout, body limit) gets a problem body of its own.
 async fn problem_bodies(req: Request, next: Next) -> Response {
+    let path = req.uri().path().to_string();
     let response = next.run(req).await;
     let status = response.status();
+    if let Some(error) = response.extensions().get::<ApiError>() {
+        return error.respond(Some(&path));
+    }
     let is_problem = response
         .headers()
         .get(header::CONTENT_TYPE)
         .is_some_and(|v| v.as_bytes().starts_with(PROBLEM_JSON.as_bytes()));
     if (status.is_client_error() || status.is_server_error()) && !is_problem {
-        return ApiError::for_status(status).into_response();
+        return ApiError::for_status(status).respond(Some(&path));
     }
     response
 }

@@ -16,7 +16,7 @@ pub enum ImportError {
     #[error("`{0}` is not a site format")]
     UnsupportedMediaType(String),
     /// The site the file describes is not valid, or a JSON document is
-    /// malformed ([`SiteError::Malformed`], naming the JSON path).
+    /// malformed ([`SiteError::Malformed`], pointing at the fault).
     #[error(transparent)]
     Site(#[from] SiteError),
     /// An IFC band that is not one.

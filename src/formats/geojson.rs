@@ -18,6 +18,7 @@ use serde_json::{Map, Value, json};
 use super::json::typed;
 use super::options::Overrides;
 use super::shape::{RawFootprint, geometry};
+use crate::pointer::JsonPointer;
 use crate::site::{
     MAX_SITE_VERTICES, ObstacleDraft, ObstacleKind, Prior, Site, SiteDraft, SiteError, SiteLimits,
 };
@@ -99,24 +100,18 @@ pub fn read(value: Value, overrides: Overrides, limits: &SiteLimits) -> Result<S
 /// The draft a FeatureCollection describes, before the site rules.
 pub fn draft(value: Value) -> Result<SiteDraft, SiteError> {
     let raw: Collection = typed(value)?;
-    let malformed = |path: String, message: &str| SiteError::Malformed {
-        path,
+    let malformed = |field: &str, message: &str| SiteError::Malformed {
+        path: JsonPointer::of([field]),
         message: message.into(),
     };
     if raw.kind != "FeatureCollection" {
-        return Err(malformed(
-            "type".into(),
-            "expected a GeoJSON FeatureCollection",
-        ));
+        return Err(malformed("type", "expected a GeoJSON FeatureCollection"));
     }
     let bounds = match raw.bbox.as_deref() {
         None => None,
         Some([x0, y0, x1, y1]) => Some(([*x0, *y0], [*x1, *y1])),
         Some(_) => {
-            return Err(malformed(
-                "bbox".into(),
-                "a 2D bbox is [minx, miny, maxx, maxy]",
-            ));
+            return Err(malformed("bbox", "a 2D bbox is [minx, miny, maxx, maxy]"));
         }
     };
     let features: Vec<(Feature, Result<RawFootprint, &str>)> = raw
@@ -156,7 +151,7 @@ fn obstacle(
     shape: Result<RawFootprint, &str>,
 ) -> Result<ObstacleDraft, SiteError> {
     let at = |field: &str, message: String| SiteError::Malformed {
-        path: format!("features[{i}].{field}"),
+        path: JsonPointer::of(["features", &i.to_string(), field]),
         message,
     };
     if f.kind != "Feature" {
@@ -295,12 +290,12 @@ mod tests {
             .to_string()
         };
         let line = json!({"type": "Feature", "geometry": {"type": "LineString", "coordinates": [[0, 0], [1, 1]]}});
-        assert!(err(vec![square("a", 1.0, false), line]).contains("features[1].geometry"));
+        assert!(err(vec![square("a", 1.0, false), line]).contains("/features/1/geometry"));
         let open = json!({"type": "Feature", "geometry": null, "properties": {"id": "x"}});
-        assert!(err(vec![open]).contains("features[0].geometry"));
+        assert!(err(vec![open]).contains("/features/0/geometry"));
         assert!(err(vec![square("a", 1.0, false), square("a", 3.0, false)]).contains("a"));
         let not = json!({"type": "Feature", "geometry": {"type": "Polygon", "coordinates": "x"}});
-        assert!(err(vec![not]).contains("features[0]"));
+        assert!(err(vec![not]).contains("/features/0"));
     }
 
     #[test]

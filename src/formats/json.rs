@@ -1,16 +1,17 @@
 //! JSON documents (RFC 8259) as the site formats read them: a fault names
-//! its JSON path.
+//! its JSON pointer (RFC 6901).
 
 use serde::{Deserialize, Deserializer};
 use serde_json::Value;
 
+use crate::pointer::JsonPointer;
 use crate::site::SiteError;
 
-/// `T` from `de`; a fault is [`SiteError::Malformed`] naming the JSON path
-/// where it was found (`obstacles[2].footprint`).
+/// `T` from `de`; a fault is [`SiteError::Malformed`] pointing where it
+/// was found (`/obstacles/2/footprint`).
 pub fn typed<'de, T: Deserialize<'de>, D: Deserializer<'de>>(de: D) -> Result<T, SiteError> {
     serde_path_to_error::deserialize(de).map_err(|e| SiteError::Malformed {
-        path: e.path().to_string(),
+        path: JsonPointer::at(e.path()),
         message: e.inner().to_string(),
     })
 }

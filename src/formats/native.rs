@@ -242,7 +242,7 @@ mod tests {
         match err(v) {
             // serde buffers tagged enums, so the path ends at the footprint.
             SiteError::Malformed { path, message } => {
-                assert_eq!(path, "obstacles[0].footprint");
+                assert_eq!(path, "/obstacles/0/footprint");
                 assert!(message.contains("big"), "{message}");
             }
             e => panic!("{e:?}"),

@@ -192,8 +192,8 @@ pub enum SiteError {
     /// The document is not the expected JSON; `path` is where it went wrong.
     #[error("malformed site JSON at `{path}`: {message}")]
     Malformed {
-        /// JSON path of the fault (`obstacles[2].footprint`).
-        path: String,
+        /// Where the fault is (`/obstacles/2/footprint`).
+        path: crate::pointer::JsonPointer,
         /// What the parser expected.
         message: String,
     },
@@ -290,7 +290,7 @@ impl SiteError {
     /// Stable machine code for this error (the HTTP `code` field).
     pub fn code(&self) -> &'static str {
         match self {
-            SiteError::Malformed { .. } => "malformed_site",
+            SiteError::Malformed { .. } => "malformed_json",
             SiteError::TooManyCells { .. } => "grid_too_large",
             SiteError::TooManyObstacles { .. } | SiteError::TooManyVertices(_) => {
                 "too_many_obstacles"
