@@ -144,6 +144,31 @@ paths:
   /v1/sessions/{id}/site:
     parameters:
       - $ref: "#/components/parameters/SessionId"
+    get:
+      tags: [sessions]
+      operationId: readSite
+      summary: The site as native site JSON, as `PUT` reads it back.
+      description: |
+        Every field explicit (bounds, resolution, robot radius, gains),
+        footprints as they were read. A Nav2 base map is not part of native
+        site JSON: `.../nav2/map.yaml` and `map.pgm` give it. Tagged: see
+        `If-None-Match`.
+      parameters:
+        - $ref: "#/components/parameters/IfNoneMatch"
+      responses:
+        "200":
+          description: The site.
+          headers:
+            ETag: {$ref: "#/components/headers/ETag"}
+            Cache-Control: {$ref: "#/components/headers/CacheControl"}
+          content:
+            application/json:
+              schema: {$ref: "#/components/schemas/Site"}
+        "304": {$ref: "#/components/responses/NotModified"}
+        "401": {$ref: "#/components/responses/Unauthorized"}
+        "404": {$ref: "#/components/responses/NotFound"}
+        "409": {$ref: "#/components/responses/NoSite"}
+        "503": {$ref: "#/components/responses/Timeout"}
     put:
       tags: [sessions]
       operationId: uploadSite
@@ -239,12 +264,18 @@ paths:
         properties `id`, `family`, `name`, `description`, `kind`, `gain` (the
         base gain λ⁰), `prior`, and the current `alpha`, `beta`, `mean` and
         `current_gain`.
+      parameters:
+        - $ref: "#/components/parameters/IfNoneMatch"
       responses:
         "200":
           description: The site.
+          headers:
+            ETag: {$ref: "#/components/headers/ETag"}
+            Cache-Control: {$ref: "#/components/headers/CacheControl"}
           content:
             application/geo+json:
               schema: {$ref: "#/components/schemas/SiteGeoJson"}
+        "304": {$ref: "#/components/responses/NotModified"}
         "401": {$ref: "#/components/responses/Unauthorized"}
         "404": {$ref: "#/components/responses/NotFound"}
         "409": {$ref: "#/components/responses/NoSite"}
@@ -257,12 +288,18 @@ paths:
       tags: [maps]
       operationId: nav2MapYaml
       summary: The grid as a Nav2 map server YAML, naming map.pgm.
+      parameters:
+        - $ref: "#/components/parameters/IfNoneMatch"
       responses:
         "200":
           description: "`image`, `mode: trinary`, `resolution`, `origin` (the lower-left pixel), `negate`, `occupied_thresh`, `free_thresh`."
+          headers:
+            ETag: {$ref: "#/components/headers/ETag"}
+            Cache-Control: {$ref: "#/components/headers/CacheControl"}
           content:
             application/yaml:
               schema: {type: string}
+        "304": {$ref: "#/components/responses/NotModified"}
         "401": {$ref: "#/components/responses/Unauthorized"}
         "404": {$ref: "#/components/responses/NotFound"}
         "409": {$ref: "#/components/responses/NoSite"}
@@ -275,12 +312,18 @@ paths:
       tags: [maps]
       operationId: nav2MapPgm
       summary: "The cells the solid footprints cover, as a trinary PGM (0 occupied, 254 free), first row the largest y; no robot radius: Nav2's inflation layer adds it."
+      parameters:
+        - $ref: "#/components/parameters/IfNoneMatch"
       responses:
         "200":
           description: A binary (P5) PGM, one pixel per cell.
+          headers:
+            ETag: {$ref: "#/components/headers/ETag"}
+            Cache-Control: {$ref: "#/components/headers/CacheControl"}
           content:
             image/x-portable-graymap:
               schema: {type: string, format: binary}
+        "304": {$ref: "#/components/responses/NotModified"}
         "401": {$ref: "#/components/responses/Unauthorized"}
         "404": {$ref: "#/components/responses/NotFound"}
         "409": {$ref: "#/components/responses/NoSite"}
@@ -293,12 +336,18 @@ paths:
       tags: [maps]
       operationId: nav2CostmapPgm
       summary: The cost field on Nav2's costmap scale (0 free, 1-252 graded by the potential, 254 lethal).
+      parameters:
+        - $ref: "#/components/parameters/IfNoneMatch"
       responses:
         "200":
           description: A binary (P5) PGM, one pixel per cell, first row the largest y.
+          headers:
+            ETag: {$ref: "#/components/headers/ETag"}
+            Cache-Control: {$ref: "#/components/headers/CacheControl"}
           content:
             image/x-portable-graymap:
               schema: {type: string, format: binary}
+        "304": {$ref: "#/components/responses/NotModified"}
         "401": {$ref: "#/components/responses/Unauthorized"}
         "404": {$ref: "#/components/responses/NotFound"}
         "409": {$ref: "#/components/responses/NoSite"}
@@ -311,9 +360,14 @@ paths:
       tags: [evidence]
       operationId: listObstacles
       summary: Every obstacle with its belief and gain.
+      parameters:
+        - $ref: "#/components/parameters/IfNoneMatch"
       responses:
         "200":
-          description: The obstacles, in site order.
+          description: The obstacles, in site order, their beliefs as of now.
+          headers:
+            ETag: {$ref: "#/components/headers/ETag"}
+            Cache-Control: {$ref: "#/components/headers/CacheControl"}
           content:
             application/json:
               schema:
@@ -323,6 +377,7 @@ paths:
                   obstacles:
                     type: array
                     items: {$ref: "#/components/schemas/Obstacle"}
+        "304": {$ref: "#/components/responses/NotModified"}
         "401": {$ref: "#/components/responses/Unauthorized"}
         "404": {$ref: "#/components/responses/NotFound"}
         "409": {$ref: "#/components/responses/NoSite"}
@@ -509,16 +564,22 @@ paths:
     get:
       tags: [planning]
       operationId: costmap
-      summary: A cost-map layer as PNG, north up, optionally with paths drawn.
+      summary: A cost-map layer as PNG, north up, optionally with paths and a legend drawn.
       description: |
         One pixel per cell times `scale`. With `start` and `goal`, the planned
-        path (blue) and the A* baseline (black) are drawn. The colour scale's
-        ends are in the `X-Twinpath-Scale-Min`/`-Max` headers and the PNG's text
-        chunks `twinpath:scale_min`/`twinpath:scale_max`.
+        path (blue) and the A* baseline (black) are drawn as lines at least 3
+        pixels wide (the baseline wider, so where both run it shows along the
+        planned path's edges), the start as a green disc and the goal as a
+        purple square. The colour scale's ends are in the
+        `X-Twinpath-Scale-Min`/`-Max` headers and the PNG's text chunks
+        `twinpath:scale_min`/`twinpath:scale_max`; `legend=true` adds a panel
+        on the right with the layer's colour bar, its values, and a key of
+        every colour and mark.
       parameters:
         - name: layer
           in: query
-          schema: {type: string, enum: [occupancy, distance, repulsive, combined], default: combined}
+          description: "`occupancy` (blocked black, free white, zones amber), `distance` (clearance to the nearest footprint, metres), `repulsive` (the potential F), `combined` (the per-metre cost factor 1 + γF), `danger` (each obstacle's posterior mean on and near it, fading to 0 at the influence radius, on a fixed 0–1 scale; blocked cells hatched)."
+          schema: {type: string, enum: [occupancy, distance, repulsive, combined, danger], default: combined}
         - name: scale
           in: query
           schema: {type: integer, minimum: 1, maximum: 32, default: 1}
@@ -530,15 +591,23 @@ paths:
           in: query
           schema: {type: string, examples: ["11.86,11.66"]}
           description: "X,Y in metres; with `start`."
+        - name: legend
+          in: query
+          schema: {type: boolean, default: false}
+          description: "Add the legend panel (the image is then wider than the grid, and at least as high as the panel)."
+        - $ref: "#/components/parameters/IfNoneMatch"
       responses:
         "200":
           description: The image.
           headers:
             X-Twinpath-Scale-Min: {schema: {type: string}}
             X-Twinpath-Scale-Max: {schema: {type: string}}
+            ETag: {$ref: "#/components/headers/ETag"}
+            Cache-Control: {$ref: "#/components/headers/CacheControl"}
           content:
             image/png:
               schema: {type: string, contentEncoding: binary}
+        "304": {$ref: "#/components/responses/NotModified"}
         "400": {$ref: "#/components/responses/Malformed"}
         "401": {$ref: "#/components/responses/Unauthorized"}
         "404": {$ref: "#/components/responses/NotFound"}
@@ -552,7 +621,27 @@ components:
       type: http
       scheme: bearer
 
+  headers:
+    ETag:
+      required: true
+      description: |
+        A strong entity tag: the first 128 bits of the SHA-256 of the body, in
+        hex and quotes. It changes exactly when the answer's bytes do (a new
+        site, an observation, a retraction, beliefs ageing between two
+        requests). A gzipped answer carries its weak form, `W/"…"`.
+      schema: {type: string, examples: ["\"3f1c9a0b5d7e2f4a6b8c0d1e2f3a4b5c\""]}
+    CacheControl:
+      required: true
+      description: "`no-cache`: a cache may keep the answer but asks again (with `If-None-Match`) each time."
+      schema: {type: string, const: no-cache}
+
   parameters:
+    IfNoneMatch:
+      name: If-None-Match
+      in: header
+      required: false
+      description: "The `ETag` of an answer held: if it still names this answer (weak comparison, RFC 9110 §13.1.2; a list, or `*`), the answer is 304 Not Modified with no body."
+      schema: {type: string, examples: ["\"3f1c9a0b5d7e2f4a6b8c0d1e2f3a4b5c\""]}
     SessionId:
       name: id
       in: path
@@ -577,6 +666,11 @@ components:
         `invalid_idempotency_key`.
 
   responses:
+    NotModified:
+      description: "Not Modified: the answer held (its tag in `If-None-Match`) is still the answer. No body."
+      headers:
+        ETag: {$ref: "#/components/headers/ETag"}
+        Cache-Control: {$ref: "#/components/headers/CacheControl"}
     Malformed:
       description: "`malformed_json` (the body is not the JSON this route takes; `pointer` names the field), `malformed_query` or `invalid_idempotency_key`."
       content:

@@ -7,6 +7,45 @@ use common::{OBSERVATIONS, OBSTACLES, PLANS, SITE, Server, code, fixture, route,
 use reqwest::{Method, StatusCode};
 use serde_json::{Value, json};
 
+/// `GET .../site` is native site JSON that `PUT` reads back as the same
+/// site: the same summary (grid, blocked cells) and obstacles.
+#[tokio::test]
+async fn the_native_site_out_and_in_is_the_same_site() {
+    let s = Server::start().await;
+    let a = s.session_with(fixture("cement.site.json")).await;
+    let (status, site) = s.get(SITE, &route(&a, "/site")).await;
+    assert_eq!(status, StatusCode::OK);
+    let given = fixture("cement.site.json")["obstacles"]
+        .as_array()
+        .unwrap()
+        .len();
+    assert_eq!(site["obstacles"].as_array().unwrap().len(), given);
+    let (_, created) = s.post("/v1/sessions", "/v1/sessions", json!({})).await;
+    let b = created["id"].as_str().unwrap().to_string();
+    let (status, uploaded) = s
+        .put_raw(
+            SITE,
+            &route(&b, "/site"),
+            "application/json",
+            site.to_string(),
+        )
+        .await;
+    assert_eq!(status, StatusCode::OK, "{uploaded}");
+    let (_, first) = s.get("/v1/sessions/{id}", &route(&a, "")).await;
+    let (_, second) = s.get("/v1/sessions/{id}", &route(&b, "")).await;
+    assert_eq!(first["site"], second["site"]);
+    assert_eq!(
+        s.get(SITE, &route(&b, "/site")).await.1,
+        site,
+        "and out again alike"
+    );
+    // A session with no site yet has none to give.
+    let (_, created) = s.post("/v1/sessions", "/v1/sessions", json!({})).await;
+    let empty = created["id"].as_str().unwrap();
+    let (status, problem) = s.get(SITE, &route(empty, "/site")).await;
+    assert_eq!((status, code(&problem)), (StatusCode::CONFLICT, "no_site"));
+}
+
 #[tokio::test]
 async fn geojson_out_and_in_is_the_same_site_and_plans_draw_as_linestrings() {
     let s = Server::start().await;

@@ -1,19 +1,21 @@
 //! `GET /v1/sessions/{id}/costmap.png`: a layer of the cost map as PNG, with the
-//! planned path (blue) and the A* baseline (black) drawn when `start` and `goal`
-//! are given.
+//! planned path (blue), the A* baseline (black) and the start and goal marks
+//! drawn when `start` and `goal` are given, and a legend on `legend=true`.
+//! The image carries an entity tag ([`super::etag`]).
 
 use std::sync::Arc;
 
 use axum::extract::{Path, State};
-use axum::http::{HeaderValue, header};
+use axum::http::HeaderValue;
 use axum::response::{IntoResponse, Response};
 use serde::Deserialize;
 
 use super::AppState;
 use super::error::ApiError;
+use super::etag::Tagged;
 use super::extract::{QueryParams, SessionTwin};
 use super::plans::plan_on;
-use crate::render::{self, Layer, Overlay};
+use crate::render::{self, Annotations, Layer, Marker, MarkerKind, Overlay};
 use crate::site::Point;
 use crate::work::Work;
 
@@ -26,6 +28,8 @@ pub struct CostmapQuery {
     scale: Option<u32>,
     start: Option<String>,
     goal: Option<String>,
+    #[serde(default)]
+    legend: bool,
 }
 
 fn point(name: &str, text: &str) -> Result<Point, ApiError> {
@@ -76,9 +80,9 @@ pub async fn render(
     };
     let params = settings.search;
     // An image too large is refused before any path is planned for it.
-    let (w, h) = render::check_size(twin.grid(), scale)?;
+    let (w, h) = render::check_size(twin.grid(), scale, q.legend)?;
     let bytes = w * h * crate::budget::COSTMAP_PIXEL_BYTES;
-    let job = move |work: &mut Work<'_>| -> Result<render::Image, ApiError> {
+    let job = move |work: &mut Work<'_>| -> Result<(Tagged, render::Image), ApiError> {
         let paths = match endpoints {
             Some((s, g)) => Some((
                 plan_on(&twin, s, g, &params, work)?,
@@ -93,26 +97,43 @@ pub async fn render(
                     Overlay {
                         cells: &baseline.cells,
                         colour: BASELINE,
+                        label: "A* baseline",
                     },
                     Overlay {
                         cells: &planned.cells,
                         colour: PLANNED,
+                        label: "planned",
                     },
                 ]
             })
             .collect();
-        Ok(render::render(
-            &twin,
-            q.layer,
-            params.gamma.get(),
-            scale,
-            &overlays,
-        )?)
+        let markers: Vec<Marker> = endpoints
+            .iter()
+            .flat_map(|&(s, g)| {
+                [
+                    Marker {
+                        at: s,
+                        kind: MarkerKind::Start,
+                    },
+                    Marker {
+                        at: g,
+                        kind: MarkerKind::Goal,
+                    },
+                ]
+            })
+            .collect();
+        let notes = Annotations {
+            paths: &overlays,
+            markers: &markers,
+            legend: q.legend,
+        };
+        let mut image = render::render(&twin, q.layer, params.gamma.get(), scale, &notes)?;
+        let png = std::mem::take(&mut image.png);
+        Ok((Tagged::new("image/png", png), image))
     };
-    let image = state.render(&id, bytes, job).await??;
-    let mut response = image.png.into_response();
+    let (png, image) = state.render(&id, bytes, job).await??;
+    let mut response = png.into_response();
     let headers = response.headers_mut();
-    headers.insert(header::CONTENT_TYPE, HeaderValue::from_static("image/png"));
     for (name, value) in [
         ("x-twinpath-scale-min", image.scale_min),
         ("x-twinpath-scale-max", image.scale_max),

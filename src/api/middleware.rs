@@ -19,13 +19,16 @@ use tower_http::trace::TraceLayer;
 
 use super::AppState;
 use super::error::{ApiError, Code, PROBLEM_JSON};
+use super::etag;
 use super::idempotency;
 use crate::config::ServeConfig;
 
 /// `router` inside the whole stack, innermost first: body limit → timeout
 /// of reads → panics → problem bodies (outside panics, so a panic's answer
 /// names its `instance` too) → metrics (outside the three, so timeouts and
-/// panics are counted) → gzip → CORS → trace → request id.
+/// panics are counted) → gzip → entity tags (outside gzip, which makes a
+/// tag weak; a 304 drops the body before it is compressed) → CORS → trace
+/// → request id.
 pub fn apply(router: Router<Arc<AppState>>, state: &Arc<AppState>) -> Router<Arc<AppState>> {
     router
         .layer(axum::extract::DefaultBodyLimit::max(state.config.max_body_bytes))
@@ -34,6 +37,7 @@ pub fn apply(router: Router<Arc<AppState>>, state: &Arc<AppState>) -> Router<Arc
         .layer(middleware::from_fn(problem_bodies))
         .layer(middleware::from_fn(record_metrics))
         .layer(CompressionLayer::new())
+        .layer(middleware::from_fn(etag::revalidate))
         .layer(tower::util::option_layer(cors(&state.config)))
         .layer(TraceLayer::new_for_http().make_span_with(|req: &Request| {
             let id = req.headers().get("x-request-id").and_then(|v| v.to_str().ok()).unwrap_or("-");

@@ -13,6 +13,7 @@ pub mod code;
 pub mod connections;
 pub mod costmap;
 pub mod error;
+pub mod etag;
 pub mod extract;
 pub mod idempotency;
 pub mod middleware;
@@ -164,7 +165,7 @@ pub fn app(state: Arc<AppState>) -> Router {
             "/sessions/{id}",
             get(sessions::read).delete(sessions::remove),
         )
-        .route("/sessions/{id}/site", put(site::upload))
+        .route("/sessions/{id}/site", put(site::upload).get(site::read))
         .route("/sessions/{id}/obstacles", get(site::obstacles))
         .route("/sessions/{id}/site.geojson", get(site::export_geojson))
         .route("/sessions/{id}/nav2/map.yaml", get(nav2::map_yaml))

@@ -2,24 +2,24 @@
 //! the session's grid as a Nav2 map, and its cost field as a costmap image.
 //! The images are made on the work pool within the session's share, once the
 //! memory budget holds their estimate ([`crate::budget::MAP_CELL_BYTES`] a cell).
+//! Each carries an entity tag ([`super::etag`]).
 
 use std::sync::Arc;
 
 use axum::extract::{Path, State};
-use axum::http::header;
-use axum::response::{IntoResponse, Response};
 
 use super::AppState;
 use super::error::ApiError;
+use super::etag::Tagged;
 use super::extract::SessionTwin;
 use crate::formats::nav2;
 use crate::grid::Occupancy;
 use crate::twin::Twin;
 
 /// `GET .../nav2/map.yaml`: the map server's YAML, naming `map.pgm`.
-pub async fn map_yaml(SessionTwin(twin, _): SessionTwin) -> Response {
+pub async fn map_yaml(SessionTwin(twin, _): SessionTwin) -> Tagged {
     let yaml = nav2::map_yaml(twin.grid(), "map.pgm");
-    ([(header::CONTENT_TYPE, "application/yaml")], yaml).into_response()
+    Tagged::new("application/yaml", yaml.into_bytes())
 }
 
 /// `GET .../nav2/map.pgm`: the trinary image of the cells the solid
@@ -28,7 +28,7 @@ pub async fn map_pgm(
     State(state): State<Arc<AppState>>,
     Path(id): Path<String>,
     SessionTwin(twin, _): SessionTwin,
-) -> Result<Response, ApiError> {
+) -> Result<Tagged, ApiError> {
     pgm(&state, &id, twin, |twin| {
         let covered = Occupancy::footprints(twin.grid(), twin.site());
         nav2::occupancy_pgm(twin.grid(), &covered)
@@ -41,7 +41,7 @@ pub async fn costmap_pgm(
     State(state): State<Arc<AppState>>,
     Path(id): Path<String>,
     SessionTwin(twin, _): SessionTwin,
-) -> Result<Response, ApiError> {
+) -> Result<Tagged, ApiError> {
     pgm(&state, &id, twin, |twin| {
         nav2::costmap_pgm(twin.grid(), twin.occupancy(), twin.field().potential())
     })
@@ -54,8 +54,11 @@ async fn pgm(
     id: &str,
     twin: Arc<Twin>,
     make: impl FnOnce(&Twin) -> Vec<u8> + Send + 'static,
-) -> Result<Response, ApiError> {
+) -> Result<Tagged, ApiError> {
     let bytes = twin.grid().len() as u64 * crate::budget::MAP_CELL_BYTES;
-    let image = state.render(id, bytes, move |_| make(&twin)).await?;
-    Ok(([(header::CONTENT_TYPE, "image/x-portable-graymap")], image).into_response())
+    state
+        .render(id, bytes, move |_| {
+            Tagged::new("image/x-portable-graymap", make(&twin))
+        })
+        .await
 }

@@ -1,4 +1,5 @@
-//! `PUT /v1/sessions/{id}/site` and `GET /v1/sessions/{id}/obstacles`.
+//! `PUT` and `GET /v1/sessions/{id}/site`, `GET .../obstacles` and `GET
+//! .../site.geojson`. The reads carry an entity tag ([`super::etag`]).
 
 use std::sync::Arc;
 
@@ -10,12 +11,14 @@ use serde::{Deserialize, Serialize};
 
 use super::AppState;
 use super::error::ApiError;
+use super::etag::Tagged;
 use super::extract::{QueryParams, SessionPath, SessionTwin, body_bytes};
 use crate::formats::ifc::{Band, IfcOptions, IfcReport};
 use crate::formats::nav2::bundle::Parts;
 use crate::formats::{self, Format, ImportError, ImportOptions, Overrides, geojson};
 use crate::site::{ObstacleKind, SiteLimits};
 use crate::store::SiteSummary;
+use crate::twin::Twin;
 
 /// Answer of a site upload.
 #[derive(Debug, Serialize)]
@@ -193,8 +196,38 @@ pub struct Obstacles {
     obstacles: Vec<ObstacleView>,
 }
 
-/// `GET /v1/sessions/{id}/obstacles`.
-pub async fn obstacles(SessionTwin(twin, _): SessionTwin) -> Json<Obstacles> {
+/// `GET /v1/sessions/{id}/site`: the site as native site JSON, as `PUT`
+/// reads it back (a Nav2 base map is not part of it: `.../nav2/map.yaml`
+/// and `map.pgm` give that). Written on the work pool within the session's
+/// share.
+pub async fn read(
+    State(state): State<Arc<AppState>>,
+    Path(id): Path<String>,
+    SessionTwin(twin, _): SessionTwin,
+) -> Result<Tagged, ApiError> {
+    state
+        .work(Some(&id), move |_| {
+            Tagged::json("application/json", &formats::native::write(twin.site()))
+        })
+        .await
+}
+
+/// `GET /v1/sessions/{id}/obstacles`, written on the work pool within the
+/// session's share (a large site's list is megabytes).
+pub async fn obstacles(
+    State(state): State<Arc<AppState>>,
+    Path(id): Path<String>,
+    SessionTwin(twin, _): SessionTwin,
+) -> Result<Tagged, ApiError> {
+    state
+        .work(Some(&id), move |_| {
+            Tagged::json("application/json", &obstacle_views(&twin))
+        })
+        .await
+}
+
+/// Every obstacle of `twin` with its belief of now.
+fn obstacle_views(twin: &Twin) -> Obstacles {
     let obstacles = twin
         .site()
         .obstacles()
@@ -219,7 +252,7 @@ pub async fn obstacles(SessionTwin(twin, _): SessionTwin) -> Json<Obstacles> {
             }
         })
         .collect();
-    Json(Obstacles { obstacles })
+    Obstacles { obstacles }
 }
 
 /// `GET /v1/sessions/{id}/site.geojson`: the site as GeoJSON, each obstacle
@@ -229,10 +262,10 @@ pub async fn export_geojson(
     State(state): State<Arc<AppState>>,
     Path(id): Path<String>,
     SessionTwin(twin, _): SessionTwin,
-) -> Result<Response, ApiError> {
-    let doc = state
+) -> Result<Tagged, ApiError> {
+    state
         .work(Some(&id), move |_| {
-            geojson::write(twin.site(), |i| {
+            let doc = geojson::write(twin.site(), |i| {
                 let b = twin.belief_state(i);
                 let mut m = serde_json::Map::new();
                 m.insert("alpha".into(), b.alpha.into());
@@ -240,16 +273,18 @@ pub async fn export_geojson(
                 m.insert("mean".into(), b.mean.into());
                 m.insert("current_gain".into(), b.gain.into());
                 m
-            })
-            // Written on the worker too: for a large site, the text is most
-            // of the cost.
-            .to_string()
+            });
+            // Written and tagged on the worker too: for a large site, the
+            // text is most of the cost.
+            Tagged::new(GEO_JSON, doc.to_string().into_bytes())
         })
-        .await?;
-    Ok(geo_json(doc))
+        .await
 }
+
+/// The media type of GeoJSON (RFC 7946 §12).
+pub const GEO_JSON: &str = "application/geo+json";
 
 /// `doc`, GeoJSON text, as an `application/geo+json` response.
 pub fn geo_json(doc: String) -> Response {
-    ([(header::CONTENT_TYPE, "application/geo+json")], doc).into_response()
+    ([(header::CONTENT_TYPE, GEO_JSON)], doc).into_response()
 }
