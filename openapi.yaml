@@ -978,12 +978,20 @@ components:
       allOf:
         - $ref: "#/components/schemas/SiteSummary"
         - type: object
-          required: [replayed]
+          required: [replayed, dropped]
           properties:
             replayed:
               type: integer
               minimum: 0
               description: Observations replayed onto the new site.
+            dropped:
+              type: array
+              items: {type: string}
+              description: "Ids of the previous site's obstacles that the new one lacks: gone, with their beliefs (a Nav2 map uploaded alone over a site of obstacles drops them all)."
+            warnings:
+              type: array
+              items: {type: string}
+              description: What a person should know about the upload, in words (present when there is something).
             ifc:
               type: object
               description: "An IFC upload's storeys, the one cut, elements whose geometry could not be cut (by GlobalId), and how many had no part in the band."

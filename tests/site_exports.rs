@@ -209,6 +209,32 @@ async fn a_nav2_map_out_and_in_is_the_same_map_alone_or_under_obstacles() {
         "the map's pixels block: {problem}"
     );
 
+    // The same map alone over the session that had the obstacles: it says
+    // which it dropped, and in words why, and their beliefs are gone.
+    assert!(
+        uploaded["dropped"].as_array().unwrap().is_empty(),
+        "{uploaded}"
+    );
+    assert!(uploaded.get("warnings").is_none(), "{uploaded}");
+    let ids: Vec<Value> = fixture("work-zone.site.json")["obstacles"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .map(|o| o["id"].clone())
+        .collect();
+    let body = zipped(&[("map.yaml", &yaml), ("map.pgm", &pgm)]);
+    let (status, replaced) = put(a.clone(), "application/zip".into(), body).await;
+    assert_eq!(status, StatusCode::OK, "{replaced}");
+    assert_eq!(replaced["dropped"], json!(ids));
+    let warning = replaced["warnings"][0].as_str().unwrap();
+    assert!(
+        warning.contains("15 obstacle(s)") && warning.contains("ws-1"),
+        "{warning}"
+    );
+    assert!(warning.contains("no obstacles"), "{warning}");
+    let (_, left) = s.get(OBSTACLES, &route(&a, "/obstacles")).await;
+    assert!(left["obstacles"].as_array().unwrap().is_empty());
+
     // Under semantic obstacles, as multipart: the workstation has a belief,
     // the walls come from the map.
     let c = new_session().await;

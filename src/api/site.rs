@@ -30,6 +30,12 @@ pub struct Uploaded {
     ifc: Option<IfcReport>,
     /// Observations replayed onto the new site (those naming ids it still has).
     replayed: usize,
+    /// Ids of the previous site's obstacles the new one lacks: gone, with
+    /// their beliefs (a Nav2 map alone over a site of obstacles drops them all).
+    dropped: Vec<String>,
+    /// What a person should know about the upload, in words.
+    #[serde(skip_serializing_if = "Vec::is_empty")]
+    warnings: Vec<String>,
 }
 
 /// Query of a site upload.
@@ -164,12 +170,40 @@ pub async fn upload(
             Ok::<_, ApiError>((settings.twin(site), report.ifc))
         })
         .await??;
-    let (replayed, twin) = state.store.set_site(&slot, twin).await?;
+    let replaced = state.store.set_site(&slot, twin).await?;
+    let warnings = dropped_warning(&replaced.dropped, replaced.twin.site().obstacles().len())
+        .into_iter()
+        .collect();
     Ok(Json(Uploaded {
-        site: SiteSummary::of(&twin),
+        site: SiteSummary::of(&replaced.twin),
         ifc,
-        replayed,
+        replayed: replaced.replayed,
+        dropped: replaced.dropped,
+        warnings,
     }))
+}
+
+/// The warning of an upload that dropped obstacles, naming the first few.
+fn dropped_warning(dropped: &[String], kept: usize) -> Option<String> {
+    const NAMED: usize = 5;
+    if dropped.is_empty() {
+        return None;
+    }
+    let mut names: Vec<&str> = dropped.iter().take(NAMED).map(String::as_str).collect();
+    if dropped.len() > NAMED {
+        names.push("…");
+    }
+    let hint = if kept == 0 {
+        " (the upload has no obstacles: to keep them over a Nav2 map, send the site \
+         with the map, e.g. site.geojson in the zip or a `site` part)"
+    } else {
+        ""
+    };
+    Some(format!(
+        "{} obstacle(s) of the previous site are not in this one and were dropped with their beliefs: {}{hint}",
+        dropped.len(),
+        names.join(", ")
+    ))
 }
 
 /// One obstacle with its belief.

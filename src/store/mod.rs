@@ -162,6 +162,17 @@ pub enum WriteError {
     Answer(#[from] serde_json::Error),
 }
 
+/// What a new site did to a session ([`Store::set_site`]).
+#[derive(Debug, Clone)]
+pub struct SiteReplaced {
+    /// Observations replayed onto it (those naming an obstacle it has).
+    pub replayed: usize,
+    /// Ids of the old site's obstacles it lacks, in the old site's order.
+    pub dropped: Vec<String>,
+    /// The twin as installed.
+    pub twin: Arc<Twin>,
+}
+
 /// The store was asked for more sessions than it may hold.
 #[derive(Debug, Clone, PartialEq, thiserror::Error)]
 #[error("the server holds its limit of {0} sessions")]
@@ -386,18 +397,19 @@ impl Store {
     }
 
     /// Replaces `slot`'s site by `twin`'s (built with no lock held), replaying
-    /// the history onto it; how many observations were replayed, and the
-    /// twin as installed.
-    pub async fn set_site(
-        &self,
-        slot: &Arc<Slot>,
-        twin: Twin,
-    ) -> Result<(usize, Arc<Twin>), WriteError> {
+    /// the history onto it: how many observations were replayed, which
+    /// obstacles the old site had and the new one lacks, and the twin as
+    /// installed.
+    pub async fn set_site(&self, slot: &Arc<Slot>, twin: Twin) -> Result<SiteReplaced, WriteError> {
         let (applied, _) = self.write(slot, Write::Site(Box::new(twin)), None).await?;
-        let Applied::Site { replayed } = applied else {
+        let Applied::Site { replayed, dropped } = applied else {
             unreachable!("a site write applies as one")
         };
-        Ok((replayed, slot.site_twin().await?))
+        Ok(SiteReplaced {
+            replayed,
+            dropped,
+            twin: slot.site_twin().await?,
+        })
     }
 
     /// The one write protocol, under the session's write lock and off the

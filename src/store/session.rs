@@ -269,7 +269,7 @@ pub enum Checked {
 }
 
 /// What an applied change did.
-#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+#[derive(Debug, Clone, PartialEq, Eq)]
 pub enum Applied {
     /// The observation with this id joined the history.
     Observed(u64),
@@ -279,6 +279,9 @@ pub enum Applied {
     Site {
         /// Observations that touched at least one obstacle of the new site.
         replayed: usize,
+        /// Ids of the old site's obstacles the new one lacks, in the old
+        /// site's order: their beliefs are gone with them.
+        dropped: Vec<String>,
     },
 }
 
@@ -419,6 +422,19 @@ impl Session {
         replayed
     }
 
+    /// Ids of this session's obstacles that `site` does not have.
+    fn dropped_by(&self, site: &crate::site::Site) -> Vec<String> {
+        let Some(old) = &self.twin else {
+            return Vec::new();
+        };
+        old.site()
+            .obstacles()
+            .iter()
+            .filter(|o| site.index_of(&o.id).is_none())
+            .map(|o| o.id.clone())
+            .collect()
+    }
+
     /// Checks a reading and builds its observation at `now_ms`, changing
     /// nothing but the twin's ageing (so `before` is the belief of now).
     /// Every score must name an obstacle of the site.
@@ -514,9 +530,13 @@ impl Session {
                     .expect("a checked retraction names an observation held");
                 Applied::Retracted
             }
-            Checked::Site(twin) => Applied::Site {
-                replayed: self.set_twin(*twin, now_ms),
-            },
+            Checked::Site(twin) => {
+                let dropped = self.dropped_by(twin.site());
+                Applied::Site {
+                    replayed: self.set_twin(*twin, now_ms),
+                    dropped,
+                }
+            }
         }
     }
 
