@@ -15,6 +15,7 @@ info:
     stay open.
   license:
     name: MIT OR Apache-2.0
+    identifier: MIT OR Apache-2.0
 servers:
   - url: http://127.0.0.1:8080
 security:
@@ -34,9 +35,13 @@ paths:
       operationId: healthz
       summary: Liveness.
       security: [{}]
+      parameters:
+        - $ref: "#/components/parameters/XRequestId"
       responses:
         "200":
           description: The service is up.
+          headers:
+            X-Request-Id: {$ref: "#/components/headers/XRequestId"}
           content:
             application/json:
               schema:
@@ -44,18 +49,55 @@ paths:
                 required: [status]
                 properties:
                   status: {const: ok}
+              example: {"status": "ok"}
   /openapi.yaml:
     get:
       tags: [operations]
       operationId: openapi
       summary: This document.
       security: [{}]
+      parameters:
+        - $ref: "#/components/parameters/XRequestId"
       responses:
         "200":
           description: The contract.
+          headers:
+            X-Request-Id: {$ref: "#/components/headers/XRequestId"}
           content:
             application/yaml:
+              schema:
+                type: object
+                description: This OpenAPI 3.1 document, as YAML.
+                required: [openapi, info, paths]
+              example: |
+                openapi: 3.1.0
+                info:
+                  title: twinpath
+                  version: 0.1.0
+  /docs:
+    get:
+      tags: [operations]
+      operationId: docs
+      summary: This document as a page to read.
+      description: |
+        An HTML reference rendered from this document by the server itself
+        (no script, nothing fetched from elsewhere): every operation with its
+        parameters, bodies, answers and examples, every schema, and every
+        problem type at `#problems`.
+      security: [{}]
+      parameters:
+        - $ref: "#/components/parameters/XRequestId"
+      responses:
+        "200":
+          description: The page.
+          headers:
+            X-Request-Id: {$ref: "#/components/headers/XRequestId"}
+          content:
+            text/html:
               schema: {type: string}
+              example: |
+                <!doctype html>
+                <html lang="en"><head><title>twinpath API</title>
   /metrics:
     get:
       tags: [operations]
@@ -68,12 +110,21 @@ paths:
         `twinpath_sensor_calls_total{sensor}`, `twinpath_sensor_failures_total{sensor}`,
         `twinpath_sessions`, and with a data directory `twinpath_journal_append_seconds` (histogram: one append, flush included under `always`) and `twinpath_journal_flush_failures_total`.
       security: [{}]
+      parameters:
+        - $ref: "#/components/parameters/XRequestId"
       responses:
         "200":
           description: Prometheus text exposition format.
+          headers:
+            X-Request-Id: {$ref: "#/components/headers/XRequestId"}
           content:
             text/plain:
               schema: {type: string}
+              example: |
+                # TYPE twinpath_sessions gauge
+                twinpath_sessions 1
+                # TYPE twinpath_plans_total counter
+                twinpath_plans_total{algorithm="mha"} 12
 
   /v1/sessions:
     post:
@@ -82,15 +133,55 @@ paths:
       summary: Create a session, optionally with settings and a site.
       parameters:
         - $ref: "#/components/parameters/IdempotencyKey"
+        - $ref: "#/components/parameters/XRequestId"
       requestBody:
         required: false
         content:
           application/json:
             schema: {$ref: "#/components/schemas/SessionCreate"}
+            examples:
+              named:
+                summary: "A session with a name and its own trust; the site comes later."
+                value: {"name": "lab", "settings": {"trust": 5}}
+              with_site:
+                summary: "A session created with its site."
+                value: {
+                  "name": "bay",
+                  "site": {
+                    "name": "bay",
+                    "resolution": 0.05,
+                    "robot_radius": 0.15,
+                    "bounds": {"min": [0, 0], "max": [8, 5]},
+                    "obstacles": [
+                      {
+                        "id": "ws-1",
+                        "family": "Workstations",
+                        "name": "Workstation A",
+                        "kind": "solid",
+                        "footprint": {
+                          "type": "Rectangle",
+                          "center": [4, 2.5],
+                          "size": [0.8, 0.8],
+                          "angle_deg": 0
+                        }
+                      },
+                      {
+                        "id": "cement",
+                        "family": "Floor-Cement",
+                        "kind": "zone",
+                        "footprint": {
+                          "type": "Polygon",
+                          "coordinates": [[[1, 1], [3, 1], [3, 2], [1, 2], [1, 1]]]
+                        }
+                      }
+                    ]
+                  }
+                }
       responses:
         "201":
           description: Created (or, for a repeated Idempotency-Key, the first answer again).
           headers:
+            X-Request-Id: {$ref: "#/components/headers/XRequestId"}
             Location:
               schema: {type: string}
               description: The session's URL.
@@ -100,6 +191,26 @@ paths:
           content:
             application/json:
               schema: {$ref: "#/components/schemas/Session"}
+              example: {
+                "id": "82295fd0-f1bd-48dc-ab76-e01081d998a3",
+                "name": "lab",
+                "created_at": "2026-12-15T18:21:12.617Z",
+                "settings": {
+                  "trust": 5.0,
+                  "prior": {"alpha": 1.0, "beta": 1.0},
+                  "algorithm": "mha",
+                  "gamma": 3.0,
+                  "w1": 1.0,
+                  "w2": 2.0,
+                  "heuristic": "guided",
+                  "cost_model": "per_metre",
+                  "connectivity": 8,
+                  "influence_radius": 0.6,
+                  "half_life_s": null
+                },
+                "site": null,
+                "observations": 0
+              }
         "400": {$ref: "#/components/responses/Malformed"}
         "401": {$ref: "#/components/responses/Unauthorized"}
         "413": {$ref: "#/components/responses/TooLarge"}
@@ -108,6 +219,7 @@ paths:
         "429":
           description: "`session_limit`: the server holds its limit of sessions (`TWINPATH_MAX_SESSIONS`); delete one or wait for idle ones to expire."
           headers:
+            X-Request-Id: {$ref: "#/components/headers/XRequestId"}
             Retry-After:
               schema: {type: integer, minimum: 1}
               description: Seconds until idle sessions are next swept (60), after which a retry may find room.
@@ -122,12 +234,44 @@ paths:
       tags: [sessions]
       operationId: readSession
       summary: Read a session.
+      parameters:
+        - $ref: "#/components/parameters/XRequestId"
       responses:
         "200":
           description: The session.
+          headers:
+            X-Request-Id: {$ref: "#/components/headers/XRequestId"}
           content:
             application/json:
               schema: {$ref: "#/components/schemas/Session"}
+              example: {
+                "id": "82295fd0-f1bd-48dc-ab76-e01081d998a3",
+                "name": "lab",
+                "created_at": "2026-12-15T18:21:12.617Z",
+                "settings": {
+                  "trust": 5.0,
+                  "prior": {"alpha": 1.0, "beta": 1.0},
+                  "algorithm": "mha",
+                  "gamma": 3.0,
+                  "w1": 1.0,
+                  "w2": 2.0,
+                  "heuristic": "guided",
+                  "cost_model": "per_metre",
+                  "connectivity": 8,
+                  "influence_radius": 0.6,
+                  "half_life_s": null
+                },
+                "site": {
+                  "name": "work zone",
+                  "resolution": 0.05,
+                  "robot_radius": 0.1,
+                  "bounds": {"min": [1.915, 5.885], "max": [14.465, 13.82]},
+                  "grid": {"width": 251, "height": 159, "cells": 39909},
+                  "obstacles": 15,
+                  "blocked_cells": 7058
+                },
+                "observations": 2
+              }
         "401": {$ref: "#/components/responses/Unauthorized"}
         "404": {$ref: "#/components/responses/NotFound"}
         "503": {$ref: "#/components/responses/Timeout"}
@@ -135,8 +279,13 @@ paths:
       tags: [sessions]
       operationId: deleteSession
       summary: Delete a session.
+      parameters:
+        - $ref: "#/components/parameters/XRequestId"
       responses:
-        "204": {description: Deleted.}
+        "204":
+          description: "Deleted."
+          headers:
+            X-Request-Id: {$ref: "#/components/headers/XRequestId"}
         "401": {$ref: "#/components/responses/Unauthorized"}
         "404": {$ref: "#/components/responses/NotFound"}
         "503": {$ref: "#/components/responses/Timeout"}
@@ -155,15 +304,52 @@ paths:
         `If-None-Match`.
       parameters:
         - $ref: "#/components/parameters/IfNoneMatch"
+        - $ref: "#/components/parameters/XRequestId"
       responses:
         "200":
           description: The site.
           headers:
+            X-Request-Id: {$ref: "#/components/headers/XRequestId"}
             ETag: {$ref: "#/components/headers/ETag"}
             Cache-Control: {$ref: "#/components/headers/CacheControl"}
           content:
             application/json:
               schema: {$ref: "#/components/schemas/Site"}
+              example: {
+                "bounds": {"max": [14.465, 13.82], "min": [1.915, 5.885]},
+                "name": "work zone",
+                "obstacles": [
+                  {
+                    "description": "Shared workstation in the middle of the work zone",
+                    "family": "Workstations",
+                    "footprint": {
+                      "angle_deg": 0.0,
+                      "center": [9.8, 11.23],
+                      "size": [0.81, 0.81],
+                      "type": "Rectangle"
+                    },
+                    "gain": 1.0,
+                    "id": "ws-1",
+                    "kind": "solid",
+                    "name": "Workstation cube"
+                  },
+                  {
+                    "family": "Walls",
+                    "footprint": {
+                      "angle_deg": 0.0,
+                      "center": [13.4, 9.79],
+                      "size": [0.12, 5.81],
+                      "type": "Rectangle"
+                    },
+                    "gain": 1.0,
+                    "id": "wall-2",
+                    "kind": "solid",
+                    "name": "Basic Wall 2"
+                  }
+                ],
+                "resolution": 0.05,
+                "robot_radius": 0.1
+              }
         "304": {$ref: "#/components/responses/NotModified"}
         "401": {$ref: "#/components/responses/Unauthorized"}
         "404": {$ref: "#/components/responses/NotFound"}
@@ -188,14 +374,17 @@ paths:
           in: query
           description: The body's format, for clients that cannot set Content-Type; wins over it.
           schema: {type: string, enum: [native, geojson, nav2, ifc]}
+          example: native
         - name: resolution
           in: query
           description: Cell size in metres; wins over the document's.
           schema: {type: number, exclusiveMinimum: 0}
+          example: 0.05
         - name: robot_radius
           in: query
           description: Robot radius in metres; wins over the document's.
           schema: {type: number, minimum: 0}
+          example: 0.15
         - name: storey
           in: query
           description: "IFC: the storey to cut, by name or elevation in metres; by default the one nearest 0 that holds elements."
@@ -208,13 +397,54 @@ paths:
           in: query
           description: "IFC: top of the band, metres (default 1.8)."
           schema: {type: number}
+        - $ref: "#/components/parameters/XRequestId"
       requestBody:
         required: true
         content:
           application/json:
             schema: {$ref: "#/components/schemas/Site"}
+            examples:
+              native:
+                summary: "Native site JSON: a workstation and a cement zone."
+                value: {
+                  "name": "bay",
+                  "resolution": 0.05,
+                  "robot_radius": 0.15,
+                  "bounds": {"min": [0, 0], "max": [8, 5]},
+                  "obstacles": [
+                    {
+                      "id": "ws-1",
+                      "family": "Workstations",
+                      "name": "Workstation A",
+                      "kind": "solid",
+                      "footprint": {"type": "Rectangle", "center": [4, 2.5], "size": [0.8, 0.8], "angle_deg": 0}
+                    },
+                    {
+                      "id": "cement",
+                      "family": "Floor-Cement",
+                      "kind": "zone",
+                      "footprint": {"type": "Polygon", "coordinates": [[[1, 1], [3, 1], [3, 2], [1, 2], [1, 1]]]}
+                    }
+                  ]
+                }
           application/geo+json:
             schema: {$ref: "#/components/schemas/SiteGeoJson"}
+            examples:
+              geojson:
+                summary: "A GeoJSON FeatureCollection in site metres."
+                value: {
+                  "type": "FeatureCollection",
+                  "name": "bay",
+                  "resolution": 0.05,
+                  "bbox": [0, 0, 8, 5],
+                  "features": [
+                    {
+                      "type": "Feature",
+                      "properties": {"id": "cement", "family": "Floor-Cement", "kind": "zone"},
+                      "geometry": {"type": "Polygon", "coordinates": [[[1, 1], [3, 1], [3, 2], [1, 2], [1, 1]]]}
+                    }
+                  ]
+                }
           model/ifc:
             schema:
               type: string
@@ -236,15 +466,49 @@ paths:
       responses:
         "200":
           description: The site as read.
+          headers:
+            X-Request-Id: {$ref: "#/components/headers/XRequestId"}
           content:
             application/json:
               schema: {$ref: "#/components/schemas/SiteUploaded"}
+              examples:
+                site:
+                  summary: "The work-zone fixture over a session with no site."
+                  value: {
+                    "name": "work zone",
+                    "resolution": 0.05,
+                    "robot_radius": 0.1,
+                    "bounds": {"min": [1.915, 5.885], "max": [14.465, 13.82]},
+                    "grid": {"width": 251, "height": 159, "cells": 39909},
+                    "obstacles": 15,
+                    "blocked_cells": 7058,
+                    "replayed": 0,
+                    "dropped": []
+                  }
+                map_over_obstacles:
+                  summary: "A Nav2 map alone over a site of obstacles: what it dropped."
+                  value: {
+                    "name": "work zone",
+                    "resolution": 0.05,
+                    "robot_radius": 0.1,
+                    "bounds": {"min": [1.915, 5.885], "max": [14.465, 13.82]},
+                    "grid": {"width": 251, "height": 159, "cells": 39909},
+                    "obstacles": 0,
+                    "blocked_cells": 7058,
+                    "replayed": 0,
+                    "dropped": ["ws-1", "wall-2", "wall-3"],
+                    "warnings": [
+                      "3 obstacle(s) of the previous site are not in this one and were dropped with their beliefs: ws-1, wall-2, wall-3 (the upload has no obstacles: to keep them over a Nav2 map, send the site with the map, e.g. site.geojson in the zip or a `site` part)"
+                    ]
+                  }
         "400": {$ref: "#/components/responses/Malformed"}
         "401": {$ref: "#/components/responses/Unauthorized"}
         "404": {$ref: "#/components/responses/NotFound"}
         "413": {$ref: "#/components/responses/TooLarge"}
         "415":
           description: "`unsupported_media_type`: not native JSON, GeoJSON, IFC or a Nav2 map."
+          headers:
+            X-Request-Id: {$ref: "#/components/headers/XRequestId"}
           content:
             application/problem+json:
               schema: {$ref: "#/components/schemas/Problem"}
@@ -266,15 +530,54 @@ paths:
         `current_gain`.
       parameters:
         - $ref: "#/components/parameters/IfNoneMatch"
+        - $ref: "#/components/parameters/XRequestId"
       responses:
         "200":
           description: The site.
           headers:
+            X-Request-Id: {$ref: "#/components/headers/XRequestId"}
             ETag: {$ref: "#/components/headers/ETag"}
             Cache-Control: {$ref: "#/components/headers/CacheControl"}
           content:
             application/geo+json:
               schema: {$ref: "#/components/schemas/SiteGeoJson"}
+              example: {
+                "bbox": [1.915, 5.885, 14.465, 13.82],
+                "features": [
+                  {
+                    "geometry": {
+                      "coordinates": [
+                        [
+                          [9.395, 10.825],
+                          [10.205, 10.825],
+                          [10.205, 11.635],
+                          [9.395, 11.635],
+                          [9.395, 10.825]
+                        ]
+                      ],
+                      "type": "Polygon"
+                    },
+                    "id": "ws-1",
+                    "properties": {
+                      "alpha": 10.6197,
+                      "beta": 1.38026,
+                      "current_gain": 0.884978,
+                      "description": "Shared workstation in the middle of the work zone",
+                      "family": "Workstations",
+                      "gain": 1.0,
+                      "id": "ws-1",
+                      "kind": "solid",
+                      "mean": 0.884978,
+                      "name": "Workstation cube"
+                    },
+                    "type": "Feature"
+                  }
+                ],
+                "name": "work zone",
+                "resolution": 0.05,
+                "robot_radius": 0.1,
+                "type": "FeatureCollection"
+              }
         "304": {$ref: "#/components/responses/NotModified"}
         "401": {$ref: "#/components/responses/Unauthorized"}
         "404": {$ref: "#/components/responses/NotFound"}
@@ -290,15 +593,25 @@ paths:
       summary: The grid as a Nav2 map server YAML, naming map.pgm.
       parameters:
         - $ref: "#/components/parameters/IfNoneMatch"
+        - $ref: "#/components/parameters/XRequestId"
       responses:
         "200":
           description: "`image`, `mode: trinary`, `resolution`, `origin` (the lower-left pixel), `negate`, `occupied_thresh`, `free_thresh`."
           headers:
+            X-Request-Id: {$ref: "#/components/headers/XRequestId"}
             ETag: {$ref: "#/components/headers/ETag"}
             Cache-Control: {$ref: "#/components/headers/CacheControl"}
           content:
             application/yaml:
-              schema: {type: string}
+              schema: {$ref: "#/components/schemas/Nav2MapYaml"}
+              example: |
+                image: map.pgm
+                mode: trinary
+                resolution: 0.05
+                origin: [1.9149999999999996, 5.885, 0.0]
+                negate: 0
+                occupied_thresh: 0.65
+                free_thresh: 0.25
         "304": {$ref: "#/components/responses/NotModified"}
         "401": {$ref: "#/components/responses/Unauthorized"}
         "404": {$ref: "#/components/responses/NotFound"}
@@ -314,10 +627,12 @@ paths:
       summary: "The cells the solid footprints cover, as a trinary PGM (0 occupied, 254 free), first row the largest y; no robot radius: Nav2's inflation layer adds it."
       parameters:
         - $ref: "#/components/parameters/IfNoneMatch"
+        - $ref: "#/components/parameters/XRequestId"
       responses:
         "200":
           description: A binary (P5) PGM, one pixel per cell.
           headers:
+            X-Request-Id: {$ref: "#/components/headers/XRequestId"}
             ETag: {$ref: "#/components/headers/ETag"}
             Cache-Control: {$ref: "#/components/headers/CacheControl"}
           content:
@@ -338,10 +653,12 @@ paths:
       summary: The cost field on Nav2's costmap scale (0 free, 1-252 graded by the potential, 254 lethal).
       parameters:
         - $ref: "#/components/parameters/IfNoneMatch"
+        - $ref: "#/components/parameters/XRequestId"
       responses:
         "200":
           description: A binary (P5) PGM, one pixel per cell, first row the largest y.
           headers:
+            X-Request-Id: {$ref: "#/components/headers/XRequestId"}
             ETag: {$ref: "#/components/headers/ETag"}
             Cache-Control: {$ref: "#/components/headers/CacheControl"}
           content:
@@ -362,10 +679,12 @@ paths:
       summary: Every obstacle with its belief and gain.
       parameters:
         - $ref: "#/components/parameters/IfNoneMatch"
+        - $ref: "#/components/parameters/XRequestId"
       responses:
         "200":
           description: The obstacles, in site order, their beliefs as of now.
           headers:
+            X-Request-Id: {$ref: "#/components/headers/XRequestId"}
             ETag: {$ref: "#/components/headers/ETag"}
             Cache-Control: {$ref: "#/components/headers/CacheControl"}
           content:
@@ -377,6 +696,40 @@ paths:
                   obstacles:
                     type: array
                     items: {$ref: "#/components/schemas/Obstacle"}
+              example: {
+                "obstacles": [
+                  {
+                    "id": "ws-1",
+                    "family": "Workstations",
+                    "name": "Workstation cube",
+                    "description": "Shared workstation in the middle of the work zone",
+                    "ifc_class": null,
+                    "kind": "solid",
+                    "base_gain": 1.0,
+                    "alpha": 1.0,
+                    "beta": 1.0,
+                    "mean": 0.5,
+                    "variance": 0.0833333,
+                    "credible_interval_90": [0.05, 0.95],
+                    "gain": 0.5
+                  },
+                  {
+                    "id": "wall-2",
+                    "family": "Walls",
+                    "name": "Basic Wall 2",
+                    "description": null,
+                    "ifc_class": null,
+                    "kind": "solid",
+                    "base_gain": 1.0,
+                    "alpha": 1.0,
+                    "beta": 1.0,
+                    "mean": 0.5,
+                    "variance": 0.0833333,
+                    "credible_interval_90": [0.05, 0.95],
+                    "gain": 0.5
+                  }
+                ]
+              }
         "304": {$ref: "#/components/responses/NotModified"}
         "401": {$ref: "#/components/responses/Unauthorized"}
         "404": {$ref: "#/components/responses/NotFound"}
@@ -392,15 +745,21 @@ paths:
       summary: Fuse direct danger scores.
       parameters:
         - $ref: "#/components/parameters/IdempotencyKey"
+        - $ref: "#/components/parameters/XRequestId"
       requestBody:
         required: true
         content:
           application/json:
             schema: {$ref: "#/components/schemas/DirectScores"}
+            examples:
+              busy:
+                summary: "The workstation is certainly dangerous, said with the session's trust."
+                value: {"scores": {"ws-1": 1.0}, "trust": 5, "source": "foreman"}
       responses:
         "201":
           description: Fused (or, for a repeated Idempotency-Key, the first answer again).
           headers:
+            X-Request-Id: {$ref: "#/components/headers/XRequestId"}
             Location:
               schema: {type: string}
             Idempotent-Replayed:
@@ -408,6 +767,26 @@ paths:
           content:
             application/json:
               schema: {$ref: "#/components/schemas/Observation"}
+              example: {
+                "id": 1,
+                "kind": "scores",
+                "text": null,
+                "sensor": "direct",
+                "source": "foreman",
+                "trust": 5.0,
+                "scores": {"ws-1": 1.0},
+                "updates": [
+                  {
+                    "obstacle": "ws-1",
+                    "score": 1.0,
+                    "before": {"alpha": 1.0, "beta": 1.0, "mean": 0.5},
+                    "after": {"alpha": 6.0, "beta": 1.0, "mean": 0.857143}
+                  }
+                ],
+                "ignored": [],
+                "missing": ["wall-2", "wall-3", "wall-4"],
+                "created_at": "2026-12-15T18:21:12.679Z"
+              }
         "400": {$ref: "#/components/responses/Malformed"}
         "401": {$ref: "#/components/responses/Unauthorized"}
         "404": {$ref: "#/components/responses/NotFound"}
@@ -432,16 +811,20 @@ paths:
           in: query
           required: false
           schema: {type: integer, minimum: 1, maximum: 1000, default: 100}
+          example: 100
           description: Most observations in the page (at most `TWINPATH_MAX_PAGE_SIZE`, default 1,000); out of range is 422 `invalid_value`, not a number 400 `malformed_query`.
         - name: after
           in: query
           required: false
           schema: {type: integer, minimum: 0, default: 0}
+          example: 0
           description: The id of the last observation seen; the page starts after it.
+        - $ref: "#/components/parameters/XRequestId"
       responses:
         "200":
           description: A page of the history.
           headers:
+            X-Request-Id: {$ref: "#/components/headers/XRequestId"}
             Link:
               schema: {type: string}
               description: '`<next>; rel="next"`, unless this is the last page.'
@@ -457,6 +840,31 @@ paths:
                   next:
                     type: string
                     description: 'The path of the next page, e.g. `/v1/sessions/{id}/observations?after=123&limit=100`; absent on the last page.'
+              example: {
+                "observations": [
+                  {
+                    "id": 1,
+                    "kind": "scores",
+                    "text": null,
+                    "sensor": "direct",
+                    "source": "foreman",
+                    "trust": 5.0,
+                    "scores": {"ws-1": 1.0},
+                    "updates": [
+                      {
+                        "obstacle": "ws-1",
+                        "score": 1.0,
+                        "before": {"alpha": 1.0, "beta": 1.0, "mean": 0.5},
+                        "after": {"alpha": 6.0, "beta": 1.0, "mean": 0.857143}
+                      }
+                    ],
+                    "ignored": [],
+                    "missing": ["wall-2", "wall-3", "wall-4"],
+                    "created_at": "2026-12-15T18:21:12.679Z"
+                  }
+                ],
+                "next": "/v1/sessions/82295fd0-f1bd-48dc-ab76-e01081d998a3/observations?after=1&limit=1"
+              }
         "400": {$ref: "#/components/responses/Malformed"}
         "401": {$ref: "#/components/responses/Unauthorized"}
         "404": {$ref: "#/components/responses/NotFound"}
@@ -471,12 +879,18 @@ paths:
         required: true
         schema: {type: string}
         description: Observation id (an integer).
+        example: "1"
     delete:
       tags: [evidence]
       operationId: retractObservation
       summary: Retract one observation exactly.
+      parameters:
+        - $ref: "#/components/parameters/XRequestId"
       responses:
-        "204": {description: Retracted; every belief is as if it had never been fused.}
+        "204":
+          description: "Retracted; every belief is as if it had never been fused."
+          headers:
+            X-Request-Id: {$ref: "#/components/headers/XRequestId"}
         "401": {$ref: "#/components/responses/Unauthorized"}
         "404": {$ref: "#/components/responses/NotFound"}
         "503": {$ref: "#/components/responses/Timeout"}
@@ -491,15 +905,24 @@ paths:
       description: With an `Idempotency-Key`, a retry (even one sent while the first is still with the sensor) waits for the first and answers it again; the sensor is called once.
       parameters:
         - $ref: "#/components/parameters/IdempotencyKey"
+        - $ref: "#/components/parameters/XRequestId"
       requestBody:
         required: true
         content:
           application/json:
             schema: {$ref: "#/components/schemas/PromptRequest"}
+            examples:
+              busy:
+                summary: "What the foreman said, read by the embedded sensor."
+                value: {
+                  "text": "The work zone is busy today; proceed to your destination.",
+                  "source": "foreman"
+                }
       responses:
         "201":
           description: Read and fused (or, for a repeated Idempotency-Key, the first answer again).
           headers:
+            X-Request-Id: {$ref: "#/components/headers/XRequestId"}
             Location:
               schema: {type: string}
             Idempotent-Replayed:
@@ -507,6 +930,36 @@ paths:
           content:
             application/json:
               schema: {$ref: "#/components/schemas/Observation"}
+              example: {
+                "id": 2,
+                "kind": "prompt",
+                "text": "The work zone is busy today; proceed to your destination.",
+                "sensor": "lexicon",
+                "source": "foreman",
+                "trust": 5.0,
+                "scores": {"ws-1": 0.923948, "wall-2": 0.629103},
+                "updates": [
+                  {
+                    "obstacle": "wall-2",
+                    "score": 0.629103,
+                    "before": {"alpha": 1.0, "beta": 1.0, "mean": 0.5},
+                    "after": {"alpha": 4.14551, "beta": 2.85449, "mean": 0.592216}
+                  },
+                  {
+                    "obstacle": "ws-1",
+                    "score": 0.923948,
+                    "before": {"alpha": 6.0, "beta": 1.0, "mean": 0.857143},
+                    "after": {"alpha": 10.6197, "beta": 1.38026, "mean": 0.884978}
+                  }
+                ],
+                "ignored": [],
+                "missing": [],
+                "reasons": {
+                  "ws-1": "\"busy\" +1.3 (site-wide) (base 0.45, workstation)",
+                  "wall-2": "\"busy\" +1.3 (site-wide) (base 0.41, wall)"
+                },
+                "created_at": "2026-12-15T18:21:12.686Z"
+              }
         "400": {$ref: "#/components/responses/Malformed"}
         "401": {$ref: "#/components/responses/Unauthorized"}
         "404": {$ref: "#/components/responses/NotFound"}
@@ -515,12 +968,16 @@ paths:
         "422": {$ref: "#/components/responses/Invalid"}
         "502":
           description: "`sensor_unavailable` (the model server could not be reached, or kept answering 429 or 5xx until the retries ran out, or refused the request) or `sensor_bad_answer` (it answered with no readable scores: no JSON, a score that is not a number, a refusal, output cut off at the token limit). No belief changed."
+          headers:
+            X-Request-Id: {$ref: "#/components/headers/XRequestId"}
           content:
             application/problem+json:
               schema: {$ref: "#/components/schemas/Problem"}
         "503": {$ref: "#/components/responses/Timeout"}
         "504":
           description: "`sensor_timeout`: every attempt outlasted the sensor's time limit; no belief changed."
+          headers:
+            X-Request-Id: {$ref: "#/components/headers/XRequestId"}
           content:
             application/problem+json:
               schema: {$ref: "#/components/schemas/Problem"}
@@ -537,19 +994,129 @@ paths:
           in: query
           description: "`geojson` answers a FeatureCollection of LineStrings (the plan, then the baseline) for dashboards."
           schema: {type: string, enum: [json, geojson], default: json}
+          example: json
+        - $ref: "#/components/parameters/XRequestId"
       requestBody:
         required: true
         content:
           application/json:
             schema: {$ref: "#/components/schemas/PlanRequest"}
+            examples:
+              short_hop:
+                summary: "A short hop in the work zone, with the A* baseline beside it."
+                value: {"start": [7.8, 11.25], "goal": [8.1, 11.25], "baseline": true}
       responses:
         "200":
           description: The path.
+          headers:
+            X-Request-Id: {$ref: "#/components/headers/XRequestId"}
           content:
             application/json:
               schema: {$ref: "#/components/schemas/PlanAnswer"}
+              example: {
+                "path": [
+                  [7.79, 11.26],
+                  [7.84, 11.26],
+                  [7.89, 11.26],
+                  [7.94, 11.26],
+                  [7.99, 11.26],
+                  [8.04, 11.26],
+                  [8.09, 11.26]
+                ],
+                "metrics": {
+                  "length": 0.3,
+                  "min_clearance": 0.850132,
+                  "mean_clearance": 0.871405,
+                  "cost": 0.3,
+                  "expansions": 6,
+                  "millis": 0.009525,
+                  "suboptimality_bound": 2.0
+                },
+                "algorithm": "mha",
+                "baseline": {
+                  "path": [
+                    [7.79, 11.26],
+                    [7.84, 11.26],
+                    [7.89, 11.26],
+                    [7.94, 11.26],
+                    [7.99, 11.26],
+                    [8.04, 11.26],
+                    [8.09, 11.26]
+                  ],
+                  "metrics": {
+                    "length": 0.3,
+                    "min_clearance": 0.850132,
+                    "mean_clearance": 0.871405,
+                    "cost": 0.3,
+                    "expansions": 6,
+                    "millis": 0.002733,
+                    "suboptimality_bound": 1.0
+                  }
+                }
+              }
             application/geo+json:
               schema: {$ref: "#/components/schemas/PlanGeoJson"}
+              example: {
+                "features": [
+                  {
+                    "geometry": {
+                      "coordinates": [
+                        [7.79, 11.26],
+                        [7.84, 11.26],
+                        [7.89, 11.26],
+                        [7.94, 11.26],
+                        [7.99, 11.26],
+                        [8.04, 11.26],
+                        [8.09, 11.26]
+                      ],
+                      "type": "LineString"
+                    },
+                    "properties": {
+                      "algorithm": "mha",
+                      "metrics": {
+                        "cost": 0.3,
+                        "expansions": 6,
+                        "length": 0.3,
+                        "mean_clearance": 0.871405,
+                        "millis": 0.009408,
+                        "min_clearance": 0.850132,
+                        "suboptimality_bound": 2.0
+                      },
+                      "role": "plan"
+                    },
+                    "type": "Feature"
+                  },
+                  {
+                    "geometry": {
+                      "coordinates": [
+                        [7.79, 11.26],
+                        [7.84, 11.26],
+                        [7.89, 11.26],
+                        [7.94, 11.26],
+                        [7.99, 11.26],
+                        [8.04, 11.26],
+                        [8.09, 11.26]
+                      ],
+                      "type": "LineString"
+                    },
+                    "properties": {
+                      "algorithm": "astar",
+                      "metrics": {
+                        "cost": 0.3,
+                        "expansions": 6,
+                        "length": 0.3,
+                        "mean_clearance": 0.871405,
+                        "millis": 0.002814,
+                        "min_clearance": 0.850132,
+                        "suboptimality_bound": 1.0
+                      },
+                      "role": "baseline"
+                    },
+                    "type": "Feature"
+                  }
+                ],
+                "type": "FeatureCollection"
+              }
         "400": {$ref: "#/components/responses/Malformed"}
         "401": {$ref: "#/components/responses/Unauthorized"}
         "404": {$ref: "#/components/responses/NotFound"}
@@ -580,28 +1147,35 @@ paths:
           in: query
           description: "`occupancy` (blocked black, free white, zones amber), `distance` (clearance to the nearest footprint, metres), `repulsive` (the potential F), `combined` (the per-metre cost factor 1 + γF), `danger` (each obstacle's posterior mean on and near it, fading to 0 at the influence radius, on a fixed 0–1 scale; blocked cells hatched)."
           schema: {type: string, enum: [occupancy, distance, repulsive, combined, danger], default: combined}
+          example: danger
         - name: scale
           in: query
           schema: {type: integer, minimum: 1, maximum: 32, default: 1}
+          example: 2
         - name: start
           in: query
-          schema: {type: string, examples: ["7.8,11.25"]}
+          schema: {type: string}
+          example: "7.8,11.25"
           description: "X,Y in metres; with `goal`."
         - name: goal
           in: query
-          schema: {type: string, examples: ["11.86,11.66"]}
+          schema: {type: string}
+          example: "11.86,11.66"
           description: "X,Y in metres; with `start`."
         - name: legend
           in: query
           schema: {type: boolean, default: false}
+          example: true
           description: "Add the legend panel (the image is then wider than the grid, and at least as high as the panel)."
         - $ref: "#/components/parameters/IfNoneMatch"
+        - $ref: "#/components/parameters/XRequestId"
       responses:
         "200":
           description: The image.
           headers:
-            X-Twinpath-Scale-Min: {schema: {type: string}}
-            X-Twinpath-Scale-Max: {schema: {type: string}}
+            X-Request-Id: {$ref: "#/components/headers/XRequestId"}
+            X-Twinpath-Scale-Min: {schema: {type: string}, example: "0", description: The value at the colour scale's low end.}
+            X-Twinpath-Scale-Max: {schema: {type: string}, example: "1", description: The value at its high end.}
             ETag: {$ref: "#/components/headers/ETag"}
             Cache-Control: {$ref: "#/components/headers/CacheControl"}
           content:
@@ -622,6 +1196,10 @@ components:
       scheme: bearer
 
   headers:
+    XRequestId:
+      required: true
+      description: "The request's id: the one it was sent with (`x-request-id`), else a new UUID. The request's log lines carry it."
+      schema: {type: string, examples: ["5f0c6b1e-8d2a-4c37-9a41-2b7e8c9d0f13"]}
     ETag:
       required: true
       description: |
@@ -636,6 +1214,13 @@ components:
       schema: {type: string, const: no-cache}
 
   parameters:
+    XRequestId:
+      name: x-request-id
+      in: header
+      required: false
+      description: An id for this request, echoed in the answer's `x-request-id` and in its log lines; without one the server makes a UUID.
+      schema: {type: string, minLength: 1, maxLength: 200, pattern: "^[!-~]+$"}
+      example: tablet7-req-0042
     IfNoneMatch:
       name: If-None-Match
       in: header
@@ -648,6 +1233,7 @@ components:
       required: true
       schema: {type: string}
       description: Session id.
+      example: 82295fd0-f1bd-48dc-ab76-e01081d998a3
     IdempotencyKey:
       name: Idempotency-Key
       in: header
@@ -669,34 +1255,88 @@ components:
     NotModified:
       description: "Not Modified: the answer held (its tag in `If-None-Match`) is still the answer. No body."
       headers:
+        X-Request-Id: {$ref: "#/components/headers/XRequestId"}
         ETag: {$ref: "#/components/headers/ETag"}
         Cache-Control: {$ref: "#/components/headers/CacheControl"}
     Malformed:
       description: "`malformed_json` (the body is not the JSON this route takes; `pointer` names the field), `malformed_query` or `invalid_idempotency_key`."
+      headers:
+        X-Request-Id: {$ref: "#/components/headers/XRequestId"}
       content:
         application/problem+json:
           schema: {$ref: "#/components/schemas/Problem"}
+          example: {
+            "type": "https://twinpath.dev/problems/malformed_json",
+            "title": "The body is not the JSON this endpoint takes",
+            "status": 400,
+            "detail": "at `/start/1`: invalid type: string \"north\", expected f64 at line 1 column 23",
+            "instance": "/v1/sessions/82295fd0-f1bd-48dc-ab76-e01081d998a3/plans",
+            "code": "malformed_json",
+            "pointer": "/start/1"
+          }
     Unauthorized:
       description: "`unauthorized`: missing or wrong API key."
+      headers:
+        X-Request-Id: {$ref: "#/components/headers/XRequestId"}
       content:
         application/problem+json:
           schema: {$ref: "#/components/schemas/Problem"}
+          example: {
+            "type": "https://twinpath.dev/problems/unauthorized",
+            "title": "A valid API key is needed",
+            "status": 401,
+            "detail": "this server needs `Authorization: Bearer <key>`",
+            "instance": "/v1/sessions/82295fd0-f1bd-48dc-ab76-e01081d998a3",
+            "code": "unauthorized"
+          }
     NotFound:
       description: "`unknown_session`, `unknown_observation` or `not_found`."
+      headers:
+        X-Request-Id: {$ref: "#/components/headers/XRequestId"}
       content:
         application/problem+json:
           schema: {$ref: "#/components/schemas/Problem"}
+          example: {
+            "type": "https://twinpath.dev/problems/unknown_session",
+            "title": "No such session",
+            "status": 404,
+            "detail": "no session has id `nope`",
+            "instance": "/v1/sessions/nope",
+            "code": "unknown_session"
+          }
     NoSite:
       description: "`no_site`: the session has no site yet."
+      headers:
+        X-Request-Id: {$ref: "#/components/headers/XRequestId"}
       content:
         application/problem+json:
           schema: {$ref: "#/components/schemas/Problem"}
+          example: {
+            "type": "https://twinpath.dev/problems/no_site",
+            "title": "The session has no site yet",
+            "status": 409,
+            "detail": "the session has no site yet",
+            "instance": "/v1/sessions/82295fd0-f1bd-48dc-ab76-e01081d998a3/obstacles",
+            "code": "no_site"
+          }
     TooLarge:
       description: "`payload_too_large` (body over `TWINPATH_MAX_BODY_BYTES`) or `prompt_too_long` (over `TWINPATH_MAX_PROMPT_BYTES`)."
+      headers:
+        X-Request-Id: {$ref: "#/components/headers/XRequestId"}
       content:
         application/problem+json:
           schema: {$ref: "#/components/schemas/Problem"}
+          example: {
+            "type": "https://twinpath.dev/problems/payload_too_large",
+            "title": "The body is over the limit",
+            "status": 413,
+            "detail": "the request body is larger than the server accepts",
+            "instance": "/v1/sessions/82295fd0-f1bd-48dc-ab76-e01081d998a3/site",
+            "code": "payload_too_large"
+          }
     Invalid:
+      headers:
+        X-Request-Id: {$ref: "#/components/headers/XRequestId"}
       description: |
         Well-formed but not acceptable: `invalid_value` (a score of 1.5, trust −1,
         w1 < 1), `invalid_site` (naming the obstacle or field), `grid_too_large`,
@@ -708,15 +1348,32 @@ components:
       content:
         application/problem+json:
           schema: {$ref: "#/components/schemas/Problem"}
+          example: {
+            "type": "https://twinpath.dev/problems/start_blocked",
+            "title": "The start is blocked",
+            "status": 422,
+            "detail": "start (9.8, 11.23) is inside an obstacle or within the robot radius of one",
+            "instance": "/v1/sessions/82295fd0-f1bd-48dc-ab76-e01081d998a3/plans",
+            "code": "start_blocked"
+          }
     Timeout:
       description: "`timeout` (the request took longer than `TWINPATH_REQUEST_TIMEOUT_SECS`; its work was cancelled), `overloaded` (the work queue, the session's half of it, or the render memory budget is full; nothing was done: retry after `Retry-After` seconds) or `storage_unavailable` (with a data directory, the change could not be written to disk and was not made)."
       headers:
+        X-Request-Id: {$ref: "#/components/headers/XRequestId"}
         Retry-After:
           description: "With `overloaded`: seconds to wait before retrying."
           schema: {type: integer, minimum: 1}
       content:
         application/problem+json:
           schema: {$ref: "#/components/schemas/Problem"}
+          example: {
+            "type": "https://twinpath.dev/problems/overloaded",
+            "title": "The server is busy: retry after the Retry-After seconds",
+            "status": 503,
+            "detail": "the work queue is full; nothing was done: retry after 1 s",
+            "instance": "/v1/sessions/82295fd0-f1bd-48dc-ab76-e01081d998a3/plans",
+            "code": "overloaded"
+          }
 
   schemas:
     Problem:
@@ -785,6 +1442,24 @@ components:
           type: string
           description: "Where in the request body the fault is, as an RFC 6901 JSON pointer (`/start/1`, `/scores/ws-1`); absent when the fault is not in the body or is the whole body."
           examples: ["/start/1"]
+
+    Nav2MapYaml:
+      type: object
+      description: "A map server's YAML (nav2_map_server), as `GET .../nav2/map.yaml` writes it and a zipped or multipart upload reads it."
+      required: [image, mode, resolution, origin, negate, occupied_thresh, free_thresh]
+      properties:
+        image: {type: string, description: The image file beside it.}
+        mode: {type: string, enum: [trinary, scale, raw]}
+        resolution: {type: number, exclusiveMinimum: 0, description: Metres a pixel.}
+        origin:
+          type: array
+          description: "x, y (metres) of the lower-left pixel, and yaw (0)."
+          items: {type: number}
+          minItems: 3
+          maxItems: 3
+        negate: {type: integer, enum: [0, 1]}
+        occupied_thresh: {type: number, minimum: 0, maximum: 1}
+        free_thresh: {type: number, minimum: 0, maximum: 1}
 
     Prior:
       type: object
@@ -1152,11 +1827,27 @@ components:
               type: {const: Feature}
               id: {type: [string, number]}
               geometry:
-                type: object
-                required: [type, coordinates]
-                properties:
-                  type: {type: string, enum: [Polygon, MultiPolygon]}
-                  coordinates: {type: array}
+                oneOf:
+                  - type: object
+                    required: [type, coordinates]
+                    properties:
+                      type: {const: Polygon}
+                      coordinates:
+                        type: array
+                        description: The exterior ring, then any holes.
+                        minItems: 1
+                        items: {$ref: "#/components/schemas/Ring"}
+                  - type: object
+                    required: [type, coordinates]
+                    properties:
+                      type: {const: MultiPolygon}
+                      coordinates:
+                        type: array
+                        minItems: 1
+                        items:
+                          type: array
+                          minItems: 1
+                          items: {$ref: "#/components/schemas/Ring"}
               properties:
                 type: object
                 properties:

@@ -12,6 +12,7 @@ pub mod bundle;
 pub mod code;
 pub mod connections;
 pub mod costmap;
+pub mod docs;
 pub mod error;
 pub mod etag;
 pub mod extract;
@@ -185,6 +186,7 @@ pub fn app(state: Arc<AppState>) -> Router {
     let routes = Router::new()
         .route("/healthz", get(ops::healthz))
         .route("/openapi.yaml", get(ops::openapi))
+        .route("/docs", get(docs::page))
         .route("/metrics", get(ops::metrics))
         .nest("/v1", v1)
         .fallback(|| async { ApiError::for_status(StatusCode::NOT_FOUND) })

@@ -40,7 +40,7 @@ pub const HATCH: Rgb = [40, 40, 40];
 /// Whether pixel `(x, y)` of a hatched area is a stroke: diagonals 4 pixels
 /// apart, so the colour under them stays readable.
 pub fn hatched(x: usize, y: usize) -> bool {
-    (x + y) % 4 == 0
+    (x + y).is_multiple_of(4)
 }
 
 /// Hatches the `w × h` rectangle at `(x, y)`.
