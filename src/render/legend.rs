@@ -169,11 +169,12 @@ impl Legend {
         for k in 0..TICKS {
             let t = k as f64 / (TICKS - 1) as f64;
             let ty = top + ((1.0 - t) * (height - 1) as f64).round() as usize;
-            // A tick, then a gap, so a label never reads as negative.
-            canvas.fill_rect(x + w as i64, ty as i64, 2 * f, f, INK);
+            // The tick on the bar's far side: a dash just before the label
+            // would read as a minus sign.
+            canvas.fill_rect(x - (4 * f) as i64, ty as i64, 3 * f, f, INK);
             let label = tick_label(bar.min + t * span, span);
             let ly = ty as i64 - (GLYPH * f / 2) as i64;
-            canvas.text(x + (w + 5 * f) as i64, ly, &label, f, INK);
+            canvas.text(x + (w + 4 * f) as i64, ly, &label, f, INK);
         }
     }
 }
@@ -204,7 +205,7 @@ fn draw_key(canvas: &mut Canvas, key: &Key, x: i64, y: usize, f: usize) {
         }
         Swatch::Mark(draw) => draw(canvas, centre, h as f64 / 2.0),
     }
-    canvas.text(x + (2 * GLYPH * f) as i64, y as i64, &key.label, f, INK);
+    canvas.text(x + (2 * GLYPH * f + 3 * f) as i64, y as i64, &key.label, f, INK);
 }
 
 #[cfg(test)]
