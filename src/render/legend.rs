@@ -205,7 +205,13 @@ fn draw_key(canvas: &mut Canvas, key: &Key, x: i64, y: usize, f: usize) {
         }
         Swatch::Mark(draw) => draw(canvas, centre, h as f64 / 2.0),
     }
-    canvas.text(x + (2 * GLYPH * f + 3 * f) as i64, y as i64, &key.label, f, INK);
+    canvas.text(
+        x + (2 * GLYPH * f + 3 * f) as i64,
+        y as i64,
+        &key.label,
+        f,
+        INK,
+    );
 }
 
 #[cfg(test)]
