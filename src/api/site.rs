@@ -232,31 +232,33 @@ pub struct Obstacles {
 
 /// `GET /v1/sessions/{id}/site`: the site as native site JSON, as `PUT`
 /// reads it back (a Nav2 base map is not part of it: `.../nav2/map.yaml`
-/// and `map.pgm` give that). Written on the work pool within the session's
-/// share.
+/// and `map.pgm` give that).
 pub async fn read(
     State(state): State<Arc<AppState>>,
     Path(id): Path<String>,
     SessionTwin(twin, _): SessionTwin,
 ) -> Result<Tagged, ApiError> {
-    state
-        .work(Some(&id), move |_| {
-            Tagged::json("application/json", &formats::native::write(twin.site()))
-        })
-        .await
+    tagged_json(&state, &id, move || formats::native::write(twin.site())).await
 }
 
-/// `GET /v1/sessions/{id}/obstacles`, written on the work pool within the
-/// session's share (a large site's list is megabytes).
+/// `GET /v1/sessions/{id}/obstacles`.
 pub async fn obstacles(
     State(state): State<Arc<AppState>>,
     Path(id): Path<String>,
     SessionTwin(twin, _): SessionTwin,
 ) -> Result<Tagged, ApiError> {
+    tagged_json(&state, &id, move || obstacle_views(&twin)).await
+}
+
+/// What `make` gives, as JSON, made, written and tagged on the work pool
+/// within session `id`'s share (a large site's document is megabytes).
+async fn tagged_json<T: Serialize>(
+    state: &AppState,
+    id: &str,
+    make: impl FnOnce() -> T + Send + 'static,
+) -> Result<Tagged, ApiError> {
     state
-        .work(Some(&id), move |_| {
-            Tagged::json("application/json", &obstacle_views(&twin))
-        })
+        .work(Some(id), move |_| Tagged::json("application/json", &make()))
         .await
 }
 
