@@ -15,6 +15,7 @@ info:
     stay open.
   license:
     name: MIT OR Apache-2.0
+    identifier: MIT OR Apache-2.0
 servers:
   - url: http://127.0.0.1:8080
 security:
@@ -46,16 +47,20 @@ paths:
         Served with `Content-Security-Policy: default-src 'self'` (nothing from
         elsewhere, no inline code).
       security: [{}]
+      parameters:
+        - $ref: "#/components/parameters/XRequestId"
       responses:
         "200":
           description: The viewer's page.
           headers:
+            X-Request-Id: {$ref: "#/components/headers/XRequestId"}
             Content-Security-Policy:
               schema: {type: string}
               description: "`default-src 'self'; object-src 'none'; base-uri 'none'; form-action 'none'; frame-ancestors 'none'`."
           content:
             text/html:
               schema: {type: string}
+              example: "<!doctype html>\n<html lang=\"en\">\n<head>\n<meta charset=\"utf-8\">\n<title>twinpath</title>…"
   /viewer/{name}:
     get:
       tags: [viewer]
@@ -67,20 +72,30 @@ paths:
           in: path
           required: true
           schema: {type: string, enum: [index.html, viewer.css, viewer.js, api.js, map.js, icon.svg]}
+          example: viewer.css
+        - $ref: "#/components/parameters/XRequestId"
       responses:
         "200":
           description: The file.
+          headers:
+            X-Request-Id: {$ref: "#/components/headers/XRequestId"}
           content:
             text/html:
               schema: {type: string}
+              example: "<!doctype html>\n<html lang=\"en\">…"
             text/css:
               schema: {type: string}
+              example: ":root {\n  color-scheme: light;\n…"
             text/javascript:
               schema: {type: string}
+              example: "// The viewer: a client of the public API only.\n…"
             image/svg+xml:
               schema: {type: string}
+              example: "<svg xmlns=\"http://www.w3.org/2000/svg\" viewBox=\"0 0 32 32\">…</svg>"
         "404":
           description: "`not_found`: the viewer has no such file."
+          headers:
+            X-Request-Id: {$ref: "#/components/headers/XRequestId"}
           content:
             application/problem+json:
               schema: {$ref: "#/components/schemas/Problem"}
@@ -90,9 +105,13 @@ paths:
       operationId: healthz
       summary: Liveness.
       security: [{}]
+      parameters:
+        - $ref: "#/components/parameters/XRequestId"
       responses:
         "200":
           description: The service is up.
+          headers:
+            X-Request-Id: {$ref: "#/components/headers/XRequestId"}
           content:
             application/json:
               schema:
@@ -100,18 +119,55 @@ paths:
                 required: [status]
                 properties:
                   status: {const: ok}
+              example: {"status": "ok"}
   /openapi.yaml:
     get:
       tags: [operations]
       operationId: openapi
       summary: This document.
       security: [{}]
+      parameters:
+        - $ref: "#/components/parameters/XRequestId"
       responses:
         "200":
           description: The contract.
+          headers:
+            X-Request-Id: {$ref: "#/components/headers/XRequestId"}
           content:
             application/yaml:
+              schema:
+                type: object
+                description: This OpenAPI 3.1 document, as YAML.
+                required: [openapi, info, paths]
+              example: |
+                openapi: 3.1.0
+                info:
+                  title: twinpath
+                  version: 0.1.0
+  /docs:
+    get:
+      tags: [operations]
+      operationId: docs
+      summary: This document as a page to read.
+      description: |
+        An HTML reference rendered from this document by the server itself
+        (no script, nothing fetched from elsewhere): every operation with its
+        parameters, bodies, answers and examples, every schema, and every
+        problem type at `#problems`.
+      security: [{}]
+      parameters:
+        - $ref: "#/components/parameters/XRequestId"
+      responses:
+        "200":
+          description: The page.
+          headers:
+            X-Request-Id: {$ref: "#/components/headers/XRequestId"}
+          content:
+            text/html:
               schema: {type: string}
+              example: |
+                <!doctype html>
+                <html lang="en"><head><title>twinpath API</title>
   /metrics:
     get:
       tags: [operations]
@@ -124,12 +180,21 @@ paths:
         `twinpath_sensor_calls_total{sensor}`, `twinpath_sensor_failures_total{sensor}`,
         `twinpath_sessions`, and with a data directory `twinpath_journal_append_seconds` (histogram: one append, flush included under `always`) and `twinpath_journal_flush_failures_total`.
       security: [{}]
+      parameters:
+        - $ref: "#/components/parameters/XRequestId"
       responses:
         "200":
           description: Prometheus text exposition format.
+          headers:
+            X-Request-Id: {$ref: "#/components/headers/XRequestId"}
           content:
             text/plain:
               schema: {type: string}
+              example: |
+                # TYPE twinpath_sessions gauge
+                twinpath_sessions 1
+                # TYPE twinpath_plans_total counter
+                twinpath_plans_total{algorithm="mha"} 12
 
   /v1/sessions:
     get:
@@ -150,16 +215,19 @@ paths:
           in: query
           required: false
           schema: {type: integer, minimum: 1, maximum: 1000, default: 100}
+          example: 1
           description: Most sessions in the page (at most `TWINPATH_MAX_PAGE_SIZE`, default 1,000); out of range is 422 `invalid_value`, not a number 400 `malformed_query`.
         - name: after
           in: query
           required: false
           schema: {type: string}
           description: 'A cursor from a `next` link (`{created_at},{id}` of the last session seen); the page starts after that session. Not of that form: 400 `malformed_query`.'
+        - $ref: "#/components/parameters/XRequestId"
       responses:
         "200":
           description: A page of the sessions.
           headers:
+            X-Request-Id: {$ref: "#/components/headers/XRequestId"}
             Link:
               schema: {type: string}
               description: '`<next>; rel="next"`, unless this is the last page.'
@@ -175,6 +243,35 @@ paths:
                   next:
                     type: string
                     description: 'The path of the next page, e.g. `/v1/sessions?after=2026-05-04T10:00:00.000Z,3f1c…&limit=100`; absent on the last page.'
+              example: {
+                "sessions": [
+                  {
+                    "id": "4829713b-60e5-4ff8-8d34-daa13bd236b3",
+                    "name": "north wing",
+                    "created_at": "2026-12-15T20:07:01.189Z",
+                    "settings": {
+                      "trust": 5.0,
+                      "prior": {"alpha": 1.0, "beta": 1.0},
+                      "algorithm": "mha",
+                      "gamma": 3.0,
+                      "w1": 1.0,
+                      "w2": 2.0,
+                      "heuristic": "guided",
+                      "cost_model": "per_metre",
+                      "connectivity": 8,
+                      "influence_radius": 0.6,
+                      "half_life_s": null,
+                      "disagreements": "flag",
+                      "max_risk": null,
+                      "max_detour": 3.0,
+                      "keepout": null
+                    },
+                    "site": null,
+                    "observations": 0
+                  }
+                ],
+                "next": "/v1/sessions?after=2026-12-15T20:07:01.189Z,4829713b-60e5-4ff8-8d34-daa13bd236b3&limit=1"
+              }
         "400": {$ref: "#/components/responses/Malformed"}
         "401": {$ref: "#/components/responses/Unauthorized"}
         "422": {$ref: "#/components/responses/Invalid"}
@@ -185,15 +282,55 @@ paths:
       summary: Create a session, optionally with settings and a site.
       parameters:
         - $ref: "#/components/parameters/IdempotencyKey"
+        - $ref: "#/components/parameters/XRequestId"
       requestBody:
         required: false
         content:
           application/json:
             schema: {$ref: "#/components/schemas/SessionCreate"}
+            examples:
+              named:
+                summary: "A session with a name and its own trust; the site comes later."
+                value: {"name": "lab", "settings": {"trust": 5}}
+              with_site:
+                summary: "A session created with its site."
+                value: {
+                  "name": "bay",
+                  "site": {
+                    "name": "bay",
+                    "resolution": 0.05,
+                    "robot_radius": 0.15,
+                    "bounds": {"min": [0, 0], "max": [8, 5]},
+                    "obstacles": [
+                      {
+                        "id": "ws-1",
+                        "family": "Workstations",
+                        "name": "Workstation A",
+                        "kind": "solid",
+                        "footprint": {
+                          "type": "Rectangle",
+                          "center": [4, 2.5],
+                          "size": [0.8, 0.8],
+                          "angle_deg": 0
+                        }
+                      },
+                      {
+                        "id": "cement",
+                        "family": "Floor-Cement",
+                        "kind": "zone",
+                        "footprint": {
+                          "type": "Polygon",
+                          "coordinates": [[[1, 1], [3, 1], [3, 2], [1, 2], [1, 1]]]
+                        }
+                      }
+                    ]
+                  }
+                }
       responses:
         "201":
           description: Created (or, for a repeated Idempotency-Key, the first answer again).
           headers:
+            X-Request-Id: {$ref: "#/components/headers/XRequestId"}
             Location:
               schema: {type: string}
               description: The session's URL.
@@ -203,6 +340,30 @@ paths:
           content:
             application/json:
               schema: {$ref: "#/components/schemas/Session"}
+              example: {
+                "id": "82295fd0-f1bd-48dc-ab76-e01081d998a3",
+                "name": "lab",
+                "created_at": "2026-12-15T18:21:12.617Z",
+                "settings": {
+                  "trust": 5.0,
+                  "prior": {"alpha": 1.0, "beta": 1.0},
+                  "algorithm": "mha",
+                  "gamma": 3.0,
+                  "w1": 1.0,
+                  "w2": 2.0,
+                  "heuristic": "guided",
+                  "cost_model": "per_metre",
+                  "connectivity": 8,
+                  "influence_radius": 0.6,
+                  "half_life_s": null,
+                  "disagreements": "flag",
+                  "max_risk": null,
+                  "max_detour": 3.0,
+                  "keepout": null
+                },
+                "site": null,
+                "observations": 0
+              }
         "400": {$ref: "#/components/responses/Malformed"}
         "401": {$ref: "#/components/responses/Unauthorized"}
         "413": {$ref: "#/components/responses/TooLarge"}
@@ -211,6 +372,7 @@ paths:
         "429":
           description: "`session_limit`: the server holds its limit of sessions (`TWINPATH_MAX_SESSIONS`); delete one or wait for idle ones to expire."
           headers:
+            X-Request-Id: {$ref: "#/components/headers/XRequestId"}
             Retry-After:
               schema: {type: integer, minimum: 1}
               description: Seconds until idle sessions are next swept (60), after which a retry may find room.
@@ -225,12 +387,48 @@ paths:
       tags: [sessions]
       operationId: readSession
       summary: Read a session.
+      parameters:
+        - $ref: "#/components/parameters/XRequestId"
       responses:
         "200":
           description: The session.
+          headers:
+            X-Request-Id: {$ref: "#/components/headers/XRequestId"}
           content:
             application/json:
               schema: {$ref: "#/components/schemas/Session"}
+              example: {
+                "id": "82295fd0-f1bd-48dc-ab76-e01081d998a3",
+                "name": "lab",
+                "created_at": "2026-12-15T18:21:12.617Z",
+                "settings": {
+                  "trust": 5.0,
+                  "prior": {"alpha": 1.0, "beta": 1.0},
+                  "algorithm": "mha",
+                  "gamma": 3.0,
+                  "w1": 1.0,
+                  "w2": 2.0,
+                  "heuristic": "guided",
+                  "cost_model": "per_metre",
+                  "connectivity": 8,
+                  "influence_radius": 0.6,
+                  "half_life_s": null,
+                  "disagreements": "flag",
+                  "max_risk": null,
+                  "max_detour": 3.0,
+                  "keepout": null
+                },
+                "site": {
+                  "name": "work zone",
+                  "resolution": 0.05,
+                  "robot_radius": 0.1,
+                  "bounds": {"min": [1.915, 5.885], "max": [14.465, 13.82]},
+                  "grid": {"width": 251, "height": 159, "cells": 39909},
+                  "obstacles": 15,
+                  "blocked_cells": 7058
+                },
+                "observations": 2
+              }
         "401": {$ref: "#/components/responses/Unauthorized"}
         "404": {$ref: "#/components/responses/NotFound"}
         "503": {$ref: "#/components/responses/Timeout"}
@@ -238,8 +436,13 @@ paths:
       tags: [sessions]
       operationId: deleteSession
       summary: Delete a session.
+      parameters:
+        - $ref: "#/components/parameters/XRequestId"
       responses:
-        "204": {description: Deleted.}
+        "204":
+          description: "Deleted."
+          headers:
+            X-Request-Id: {$ref: "#/components/headers/XRequestId"}
         "401": {$ref: "#/components/responses/Unauthorized"}
         "404": {$ref: "#/components/responses/NotFound"}
         "503": {$ref: "#/components/responses/Timeout"}
@@ -257,17 +460,65 @@ paths:
         `prior` (`alpha`, `beta`), so that the document uploaded to a new
         session (`PUT .../site`) gives the same site, the same beliefs and
         the same plans. A site over a Nav2 map is 409 `not_exportable`:
-        native JSON has no base map.
+        native JSON has no base map (`.../nav2/map.yaml` and `map.pgm` give
+        it). Tagged: see `If-None-Match`.
+      parameters:
+        - $ref: "#/components/parameters/IfNoneMatch"
+        - $ref: "#/components/parameters/XRequestId"
       responses:
         "200":
           description: The site.
+          headers:
+            X-Request-Id: {$ref: "#/components/headers/XRequestId"}
+            ETag: {$ref: "#/components/headers/ETag"}
+            Cache-Control: {$ref: "#/components/headers/CacheControl"}
           content:
             application/json:
               schema: {$ref: "#/components/schemas/Site"}
+              example: {
+                "bounds": {"max": [14.465, 13.82], "min": [1.915, 5.885]},
+                "name": "work zone",
+                "obstacles": [
+                  {
+                    "description": "Shared workstation in the middle of the work zone",
+                    "family": "Workstations",
+                    "footprint": {
+                      "angle_deg": 0.0,
+                      "center": [9.8, 11.23],
+                      "size": [0.81, 0.81],
+                      "type": "Rectangle"
+                    },
+                    "gain": 1.0,
+                    "id": "ws-1",
+                    "kind": "solid",
+                    "name": "Workstation cube",
+                    "prior": {"alpha": 1.0, "beta": 1.0}
+                  },
+                  {
+                    "family": "Walls",
+                    "footprint": {
+                      "angle_deg": 0.0,
+                      "center": [13.4, 9.79],
+                      "size": [0.12, 5.81],
+                      "type": "Rectangle"
+                    },
+                    "gain": 1.0,
+                    "id": "wall-2",
+                    "kind": "solid",
+                    "name": "Basic Wall 2",
+                    "prior": {"alpha": 1.0, "beta": 1.0}
+                  }
+                ],
+                "resolution": 0.05,
+                "robot_radius": 0.1
+              }
+        "304": {$ref: "#/components/responses/NotModified"}
         "401": {$ref: "#/components/responses/Unauthorized"}
         "404": {$ref: "#/components/responses/NotFound"}
         "409":
           description: "`no_site`, or `not_exportable`: the site lies over a Nav2 map."
+          headers:
+            X-Request-Id: {$ref: "#/components/headers/XRequestId"}
           content:
             application/problem+json:
               schema: {$ref: "#/components/schemas/Problem"}
@@ -295,14 +546,17 @@ paths:
           in: query
           description: The body's format, for clients that cannot set Content-Type; wins over it.
           schema: {type: string, enum: [native, geojson, nav2, ifc]}
+          example: native
         - name: resolution
           in: query
           description: Cell size in metres; wins over the document's.
           schema: {type: number, exclusiveMinimum: 0}
+          example: 0.05
         - name: robot_radius
           in: query
           description: Robot radius in metres; wins over the document's.
           schema: {type: number, minimum: 0}
+          example: 0.15
         - name: storey
           in: query
           description: "IFC: the storey to cut, by name or elevation in metres; by default the one nearest 0 that holds elements."
@@ -315,13 +569,54 @@ paths:
           in: query
           description: "IFC: top of the band, metres (default 1.8)."
           schema: {type: number}
+        - $ref: "#/components/parameters/XRequestId"
       requestBody:
         required: true
         content:
           application/json:
             schema: {$ref: "#/components/schemas/Site"}
+            examples:
+              native:
+                summary: "Native site JSON: a workstation and a cement zone."
+                value: {
+                  "name": "bay",
+                  "resolution": 0.05,
+                  "robot_radius": 0.15,
+                  "bounds": {"min": [0, 0], "max": [8, 5]},
+                  "obstacles": [
+                    {
+                      "id": "ws-1",
+                      "family": "Workstations",
+                      "name": "Workstation A",
+                      "kind": "solid",
+                      "footprint": {"type": "Rectangle", "center": [4, 2.5], "size": [0.8, 0.8], "angle_deg": 0}
+                    },
+                    {
+                      "id": "cement",
+                      "family": "Floor-Cement",
+                      "kind": "zone",
+                      "footprint": {"type": "Polygon", "coordinates": [[[1, 1], [3, 1], [3, 2], [1, 2], [1, 1]]]}
+                    }
+                  ]
+                }
           application/geo+json:
             schema: {$ref: "#/components/schemas/SiteGeoJson"}
+            examples:
+              geojson:
+                summary: "A GeoJSON FeatureCollection in site metres."
+                value: {
+                  "type": "FeatureCollection",
+                  "name": "bay",
+                  "resolution": 0.05,
+                  "bbox": [0, 0, 8, 5],
+                  "features": [
+                    {
+                      "type": "Feature",
+                      "properties": {"id": "cement", "family": "Floor-Cement", "kind": "zone"},
+                      "geometry": {"type": "Polygon", "coordinates": [[[1, 1], [3, 1], [3, 2], [1, 2], [1, 1]]]}
+                    }
+                  ]
+                }
           model/ifc:
             schema:
               type: string
@@ -343,15 +638,49 @@ paths:
       responses:
         "200":
           description: The site as read.
+          headers:
+            X-Request-Id: {$ref: "#/components/headers/XRequestId"}
           content:
             application/json:
               schema: {$ref: "#/components/schemas/SiteUploaded"}
+              examples:
+                site:
+                  summary: "The work-zone fixture over a session with no site."
+                  value: {
+                    "name": "work zone",
+                    "resolution": 0.05,
+                    "robot_radius": 0.1,
+                    "bounds": {"min": [1.915, 5.885], "max": [14.465, 13.82]},
+                    "grid": {"width": 251, "height": 159, "cells": 39909},
+                    "obstacles": 15,
+                    "blocked_cells": 7058,
+                    "replayed": 0,
+                    "dropped": []
+                  }
+                map_over_obstacles:
+                  summary: "A Nav2 map alone over a site of obstacles: what it dropped."
+                  value: {
+                    "name": "work zone",
+                    "resolution": 0.05,
+                    "robot_radius": 0.1,
+                    "bounds": {"min": [1.915, 5.885], "max": [14.465, 13.82]},
+                    "grid": {"width": 251, "height": 159, "cells": 39909},
+                    "obstacles": 0,
+                    "blocked_cells": 7058,
+                    "replayed": 0,
+                    "dropped": ["ws-1", "wall-2", "wall-3"],
+                    "warnings": [
+                      "3 obstacle(s) of the previous site are not in this one and were dropped with their beliefs: ws-1, wall-2, wall-3 (the upload has no obstacles: to keep them over a Nav2 map, send the site with the map, e.g. site.geojson in the zip or a `site` part)"
+                    ]
+                  }
         "400": {$ref: "#/components/responses/Malformed"}
         "401": {$ref: "#/components/responses/Unauthorized"}
         "404": {$ref: "#/components/responses/NotFound"}
         "413": {$ref: "#/components/responses/TooLarge"}
         "415":
           description: "`unsupported_media_type`: not native JSON, GeoJSON, IFC or a Nav2 map."
+          headers:
+            X-Request-Id: {$ref: "#/components/headers/XRequestId"}
           content:
             application/problem+json:
               schema: {$ref: "#/components/schemas/Problem"}
@@ -381,12 +710,56 @@ paths:
           in: query
           description: "The coordinates: `local` (site metres, the default) or `wgs84` (longitude, latitude; 409 `not_exportable` for a site that is not georeferenced)."
           schema: {type: string, enum: [local, wgs84]}
+        - $ref: "#/components/parameters/IfNoneMatch"
+        - $ref: "#/components/parameters/XRequestId"
       responses:
         "200":
           description: The site.
+          headers:
+            X-Request-Id: {$ref: "#/components/headers/XRequestId"}
+            ETag: {$ref: "#/components/headers/ETag"}
+            Cache-Control: {$ref: "#/components/headers/CacheControl"}
           content:
             application/geo+json:
               schema: {$ref: "#/components/schemas/SiteGeoJson"}
+              example: {
+                "bbox": [1.915, 5.885, 14.465, 13.82],
+                "features": [
+                  {
+                    "geometry": {
+                      "coordinates": [
+                        [
+                          [9.395, 10.825],
+                          [10.205, 10.825],
+                          [10.205, 11.635],
+                          [9.395, 11.635],
+                          [9.395, 10.825]
+                        ]
+                      ],
+                      "type": "Polygon"
+                    },
+                    "id": "ws-1",
+                    "properties": {
+                      "alpha": 10.6197,
+                      "beta": 1.38026,
+                      "current_gain": 0.884978,
+                      "description": "Shared workstation in the middle of the work zone",
+                      "family": "Workstations",
+                      "gain": 1.0,
+                      "id": "ws-1",
+                      "kind": "solid",
+                      "mean": 0.884978,
+                      "name": "Workstation cube"
+                    },
+                    "type": "Feature"
+                  }
+                ],
+                "name": "work zone",
+                "resolution": 0.05,
+                "robot_radius": 0.1,
+                "type": "FeatureCollection"
+              }
+        "304": {$ref: "#/components/responses/NotModified"}
         "400": {$ref: "#/components/responses/Malformed"}
         "401": {$ref: "#/components/responses/Unauthorized"}
         "404": {$ref: "#/components/responses/NotFound"}
@@ -404,12 +777,28 @@ paths:
       tags: [maps]
       operationId: nav2MapYaml
       summary: The grid as a Nav2 map server YAML, naming map.pgm.
+      parameters:
+        - $ref: "#/components/parameters/IfNoneMatch"
+        - $ref: "#/components/parameters/XRequestId"
       responses:
         "200":
           description: "`image`, `mode: trinary`, `resolution`, `origin` (the lower-left pixel), `negate`, `occupied_thresh`, `free_thresh`."
+          headers:
+            X-Request-Id: {$ref: "#/components/headers/XRequestId"}
+            ETag: {$ref: "#/components/headers/ETag"}
+            Cache-Control: {$ref: "#/components/headers/CacheControl"}
           content:
             application/yaml:
-              schema: {type: string}
+              schema: {$ref: "#/components/schemas/Nav2MapYaml"}
+              example: |
+                image: map.pgm
+                mode: trinary
+                resolution: 0.05
+                origin: [1.9149999999999996, 5.885, 0.0]
+                negate: 0
+                occupied_thresh: 0.65
+                free_thresh: 0.25
+        "304": {$ref: "#/components/responses/NotModified"}
         "401": {$ref: "#/components/responses/Unauthorized"}
         "404": {$ref: "#/components/responses/NotFound"}
         "409": {$ref: "#/components/responses/NoSite"}
@@ -422,12 +811,20 @@ paths:
       tags: [maps]
       operationId: nav2MapPgm
       summary: "The cells the solid footprints cover, as a trinary PGM (0 occupied, 254 free), first row the largest y; no robot radius: Nav2's inflation layer adds it."
+      parameters:
+        - $ref: "#/components/parameters/IfNoneMatch"
+        - $ref: "#/components/parameters/XRequestId"
       responses:
         "200":
           description: A binary (P5) PGM, one pixel per cell.
+          headers:
+            X-Request-Id: {$ref: "#/components/headers/XRequestId"}
+            ETag: {$ref: "#/components/headers/ETag"}
+            Cache-Control: {$ref: "#/components/headers/CacheControl"}
           content:
             image/x-portable-graymap:
               schema: {type: string, format: binary}
+        "304": {$ref: "#/components/responses/NotModified"}
         "401": {$ref: "#/components/responses/Unauthorized"}
         "404": {$ref: "#/components/responses/NotFound"}
         "409": {$ref: "#/components/responses/NoSite"}
@@ -440,12 +837,20 @@ paths:
       tags: [maps]
       operationId: nav2CostmapPgm
       summary: The cost field on Nav2's costmap scale (0 free, 1-252 graded by the potential, 254 lethal).
+      parameters:
+        - $ref: "#/components/parameters/IfNoneMatch"
+        - $ref: "#/components/parameters/XRequestId"
       responses:
         "200":
           description: A binary (P5) PGM, one pixel per cell, first row the largest y.
+          headers:
+            X-Request-Id: {$ref: "#/components/headers/XRequestId"}
+            ETag: {$ref: "#/components/headers/ETag"}
+            Cache-Control: {$ref: "#/components/headers/CacheControl"}
           content:
             image/x-portable-graymap:
               schema: {type: string, format: binary}
+        "304": {$ref: "#/components/responses/NotModified"}
         "401": {$ref: "#/components/responses/Unauthorized"}
         "404": {$ref: "#/components/responses/NotFound"}
         "409": {$ref: "#/components/responses/NoSite"}
@@ -458,9 +863,16 @@ paths:
       tags: [evidence]
       operationId: listObstacles
       summary: Every obstacle with its belief and gain.
+      parameters:
+        - $ref: "#/components/parameters/IfNoneMatch"
+        - $ref: "#/components/parameters/XRequestId"
       responses:
         "200":
-          description: The obstacles, in site order.
+          description: The obstacles, in site order, their beliefs as of now.
+          headers:
+            X-Request-Id: {$ref: "#/components/headers/XRequestId"}
+            ETag: {$ref: "#/components/headers/ETag"}
+            Cache-Control: {$ref: "#/components/headers/CacheControl"}
           content:
             application/json:
               schema:
@@ -470,6 +882,41 @@ paths:
                   obstacles:
                     type: array
                     items: {$ref: "#/components/schemas/Obstacle"}
+              example: {
+                "obstacles": [
+                  {
+                    "id": "ws-1",
+                    "family": "Workstations",
+                    "name": "Workstation cube",
+                    "description": "Shared workstation in the middle of the work zone",
+                    "ifc_class": null,
+                    "kind": "solid",
+                    "base_gain": 1.0,
+                    "alpha": 1.0,
+                    "beta": 1.0,
+                    "mean": 0.5,
+                    "variance": 0.0833333,
+                    "credible_interval_90": [0.05, 0.95],
+                    "gain": 0.5
+                  },
+                  {
+                    "id": "wall-2",
+                    "family": "Walls",
+                    "name": "Basic Wall 2",
+                    "description": null,
+                    "ifc_class": null,
+                    "kind": "solid",
+                    "base_gain": 1.0,
+                    "alpha": 1.0,
+                    "beta": 1.0,
+                    "mean": 0.5,
+                    "variance": 0.0833333,
+                    "credible_interval_90": [0.05, 0.95],
+                    "gain": 0.5
+                  }
+                ]
+              }
+        "304": {$ref: "#/components/responses/NotModified"}
         "401": {$ref: "#/components/responses/Unauthorized"}
         "404": {$ref: "#/components/responses/NotFound"}
         "409": {$ref: "#/components/responses/NoSite"}
@@ -484,15 +931,21 @@ paths:
       summary: Fuse direct danger scores.
       parameters:
         - $ref: "#/components/parameters/IdempotencyKey"
+        - $ref: "#/components/parameters/XRequestId"
       requestBody:
         required: true
         content:
           application/json:
             schema: {$ref: "#/components/schemas/DirectScores"}
+            examples:
+              busy:
+                summary: "The workstation is certainly dangerous, said with the session's trust."
+                value: {"scores": {"ws-1": 1.0}, "trust": 5, "source": "foreman"}
       responses:
         "201":
           description: Fused (or, for a repeated Idempotency-Key, the first answer again).
           headers:
+            X-Request-Id: {$ref: "#/components/headers/XRequestId"}
             Location:
               schema: {type: string}
             Idempotent-Replayed:
@@ -500,6 +953,26 @@ paths:
           content:
             application/json:
               schema: {$ref: "#/components/schemas/Observation"}
+              example: {
+                "id": 1,
+                "kind": "scores",
+                "text": null,
+                "sensor": "direct",
+                "source": "foreman",
+                "trust": 5.0,
+                "scores": {"ws-1": 1.0},
+                "updates": [
+                  {
+                    "obstacle": "ws-1",
+                    "score": 1.0,
+                    "before": {"alpha": 1.0, "beta": 1.0, "mean": 0.5},
+                    "after": {"alpha": 6.0, "beta": 1.0, "mean": 0.857143}
+                  }
+                ],
+                "ignored": [],
+                "missing": ["wall-2", "wall-3", "wall-4"],
+                "created_at": "2026-12-15T18:21:12.679Z"
+              }
         "400": {$ref: "#/components/responses/Malformed"}
         "401": {$ref: "#/components/responses/Unauthorized"}
         "404": {$ref: "#/components/responses/NotFound"}
@@ -524,16 +997,20 @@ paths:
           in: query
           required: false
           schema: {type: integer, minimum: 1, maximum: 1000, default: 100}
+          example: 100
           description: Most observations in the page (at most `TWINPATH_MAX_PAGE_SIZE`, default 1,000); out of range is 422 `invalid_value`, not a number 400 `malformed_query`.
         - name: after
           in: query
           required: false
           schema: {type: integer, minimum: 0, default: 0}
+          example: 0
           description: The id of the last observation seen; the page starts after it.
+        - $ref: "#/components/parameters/XRequestId"
       responses:
         "200":
           description: A page of the history.
           headers:
+            X-Request-Id: {$ref: "#/components/headers/XRequestId"}
             Link:
               schema: {type: string}
               description: '`<next>; rel="next"`, unless this is the last page.'
@@ -549,6 +1026,31 @@ paths:
                   next:
                     type: string
                     description: 'The path of the next page, e.g. `/v1/sessions/{id}/observations?after=123&limit=100`; absent on the last page.'
+              example: {
+                "observations": [
+                  {
+                    "id": 1,
+                    "kind": "scores",
+                    "text": null,
+                    "sensor": "direct",
+                    "source": "foreman",
+                    "trust": 5.0,
+                    "scores": {"ws-1": 1.0},
+                    "updates": [
+                      {
+                        "obstacle": "ws-1",
+                        "score": 1.0,
+                        "before": {"alpha": 1.0, "beta": 1.0, "mean": 0.5},
+                        "after": {"alpha": 6.0, "beta": 1.0, "mean": 0.857143}
+                      }
+                    ],
+                    "ignored": [],
+                    "missing": ["wall-2", "wall-3", "wall-4"],
+                    "created_at": "2026-12-15T18:21:12.679Z"
+                  }
+                ],
+                "next": "/v1/sessions/82295fd0-f1bd-48dc-ab76-e01081d998a3/observations?after=1&limit=1"
+              }
         "400": {$ref: "#/components/responses/Malformed"}
         "401": {$ref: "#/components/responses/Unauthorized"}
         "404": {$ref: "#/components/responses/NotFound"}
@@ -563,12 +1065,18 @@ paths:
         required: true
         schema: {type: string}
         description: Observation id (an integer).
+        example: "1"
     delete:
       tags: [evidence]
       operationId: retractObservation
       summary: Retract one observation exactly.
+      parameters:
+        - $ref: "#/components/parameters/XRequestId"
       responses:
-        "204": {description: Retracted; every belief is as if it had never been fused.}
+        "204":
+          description: "Retracted; every belief is as if it had never been fused."
+          headers:
+            X-Request-Id: {$ref: "#/components/headers/XRequestId"}
         "401": {$ref: "#/components/responses/Unauthorized"}
         "404": {$ref: "#/components/responses/NotFound"}
         "503": {$ref: "#/components/responses/Timeout"}
@@ -583,15 +1091,24 @@ paths:
       description: With an `Idempotency-Key`, a retry (even one sent while the first is still with the sensor) waits for the first and answers it again; the sensor is called once.
       parameters:
         - $ref: "#/components/parameters/IdempotencyKey"
+        - $ref: "#/components/parameters/XRequestId"
       requestBody:
         required: true
         content:
           application/json:
             schema: {$ref: "#/components/schemas/PromptRequest"}
+            examples:
+              busy:
+                summary: "What the foreman said, read by the embedded sensor."
+                value: {
+                  "text": "The work zone is busy today; proceed to your destination.",
+                  "source": "foreman"
+                }
       responses:
         "201":
           description: Read and fused (or, for a repeated Idempotency-Key, the first answer again).
           headers:
+            X-Request-Id: {$ref: "#/components/headers/XRequestId"}
             Location:
               schema: {type: string}
             Idempotent-Replayed:
@@ -599,6 +1116,36 @@ paths:
           content:
             application/json:
               schema: {$ref: "#/components/schemas/Observation"}
+              example: {
+                "id": 2,
+                "kind": "prompt",
+                "text": "The work zone is busy today; proceed to your destination.",
+                "sensor": "lexicon",
+                "source": "foreman",
+                "trust": 5.0,
+                "scores": {"ws-1": 0.923948, "wall-2": 0.629103},
+                "updates": [
+                  {
+                    "obstacle": "wall-2",
+                    "score": 0.629103,
+                    "before": {"alpha": 1.0, "beta": 1.0, "mean": 0.5},
+                    "after": {"alpha": 4.14551, "beta": 2.85449, "mean": 0.592216}
+                  },
+                  {
+                    "obstacle": "ws-1",
+                    "score": 0.923948,
+                    "before": {"alpha": 6.0, "beta": 1.0, "mean": 0.857143},
+                    "after": {"alpha": 10.6197, "beta": 1.38026, "mean": 0.884978}
+                  }
+                ],
+                "ignored": [],
+                "missing": [],
+                "reasons": {
+                  "ws-1": "\"busy\" +1.3 (site-wide) (base 0.45, workstation)",
+                  "wall-2": "\"busy\" +1.3 (site-wide) (base 0.41, wall)"
+                },
+                "created_at": "2026-12-15T18:21:12.686Z"
+              }
         "400": {$ref: "#/components/responses/Malformed"}
         "401": {$ref: "#/components/responses/Unauthorized"}
         "404": {$ref: "#/components/responses/NotFound"}
@@ -607,12 +1154,16 @@ paths:
         "422": {$ref: "#/components/responses/Invalid"}
         "502":
           description: "`sensor_unavailable` (the model server could not be reached, or kept answering 429 or 5xx until the retries ran out, or refused the request) or `sensor_bad_answer` (it answered with no readable scores: no JSON, a score that is not a number, most scores outside [0, 1] (another scale), a refusal, output cut off at the token limit; `answer` then holds the model's raw text, its first 2 KiB). With `samples`, either when a majority of the samples failed. No belief changed."
+          headers:
+            X-Request-Id: {$ref: "#/components/headers/XRequestId"}
           content:
             application/problem+json:
               schema: {$ref: "#/components/schemas/Problem"}
         "503": {$ref: "#/components/responses/Timeout"}
         "504":
           description: "`sensor_timeout`: every attempt outlasted the sensor's time limit; the detail says whether the request was sent and no answer came, or the server could not be reached in time. No belief changed."
+          headers:
+            X-Request-Id: {$ref: "#/components/headers/XRequestId"}
           content:
             application/problem+json:
               schema: {$ref: "#/components/schemas/Problem"}
@@ -637,19 +1188,139 @@ paths:
           in: query
           description: "`geojson` answers a FeatureCollection of LineStrings (the plan, then the baseline) for dashboards."
           schema: {type: string, enum: [json, geojson], default: json}
+          example: json
+        - $ref: "#/components/parameters/XRequestId"
       requestBody:
         required: true
         content:
           application/json:
             schema: {$ref: "#/components/schemas/PlanRequest"}
+            examples:
+              short_hop:
+                summary: "A short hop in the work zone, with the A* baseline beside it."
+                value: {"start": [7.8, 11.25], "goal": [8.1, 11.25], "baseline": true}
       responses:
         "200":
           description: The path.
+          headers:
+            X-Request-Id: {$ref: "#/components/headers/XRequestId"}
           content:
             application/json:
               schema: {$ref: "#/components/schemas/PlanAnswer"}
+              example: {
+                "path": [
+                  [7.79, 11.26],
+                  [7.84, 11.26],
+                  [7.89, 11.26],
+                  [7.94, 11.26],
+                  [7.99, 11.26],
+                  [8.04, 11.26],
+                  [8.09, 11.26]
+                ],
+                "metrics": {
+                  "length": 0.3,
+                  "min_clearance": 0.850132,
+                  "mean_clearance": 0.871405,
+                  "cost": 0.3,
+                  "expansions": 6,
+                  "millis": 0.009525,
+                  "suboptimality_bound": 2.0
+                },
+                "exposure": [],
+                "risk": 0.0,
+                "algorithm": "mha",
+                "detour": false,
+                "keepout": [],
+                "baseline": {
+                  "path": [
+                    [7.79, 11.26],
+                    [7.84, 11.26],
+                    [7.89, 11.26],
+                    [7.94, 11.26],
+                    [7.99, 11.26],
+                    [8.04, 11.26],
+                    [8.09, 11.26]
+                  ],
+                  "metrics": {
+                    "length": 0.3,
+                    "min_clearance": 0.850132,
+                    "mean_clearance": 0.871405,
+                    "cost": 0.3,
+                    "expansions": 6,
+                    "millis": 0.002733,
+                    "suboptimality_bound": 1.0
+                  },
+                  "exposure": [],
+                  "risk": 0.0
+                }
+              }
             application/geo+json:
               schema: {$ref: "#/components/schemas/PlanGeoJson"}
+              example: {
+                "features": [
+                  {
+                    "geometry": {
+                      "coordinates": [
+                        [7.79, 11.26],
+                        [7.84, 11.26],
+                        [7.89, 11.26],
+                        [7.94, 11.26],
+                        [7.99, 11.26],
+                        [8.04, 11.26],
+                        [8.09, 11.26]
+                      ],
+                      "type": "LineString"
+                    },
+                    "properties": {
+                      "algorithm": "mha",
+                      "metrics": {
+                        "cost": 0.3,
+                        "expansions": 6,
+                        "length": 0.3,
+                        "mean_clearance": 0.871405,
+                        "millis": 0.009408,
+                        "min_clearance": 0.850132,
+                        "suboptimality_bound": 2.0
+                      },
+                      "exposure": [],
+                      "risk": 0.0,
+                      "role": "plan"
+                    },
+                    "type": "Feature"
+                  },
+                  {
+                    "geometry": {
+                      "coordinates": [
+                        [7.79, 11.26],
+                        [7.84, 11.26],
+                        [7.89, 11.26],
+                        [7.94, 11.26],
+                        [7.99, 11.26],
+                        [8.04, 11.26],
+                        [8.09, 11.26]
+                      ],
+                      "type": "LineString"
+                    },
+                    "properties": {
+                      "algorithm": "astar",
+                      "metrics": {
+                        "cost": 0.3,
+                        "expansions": 6,
+                        "length": 0.3,
+                        "mean_clearance": 0.871405,
+                        "millis": 0.002814,
+                        "min_clearance": 0.850132,
+                        "suboptimality_bound": 1.0
+                      },
+                      "exposure": [],
+                      "risk": 0.0,
+                      "role": "baseline"
+                    },
+                    "type": "Feature"
+                  }
+                ],
+                "type": "FeatureCollection"
+              }
         "400": {$ref: "#/components/responses/Malformed"}
         "401": {$ref: "#/components/responses/Unauthorized"}
         "404": {$ref: "#/components/responses/NotFound"}
@@ -664,38 +1335,58 @@ paths:
     get:
       tags: [planning]
       operationId: costmap
-      summary: A cost-map layer as PNG, north up, optionally with paths drawn.
+      summary: A cost-map layer as PNG, north up, optionally with paths and a legend drawn.
       description: |
         One pixel per cell times `scale`. With `start` and `goal`, the planned
-        path (blue) and the A* baseline (black) are drawn, both within the
-        session's keep-out zones. The cells the zones block are drawn magenta
-        (200, 0, 200) on every layer. The colour scale's
-        ends are in the `X-Twinpath-Scale-Min`/`-Max` headers and the PNG's text
-        chunks `twinpath:scale_min`/`twinpath:scale_max`.
+        path (blue) and the A* baseline (black) are drawn as lines at least 3
+        pixels wide (the baseline wider, so where both run it shows along the
+        planned path's edges), both within the session's keep-out zones, the
+        start as a green disc and the goal as a purple square. The cells the
+        zones block are drawn magenta (200, 0, 200) on every layer. The colour
+        scale's ends are in the `X-Twinpath-Scale-Min`/`-Max` headers and the
+        PNG's text chunks `twinpath:scale_min`/`twinpath:scale_max`;
+        `legend=true` adds a panel on the right with the layer's colour bar,
+        its values, and a key of every colour and mark.
       parameters:
         - name: layer
           in: query
-          schema: {type: string, enum: [occupancy, distance, repulsive, combined], default: combined}
+          description: "`occupancy` (blocked black, free white, zones amber), `distance` (clearance to the nearest footprint, metres), `repulsive` (the potential F), `combined` (the per-metre cost factor 1 + γF), `danger` (each obstacle's posterior mean on and near it, fading to 0 at the influence radius, on a fixed 0–1 scale; blocked cells hatched)."
+          schema: {type: string, enum: [occupancy, distance, repulsive, combined, danger], default: combined}
+          example: danger
         - name: scale
           in: query
           schema: {type: integer, minimum: 1, maximum: 32, default: 1}
+          example: 2
         - name: start
           in: query
-          schema: {type: string, examples: ["7.8,11.25"]}
+          schema: {type: string}
+          example: "7.8,11.25"
           description: "X,Y in metres; with `goal`."
         - name: goal
           in: query
-          schema: {type: string, examples: ["11.86,11.66"]}
+          schema: {type: string}
+          example: "11.86,11.66"
           description: "X,Y in metres; with `start`."
+        - name: legend
+          in: query
+          schema: {type: boolean, default: false}
+          example: true
+          description: "Add the legend panel (the image is then wider than the grid, and at least as high as the panel)."
+        - $ref: "#/components/parameters/IfNoneMatch"
+        - $ref: "#/components/parameters/XRequestId"
       responses:
         "200":
           description: The image.
           headers:
-            X-Twinpath-Scale-Min: {schema: {type: string}}
-            X-Twinpath-Scale-Max: {schema: {type: string}}
+            X-Request-Id: {$ref: "#/components/headers/XRequestId"}
+            X-Twinpath-Scale-Min: {schema: {type: string}, example: "0", description: The value at the colour scale's low end.}
+            X-Twinpath-Scale-Max: {schema: {type: string}, example: "1", description: The value at its high end.}
+            ETag: {$ref: "#/components/headers/ETag"}
+            Cache-Control: {$ref: "#/components/headers/CacheControl"}
           content:
             image/png:
               schema: {type: string, contentEncoding: binary}
+        "304": {$ref: "#/components/responses/NotModified"}
         "400": {$ref: "#/components/responses/Malformed"}
         "401": {$ref: "#/components/responses/Unauthorized"}
         "404": {$ref: "#/components/responses/NotFound"}
@@ -720,7 +1411,8 @@ paths:
           the data is the observation, as its POST answered.
         - `retraction`: an observation was retracted; `{"id": <its id>}`.
         - `site`: the site was uploaded or replaced; `{"site": SiteSummary,
-          "replayed": n}` (observations replayed onto it).
+          "replayed": n, "dropped": [ids]}` (observations replayed onto it,
+          the old site's obstacles the new one lacks).
         - `deleted`: the session was deleted (or expired); `{"id": <session
           id>}`. The last event: the stream ends after it.
         - `reset`: sent first when `Last-Event-ID` names an event no longer
@@ -749,12 +1441,17 @@ paths:
           in: header
           required: false
           schema: {type: string}
+          example: 3f2a9c0b17de-4
           description: The `id` of the last event seen; the stream resumes after it.
+        - $ref: "#/components/parameters/XRequestId"
       responses:
         "200":
           description: The stream, open until the session is deleted or the server stops.
+          headers:
+            X-Request-Id: {$ref: "#/components/headers/XRequestId"}
           content:
             text/event-stream:
+              example: "id: 3f2a9c0b17de-5\nevent: retraction\ndata: {\"id\":4}\n\n: heartbeat\n\n"
               schema:
                 description: 'One event of the stream (comment lines, the heartbeats, are not events), e.g. `id: 3f2a9c0b17de-4`, `event: observation`, `data: {...}`, then a blank line. `data` is JSON, by `event`.'
                 type: object
@@ -798,13 +1495,45 @@ components:
       type: http
       scheme: bearer
 
+  headers:
+    XRequestId:
+      required: true
+      description: "The request's id: the one it was sent with (`x-request-id`), else a new UUID. The request's log lines carry it."
+      schema: {type: string, examples: ["5f0c6b1e-8d2a-4c37-9a41-2b7e8c9d0f13"]}
+    ETag:
+      required: true
+      description: |
+        A strong entity tag: the first 128 bits of the SHA-256 of the body, in
+        hex and quotes. It changes exactly when the answer's bytes do (a new
+        site, an observation, a retraction, beliefs ageing between two
+        requests). A gzipped answer carries its weak form, `W/"…"`.
+      schema: {type: string, examples: ["\"3f1c9a0b5d7e2f4a6b8c0d1e2f3a4b5c\""]}
+    CacheControl:
+      required: true
+      description: "`no-cache`: a cache may keep the answer but asks again (with `If-None-Match`) each time."
+      schema: {type: string, const: no-cache}
+
   parameters:
+    XRequestId:
+      name: x-request-id
+      in: header
+      required: false
+      description: An id for this request, echoed in the answer's `x-request-id` and in its log lines; without one the server makes a UUID.
+      schema: {type: string, minLength: 1, maxLength: 200, pattern: "^[!-~]+$"}
+      example: tablet7-req-0042
+    IfNoneMatch:
+      name: If-None-Match
+      in: header
+      required: false
+      description: "The `ETag` of an answer held: if it still names this answer (weak comparison, RFC 9110 §13.1.2; a list, or `*`), the answer is 304 Not Modified with no body."
+      schema: {type: string, examples: ["\"3f1c9a0b5d7e2f4a6b8c0d1e2f3a4b5c\""]}
     SessionId:
       name: id
       in: path
       required: true
       schema: {type: string}
       description: Session id.
+      example: 82295fd0-f1bd-48dc-ab76-e01081d998a3
     IdempotencyKey:
       name: Idempotency-Key
       in: header
@@ -823,32 +1552,91 @@ components:
         `invalid_idempotency_key`.
 
   responses:
+    NotModified:
+      description: "Not Modified: the answer held (its tag in `If-None-Match`) is still the answer. No body."
+      headers:
+        X-Request-Id: {$ref: "#/components/headers/XRequestId"}
+        ETag: {$ref: "#/components/headers/ETag"}
+        Cache-Control: {$ref: "#/components/headers/CacheControl"}
     Malformed:
       description: "`malformed_json` (the body is not the JSON this route takes; `pointer` names the field), `malformed_query` or `invalid_idempotency_key`."
+      headers:
+        X-Request-Id: {$ref: "#/components/headers/XRequestId"}
       content:
         application/problem+json:
           schema: {$ref: "#/components/schemas/Problem"}
+          example: {
+            "type": "https://twinpath.dev/problems/malformed_json",
+            "title": "The body is not the JSON this endpoint takes",
+            "status": 400,
+            "detail": "at `/start/1`: invalid type: string \"north\", expected f64 at line 1 column 23",
+            "instance": "/v1/sessions/82295fd0-f1bd-48dc-ab76-e01081d998a3/plans",
+            "code": "malformed_json",
+            "pointer": "/start/1"
+          }
     Unauthorized:
       description: "`unauthorized`: missing or wrong API key."
+      headers:
+        X-Request-Id: {$ref: "#/components/headers/XRequestId"}
       content:
         application/problem+json:
           schema: {$ref: "#/components/schemas/Problem"}
+          example: {
+            "type": "https://twinpath.dev/problems/unauthorized",
+            "title": "A valid API key is needed",
+            "status": 401,
+            "detail": "this server needs `Authorization: Bearer <key>`",
+            "instance": "/v1/sessions/82295fd0-f1bd-48dc-ab76-e01081d998a3",
+            "code": "unauthorized"
+          }
     NotFound:
       description: "`unknown_session`, `unknown_observation` or `not_found`."
+      headers:
+        X-Request-Id: {$ref: "#/components/headers/XRequestId"}
       content:
         application/problem+json:
           schema: {$ref: "#/components/schemas/Problem"}
+          example: {
+            "type": "https://twinpath.dev/problems/unknown_session",
+            "title": "No such session",
+            "status": 404,
+            "detail": "no session has id `nope`",
+            "instance": "/v1/sessions/nope",
+            "code": "unknown_session"
+          }
     NoSite:
       description: "`no_site`: the session has no site yet."
+      headers:
+        X-Request-Id: {$ref: "#/components/headers/XRequestId"}
       content:
         application/problem+json:
           schema: {$ref: "#/components/schemas/Problem"}
+          example: {
+            "type": "https://twinpath.dev/problems/no_site",
+            "title": "The session has no site yet",
+            "status": 409,
+            "detail": "the session has no site yet",
+            "instance": "/v1/sessions/82295fd0-f1bd-48dc-ab76-e01081d998a3/obstacles",
+            "code": "no_site"
+          }
     TooLarge:
       description: "`payload_too_large` (body over `TWINPATH_MAX_BODY_BYTES`) or `prompt_too_long` (over `TWINPATH_MAX_PROMPT_BYTES`)."
+      headers:
+        X-Request-Id: {$ref: "#/components/headers/XRequestId"}
       content:
         application/problem+json:
           schema: {$ref: "#/components/schemas/Problem"}
+          example: {
+            "type": "https://twinpath.dev/problems/payload_too_large",
+            "title": "The body is over the limit",
+            "status": 413,
+            "detail": "the request body is larger than the server accepts",
+            "instance": "/v1/sessions/82295fd0-f1bd-48dc-ab76-e01081d998a3/site",
+            "code": "payload_too_large"
+          }
     Invalid:
+      headers:
+        X-Request-Id: {$ref: "#/components/headers/XRequestId"}
       description: |
         Well-formed but not acceptable: `invalid_value` (a score of 1.5, trust −1,
         w1 < 1), `invalid_site` (naming the obstacle or field), `grid_too_large`,
@@ -863,26 +1651,53 @@ components:
       content:
         application/problem+json:
           schema: {$ref: "#/components/schemas/Problem"}
+          example: {
+            "type": "https://twinpath.dev/problems/start_blocked",
+            "title": "The start is blocked",
+            "status": 422,
+            "detail": "start (9.8, 11.23) is inside an obstacle or within the robot radius of one",
+            "instance": "/v1/sessions/82295fd0-f1bd-48dc-ab76-e01081d998a3/plans",
+            "code": "start_blocked"
+          }
     Timeout:
       description: "`timeout` (the request took longer than `TWINPATH_REQUEST_TIMEOUT_SECS`; its work was cancelled), `overloaded` (the work queue, the session's half of it, or the render memory budget is full; nothing was done: retry after `Retry-After` seconds) or `storage_unavailable` (with a data directory, the change could not be written to disk and was not made)."
       headers:
+        X-Request-Id: {$ref: "#/components/headers/XRequestId"}
         Retry-After:
           description: "With `overloaded`: seconds to wait before retrying."
           schema: {type: integer, minimum: 1}
       content:
         application/problem+json:
           schema: {$ref: "#/components/schemas/Problem"}
+          example: {
+            "type": "https://twinpath.dev/problems/overloaded",
+            "title": "The server is busy: retry after the Retry-After seconds",
+            "status": 503,
+            "detail": "the work queue is full; nothing was done: retry after 1 s",
+            "instance": "/v1/sessions/82295fd0-f1bd-48dc-ab76-e01081d998a3/plans",
+            "code": "overloaded"
+          }
 
   schemas:
     Problem:
       type: object
-      description: RFC 9457 problem details.
+      description: RFC 9457 problem details, with the extension members `code` and `pointer`.
       required: [type, title, status, detail, code]
       properties:
-        type: {type: string}
-        title: {type: string}
-        status: {type: integer}
-        detail: {type: string}
+        type:
+          type: string
+          format: uri
+          description: "The problem type: `https://twinpath.dev/problems/{code}`, an identifier (not fetched); every type, its status and title are listed at `/docs#problems`."
+          examples: ["https://twinpath.dev/problems/no_path"]
+        title:
+          type: string
+          description: The code's own one-line summary, the same for every answer with that code.
+        status: {type: integer, description: The HTTP status of this answer.}
+        detail: {type: string, description: "What went wrong this time, for a person."}
+        instance:
+          type: string
+          description: The path of the request this answer is for.
+          examples: ["/v1/sessions/0b7c4b5e-1f0a-4d36-9f5e-7a1c2e3d4f50/plans"]
         code:
           type: string
           description: Stable machine code; the README's error table says when each is answered.
@@ -931,7 +1746,8 @@ components:
             - internal
         pointer:
           type: string
-          description: JSON path of the fault in the request body.
+          description: "Where in the request body the fault is, as an RFC 6901 JSON pointer (`/start/1`, `/scores/ws-1`); absent when the fault is not in the body or is the whole body."
+          examples: ["/start/1"]
         answer:
           type: string
           description: "For `sensor_bad_answer`: the model's raw text, its first 2 KiB (a cut one ends in …), so the reason can be seen without a proxy."
@@ -957,6 +1773,24 @@ components:
           type: string
           format: date-time
           description: "With `route_too_dangerous`, when readings age: the earliest moment (to within a minute) at which the same request meets its budget, nothing new being said. Absent when it does not within 91 days."
+
+    Nav2MapYaml:
+      type: object
+      description: "A map server's YAML (nav2_map_server), as `GET .../nav2/map.yaml` writes it and a zipped or multipart upload reads it."
+      required: [image, mode, resolution, origin, negate, occupied_thresh, free_thresh]
+      properties:
+        image: {type: string, description: The image file beside it.}
+        mode: {type: string, enum: [trinary, scale, raw]}
+        resolution: {type: number, exclusiveMinimum: 0, description: Metres a pixel.}
+        origin:
+          type: array
+          description: "x, y (metres) of the lower-left pixel, and yaw (0)."
+          items: {type: number}
+          minItems: 3
+          maxItems: 3
+        negate: {type: integer, enum: [0, 1]}
+        occupied_thresh: {type: number, minimum: 0, maximum: 1}
+        free_thresh: {type: number, minimum: 0, maximum: 1}
 
     Prior:
       type: object
@@ -1084,10 +1918,14 @@ components:
     SiteEvent:
       type: object
       description: "`data` of a `site` event."
-      required: [site, replayed]
+      required: [site, replayed, dropped]
       properties:
         site: {$ref: "#/components/schemas/SiteSummary"}
         replayed: {type: integer, minimum: 0, description: Observations replayed onto the new site.}
+        dropped:
+          type: array
+          items: {type: string}
+          description: Ids of the old site's obstacles the new one lacks (their beliefs are gone with them).
     RetractionEvent:
       type: object
       description: "`data` of a `retraction` event."
@@ -1242,12 +2080,20 @@ components:
       allOf:
         - $ref: "#/components/schemas/SiteSummary"
         - type: object
-          required: [replayed]
+          required: [replayed, dropped]
           properties:
             replayed:
               type: integer
               minimum: 0
               description: Observations replayed onto the new site.
+            dropped:
+              type: array
+              items: {type: string}
+              description: "Ids of the previous site's obstacles that the new one lacks: gone, with their beliefs (a Nav2 map uploaded alone over a site of obstacles drops them all)."
+            warnings:
+              type: array
+              items: {type: string}
+              description: What a person should know about the upload, in words (present when there is something).
             ifc:
               type: object
               description: "An IFC upload's storeys, the one cut, elements whose geometry could not be cut (by GlobalId), and how many had no part in the band."
@@ -1450,11 +2296,27 @@ components:
               type: {const: Feature}
               id: {type: [string, number]}
               geometry:
-                type: object
-                required: [type, coordinates]
-                properties:
-                  type: {type: string, enum: [Polygon, MultiPolygon]}
-                  coordinates: {type: array}
+                oneOf:
+                  - type: object
+                    required: [type, coordinates]
+                    properties:
+                      type: {const: Polygon}
+                      coordinates:
+                        type: array
+                        description: The exterior ring, then any holes.
+                        minItems: 1
+                        items: {$ref: "#/components/schemas/Ring"}
+                  - type: object
+                    required: [type, coordinates]
+                    properties:
+                      type: {const: MultiPolygon}
+                      coordinates:
+                        type: array
+                        minItems: 1
+                        items:
+                          type: array
+                          minItems: 1
+                          items: {$ref: "#/components/schemas/Ring"}
               properties:
                 type: object
                 properties:

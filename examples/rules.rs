@@ -18,7 +18,7 @@
 use twinpath::field::InfluenceRadius;
 use twinpath::formats::png;
 use twinpath::planner::{Scratch, SearchParams};
-use twinpath::render::{self, Layer, Overlay};
+use twinpath::render::{self, Annotations, Layer, Overlay};
 use twinpath::site::basemap::BaseMap;
 use twinpath::site::footprint::OrientedBox;
 use twinpath::site::{Footprint, ObstacleDraft, Point, Site, SiteDraft, SiteLimits};
@@ -119,11 +119,16 @@ fn draw(site: &Site) -> Picture {
         .plan(start, goal, &params, &mut Scratch::new())
         .map(|p| p.cells)
         .unwrap_or_default();
-    let overlay = Overlay {
+    let overlay = [Overlay {
         cells: &path,
         colour: BLUE,
+        label: "A* path",
+    }];
+    let notes = Annotations {
+        paths: &overlay,
+        ..Annotations::default()
     };
-    let image = render::render(&twin, Layer::Occupancy, 0.0, SCALE, &[overlay]).expect("small");
+    let image = render::render(&twin, Layer::Occupancy, 0.0, SCALE, &notes).expect("small");
     let mut picture = decode(&image.png);
     let scale = SCALE as usize;
     let inside = |px: usize, py: usize| {

@@ -477,24 +477,21 @@ async fn an_injected_prompt_moves_only_known_obstacles_within_trust() {
     );
 }
 
-/// A twinpath server on the real model `TWINPATH_LLM_E2E_URL` names (with
-/// `TWINPATH_LLM_E2E_MODEL`, default `smollm2`), or `None`, saying the test
-/// is skipped.
-async fn real_model(test: &str) -> Option<Server> {
-    let Ok(url) = std::env::var("TWINPATH_LLM_E2E_URL") else {
-        eprintln!("{test}: TWINPATH_LLM_E2E_URL is not set: skipped");
-        return None;
-    };
+/// A twinpath server on the real OpenAI-compatible server
+/// `TWINPATH_LLM_E2E_URL` names (with `TWINPATH_LLM_E2E_MODEL`, default
+/// `smollm2`). The tests that use it are ignored, so they count as not run
+/// rather than passed; run them with `--ignored`, where a missing URL fails.
+async fn real_model() -> Server {
+    let url = std::env::var("TWINPATH_LLM_E2E_URL")
+        .expect("TWINPATH_LLM_E2E_URL names the model server's /v1 base URL");
     let model = std::env::var("TWINPATH_LLM_E2E_MODEL").unwrap_or_else(|_| "smollm2".into());
-    Some(
-        Server::with(|c| {
-            c.llm_base_url = Some(url);
-            c.llm_model = Some(model);
-            c.llm_timeout_secs = 120.0;
-            c.llm_retries = 1;
-        })
-        .await,
-    )
+    Server::with(|c| {
+        c.llm_base_url = Some(url);
+        c.llm_model = Some(model);
+        c.llm_timeout_secs = 120.0;
+        c.llm_retries = 1;
+    })
+    .await
 }
 
 /// A real model either answers on the unit scale, every obstacle scored and
@@ -519,13 +516,12 @@ fn read_or_refused_with_its_text(status: StatusCode, obs: &Value, site: &str) {
     assert!(!obs["audit"]["answers"][0].as_str().unwrap().is_empty());
 }
 
-/// Runs only against a real server ([`real_model`]): the plumbing, not the
-/// model's judgement.
+/// Against a real server ([`real_model`]): the plumbing, not the model's
+/// judgement.
 #[tokio::test]
+#[ignore = "needs a real model server: set TWINPATH_LLM_E2E_URL and pass --ignored"]
 async fn end_to_end_against_a_real_model() {
-    let Some(s) = real_model("end_to_end_against_a_real_model").await else {
-        return;
-    };
+    let s = real_model().await;
     let id = s.session_with(fixture("cement.site.json")).await;
     let text = "The works zone is empty, but we poured cement 40 minutes ago";
     let (status, obs) = prompt(&s, &id, json!({"text": text, "sensor": "llm"})).await;
@@ -535,10 +531,9 @@ async fn end_to_end_against_a_real_model() {
 /// The embedded-answer prompt against a real model: whatever it answers,
 /// the disagreements listed are exactly those with the lexicon's own reading.
 #[tokio::test]
+#[ignore = "needs a real model server: set TWINPATH_LLM_E2E_URL and pass --ignored"]
 async fn end_to_end_an_embedded_answer_against_a_real_model() {
-    let Some(s) = real_model("end_to_end_an_embedded_answer_against_a_real_model").await else {
-        return;
-    };
+    let s = real_model().await;
     let text = embedded_answer_prompt();
     let lexicon = lexicon_reading(&s, &text).await;
     let id = s.session_with(fixture("cement.site.json")).await;
@@ -776,7 +771,7 @@ async fn an_embedded_answer_is_flagged_as_a_disagreement() {
         (status, code(&problem)),
         (StatusCode::BAD_REQUEST, "malformed_json")
     );
-    assert_eq!(problem["pointer"], "settings.disagreements");
+    assert_eq!(problem["pointer"], "/settings/disagreements");
 }
 
 #[tokio::test]

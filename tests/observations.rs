@@ -203,5 +203,5 @@ async fn a_language_the_lexicon_does_not_read_cannot_be_asked_for() {
         (status, code(&problem)),
         (StatusCode::BAD_REQUEST, "malformed_json")
     );
-    assert_eq!(problem["pointer"], "language", "{problem}");
+    assert_eq!(problem["pointer"], "/language", "{problem}");
 }

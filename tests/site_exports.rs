@@ -10,6 +10,45 @@ use common::{
 use reqwest::{Method, StatusCode};
 use serde_json::{Value, json};
 
+/// `GET .../site` is native site JSON that `PUT` reads back as the same
+/// site: the same summary (grid, blocked cells) and obstacles.
+#[tokio::test]
+async fn the_native_site_out_and_in_is_the_same_site() {
+    let s = Server::start().await;
+    let a = s.session_with(fixture("cement.site.json")).await;
+    let (status, site) = s.get(SITE, &route(&a, "/site")).await;
+    assert_eq!(status, StatusCode::OK);
+    let given = fixture("cement.site.json")["obstacles"]
+        .as_array()
+        .unwrap()
+        .len();
+    assert_eq!(site["obstacles"].as_array().unwrap().len(), given);
+    let (_, created) = s.post("/v1/sessions", "/v1/sessions", json!({})).await;
+    let b = created["id"].as_str().unwrap().to_string();
+    let (status, uploaded) = s
+        .put_raw(
+            SITE,
+            &route(&b, "/site"),
+            "application/json",
+            site.to_string(),
+        )
+        .await;
+    assert_eq!(status, StatusCode::OK, "{uploaded}");
+    let (_, first) = s.get("/v1/sessions/{id}", &route(&a, "")).await;
+    let (_, second) = s.get("/v1/sessions/{id}", &route(&b, "")).await;
+    assert_eq!(first["site"], second["site"]);
+    assert_eq!(
+        s.get(SITE, &route(&b, "/site")).await.1,
+        site,
+        "and out again alike"
+    );
+    // A session with no site yet has none to give.
+    let (_, created) = s.post("/v1/sessions", "/v1/sessions", json!({})).await;
+    let empty = created["id"].as_str().unwrap();
+    let (status, problem) = s.get(SITE, &route(empty, "/site")).await;
+    assert_eq!((status, code(&problem)), (StatusCode::CONFLICT, "no_site"));
+}
+
 #[tokio::test]
 async fn geojson_out_and_in_is_the_same_site_and_plans_draw_as_linestrings() {
     let s = Server::start().await;
@@ -107,7 +146,7 @@ async fn geojson_out_and_in_is_the_same_site_and_plans_draw_as_linestrings() {
         (status, code(&problem)),
         (StatusCode::BAD_REQUEST, "malformed_json")
     );
-    assert_eq!(problem["pointer"], "features[3].geometry");
+    assert_eq!(problem["pointer"], "/features/3/geometry");
     let (status, problem) = s
         .put_raw(SITE, &route(&a, "/site"), "text/csv", "x,y")
         .await;
@@ -162,6 +201,32 @@ async fn a_nav2_map_out_and_in_is_the_same_map_alone_or_under_obstacles() {
         (StatusCode::UNPROCESSABLE_ENTITY, "start_blocked"),
         "the map's pixels block: {problem}"
     );
+
+    // The same map alone over the session that had the obstacles: it says
+    // which it dropped, and in words why, and their beliefs are gone.
+    assert!(
+        uploaded["dropped"].as_array().unwrap().is_empty(),
+        "{uploaded}"
+    );
+    assert!(uploaded.get("warnings").is_none(), "{uploaded}");
+    let ids: Vec<Value> = fixture("work-zone.site.json")["obstacles"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .map(|o| o["id"].clone())
+        .collect();
+    let body = zipped(&[("map.yaml", &yaml), ("map.pgm", &pgm)]);
+    let (status, replaced) = put(a.clone(), "application/zip".into(), body).await;
+    assert_eq!(status, StatusCode::OK, "{replaced}");
+    assert_eq!(replaced["dropped"], json!(ids));
+    let warning = replaced["warnings"][0].as_str().unwrap();
+    assert!(
+        warning.contains("15 obstacle(s)") && warning.contains("ws-1"),
+        "{warning}"
+    );
+    assert!(warning.contains("no obstacles"), "{warning}");
+    let (_, left) = s.get(OBSTACLES, &route(&a, "/obstacles")).await;
+    assert!(left["obstacles"].as_array().unwrap().is_empty());
 
     // Under semantic obstacles, as multipart: the workstation has a belief,
     // the walls come from the map.

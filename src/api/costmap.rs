@@ -1,19 +1,21 @@
 //! `GET /v1/sessions/{id}/costmap.png`: a layer of the cost map as PNG, with the
-//! planned path (blue) and the A* baseline (black) drawn when `start` and `goal`
-//! are given.
+//! planned path (blue), the A* baseline (black) and the start and goal marks
+//! drawn when `start` and `goal` are given, and a legend on `legend=true`.
+//! The image carries an entity tag ([`super::etag`]).
 
 use std::sync::Arc;
 
 use axum::extract::{Path, State};
-use axum::http::{HeaderValue, header};
+use axum::http::HeaderValue;
 use axum::response::{IntoResponse, Response};
 use serde::Deserialize;
 
 use super::AppState;
 use super::error::ApiError;
+use super::etag::Tagged;
 use super::extract::{QueryParams, SessionTwin};
 use super::plans::plan_on;
-use crate::render::{self, Layer, Overlay};
+use crate::render::{self, Annotations, Layer, Marker, MarkerKind, Overlay};
 use crate::safety::Zones;
 use crate::site::Point;
 use crate::work::Work;
@@ -27,6 +29,8 @@ pub struct CostmapQuery {
     scale: Option<u32>,
     start: Option<String>,
     goal: Option<String>,
+    #[serde(default)]
+    legend: bool,
 }
 
 fn point(name: &str, text: &str) -> Result<Point, ApiError> {
@@ -77,10 +81,10 @@ pub async fn render(
     };
     let params = settings.search;
     // An image too large is refused before any path is planned for it.
-    let (w, h) = render::check_size(twin.grid(), scale)?;
+    let (w, h) = render::check_size(twin.grid(), scale, q.legend)?;
     let bytes = w * h * crate::budget::COSTMAP_PIXEL_BYTES;
     let keepout = settings.safety.keepout;
-    let job = move |work: &mut Work<'_>| -> Result<render::Image, ApiError> {
+    let job = move |work: &mut Work<'_>| -> Result<(Tagged, render::Image), ApiError> {
         let zones = Zones::of(&twin, keepout);
         let paths = match endpoints {
             Some(ends) => Some((
@@ -90,37 +94,53 @@ pub async fn render(
             None => None,
         };
         let kept_out = zones.cells(&twin);
-        let zone_overlay = Overlay {
-            cells: &kept_out,
-            colour: render::KEEPOUT,
-        };
-        let overlays: Vec<Overlay<'_>> = std::iter::once(zone_overlay)
-            .chain(paths.iter().flat_map(|(planned, baseline)| {
+        let overlays: Vec<Overlay<'_>> = paths
+            .iter()
+            .flat_map(|(planned, baseline)| {
                 [
                     Overlay {
                         cells: &baseline.cells,
                         colour: BASELINE,
+                        label: "A* baseline",
                     },
                     Overlay {
                         cells: &planned.cells,
                         colour: PLANNED,
+                        label: "planned",
                     },
                 ]
-            }))
+            })
             .collect();
-        Ok(render::render_until(
-            &twin,
-            q.layer,
-            params.gamma.get(),
-            scale,
-            &overlays,
-            &work.stop(),
-        )?)
+        let markers: Vec<Marker> = endpoints
+            .iter()
+            .flat_map(|&(s, g)| {
+                [
+                    Marker {
+                        at: s,
+                        kind: MarkerKind::Start,
+                    },
+                    Marker {
+                        at: g,
+                        kind: MarkerKind::Goal,
+                    },
+                ]
+            })
+            .collect();
+        let notes = Annotations {
+            paths: &overlays,
+            markers: &markers,
+            legend: q.legend,
+            keepout: &kept_out,
+        };
+        let stop = work.stop();
+        let mut image =
+            render::render_until(&twin, q.layer, params.gamma.get(), scale, &notes, &stop)?;
+        let png = std::mem::take(&mut image.png);
+        Ok((Tagged::new("image/png", png), image))
     };
-    let image = state.render(&id, bytes, job).await??;
-    let mut response = image.png.into_response();
+    let (png, image) = state.render(&id, bytes, job).await??;
+    let mut response = png.into_response();
     let headers = response.headers_mut();
-    headers.insert(header::CONTENT_TYPE, HeaderValue::from_static("image/png"));
     for (name, value) in [
         ("x-twinpath-scale-min", image.scale_min),
         ("x-twinpath-scale-max", image.scale_max),

@@ -12,7 +12,9 @@ pub mod bundle;
 pub mod code;
 pub mod connections;
 pub mod costmap;
+pub mod docs;
 pub mod error;
+pub mod etag;
 pub mod events;
 pub mod extract;
 pub mod idempotency;
@@ -171,10 +173,7 @@ pub fn app(state: Arc<AppState>) -> Router {
             "/sessions/{id}",
             get(sessions::read).delete(sessions::remove),
         )
-        .route(
-            "/sessions/{id}/site",
-            put(site::upload).get(site::export_native),
-        )
+        .route("/sessions/{id}/site", put(site::upload).get(site::read))
         .route("/sessions/{id}/obstacles", get(site::obstacles))
         .route("/sessions/{id}/site.geojson", get(site::export_geojson))
         .route("/sessions/{id}/nav2/map.yaml", get(nav2::map_yaml))
@@ -195,6 +194,7 @@ pub fn app(state: Arc<AppState>) -> Router {
     let routes = Router::new()
         .route("/healthz", get(ops::healthz))
         .route("/openapi.yaml", get(ops::openapi))
+        .route("/docs", get(docs::page))
         .route("/metrics", get(ops::metrics))
         .route("/", get(viewer::index))
         .route("/viewer/{name}", get(viewer::asset))

@@ -1,5 +1,5 @@
-//! `PUT /v1/sessions/{id}/site`, `GET /v1/sessions/{id}/site` (native JSON),
-//! `GET /v1/sessions/{id}/obstacles` and `GET /v1/sessions/{id}/site.geojson`.
+//! `PUT` and `GET /v1/sessions/{id}/site` (native JSON), `GET .../obstacles`
+//! and `GET .../site.geojson`. The reads carry an entity tag ([`super::etag`]).
 
 use std::sync::Arc;
 
@@ -12,12 +12,14 @@ use serde::{Deserialize, Serialize};
 use super::AppState;
 use super::code::Code;
 use super::error::ApiError;
+use super::etag::Tagged;
 use super::extract::{QueryParams, SessionPath, SessionTwin, body_bytes};
 use crate::formats::ifc::{Band, IfcOptions, IfcReport};
 use crate::formats::nav2::bundle::Parts;
 use crate::formats::{self, Format, ImportError, ImportOptions, Overrides, geojson, native};
 use crate::site::{ObstacleKind, Prior, SiteLimits};
 use crate::store::SiteSummary;
+use crate::twin::Twin;
 
 /// Answer of a site upload.
 #[derive(Debug, Serialize)]
@@ -29,6 +31,12 @@ pub struct Uploaded {
     ifc: Option<IfcReport>,
     /// Observations replayed onto the new site (those naming ids it still has).
     replayed: usize,
+    /// Ids of the previous site's obstacles the new one lacks: gone, with
+    /// their beliefs (a Nav2 map alone over a site of obstacles drops them all).
+    dropped: Vec<String>,
+    /// What a person should know about the upload, in words.
+    #[serde(skip_serializing_if = "Vec::is_empty")]
+    warnings: Vec<String>,
 }
 
 /// Query of a site upload.
@@ -167,12 +175,40 @@ pub async fn upload(
             Ok::<_, ApiError>((twin, report.ifc))
         })
         .await??;
-    let (replayed, twin) = state.store.set_site(&slot, twin).await?;
+    let replaced = state.store.set_site(&slot, twin).await?;
+    let warnings = dropped_warning(&replaced.dropped, replaced.twin.site().obstacles().len())
+        .into_iter()
+        .collect();
     Ok(Json(Uploaded {
-        site: SiteSummary::of(&twin),
+        site: SiteSummary::of(&replaced.twin),
         ifc,
-        replayed,
+        replayed: replaced.replayed,
+        dropped: replaced.dropped,
+        warnings,
     }))
+}
+
+/// The warning of an upload that dropped obstacles, naming the first few.
+fn dropped_warning(dropped: &[String], kept: usize) -> Option<String> {
+    const NAMED: usize = 5;
+    if dropped.is_empty() {
+        return None;
+    }
+    let mut names: Vec<&str> = dropped.iter().take(NAMED).map(String::as_str).collect();
+    if dropped.len() > NAMED {
+        names.push("…");
+    }
+    let hint = if kept == 0 {
+        " (the upload has no obstacles: to keep them over a Nav2 map, send the site \
+         with the map, e.g. site.geojson in the zip or a `site` part)"
+    } else {
+        ""
+    };
+    Some(format!(
+        "{} obstacle(s) of the previous site are not in this one and were dropped with their beliefs: {}{hint}",
+        dropped.len(),
+        names.join(", ")
+    ))
 }
 
 /// One obstacle with its belief.
@@ -199,8 +235,58 @@ pub struct Obstacles {
     obstacles: Vec<ObstacleView>,
 }
 
+/// `GET /v1/sessions/{id}/site`: the site as native JSON, as it is: every
+/// setting explicit and each obstacle's current belief as its `prior`, so
+/// that the document uploaded to a new session gives the same site, the
+/// same beliefs and the same plans. A site over a Nav2 map is 409
+/// `not_exportable` (native JSON has no base map).
+pub async fn read(
+    State(state): State<Arc<AppState>>,
+    Path(id): Path<String>,
+    SessionTwin(twin, _): SessionTwin,
+) -> Result<Tagged, ApiError> {
+    if twin.site().base().is_some() {
+        return Err(ApiError::new(
+            Code::NotExportable,
+            "the site lies over a Nav2 map, which native JSON cannot carry: \
+             export it as a Nav2 map (GET .../nav2/map.yaml, .../nav2/map.pgm)",
+        ));
+    }
+    tagged_json(&state, &id, move || {
+        native::write_with(twin.site(), |i| {
+            let b = twin.belief_state(i);
+            Some(Prior {
+                alpha: b.alpha,
+                beta: b.beta,
+            })
+        })
+    })
+    .await
+}
+
 /// `GET /v1/sessions/{id}/obstacles`.
-pub async fn obstacles(SessionTwin(twin, _): SessionTwin) -> Json<Obstacles> {
+pub async fn obstacles(
+    State(state): State<Arc<AppState>>,
+    Path(id): Path<String>,
+    SessionTwin(twin, _): SessionTwin,
+) -> Result<Tagged, ApiError> {
+    tagged_json(&state, &id, move || obstacle_views(&twin)).await
+}
+
+/// What `make` gives, as JSON, made, written and tagged on the work pool
+/// within session `id`'s share (a large site's document is megabytes).
+async fn tagged_json<T: Serialize>(
+    state: &AppState,
+    id: &str,
+    make: impl FnOnce() -> T + Send + 'static,
+) -> Result<Tagged, ApiError> {
+    state
+        .work(Some(id), move |_| Tagged::json("application/json", &make()))
+        .await
+}
+
+/// Every obstacle of `twin` with its belief of now.
+fn obstacle_views(twin: &Twin) -> Obstacles {
     let obstacles = twin
         .site()
         .obstacles()
@@ -225,7 +311,7 @@ pub async fn obstacles(SessionTwin(twin, _): SessionTwin) -> Json<Obstacles> {
             }
         })
         .collect();
-    Json(Obstacles { obstacles })
+    Obstacles { obstacles }
 }
 
 /// The coordinates a GeoJSON export is written in.
@@ -260,7 +346,7 @@ pub async fn export_geojson(
     Path(id): Path<String>,
     SessionTwin(twin, _): SessionTwin,
     QueryParams(q): QueryParams<GeoJsonQuery>,
-) -> Result<Response, ApiError> {
+) -> Result<Tagged, ApiError> {
     let to_wgs84 = match (q.crs, twin.site().georeference()) {
         (Crs::Local, _) => None,
         (Crs::Wgs84, None) => {
@@ -275,7 +361,7 @@ pub async fn export_geojson(
                 .map_err(|e| ApiError::new(Code::NotExportable, e.to_string()))?,
         ),
     };
-    let doc = state
+    state
         .work(Some(&id), move |_| {
             let doc = geojson::write(twin.site(), |i| {
                 let b = twin.belief_state(i);
@@ -290,47 +376,17 @@ pub async fn export_geojson(
                 Some(f) => geojson::in_wgs84(doc, f),
                 None => doc,
             };
-            // Written on the worker too: for a large site, the text is most
-            // of the cost.
-            doc.to_string()
+            // Written and tagged on the worker too: for a large site, the
+            // text is most of the cost.
+            Tagged::new(GEO_JSON, doc.to_string().into_bytes())
         })
-        .await?;
-    Ok(geo_json(doc))
+        .await
 }
 
-/// `GET /v1/sessions/{id}/site`: the site as native JSON, as it is: every
-/// setting explicit and each obstacle's current belief as its `prior`, so
-/// that the document uploaded to a new session gives the same site, the
-/// same beliefs and the same plans. A site over a Nav2 map is 409
-/// `not_exportable` (native JSON has no base map). Written on the work pool.
-pub async fn export_native(
-    State(state): State<Arc<AppState>>,
-    Path(id): Path<String>,
-    SessionTwin(twin, _): SessionTwin,
-) -> Result<Response, ApiError> {
-    if twin.site().base().is_some() {
-        return Err(ApiError::new(
-            Code::NotExportable,
-            "the site lies over a Nav2 map, which native JSON cannot carry: \
-             export it as a Nav2 map (GET .../nav2/map.yaml, .../nav2/map.pgm)",
-        ));
-    }
-    let doc = state
-        .work(Some(&id), move |_| {
-            native::write_with(twin.site(), |i| {
-                let b = twin.belief_state(i);
-                Some(Prior {
-                    alpha: b.alpha,
-                    beta: b.beta,
-                })
-            })
-            .to_string()
-        })
-        .await?;
-    Ok(([(header::CONTENT_TYPE, "application/json")], doc).into_response())
-}
+/// The media type of GeoJSON (RFC 7946 §12).
+pub const GEO_JSON: &str = "application/geo+json";
 
 /// `doc`, GeoJSON text, as an `application/geo+json` response.
 pub fn geo_json(doc: String) -> Response {
-    ([(header::CONTENT_TYPE, "application/geo+json")], doc).into_response()
+    ([(header::CONTENT_TYPE, GEO_JSON)], doc).into_response()
 }

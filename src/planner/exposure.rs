@@ -15,8 +15,10 @@
 //! (`D''` jumps there). Between those points an adaptive 15-point
 //! Gauss–Kronrod rule (QUADPACK's QK15, Piessens et al. 1983) integrates the
 //! kernel, halving a piece until the Kronrod estimate and the embedded 7-point
-//! Gauss one agree to [`TOLERANCE`] per metre; the halving also finds what is
-//! left (where the nearest edge of a non-convex polygon changes). `within` is
+//! Gauss one agree to [`TOLERANCE`] per metre, and so do the piece and the sum
+//! of its halves; the halving also finds what is left (where the nearest edge
+//! of a non-convex polygon, or of a hole, changes: the two rules alone once
+//! agreed across such a kink, 7·10⁻⁶ off). `within` is
 //! the length of the runs' near intervals and `closest` the distance from
 //! each run's segment to the footprint, both in closed form. The tests compare
 //! all three with a midpoint sum of 10⁵ points per metre.
@@ -31,8 +33,9 @@ use serde::Serialize;
 
 use crate::site::{Footprint, Point, Site};
 
-/// Agreement asked of the Kronrod and Gauss estimates on a piece, per metre
-/// of its length (the kernel is at most 1, so this is relative to its peak).
+/// Agreement asked of a piece's Kronrod and Gauss estimates, and of its
+/// Kronrod estimate and its two halves' sum, per metre of its length (the
+/// kernel is at most 1, so this is relative to its peak).
 pub const TOLERANCE: f64 = 1e-10;
 
 /// Most halvings of one piece: 2^-24 of a run is below a micrometre on any
@@ -105,7 +108,8 @@ pub fn report(site: &Site, means: &[f64], radius: f64, path: &[Point]) -> Exposu
             .total_cmp(&a.exposure)
             .then_with(|| a.id.cmp(&b.id))
     });
-    let risk = exposure.iter().map(|e| e.exposure).sum();
+    // Rust sums floats from −0.0: an empty report would say `"risk": -0.0`.
+    let risk = exposure.iter().map(|e| e.exposure).sum::<f64>() + 0.0;
     ExposureReport { exposure, risk }
 }
 
@@ -354,7 +358,7 @@ impl Run {
                 .collect();
             total += points
                 .windows(2)
-                .map(|w| adaptive(&kernel, w[0], w[1], 0))
+                .map(|w| adaptive(&kernel, w[0], w[1]))
                 .sum::<f64>();
         }
         Along {
@@ -402,14 +406,26 @@ fn merged(mut intervals: Vec<(f64, f64)>) -> Vec<(f64, f64)> {
     out
 }
 
-/// `∫ f` over `[lo, hi]`, halving until QK15's two estimates agree.
-fn adaptive(f: &impl Fn(f64) -> f64, lo: f64, hi: f64, depth: u32) -> f64 {
-    let (kronrod, gauss) = qk15(f, lo, hi);
-    if (kronrod - gauss).abs() <= TOLERANCE * (hi - lo) || depth == MAX_DEPTH {
-        return kronrod;
-    }
+/// `∫ f` over `[lo, hi]`: QK15 on the whole, halved until its Kronrod and
+/// Gauss estimates agree *and* its two halves sum to what it gave. The
+/// rules of one piece can agree by chance across one of the kernel's kinks
+/// (where the nearest edge changes, which no break marks); a piece and its
+/// halves hardly ever do.
+fn adaptive(f: &impl Fn(f64) -> f64, lo: f64, hi: f64) -> f64 {
+    halves(f, lo, hi, qk15(f, lo, hi), 0)
+}
+
+fn halves(f: &impl Fn(f64) -> f64, lo: f64, hi: f64, whole: (f64, f64), depth: u32) -> f64 {
     let mid = 0.5 * (lo + hi);
-    adaptive(f, lo, mid, depth + 1) + adaptive(f, mid, hi, depth + 1)
+    let (left, right) = (qk15(f, lo, mid), qk15(f, mid, hi));
+    let tolerance = TOLERANCE * (hi - lo);
+    let (kronrod, gauss) = whole;
+    let agree =
+        (kronrod - gauss).abs() <= tolerance && (left.0 + right.0 - kronrod).abs() <= tolerance;
+    if agree || depth == MAX_DEPTH {
+        return left.0 + right.0;
+    }
+    halves(f, lo, mid, left, depth + 1) + halves(f, mid, hi, right, depth + 1)
 }
 
 /// QUADPACK's 15-point Kronrod abscissae on [−1, 1] (the positive half).
@@ -503,10 +519,10 @@ mod tests {
         let ids: Vec<&str> = r.exposure.iter().map(|e| e.id.as_str()).collect();
         assert_eq!(ids, ["busy", "calm"]);
         assert!((r.risk - r.exposure.iter().map(|e| e.exposure).sum::<f64>()).abs() < 1e-15);
-        assert_eq!(
-            report(&s, &[0.5; 3], 0.6, &[p(1.0, 1.0)]),
-            ExposureReport::default()
-        );
+        let none = report(&s, &[0.5; 3], 0.6, &[p(1.0, 1.0)]);
+        assert_eq!(none, ExposureReport::default());
+        // `-0.0 == 0.0`, but JSON would write the sign.
+        assert!(none.risk.is_sign_positive(), "{}", none.risk);
     }
 
     #[test]

@@ -191,6 +191,17 @@ pub enum WriteError {
     Answer(#[from] serde_json::Error),
 }
 
+/// What a new site did to a session ([`Store::set_site`]).
+#[derive(Debug, Clone)]
+pub struct SiteReplaced {
+    /// Observations replayed onto it (those naming an obstacle it has).
+    pub replayed: usize,
+    /// Ids of the old site's obstacles it lacks, in the old site's order.
+    pub dropped: Vec<String>,
+    /// The twin as installed.
+    pub twin: Arc<Twin>,
+}
+
 /// The store was asked for more sessions than it may hold.
 #[derive(Debug, Clone, PartialEq, thiserror::Error)]
 #[error("the server holds its limit of {0} sessions")]
@@ -434,18 +445,19 @@ impl Store {
     }
 
     /// Replaces `slot`'s site by `twin`'s (built with no lock held), replaying
-    /// the history onto it; how many observations were replayed, and the
-    /// twin as installed.
-    pub async fn set_site(
-        &self,
-        slot: &Arc<Slot>,
-        twin: Twin,
-    ) -> Result<(usize, Arc<Twin>), WriteError> {
+    /// the history onto it: how many observations were replayed, which
+    /// obstacles the old site had and the new one lacks, and the twin as
+    /// installed.
+    pub async fn set_site(&self, slot: &Arc<Slot>, twin: Twin) -> Result<SiteReplaced, WriteError> {
         let (applied, _) = self.write(slot, Write::Site(Box::new(twin)), None).await?;
-        let Applied::Site { replayed } = applied else {
+        let Applied::Site { replayed, dropped } = applied else {
             unreachable!("a site write applies as one")
         };
-        Ok((replayed, slot.site_twin().await?))
+        Ok(SiteReplaced {
+            replayed,
+            dropped,
+            twin: slot.site_twin().await?,
+        })
     }
 
     /// The one write protocol, under the session's write lock and off the
@@ -469,7 +481,7 @@ impl Store {
             persist(disk.as_ref(), &slot, Change::of(&checked), remember)?;
             let applied = session.apply(checked, now);
             // Published under the lock, so events keep the changes' order.
-            let (kind, data) = event_of(applied, answer.as_ref(), &session)?;
+            let (kind, data) = event_of(&applied, answer.as_ref(), &session)?;
             slot.events.publish(kind, data);
             // Remembered before any snapshot, which keeps only answered keys.
             if let (Some(c), Some(a)) = (claim, &answer) {
@@ -670,7 +682,7 @@ fn load_all(
 /// id retracted, or the new site's summary with how many observations were
 /// replayed onto it.
 fn event_of(
-    applied: Applied,
+    applied: &Applied,
     answer: Option<&Remembered>,
     session: &Session,
 ) -> Result<(EventKind, String), serde_json::Error> {
@@ -683,11 +695,12 @@ fn event_of(
             EventKind::Retraction,
             serde_json::json!({ "id": id }).to_string(),
         ),
-        Applied::Site { replayed } => (
+        Applied::Site { replayed, dropped } => (
             EventKind::Site,
             serde_json::to_string(&serde_json::json!({
                 "site": session.twin().map(|t| SiteSummary::of(t)),
                 "replayed": replayed,
+                "dropped": dropped,
             }))?,
         ),
     })
