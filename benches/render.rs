@@ -30,6 +30,7 @@ fn draw(twin: &Twin, layer: Layer, scale: u32, paths: &[Vec<usize>], ends: &[Mar
         paths: &overlays,
         markers: ends,
         legend: !paths.is_empty(),
+        keepout: &[],
     };
     render::render(twin, layer, 3.0, scale, &notes).unwrap().png
 }
