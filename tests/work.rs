@@ -170,13 +170,18 @@ fn heavy_site() -> Value {
     site
 }
 
-#[tokio::test(flavor = "multi_thread", worker_threads = 2)]
-async fn a_site_build_past_its_timeout_stops() {
-    let s = Served::start(&["--request-timeout-secs", "1"]).await;
+/// On a server with a 1 s request timeout, a session with `settings` whose
+/// site upload (`upload` shapes the PUT) outlasts it: 503 `timeout`, the
+/// work behind it counted as stopped and its worker free. The session's id.
+async fn upload_past_its_timeout(
+    s: &Served,
+    settings: Value,
+    upload: impl FnOnce(reqwest::RequestBuilder) -> reqwest::RequestBuilder,
+) -> String {
     let r = s
         .client
         .post(s.url("/v1/sessions"))
-        .json(&json!({"settings": {"influence_radius": 10.0}}))
+        .json(&json!({ "settings": settings }))
         .send()
         .await
         .unwrap();
@@ -184,18 +189,21 @@ async fn a_site_build_past_its_timeout_stops() {
         .as_str()
         .unwrap()
         .to_string();
-    let r = s
-        .client
-        .put(s.url(&format!("/v1/sessions/{id}/site")))
-        .json(&heavy_site())
-        .send()
-        .await
-        .unwrap();
+    let put = s.client.put(s.url(&format!("/v1/sessions/{id}/site")));
+    let r = upload(put).send().await.unwrap();
     assert_eq!(r.status(), StatusCode::SERVICE_UNAVAILABLE);
     assert_eq!(r.json::<Value>().await.unwrap()["code"], "timeout");
-    // The build itself gave up (it counts that), and its worker is free.
+    // The work itself gave up (it counts that), and its worker is free.
     s.until("twinpath_work_stopped_total", |n| n == 1.0).await;
     s.until("twinpath_work_running", |n| n == 0.0).await;
+    id
+}
+
+#[tokio::test(flavor = "multi_thread", worker_threads = 2)]
+async fn a_site_build_past_its_timeout_stops() {
+    let s = Served::start(&["--request-timeout-secs", "1"]).await;
+    let settings = json!({"influence_radius": 10.0});
+    let id = upload_past_its_timeout(&s, settings, |put| put.json(&heavy_site())).await;
     // Nothing was kept: the session still has no site.
     let r = s
         .client
@@ -213,29 +221,11 @@ async fn a_site_build_past_its_timeout_stops() {
 #[tokio::test(flavor = "multi_thread", worker_threads = 2)]
 async fn an_ifc_import_past_its_timeout_stops_between_elements() {
     let s = Served::start(&["--request-timeout-secs", "1"]).await;
-    let r = s
-        .client
-        .post(s.url("/v1/sessions"))
-        .json(&json!({}))
-        .send()
-        .await
-        .unwrap();
-    let id = r.json::<Value>().await.unwrap()["id"]
-        .as_str()
-        .unwrap()
-        .to_string();
-    let r = s
-        .client
-        .put(s.url(&format!("/v1/sessions/{id}/site")))
-        .header("content-type", "application/x-step")
-        .body(twinpath::scenario::steel_frame(24_000))
-        .send()
-        .await
-        .unwrap();
-    assert_eq!(r.status(), StatusCode::SERVICE_UNAVAILABLE);
-    assert_eq!(r.json::<Value>().await.unwrap()["code"], "timeout");
-    s.until("twinpath_work_stopped_total", |n| n == 1.0).await;
-    s.until("twinpath_work_running", |n| n == 0.0).await;
+    let frame = twinpath::scenario::steel_frame(24_000);
+    upload_past_its_timeout(&s, json!({}), |put| {
+        put.header("content-type", "application/x-step").body(frame)
+    })
+    .await;
 }
 
 #[tokio::test(flavor = "multi_thread", worker_threads = 2)]

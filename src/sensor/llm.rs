@@ -140,7 +140,13 @@ impl DangerSensor for Unconfigured {
         SensorKind::Llm
     }
 
-    fn read<'a>(&'a self, _: &'a str, _: &'a [ObstacleBrief], _: u32) -> SensorFuture<'a> {
+    fn read_in<'a>(
+        &'a self,
+        _: &'a str,
+        _: &'a [ObstacleBrief],
+        _: u32,
+        _: Option<Language>,
+    ) -> SensorFuture<'a> {
         Box::pin(std::future::ready(Err(SensorError::NotConfigured {
             sensor: NAME.into(),
             reason: self.reason.clone(),
@@ -641,15 +647,6 @@ fn no_majority(mut first: SensorError, failed: &mut [FailedSample], k: u32) -> S
 impl DangerSensor for Llm {
     fn kind(&self) -> SensorKind {
         SensorKind::Llm
-    }
-
-    fn read<'a>(
-        &'a self,
-        prompt: &'a str,
-        obstacles: &'a [ObstacleBrief],
-        samples: u32,
-    ) -> SensorFuture<'a> {
-        self.read_in(prompt, obstacles, samples, None)
     }
 
     /// The model reads any language by itself; a forced `language` is the one

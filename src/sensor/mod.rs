@@ -234,26 +234,26 @@ pub trait DangerSensor: Send + Sync {
         self.kind().as_str()
     }
 
-    /// Scores `obstacles` under `prompt`; `samples ≥ 1` asks for repeated reads.
+    /// Scores `obstacles` under `prompt`; `samples ≥ 1` asks for repeated
+    /// reads. [`DangerSensor::read_in`] with no language given.
     fn read<'a>(
         &'a self,
         prompt: &'a str,
         obstacles: &'a [ObstacleBrief],
         samples: u32,
-    ) -> SensorFuture<'a>;
+    ) -> SensorFuture<'a> {
+        self.read_in(prompt, obstacles, samples, None)
+    }
 
-    /// [`DangerSensor::read`] with the prompt's language given: `Some` makes a
-    /// sensor that detects languages (the lexicon) read every clause in it.
-    /// A sensor that reads any language by itself (a model) may ignore it, as
-    /// this default does.
+    /// Scores `obstacles` under `prompt`, with the prompt's language given
+    /// or not: `Some` makes a sensor that detects languages (the lexicon)
+    /// read every clause in it; a sensor that reads any language by itself
+    /// (a model) may ignore it.
     fn read_in<'a>(
         &'a self,
         prompt: &'a str,
         obstacles: &'a [ObstacleBrief],
         samples: u32,
         language: Option<Language>,
-    ) -> SensorFuture<'a> {
-        let _ = language;
-        self.read(prompt, obstacles, samples)
-    }
+    ) -> SensorFuture<'a>;
 }

@@ -158,15 +158,6 @@ impl DangerSensor for Lexicon {
         super::SensorKind::Lexicon
     }
 
-    fn read<'a>(
-        &'a self,
-        prompt: &'a str,
-        obstacles: &'a [ObstacleBrief],
-        samples: u32,
-    ) -> SensorFuture<'a> {
-        self.read_in(prompt, obstacles, samples, None)
-    }
-
     fn read_in<'a>(
         &'a self,
         prompt: &'a str,
