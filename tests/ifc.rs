@@ -434,6 +434,10 @@ proptest::proptest! {
         let path = format!("{}/../shared/ifc/bsi-wall-standard-case.ifc", env!("CARGO_MANIFEST_DIR"));
         let mut bytes = std::fs::read(path).unwrap();
         for (at, what) in edits {
+            // One byte left is as cut as a file gets (and `%` needs a length).
+            if bytes.len() <= 1 {
+                break;
+            }
             let at = at % bytes.len();
             match what {
                 0 => { bytes.truncate(at.max(1)); }
