@@ -105,6 +105,38 @@ pub struct ServeConfig {
     /// Without it sessions live in memory only.
     #[arg(long, env = "TWINPATH_DATA_DIR")]
     pub data_dir: Option<std::path::PathBuf>,
+    /// Keep sessions in the replicated log on NATS JetStream at this URL
+    /// (`nats://host:port`, several comma-separated for a cluster): every
+    /// replica pointed at the same NATS serves every session. Not with
+    /// `--data-dir`.
+    #[arg(long, env = "TWINPATH_STORE", value_parser = nats_url, conflicts_with = "data_dir")]
+    pub store: Option<String>,
+    /// NATS credentials file (`.creds`: JWT and NKey seed).
+    #[arg(long, env = "TWINPATH_NATS_CREDS")]
+    pub nats_creds: Option<std::path::PathBuf>,
+    /// NATS user (with `--nats-password`).
+    #[arg(long, env = "TWINPATH_NATS_USER", requires = "nats_password")]
+    pub nats_user: Option<String>,
+    /// NATS password; never logged.
+    #[arg(
+        long,
+        env = "TWINPATH_NATS_PASSWORD",
+        hide_env_values = true,
+        requires = "nats_user"
+    )]
+    pub nats_password: Option<String>,
+    /// NATS token; never logged.
+    #[arg(long, env = "TWINPATH_NATS_TOKEN", hide_env_values = true)]
+    pub nats_token: Option<String>,
+    /// Copies a NATS cluster keeps of the stream, the snapshot bucket and the
+    /// object store when this replica creates them (1 to 5; 3 survives the
+    /// loss of one server).
+    #[arg(long, env = "TWINPATH_NATS_REPLICAS", default_value_t = 1, value_parser = clap::value_parser!(u8).range(1..=5))]
+    pub nats_replicas: u8,
+    /// Longest wait of a read with `?min_seq=` for this replica to apply
+    /// that change, milliseconds; past it 504 `not_caught_up`.
+    #[arg(long, env = "TWINPATH_MIN_SEQ_WAIT_MS", default_value_t = 2_000)]
+    pub min_seq_wait_ms: u64,
     /// When journal writes reach the disk: before each answer (`always`), on
     /// a timer (`interval`), or when the OS decides (`never`).
     #[arg(long, env = "TWINPATH_FSYNC", value_enum, default_value = "always")]
@@ -181,6 +213,24 @@ fn positive_secs(s: &str) -> Result<f64, String> {
     }
 }
 
+/// A NATS server list: `nats://` or `tls://` URLs, comma-separated.
+fn nats_url(s: &str) -> Result<String, String> {
+    let ok = !s.is_empty()
+        && s.split(',').all(|u| {
+            let rest = u
+                .trim()
+                .strip_prefix("nats://")
+                .or_else(|| u.trim().strip_prefix("tls://"));
+            rest.is_some_and(|r| !r.is_empty())
+        });
+    match ok {
+        true => Ok(s.to_string()),
+        false => Err(
+            "the store must be `nats://host:port` (or `tls://`; several comma-separated)".into(),
+        ),
+    }
+}
+
 /// A count of at least 1.
 fn at_least_one(s: &str) -> Result<usize, String> {
     match s.parse::<usize>() {
@@ -248,6 +298,23 @@ impl ServeConfig {
     /// keep-alive is closed).
     pub fn heartbeat(&self) -> Duration {
         Duration::from_secs_f64(self.events_heartbeat_secs.min(self.keep_alive_secs / 2.0))
+    }
+
+    /// How to reach the replicated log, when `--store` names one.
+    pub fn nats(&self) -> Option<crate::store::nats::NatsOptions> {
+        Some(crate::store::nats::NatsOptions {
+            url: self.store.clone()?,
+            creds: self.nats_creds.clone(),
+            user: self.nats_user.clone(),
+            password: self.nats_password.clone(),
+            token: self.nats_token.clone(),
+            replicas: self.nats_replicas.into(),
+        })
+    }
+
+    /// How long a read with `?min_seq=` waits.
+    pub fn min_seq_wait(&self) -> Duration {
+        Duration::from_millis(self.min_seq_wait_ms)
     }
 
     /// The idle time after which a session is dropped.
@@ -358,5 +425,27 @@ mod tests {
         assert_eq!(wide.pool_limits().session_workers, 3);
         let default = parse(&["--workers", "3"]).unwrap().pool_limits();
         assert_eq!((default.session_workers, default.queue_depth), (2, 128));
+    }
+
+    #[test]
+    fn the_store_is_a_nats_url_and_never_beside_a_data_dir() {
+        let c = parse(&["--store", "nats://a:4222,tls://b:4222"]).unwrap();
+        assert_eq!(c.nats().unwrap().url, "nats://a:4222,tls://b:4222");
+        assert!(parse(&[]).unwrap().nats().is_none());
+        for bad in ["http://a:4222", "nats://", "a:4222", ""] {
+            assert!(parse(&["--store", bad]).is_err(), "{bad}");
+        }
+        let both = parse(&["--store", "nats://a:4222", "--data-dir", "/tmp/x"]).unwrap_err();
+        assert_eq!(both.kind(), clap::error::ErrorKind::ArgumentConflict);
+        assert!(
+            parse(&["--nats-user", "u"]).is_err(),
+            "a user needs its password"
+        );
+        for n in ["1", "5"] {
+            assert!(parse(&["--nats-replicas", n]).is_ok());
+        }
+        for n in ["0", "6"] {
+            assert!(parse(&["--nats-replicas", n]).is_err());
+        }
     }
 }

@@ -76,6 +76,7 @@ codes! {
     TooManySubscribers = "too_many_subscribers", SERVICE_UNAVAILABLE, "The session has its limit of event streams open";
     StorageUnavailable = "storage_unavailable", SERVICE_UNAVAILABLE, "The change could not be written to disk";
     SensorTimeout = "sensor_timeout", GATEWAY_TIMEOUT, "The model server did not answer in time";
+    NotCaughtUp = "not_caught_up", GATEWAY_TIMEOUT, "This replica has not applied the change asked for yet";
     Internal = "internal", INTERNAL_SERVER_ERROR, "Internal error";
 }
 

@@ -227,6 +227,10 @@ impl From<StoreError> for ApiError {
         match e {
             StoreError::Full(limit) => limit.into(),
             StoreError::Disk(e) => e.into(),
+            StoreError::Log(e) => log_unavailable(&e),
+            StoreError::Answered(_) => {
+                ApiError::internal("a replayed creation reached the error path")
+            }
         }
     }
 }
@@ -236,6 +240,7 @@ impl From<PersistError> for ApiError {
         match e {
             PersistError::Removed(id) => ApiError::unknown_session(&id),
             PersistError::Disk(e) => e.into(),
+            PersistError::Log(e) => log_unavailable(&e),
         }
     }
 }
@@ -246,8 +251,26 @@ impl From<WriteError> for ApiError {
             WriteError::Refused(e) => e.into(),
             WriteError::Persist(e) => e.into(),
             WriteError::Answer(e) => ApiError::internal(e),
+            WriteError::Answered(_) => {
+                ApiError::internal("a replayed answer reached the error path")
+            }
         }
     }
+}
+
+/// 503 `storage_unavailable` for a change the replicated log did not store:
+/// nothing was applied, and a retry (with its `Idempotency-Key`, in case the
+/// log stored it after all) may succeed once NATS is back.
+fn log_unavailable(e: &str) -> ApiError {
+    tracing::warn!(error = %e, "the replicated log did not store a change; it was not made");
+    ApiError::new(
+        Code::StorageUnavailable,
+        format!(
+            "the change was not stored in the replicated log and was not made here: {e}; \
+             retry with the same Idempotency-Key"
+        ),
+    )
+    .retry_after(1)
 }
 
 impl From<std::io::Error> for ApiError {

@@ -14,7 +14,7 @@ use sha2::{Digest, Sha256};
 
 use super::error::{ApiError, Code};
 use super::extract::{body_bytes, parse_body};
-use crate::store::{Begin, Claim, Remembered};
+use crate::store::{Begin, Claim, Remembered, StoreError, WriteError};
 
 /// The request header.
 pub const IDEMPOTENCY_KEY: HeaderName = HeaderName::from_static("idempotency-key");
@@ -161,4 +161,24 @@ pub fn answer(r: &Remembered, replayed: bool) -> Response {
         headers.insert(REPLAYED, HeaderValue::from_static("true"));
     }
     response
+}
+
+/// The answer of a keyed write as the store returned it: sent as first
+/// answered, or replayed when another replica answered the same request
+/// first (the replicated log brought its answer here while this one ran).
+pub fn committed(result: Result<Remembered, WriteError>) -> Result<Response, ApiError> {
+    match result {
+        Ok(r) => Ok(answer(&r, false)),
+        Err(WriteError::Answered(r)) => Ok(answer(&r, true)),
+        Err(e) => Err(e.into()),
+    }
+}
+
+/// [`committed`] for a session's creation.
+pub fn created(result: Result<Remembered, StoreError>) -> Result<Response, ApiError> {
+    match result {
+        Ok(r) => Ok(answer(&r, false)),
+        Err(StoreError::Answered(r)) => Ok(answer(&r, true)),
+        Err(e) => Err(e.into()),
+    }
 }

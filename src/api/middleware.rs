@@ -22,11 +22,12 @@ use super::error::{ApiError, Code, PROBLEM_JSON};
 use super::idempotency;
 use crate::config::ServeConfig;
 
-/// `router` inside the whole stack, innermost first: body limit → timeout
-/// of reads → problem bodies → panics → metrics (outside the two, so
+/// `router` inside the whole stack, innermost first: session sequence
+/// (`?min_seq=`, `X-Twinpath-Seq`) → body limit → timeout of reads → problem bodies → panics → metrics (outside the two, so
 /// timeouts and panics are counted) → gzip → CORS → trace → request id.
 pub fn apply(router: Router<Arc<AppState>>, state: &Arc<AppState>) -> Router<Arc<AppState>> {
     router
+        .layer(middleware::from_fn_with_state(state.clone(), session_sequence))
         .layer(axum::extract::DefaultBodyLimit::max(state.config.max_body_bytes))
         .layer(middleware::from_fn_with_state(state.clone(), timeout_reads))
         .layer(middleware::from_fn(problem_bodies))
@@ -73,6 +74,8 @@ fn cors(config: &ServeConfig) -> Option<CorsLayer> {
         "x-twinpath-scale-max",
         "idempotent-replayed",
         "link",
+        "x-twinpath-seq",
+        "x-twinpath-stale-seconds",
         "retry-after",
     ]
     .map(axum::http::HeaderName::from_static);
@@ -151,6 +154,96 @@ async fn require_key(
             "the API key is not valid",
         ))
     }
+}
+
+/// The answer header naming the session's sequence.
+pub const SEQ: &str = "x-twinpath-seq";
+/// The answer header saying how stale a read may be while the replicated
+/// log is out of reach.
+pub const STALE: &str = "x-twinpath-stale-seconds";
+
+/// The session a path under `/v1/sessions/{id}` names.
+fn session_of(path: &str) -> Option<&str> {
+    let rest = path.strip_prefix("/v1/sessions/")?;
+    let id = rest.split('/').next()?;
+    (!id.is_empty()).then_some(id)
+}
+
+/// `?min_seq=` taken out of `req`'s query (the handlers never see it): the
+/// sequence, if it was there; 400 `malformed_query` when it is not a number.
+fn take_min_seq(req: &mut Request) -> Result<Option<u64>, ApiError> {
+    let Some(query) = req.uri().query() else {
+        return Ok(None);
+    };
+    let (mut min_seq, mut rest) = (None, Vec::new());
+    for pair in query.split('&') {
+        match pair.strip_prefix("min_seq=") {
+            Some(v) => {
+                let n = v.parse::<u64>().map_err(|_| {
+                    ApiError::new(
+                        Code::MalformedQuery,
+                        format!("`min_seq` must be a sequence number, got `{v}`"),
+                    )
+                })?;
+                min_seq = Some(n);
+            }
+            None => rest.push(pair),
+        }
+    }
+    if min_seq.is_some() {
+        let path = req.uri().path();
+        let uri = match rest.is_empty() {
+            true => path.to_string(),
+            false => format!("{path}?{}", rest.join("&")),
+        };
+        *req.uri_mut() = uri
+            .parse()
+            .map_err(|_| ApiError::new(Code::MalformedQuery, "the query cannot be read"))?;
+    }
+    Ok(min_seq)
+}
+
+/// On a session's routes: a request with `?min_seq=N` waits (at most
+/// `--min-seq-wait-ms`) until this replica has applied the session's change
+/// `N`, else 504 `not_caught_up`; every answer names the session's
+/// sequence in `X-Twinpath-Seq` (at least that of the change it made or
+/// the state it read), and while the replicated log is out of reach reads
+/// say for how long in `X-Twinpath-Stale-Seconds`.
+async fn session_sequence(
+    State(state): State<Arc<AppState>>,
+    mut req: Request,
+    next: Next,
+) -> Result<Response, ApiError> {
+    let Some(id) = session_of(req.uri().path()).map(str::to_string) else {
+        return Ok(next.run(req).await);
+    };
+    if let Some(min_seq) = take_min_seq(&mut req)? {
+        let store = &state.store;
+        if !store
+            .wait_for(&id, min_seq, state.config.min_seq_wait())
+            .await
+        {
+            let at = store.get(&id).map_or(0, |s| s.seq());
+            return Err(ApiError::new(
+                Code::NotCaughtUp,
+                format!(
+                    "session `{id}` is at sequence {at} on this replica, not yet {min_seq}: \
+                     retry, or read on the replica that answered the write"
+                ),
+            )
+            .retry_after(1));
+        }
+    }
+    let read = req.method() == axum::http::Method::GET;
+    let mut response = next.run(req).await;
+    let headers = response.headers_mut();
+    if let Some(slot) = state.store.get(&id) {
+        headers.insert(SEQ, HeaderValue::from(slot.seq()));
+    }
+    if let Some(down) = state.store.stale_for().filter(|_| read) {
+        headers.insert(STALE, HeaderValue::from(down.as_secs()));
+    }
+    Ok(response)
 }
 
 /// Gives bare error statuses from layers (timeout, body limit) a problem body.

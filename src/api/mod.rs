@@ -89,6 +89,19 @@ impl AppState {
         Ok((AppState::with_store(config, store), recovery))
     }
 
+    /// State for `config` on the replicated log its `--store` names, with
+    /// every snapshot loaded ([`Store::follow`] applies the rest).
+    pub async fn open_replicated(
+        config: ServeConfig,
+        options: &crate::store::nats::NatsOptions,
+    ) -> Result<(Arc<AppState>, crate::store::Recovery), String> {
+        let store = empty_store(&config, Arc::new(crate::clock::SystemClock));
+        let (store, recovery) = store
+            .open_replicated(options, config.snapshot_every)
+            .await?;
+        Ok((AppState::with_store(config, store), recovery))
+    }
+
     fn with_store(config: ServeConfig, store: Store) -> Arc<AppState> {
         Arc::new(AppState {
             store,

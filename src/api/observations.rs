@@ -12,7 +12,7 @@ use serde::{Deserialize, Serialize};
 use super::AppState;
 use super::error::{ApiError, Code};
 use super::extract::{QueryParams, SessionPath};
-use super::idempotency::{Keyed, answer, once};
+use super::idempotency::{Keyed, committed, once};
 use super::page::{self, PageLimit};
 use crate::belief::{HalfLife, Score, Trust};
 use crate::store::{Observation, Reading};
@@ -44,8 +44,7 @@ pub async fn create(
     let store = &state.store;
     let begin = |key: &str, fingerprint: &str| slot.begin(key, fingerprint, store.now_ms());
     once(begin, keyed.key, |claim| async {
-        let answered = store.observe(&slot, reading, claim).await?;
-        Ok(answer(&answered, false))
+        committed(store.observe(&slot, reading, claim).await)
     })
     .await
 }

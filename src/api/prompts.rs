@@ -11,7 +11,7 @@ use serde::Deserialize;
 use super::AppState;
 use super::error::{ApiError, Code};
 use super::extract::SessionPath;
-use super::idempotency::{Keyed, answer, once};
+use super::idempotency::{Keyed, committed, once};
 use crate::belief::{HalfLife, Trust};
 use crate::sensor::ObstacleBrief;
 use crate::sensor::SensorKind;
@@ -76,8 +76,7 @@ pub async fn create(
             half_life,
             ..Reading::prompt(text, sensor.kind(), read, &briefs, trust, body.source)
         };
-        let answered = store.observe(&slot, reading, claim).await?;
-        Ok(answer(&answered, false))
+        committed(store.observe(&slot, reading, claim).await)
     })
     .await
 }

@@ -18,12 +18,19 @@ pub async fn serve(config: ServeConfig) -> anyhow::Result<()> {
         );
     }
     let started = Instant::now();
-    let (state, recovery) = AppState::open(config, Arc::new(crate::clock::SystemClock))?;
+    let (state, recovery) = match config.nats() {
+        Some(options) => {
+            let state = follow(&options, config, started).await?;
+            (state, None)
+        }
+        None => AppState::open(config, Arc::new(crate::clock::SystemClock))?,
+    };
     match (&state.config.data_dir, recovery) {
         (Some(dir), Some(r)) => tracing::info!(
             data_dir = %dir.display(), fsync = ?state.config.fsync, sessions = r.loaded,
             damaged = r.failed.len(), took_ms = started.elapsed().as_millis() as u64,
             "sessions read back from the data directory"),
+        _ if state.store.is_replicated() => {}
         _ => tracing::warn!(
             "sessions live in memory only: a restart loses them (set --data-dir or TWINPATH_DATA_DIR to keep them)"
         ),
@@ -45,6 +52,30 @@ pub async fn serve(config: ServeConfig) -> anyhow::Result<()> {
     state.store.flush();
     tracing::info!("shut down");
     Ok(())
+}
+
+/// Opens the replicated log `options` names, loads its snapshots, and
+/// follows it (for ever, in the background) once the changes already in it
+/// are applied: the replica then serves every session as the log has it.
+async fn follow(
+    options: &crate::store::nats::NatsOptions,
+    config: ServeConfig,
+    started: Instant,
+) -> anyhow::Result<Arc<AppState>> {
+    let url = crate::store::nats::redacted(&options.url);
+    let (state, recovery) = AppState::open_replicated(config, options)
+        .await
+        .map_err(anyhow::Error::msg)?;
+    let (ready, caught_up) = tokio::sync::oneshot::channel();
+    let follower = state.clone();
+    tokio::spawn(async move { follower.store.follow(ready).await });
+    let seq = caught_up.await.unwrap_or(0);
+    tracing::info!(
+        store = %url, snapshots = recovery.loaded, damaged = recovery.failed.len(),
+        sessions = state.store.len(), seq, took_ms = started.elapsed().as_millis() as u64,
+        "caught up with the replicated log (NATS JetStream); following it"
+    );
+    Ok(state)
 }
 
 /// Serves `state` on `listener` under `limits` until `shutdown` resolves,

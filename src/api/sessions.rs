@@ -11,7 +11,7 @@ use serde::{Deserialize, Serialize};
 use super::AppState;
 use super::error::ApiError;
 use super::extract::{QueryParams, SessionPath};
-use super::idempotency::{Keyed, answer, once};
+use super::idempotency::{Keyed, created, once};
 use super::page::{self, PageLimit};
 use crate::formats::native;
 use crate::store::{Session, SessionView, Settings, SettingsPatch};
@@ -53,8 +53,7 @@ pub async fn create(
     let store = &state.store;
     let begin = |key: &str, fingerprint: &str| store.begin_create(key, fingerprint, store.now_ms());
     once(begin, keyed.key, |claim| async move {
-        let (_, created) = store.create(session, claim).await?;
-        Ok(answer(&created, false))
+        created(store.create(session, claim).await.map(|(_, answer)| answer))
     })
     .await
 }

@@ -90,6 +90,12 @@ pub enum Change {
         /// Its id.
         id: u64,
     },
+    /// The session was deleted. Only a replicated log records it: a file
+    /// journal's session is deleted with its directory.
+    Deleted,
+    /// The session expired, idle (a replicated log's record of it, decided
+    /// once for every replica).
+    Expired,
 }
 
 impl Change {
@@ -126,10 +132,12 @@ struct Record {
     remember: Option<Remembered>,
 }
 
-/// A whole session at one sequence number.
+/// A whole session at one sequence number: a snapshot file, or a
+/// replicated log's snapshot.
 #[derive(Debug, Serialize, Deserialize)]
-struct Snapshot {
-    seq: u64,
+pub struct Snapshot {
+    /// The last change it holds.
+    pub seq: u64,
     name: Option<String>,
     settings: SettingsPatch,
     created_at: String,
@@ -138,6 +146,87 @@ struct Snapshot {
     next_observation: u64,
     remembered: Vec<Remembered>,
     create_answer: Option<Remembered>,
+}
+
+impl Snapshot {
+    /// `session`, created at `created_at`, as of change `seq`, with the
+    /// answers its keys remember and the answer that created it.
+    pub fn of(
+        seq: u64,
+        created_at: &str,
+        session: &Session,
+        remembered: Vec<Remembered>,
+        create_answer: Option<Remembered>,
+    ) -> Snapshot {
+        Snapshot {
+            seq,
+            name: session.name.clone(),
+            settings: SettingsPatch::of(&session.settings),
+            created_at: created_at.to_string(),
+            site: session.twin().map(|t| SiteDoc::of(t.site())),
+            observations: session.observations().iter().map(Stored::of).collect(),
+            next_observation: session.next_observation(),
+            remembered,
+            create_answer,
+        }
+    }
+}
+
+/// A session rebuilt from a snapshot or a log: what [`Replay`] gives.
+pub struct Restored {
+    /// The state, its twin built.
+    pub session: Session,
+    /// RFC 3339 creation time.
+    pub created_at: String,
+    /// The last change it holds.
+    pub seq: u64,
+    /// Answers to remember for its keys.
+    pub remembered: Vec<Remembered>,
+    /// The answer to the creating request, if it had a key.
+    pub create_answer: Option<Remembered>,
+}
+
+/// Rebuilds a session from `snapshot` then `changes` (each numbered, with
+/// the answer it remembers), at `now_ms`: the history first, the twin once
+/// at the end. A change numbered at or below one already held is skipped.
+pub fn restore(
+    snapshot: Option<Snapshot>,
+    changes: impl IntoIterator<Item = (u64, Change, Option<Remembered>)>,
+    now_ms: u64,
+) -> Result<Restored, String> {
+    let mut replay = Replay::from(snapshot)?;
+    for (seq, change, remember) in changes {
+        replay.apply(Record {
+            seq,
+            change,
+            remember,
+        })?;
+    }
+    replay.finish(now_ms)
+}
+
+/// Applies a change another replica made to a live `session` at `now_ms`
+/// (its check was made there, on the same state): what it did, or why it
+/// cannot be applied. Creation and removal are the caller's.
+pub fn apply(session: &mut Session, change: Change, now_ms: u64) -> Result<super::Applied, String> {
+    use super::Applied;
+    Ok(match change {
+        Change::Observed(o) => {
+            let id = session.commit(o.into_observation()).id;
+            session.age(now_ms);
+            Applied::Observed(id)
+        }
+        Change::Retracted { id } => {
+            session.retract(id, now_ms).map_err(|e| e.to_string())?;
+            Applied::Retracted(id)
+        }
+        Change::Site { site } => Applied::Site {
+            replayed: session.set_site(site.build()?, now_ms),
+        },
+        Change::Created { .. } | Change::Deleted | Change::Expired => {
+            return Err("a creation or removal is not applied to a live session".into());
+        }
+    })
 }
 
 /// Where sessions live and how they are flushed.
@@ -311,23 +400,24 @@ impl SessionFiles {
     /// Writes `session` (with its answers) as the snapshot and empties the
     /// journal it folds in.
     pub fn snapshot(&mut self, session: &Session, remembered: Vec<Remembered>) -> io::Result<()> {
-        let snapshot = Snapshot {
-            seq: self.seq,
-            name: session.name.clone(),
-            settings: SettingsPatch::of(&session.settings),
-            created_at: self.created_at.clone(),
-            site: session.twin().map(|t| SiteDoc::of(t.site())),
-            observations: session.observations().iter().map(Stored::of).collect(),
-            next_observation: session.next_observation(),
+        let snapshot = Snapshot::of(
+            self.seq,
+            &self.created_at,
+            session,
             remembered,
-            create_answer: self.create_answer.clone(),
-        };
+            self.create_answer.clone(),
+        );
         let bytes = serde_json::to_vec(&snapshot).map_err(io::Error::other)?;
         journal::write_snapshot(&self.dir.join("snapshot"), &bytes)?;
         self.journal.reset()?;
         self.in_journal = 0;
         self.dirty = false;
         Ok(())
+    }
+
+    /// The number of the last record written.
+    pub fn seq(&self) -> u64 {
+        self.seq
     }
 
     /// The answer to the creating request, if it had a key.
@@ -390,33 +480,23 @@ pub fn load(id: &str, dir: &Path, now_ms: u64) -> Result<Loaded, String> {
     }
     let in_journal = scan.records.len() as u64;
     let good_len = scan.good_len as u64;
-    let Some(mut session) = replay.session else {
-        return Err(format!(
-            "{}: no session was ever created in it",
-            dir.display()
-        ));
-    };
-    if let Some(doc) = &replay.site {
-        let site = doc
-            .build()
-            .map_err(|e| format!("its site does not build: {e}"))?;
-        session.set_site(site, now_ms);
-    }
-    session.restore_next_observation(replay.next_observation);
+    let restored = replay
+        .finish(now_ms)
+        .map_err(|e| format!("{}: {e}", dir.display()))?;
     Ok(Loaded {
         id: id.to_string(),
-        created_at: replay.created_at.clone(),
-        session,
-        remembered: replay.remembered,
+        created_at: restored.created_at.clone(),
+        session: restored.session,
+        remembered: restored.remembered,
         files: SessionFiles {
             journal: Journal::open(&journal_path, good_len)
                 .map_err(|e| format!("{}: {e}", journal_path.display()))?,
             dir: dir.to_path_buf(),
-            created_at: replay.created_at.clone(),
-            seq: replay.seq,
+            created_at: restored.created_at,
+            seq: restored.seq,
             in_journal,
             dirty: false,
-            create_answer: replay.create_answer,
+            create_answer: restored.create_answer,
         },
     })
 }
@@ -491,9 +571,36 @@ impl Replay {
                     .retract(id, 0)
                     .map_err(|e| format!("record {}: {e}", record.seq))?;
             }
+            Change::Deleted | Change::Expired => {
+                return Err(format!(
+                    "record {}: the session was removed; nothing follows that",
+                    record.seq
+                ));
+            }
         }
         self.remembered.extend(remember);
         Ok(())
+    }
+
+    /// The session rebuilt: its site built once, after the whole history.
+    fn finish(self, now_ms: u64) -> Result<Restored, String> {
+        let Some(mut session) = self.session else {
+            return Err("no session was ever created in it".into());
+        };
+        if let Some(doc) = &self.site {
+            let site = doc
+                .build()
+                .map_err(|e| format!("its site does not build: {e}"))?;
+            session.set_site(site, now_ms);
+        }
+        session.restore_next_observation(self.next_observation);
+        Ok(Restored {
+            session,
+            created_at: self.created_at,
+            seq: self.seq,
+            remembered: self.remembered,
+            create_answer: self.create_answer,
+        })
     }
 
     fn session(&mut self, seq: u64) -> Result<&mut Session, String> {

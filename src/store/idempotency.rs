@@ -13,6 +13,7 @@ use std::sync::{Arc, Mutex};
 use std::time::Duration;
 
 use serde::{Deserialize, Serialize};
+use sha2::{Digest, Sha256};
 use tokio::sync::watch;
 
 /// A remembered answer.
@@ -293,6 +294,35 @@ impl Claim {
             body,
             at_ms,
         }
+    }
+
+    /// Whether `r` answers this request: the same key and fingerprint.
+    pub fn is_for(&self, r: &Remembered) -> bool {
+        r.key == self.key && r.fingerprint == self.fingerprint
+    }
+
+    /// The answer its table now holds for this very request, if one was
+    /// put there while it ran (another replica answered it first, and the
+    /// change came through the replicated log).
+    pub fn answered(&self) -> Option<Arc<Remembered>> {
+        match lock(&self.table).entries.get(&self.key) {
+            Some(Entry::Answered(r)) if self.is_for(r) => Some(r.clone()),
+            _ => None,
+        }
+    }
+
+    /// A session id drawn from the key and the fingerprint (SHA-256, as a
+    /// UUID): the same request creates the same session on any replica.
+    pub fn derived_id(&self) -> String {
+        let hash = Sha256::new()
+            .chain_update(self.key.as_bytes())
+            .chain_update(b"\n")
+            .chain_update(self.fingerprint.as_bytes())
+            .finalize();
+        let bytes: [u8; 16] = hash[..16].try_into().expect("SHA-256 has 32 bytes");
+        uuid::Builder::from_random_bytes(bytes)
+            .into_uuid()
+            .to_string()
     }
 
     /// Remembers the answer and wakes the repeats.

@@ -15,6 +15,8 @@
 pub mod durable;
 pub mod events;
 pub mod idempotency;
+pub mod nats;
+mod replicated;
 pub mod session;
 pub mod settings;
 pub mod view;
@@ -57,6 +59,16 @@ pub struct Slot {
     removed: std::sync::atomic::AtomicBool,
     /// The changes committed, for subscribers.
     events: Arc<Events>,
+    /// The sequence of the last change applied: the journal's record
+    /// number, or the replicated log's stream sequence. Changed only under
+    /// the session's write lock.
+    seq: AtomicU64,
+    /// Changes this replica appended since its last snapshot of the session
+    /// (the replicated log's).
+    since_snapshot: AtomicU64,
+    /// The answer to the request that created it, if it had a key (kept
+    /// for the replicated log's snapshots).
+    create_answer: Option<Remembered>,
 }
 
 impl Slot {
@@ -78,7 +90,16 @@ impl Slot {
             files: files.map(Mutex::new),
             removed: Default::default(),
             events: Arc::new(Events::new(events)),
+            seq: AtomicU64::new(0),
+            since_snapshot: AtomicU64::new(0),
+            create_answer: None,
         }
+    }
+
+    /// The sequence of the last change applied to the session: what
+    /// `X-Twinpath-Seq` reports and `?min_seq=` waits for.
+    pub fn seq(&self) -> u64 {
+        self.seq.load(Ordering::SeqCst)
     }
 
     /// Session id.
@@ -151,6 +172,12 @@ pub enum StoreError {
     /// The journal could not be written.
     #[error("the session could not be written to disk: {0}")]
     Disk(#[from] io::Error),
+    /// The replicated log did not store it.
+    #[error("the session could not be stored in the replicated log: {0}")]
+    Log(String),
+    /// The same keyed request created it on another replica: this answer.
+    #[error("answered on another replica")]
+    Answered(Arc<Remembered>),
 }
 
 /// Why a change was not journaled (and so not made).
@@ -162,6 +189,9 @@ pub enum PersistError {
     /// The journal could not be written.
     #[error(transparent)]
     Disk(#[from] io::Error),
+    /// The replicated log did not store it.
+    #[error("{0}")]
+    Log(String),
 }
 
 /// Why a change to a session was not made.
@@ -176,6 +206,10 @@ pub enum WriteError {
     /// Its answer could not be written (a bug).
     #[error("the answer could not be serialised: {0}")]
     Answer(#[from] serde_json::Error),
+    /// The same keyed request was answered on another replica while this
+    /// one ran: that answer, to replay.
+    #[error("answered on another replica")]
+    Answered(Arc<Remembered>),
 }
 
 /// The store was asked for more sessions than it may hold.
@@ -197,9 +231,25 @@ pub struct Store {
     max_observations: usize,
     /// Keys of `POST /v1/sessions`, which has no session yet to hold them.
     create_keys: KeyTable,
-    disk: Option<Disk>,
+    backend: Backend,
     /// The bounds of each session's events.
     event_limits: EventLimits,
+    /// A change was applied (any session): wakes `?min_seq=` waits.
+    applied: tokio::sync::watch::Sender<u64>,
+    /// Changes of one session (of this replica) between two snapshots.
+    snapshot_every: u64,
+}
+
+/// Where a change is kept before it is applied: the seam between the
+/// store's write protocol and what makes a change durable.
+#[derive(Debug, Clone)]
+enum Backend {
+    /// Nowhere: the process's memory only.
+    Memory,
+    /// A file journal per session ([`durable`]).
+    Disk(Disk),
+    /// The replicated log on NATS JetStream ([`nats`]), shared by replicas.
+    Nats(Arc<nats::Nats>),
 }
 
 /// What [`Store::open`] found on disk.
@@ -222,8 +272,10 @@ impl Store {
             key_policy,
             max_observations: DEFAULT_MAX_OBSERVATIONS,
             create_keys: idempotency::table(key_policy),
-            disk: None,
+            backend: Backend::Memory,
             event_limits: EventLimits::default(),
+            applied: tokio::sync::watch::Sender::new(0),
+            snapshot_every: 10_000,
         }
     }
 
@@ -263,6 +315,7 @@ impl Store {
                     creates.extend(loaded.files.create_answer().cloned());
                     let keys = idempotency::table(self.key_policy);
                     idempotency::restore(&keys, loaded.remembered);
+                    let seq = loaded.files.seq();
                     let slot = Slot::new(
                         loaded.id,
                         loaded.created_at,
@@ -272,6 +325,7 @@ impl Store {
                         Some(loaded.files),
                         self.event_limits,
                     );
+                    slot.seq.store(seq, Ordering::SeqCst);
                     map.insert(id, Arc::new(slot));
                     recovery.loaded += 1;
                 }
@@ -299,16 +353,28 @@ impl Store {
             );
         }
         self.sessions = RwLock::new(map);
-        self.disk = Some(disk);
+        self.backend = Backend::Disk(disk);
         Ok((self, recovery))
     }
 
     /// Whether journals wait for [`Store::flush`] on a timer (the
     /// `interval` fsync policy) to reach the disk.
     pub fn flushes_on_timer(&self) -> bool {
-        self.disk
-            .as_ref()
+        self.disk()
             .is_some_and(|d| d.policy == FsyncPolicy::Interval)
+    }
+
+    /// The file journal's directory, when sessions are kept in one.
+    fn disk(&self) -> Option<&Disk> {
+        match &self.backend {
+            Backend::Disk(d) => Some(d),
+            _ => None,
+        }
+    }
+
+    /// Whether other replicas share these sessions (the replicated log).
+    pub fn is_replicated(&self) -> bool {
+        matches!(self.backend, Backend::Nats(_))
     }
 
     /// Now, by the store's clock.
@@ -341,13 +407,16 @@ impl Store {
         claim: Option<Claim>,
     ) -> Result<(Arc<Slot>, Remembered), StoreError> {
         self.check_room()?;
+        if let Backend::Nats(nats) = &self.backend {
+            return self.create_replicated(nats, session, claim).await;
+        }
         let now = self.now_ms();
         let id = uuid::Uuid::new_v4().to_string();
         let created_at = crate::clock::rfc3339(now);
         let body = serde_json::to_string(&SessionView::of(&id, &created_at, &session))
             .map_err(io::Error::other)?;
         let answer = Remembered::created(claim.as_ref(), format!("/v1/sessions/{id}"), body, now);
-        let disk = self.disk.clone();
+        let disk = self.disk().cloned();
         let (session, files) = {
             let (id, created_at, answer) = (id.clone(), created_at.clone(), answer.clone());
             let remember = claim.is_some().then_some(answer);
@@ -378,10 +447,11 @@ impl Store {
         ));
         // The files were written with no lock held; the limit is checked
         // again now that the map is locked.
+        slot.seq.store(1, Ordering::SeqCst);
         let mut map = self.sessions.write().unwrap_or_else(|e| e.into_inner());
         if map.len() >= self.max_sessions {
             drop(map);
-            if let Some(disk) = &self.disk
+            if let Some(disk) = self.disk()
                 && let Err(e) = disk.delete(&id)
             {
                 tracing::error!(session = %id, error = %e,
@@ -394,6 +464,7 @@ impl Store {
         if let Some(c) = claim {
             c.complete(answer.clone());
         }
+        self.applied.send_modify(|n| *n += 1);
         Ok((slot, answer))
     }
 
@@ -445,19 +516,20 @@ impl Store {
         write: Write,
         claim: Option<Claim>,
     ) -> Result<(Applied, Option<Remembered>), WriteError> {
+        if let Backend::Nats(nats) = &self.backend {
+            return self.write_replicated(nats, slot, write, claim).await;
+        }
         let mut session = slot.state.clone().write_owned().await;
-        let (slot, disk, clock) = (slot.clone(), self.disk.clone(), self.clock.clone());
+        let (slot, disk, clock) = (slot.clone(), self.disk().cloned(), self.clock.clone());
         let max_observations = self.max_observations;
-        task::blocking(move || {
+        let done = task::blocking(move || {
             let now = clock.now_ms();
             let checked = session.check(write, now, max_observations)?;
             let answer = answer_of(&slot, &checked, claim.as_ref(), now)?;
             let remember = claim.is_some().then(|| answer.clone()).flatten();
             persist(disk.as_ref(), &slot, Change::of(&checked), remember)?;
-            let applied = session.apply(checked, now);
-            // Published under the lock, so events keep the changes' order.
-            let (kind, data) = event_of(applied, answer.as_ref(), &session)?;
-            slot.events.publish(kind, data);
+            let seq = slot.seq() + 1;
+            let applied = commit(&slot, &mut session, checked, answer.as_ref(), seq, now)?;
             // Remembered before any snapshot, which keeps only answered keys.
             if let (Some(c), Some(a)) = (claim, &answer) {
                 c.complete(a.clone());
@@ -465,7 +537,9 @@ impl Store {
             compact_if_due(disk.as_ref(), &slot, &session);
             Ok((applied, answer))
         })
-        .await
+        .await;
+        self.applied.send_modify(|n| *n += 1);
+        done
     }
 
     /// `slot`'s twin as of now, with its settings: taken under the read
@@ -524,15 +598,19 @@ impl Store {
     /// waits for the session's writes in flight, so none is acknowledged
     /// after it is gone (call it off the async executor).
     pub fn remove(&self, id: &str) -> io::Result<bool> {
-        self.remove_if(id, |_| true)
+        self.remove_if(id, Change::Deleted, |_| true)
     }
 
     /// [`Store::remove`], if `still` holds of the slot once its writes in
-    /// flight are done. Its last event is `deleted`.
-    fn remove_if(&self, id: &str, still: impl Fn(&Slot) -> bool) -> io::Result<bool> {
+    /// flight are done; `why` is [`Change::Deleted`] or [`Change::Expired`]
+    /// (what the replicated log records). Its last event is `deleted`.
+    fn remove_if(&self, id: &str, why: Change, still: impl Fn(&Slot) -> bool) -> io::Result<bool> {
         let Some(slot) = self.read_map().get(id).cloned() else {
             return Ok(false);
         };
+        if let Backend::Nats(nats) = &self.backend {
+            return self.remove_replicated(nats, &slot, why, still);
+        }
         // Writers hold the session lock from check to commit: taking it
         // waits for them, and the mark stops any that was already waiting
         // for it from writing after.
@@ -540,16 +618,10 @@ impl Store {
         if slot.removed.load(Ordering::SeqCst) || !still(&slot) {
             return Ok(false);
         }
-        if let Some(disk) = &self.disk {
+        if let Some(disk) = self.disk() {
             disk.delete(id)?;
         }
-        slot.removed.store(true, Ordering::SeqCst);
-        let gone = serde_json::json!({ "id": id }).to_string();
-        slot.events.publish(EventKind::Deleted, gone);
-        self.sessions
-            .write()
-            .unwrap_or_else(|e| e.into_inner())
-            .remove(id);
+        self.forget(&slot);
         Ok(true)
     }
 
@@ -567,7 +639,7 @@ impl Store {
             .iter()
             .filter(|id| {
                 // Idle still, once its writes in flight are done.
-                match self.remove_if(id, |s| s.idle_for(self.now_ms()) > idle) {
+                match self.remove_if(id, Change::Expired, |s| s.idle_for(self.now_ms()) > idle) {
                     Ok(gone) => gone,
                     Err(e) => {
                         tracing::error!(session = %id, error = %e, "expired session not deleted from disk");
@@ -604,6 +676,19 @@ impl Store {
     /// Whether there are none.
     pub fn is_empty(&self) -> bool {
         self.len() == 0
+    }
+
+    /// Marks `slot` removed (under its write lock), ends its event streams
+    /// and drops it from the map.
+    fn forget(&self, slot: &Slot) {
+        slot.removed.store(true, Ordering::SeqCst);
+        let gone = serde_json::json!({ "id": slot.id }).to_string();
+        slot.events.publish(EventKind::Deleted, gone);
+        self.sessions
+            .write()
+            .unwrap_or_else(|e| e.into_inner())
+            .remove(&slot.id);
+        self.applied.send_modify(|n| *n += 1);
     }
 
     fn read_map(&self) -> std::sync::RwLockReadGuard<'_, HashMap<String, Arc<Slot>>> {
@@ -685,6 +770,24 @@ fn answer_of(
     let location = format!("/v1/sessions/{}/observations/{}", slot.id, o.id);
     let body = serde_json::to_string(o)?;
     Ok(Some(Remembered::created(claim, location, body, now)))
+}
+
+/// Applies a change that was checked and kept (as number `seq`) to
+/// `slot`'s session at `now`, and publishes it to the session's events
+/// (under the lock, so events keep the changes' order).
+fn commit(
+    slot: &Slot,
+    session: &mut Session,
+    checked: Checked,
+    answer: Option<&Remembered>,
+    seq: u64,
+    now: u64,
+) -> Result<Applied, serde_json::Error> {
+    let applied = session.apply(checked, now);
+    slot.seq.store(seq, Ordering::SeqCst);
+    let (kind, data) = event_of(applied, answer, session)?;
+    slot.events.publish(kind, data);
+    Ok(applied)
 }
 
 /// Journals `change` of `slot`'s session with `remember`; a no-op in

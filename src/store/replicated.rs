@@ -1,0 +1,643 @@
+//! The store's write protocol on the replicated log ([`super::nats`]): check
+//! → append with the session's last applied sequence expected → apply → remember
+//! the key → snapshot when due; and the follower that applies every change
+//! any replica appended, so that any replica serves any session.
+//!
+//! The session's write lock is held from the check to the apply, and a
+//! change is applied only once (a change whose stream sequence is not above
+//! the session's is skipped): the follower meeting this replica's own
+//! change later finds it applied. A conflict (another replica appended
+//! first) is caught up from the session's subject under the same lock, and
+//! the request checked again: a retraction that lost the race to another
+//! retraction of the same observation is 404, and a retry whose key was
+//! answered elsewhere replays that answer.
+
+use std::collections::HashMap;
+use std::io;
+use std::sync::Arc;
+use std::sync::atomic::Ordering;
+use std::time::Duration;
+
+use futures_util::StreamExt;
+
+use super::durable::{self, Change, Restored, Snapshot};
+use super::nats::{AppendError, Delivered, Event, Nats, NatsOptions};
+use super::{
+    Applied, Backend, Checked, Claim, PersistError, Recovery, Remembered, Session, SessionView,
+    Slot, Store, StoreError, Write, WriteError, answer_of, commit, event_of, idempotency,
+};
+use crate::task;
+use crate::twin::Twin;
+
+/// Appends tried before a write that keeps meeting newer changes gives up
+/// (503 `storage_unavailable`, nothing applied).
+pub const MAX_ATTEMPTS: usize = 8;
+
+/// Snapshots fetched and rebuilt at once when a replica starts.
+const LOAD_CONCURRENCY: usize = 16;
+
+/// What applying a delivered change did.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+enum Outcome {
+    /// It was applied before (this replica's own, or caught up).
+    Skipped,
+    /// It is applied now.
+    Applied,
+    /// It removed the session.
+    Removed,
+}
+
+/// Why a delivered change was not applied.
+#[derive(Debug)]
+enum Fault {
+    /// The changes before it are not here: folded into a snapshot and purged.
+    Gap,
+    /// It cannot be applied (a bug, or a log written by something else).
+    Bad(String),
+}
+
+fn log_error(e: AppendError) -> PersistError {
+    PersistError::Log(e.to_string())
+}
+
+impl Store {
+    /// A store on the replicated log: connects to NATS, opens (or creates)
+    /// its stream, bucket and object store, and loads every snapshot. The
+    /// changes after them are applied by [`Store::follow`].
+    pub async fn open_replicated(
+        mut self,
+        options: &NatsOptions,
+        snapshot_every: u64,
+    ) -> Result<(Store, Recovery), String> {
+        let nats = Arc::new(Nats::connect(options).await?);
+        let now = self.now_ms();
+        let ids = nats.snapshot_ids().await.map_err(|e| e.to_string())?;
+        let loads = futures_util::stream::iter(ids)
+            .map(|id| {
+                let nats = nats.clone();
+                async move {
+                    let snapshot = nats.snapshot(&id).await.map_err(|e| e.to_string());
+                    let restored = match snapshot {
+                        Ok(Some(s)) => {
+                            task::blocking(move || durable::restore(Some(s), [], now)).await
+                        }
+                        Ok(None) => Err("its snapshot was removed while loading".into()),
+                        Err(e) => Err(e),
+                    };
+                    (id, restored)
+                }
+            })
+            .buffer_unordered(LOAD_CONCURRENCY)
+            .collect::<Vec<_>>()
+            .await;
+        let mut recovery = Recovery::default();
+        let mut map = HashMap::new();
+        for (id, restored) in loads {
+            match restored {
+                Ok(r) => {
+                    idempotency::restore(
+                        &self.create_keys,
+                        r.create_answer.clone().into_iter().collect(),
+                    );
+                    map.insert(id.clone(), Arc::new(self.slot_of(id, r, now)));
+                    recovery.loaded += 1;
+                }
+                Err(e) => {
+                    tracing::error!(session = %id, error = %e, "snapshot not loaded; its session follows from the log, if the log still holds it");
+                    recovery.failed.push(id);
+                }
+            }
+        }
+        self.sessions = std::sync::RwLock::new(map);
+        self.backend = Backend::Nats(nats);
+        self.snapshot_every = snapshot_every.max(1);
+        Ok((self, recovery))
+    }
+
+    /// A slot for a session rebuilt from the log.
+    fn slot_of(&self, id: String, r: Restored, now: u64) -> Slot {
+        let keys = idempotency::table(self.key_policy);
+        idempotency::restore(&keys, r.remembered);
+        let mut slot = Slot::new(
+            id,
+            r.created_at,
+            now,
+            r.session,
+            keys,
+            None,
+            self.event_limits,
+        );
+        slot.seq.store(r.seq, Ordering::SeqCst);
+        slot.create_answer = r.create_answer;
+        slot
+    }
+
+    /// How long the replicated log has been out of reach, if it is: what
+    /// reads say in `X-Twinpath-Stale-Seconds`.
+    pub fn stale_for(&self) -> Option<Duration> {
+        match &self.backend {
+            Backend::Nats(nats) => nats.down_for(),
+            _ => None,
+        }
+    }
+
+    /// Waits up to `within` until session `id` has applied change `min_seq`;
+    /// whether it has. Only a replica of the replicated log waits: alone, a
+    /// store has every change it will ever have.
+    pub async fn wait_for(&self, id: &str, min_seq: u64, within: Duration) -> bool {
+        let mut applied = self.applied.subscribe();
+        let reached = || self.read_map().get(id).is_some_and(|s| s.seq() >= min_seq);
+        if reached() || !self.is_replicated() {
+            return reached();
+        }
+        let wait = async {
+            while applied.changed().await.is_ok() {
+                if reached() {
+                    return true;
+                }
+            }
+            false
+        };
+        tokio::time::timeout(within, wait).await.unwrap_or(false)
+    }
+
+    /// Follows the replicated log for ever, applying every change to the
+    /// sessions; `ready` is told once the changes that were in the log when
+    /// it started are applied (they publish no events: a replay, as a
+    /// journal's at start). Reconnects by itself: a consumer that fails is
+    /// made again after the last change applied. A no-op off the log.
+    pub async fn follow(&self, ready: tokio::sync::oneshot::Sender<u64>) {
+        let Backend::Nats(nats) = &self.backend else {
+            let _ = ready.send(0);
+            return;
+        };
+        let mut ready = Some(ready);
+        let target = loop {
+            match nats.last_seq().await {
+                Ok(seq) => break seq,
+                Err(e) => {
+                    tracing::warn!(error = %e, "the log's last sequence cannot be read yet");
+                    tokio::time::sleep(Duration::from_millis(500)).await;
+                }
+            }
+        };
+        let mut followed = 0;
+        let mut failures = 0;
+        let tell = |followed: u64, ready: &mut Option<tokio::sync::oneshot::Sender<u64>>| {
+            if followed >= target
+                && let Some(r) = ready.take()
+            {
+                let _ = r.send(followed);
+            }
+        };
+        tell(followed, &mut ready);
+        loop {
+            match nats.follow(followed + 1).await {
+                Ok(changes) => {
+                    let mut changes = std::pin::pin!(changes);
+                    while let Some(change) = changes.next().await {
+                        match change {
+                            Ok(d) => {
+                                let seq = d.seq;
+                                self.apply_delivered(nats, d, ready.is_none()).await;
+                                (followed, failures) = (seq, 0);
+                                tell(followed, &mut ready);
+                            }
+                            Err(e) => {
+                                failures += 1;
+                                tracing::warn!(after = followed, error = %e, "following the log failed; following again");
+                                break;
+                            }
+                        }
+                    }
+                }
+                Err(e) => {
+                    failures += 1;
+                    tracing::warn!(error = %e, "the log cannot be followed yet");
+                }
+            }
+            if failures >= 5 {
+                // One change that cannot be read must not stop the others.
+                tracing::error!(
+                    seq = followed + 1,
+                    "a change in the log cannot be read; skipped"
+                );
+                (followed, failures) = (followed + 1, 0);
+            }
+            tokio::time::sleep(Duration::from_millis(250)).await;
+        }
+    }
+
+    /// Applies one change from the log to its session, creating, loading or
+    /// removing the session as the change says.
+    async fn apply_delivered(&self, nats: &Nats, d: Delivered, live: bool) {
+        let now = self.now_ms();
+        let found = self.read_map().get(&d.id).cloned();
+        let slot = match (found, &d.event.change) {
+            (Some(slot), _) => slot,
+            (None, Change::Created { .. }) => return self.adopt_created(d, now).await,
+            (None, Change::Deleted | Change::Expired) => return,
+            // Its creation was folded into a snapshot and purged.
+            (None, _) => match self.adopt_snapshot(nats, &d.id, now).await {
+                Some(slot) => slot,
+                None => {
+                    tracing::error!(session = %d.id, seq = d.seq, "a change of a session with neither a creation nor a snapshot; skipped");
+                    return;
+                }
+            },
+        };
+        slot.last_used_ms.store(now, Ordering::Relaxed);
+        // A site is built before the lock is taken: it is the slow part.
+        let twin = match &d.event.change {
+            Change::Site { site } if d.seq > slot.seq() => {
+                let (site, settings) = (site.clone(), slot.settings().await);
+                task::blocking(move || site.build().map(|s| settings.twin(s)))
+                    .await
+                    .ok()
+            }
+            _ => None,
+        };
+        let mut session = slot.state.clone().write_owned().await;
+        let outcome = match apply_to(&slot, &mut session, d.clone(), twin, live, now) {
+            Err(Fault::Gap) => match self.reload(nats, &slot, &mut session).await {
+                Ok(()) => apply_to(&slot, &mut session, d, None, live, now),
+                Err(e) => Err(Fault::Bad(e.to_string())),
+            },
+            other => other,
+        };
+        match outcome {
+            Ok(Outcome::Removed) => self.forget(&slot),
+            Ok(_) => {}
+            Err(Fault::Gap) => {
+                tracing::error!(session = %slot.id, "a change after a gap no snapshot fills; skipped")
+            }
+            Err(Fault::Bad(e)) => {
+                tracing::error!(session = %slot.id, error = %e, "a change from the log not applied")
+            }
+        }
+        drop(session);
+        self.applied.send_modify(|n| *n += 1);
+    }
+
+    /// A session another replica created, built from its creation.
+    async fn adopt_created(&self, d: Delivered, now: u64) {
+        let Delivered { seq, id, event, .. } = d;
+        let restored = task::blocking(move || {
+            durable::restore(None, [(seq, event.change, event.remember)], now)
+        })
+        .await;
+        match restored {
+            Ok(r) => {
+                idempotency::restore(
+                    &self.create_keys,
+                    r.create_answer.clone().into_iter().collect(),
+                );
+                let slot = Arc::new(self.slot_of(id.clone(), r, now));
+                self.sessions
+                    .write()
+                    .unwrap_or_else(|e| e.into_inner())
+                    .entry(id)
+                    .or_insert(slot);
+            }
+            Err(e) => {
+                tracing::error!(session = %id, error = %e, "a creation from the log not applied")
+            }
+        }
+        self.applied.send_modify(|n| *n += 1);
+    }
+
+    /// A session known only by its snapshot, loaded.
+    async fn adopt_snapshot(&self, nats: &Nats, id: &str, now: u64) -> Option<Arc<Slot>> {
+        let snapshot = nats.snapshot(id).await.ok()??;
+        let restored = task::blocking(move || durable::restore(Some(snapshot), [], now))
+            .await
+            .ok()?;
+        let slot = Arc::new(self.slot_of(id.to_string(), restored, now));
+        let mut map = self.sessions.write().unwrap_or_else(|e| e.into_inner());
+        Some(map.entry(id.to_string()).or_insert(slot).clone())
+    }
+
+    /// Replaces `session` by its snapshot when the snapshot is newer.
+    async fn reload(
+        &self,
+        nats: &Nats,
+        slot: &Slot,
+        session: &mut Session,
+    ) -> Result<(), AppendError> {
+        let Some(snapshot) = nats.snapshot(&slot.id).await? else {
+            return Ok(());
+        };
+        if snapshot.seq <= slot.seq() {
+            return Ok(());
+        }
+        let now = self.now_ms();
+        let restored = task::blocking(move || durable::restore(Some(snapshot), [], now))
+            .await
+            .map_err(AppendError::Unavailable)?;
+        *session = restored.session;
+        idempotency::restore(&slot.keys, restored.remembered);
+        slot.seq.store(restored.seq, Ordering::SeqCst);
+        Ok(())
+    }
+
+    /// Applies the session's changes this replica has not applied yet,
+    /// read from its subject: what a conflict calls for.
+    async fn catch_up(
+        &self,
+        nats: &Nats,
+        slot: &Slot,
+        session: &mut Session,
+    ) -> Result<(), PersistError> {
+        for _ in 0..MAX_ATTEMPTS {
+            let now = self.now_ms();
+            let mut gap = false;
+            for d in nats.after(&slot.id, slot.seq()).await.map_err(log_error)? {
+                match apply_to(slot, session, d, None, true, now) {
+                    Ok(Outcome::Removed) => {
+                        self.forget(slot);
+                        return Ok(());
+                    }
+                    Ok(_) => {}
+                    Err(Fault::Gap) => {
+                        gap = true;
+                        break;
+                    }
+                    Err(Fault::Bad(e)) => return Err(PersistError::Log(e)),
+                }
+            }
+            self.applied.send_modify(|n| *n += 1);
+            if !gap {
+                return Ok(());
+            }
+            self.reload(nats, slot, session).await.map_err(log_error)?;
+        }
+        Err(PersistError::Log(
+            "the session's changes keep moving under a snapshot".into(),
+        ))
+    }
+
+    /// [`Store::create`] on the log: the creation is the session's first
+    /// change (expected sequence 0). A keyed request's session id is drawn
+    /// from its key and fingerprint, so a retry on another replica meets
+    /// the first creation and replays its answer.
+    pub(super) async fn create_replicated(
+        &self,
+        nats: &Nats,
+        session: Session,
+        claim: Option<Claim>,
+    ) -> Result<(Arc<Slot>, Remembered), StoreError> {
+        let now = self.now_ms();
+        let id = claim
+            .as_ref()
+            .map_or_else(|| uuid::Uuid::new_v4().to_string(), Claim::derived_id);
+        let created_at = crate::clock::rfc3339(now);
+        let body = serde_json::to_string(&SessionView::of(&id, &created_at, &session))
+            .map_err(io::Error::other)?;
+        let answer = Remembered::created(claim.as_ref(), format!("/v1/sessions/{id}"), body, now);
+        let remember = claim.is_some().then(|| answer.clone());
+        let event = Event {
+            change: Change::created(&session, &created_at),
+            remember: remember.clone(),
+        };
+        let seq = match nats.append(&id, 0, &event).await {
+            Ok(seq) => seq,
+            Err(AppendError::Conflict) => {
+                let first = nats
+                    .after(&id, 0)
+                    .await
+                    .map_err(|e| StoreError::Log(e.to_string()))?;
+                let first = first.into_iter().next().and_then(|d| d.event.remember);
+                return Err(match (first, &claim) {
+                    (Some(r), Some(c)) if c.is_for(&r) => StoreError::Answered(Arc::new(r)),
+                    _ => StoreError::Log(format!("session id {id} is taken")),
+                });
+            }
+            Err(AppendError::Unavailable(e)) => return Err(StoreError::Log(e)),
+        };
+        let keys = idempotency::table(self.key_policy);
+        let mut slot = Slot::new(
+            id.clone(),
+            created_at,
+            now,
+            session,
+            keys,
+            None,
+            self.event_limits,
+        );
+        slot.seq.store(seq, Ordering::SeqCst);
+        slot.create_answer = remember;
+        // The follower may have met the creation first.
+        let slot = self
+            .sessions
+            .write()
+            .unwrap_or_else(|e| e.into_inner())
+            .entry(id)
+            .or_insert(Arc::new(slot))
+            .clone();
+        if let Some(c) = claim {
+            c.complete(answer.clone());
+        }
+        self.applied.send_modify(|n| *n += 1);
+        Ok((slot, answer))
+    }
+
+    /// [`Store::write`] on the log.
+    pub(super) async fn write_replicated(
+        &self,
+        nats: &Arc<Nats>,
+        slot: &Arc<Slot>,
+        write: Write,
+        claim: Option<Claim>,
+    ) -> Result<(Applied, Option<Remembered>), WriteError> {
+        let mut session = slot.state.clone().write_owned().await;
+        // A site's check reads no state: it is made once and kept.
+        let (mut site, write) = match write {
+            Write::Site(twin) => (Some(twin), None),
+            other => (None, Some(other)),
+        };
+        for _ in 0..MAX_ATTEMPTS {
+            if slot.removed.load(Ordering::SeqCst) {
+                return Err(PersistError::Removed(slot.id.clone()).into());
+            }
+            let now = self.now_ms();
+            let checked = match (site.take(), &write) {
+                (Some(twin), _) => Checked::Site(twin),
+                (None, Some(w)) => session.check(again(w), now, self.max_observations)?,
+                (None, None) => unreachable!("a write is a site or another change"),
+            };
+            let answer = answer_of(slot, &checked, claim.as_ref(), now)?;
+            let event = Event {
+                change: Change::of(&checked),
+                remember: claim.is_some().then(|| answer.clone()).flatten(),
+            };
+            match nats.append(&slot.id, slot.seq(), &event).await {
+                Ok(seq) => {
+                    let applied = commit(slot, &mut session, checked, answer.as_ref(), seq, now)?;
+                    if let (Some(c), Some(a)) = (claim, &answer) {
+                        c.complete(a.clone());
+                    }
+                    self.applied.send_modify(|n| *n += 1);
+                    self.snapshot_if_due(nats, slot);
+                    return Ok((applied, answer));
+                }
+                Err(AppendError::Conflict) => {
+                    if let Checked::Site(twin) = checked {
+                        site = Some(twin);
+                    }
+                    self.catch_up(nats, slot, &mut session).await?;
+                    if let Some(r) = claim.as_ref().and_then(Claim::answered) {
+                        return Err(WriteError::Answered(r));
+                    }
+                }
+                Err(AppendError::Unavailable(e)) => return Err(PersistError::Log(e).into()),
+            }
+        }
+        Err(PersistError::Log(format!(
+            "the session kept changing on other replicas through {MAX_ATTEMPTS} attempts"
+        ))
+        .into())
+    }
+
+    /// [`Store::remove_if`] on the log: the removal is appended (whoever
+    /// appends first decides it), then the session's subject purged to it
+    /// and its snapshot dropped. Blocking, as [`Store::remove`].
+    pub(super) fn remove_replicated(
+        &self,
+        nats: &Arc<Nats>,
+        slot: &Arc<Slot>,
+        why: Change,
+        still: impl Fn(&Slot) -> bool,
+    ) -> io::Result<bool> {
+        let runtime = tokio::runtime::Handle::current();
+        let mut session = slot.state.blocking_write();
+        for _ in 0..MAX_ATTEMPTS {
+            if slot.removed.load(Ordering::SeqCst) || !still(slot) {
+                return Ok(false);
+            }
+            let event = Event {
+                change: why.clone(),
+                remember: None,
+            };
+            match runtime.block_on(nats.append(&slot.id, slot.seq(), &event)) {
+                Ok(seq) => {
+                    slot.seq.store(seq, Ordering::SeqCst);
+                    self.forget(slot);
+                    let (nats, id) = (nats.clone(), slot.id.clone());
+                    runtime.spawn(async move {
+                        if let Err(e) = nats.forget(&id).await {
+                            tracing::warn!(session = %id, error = %e, "a removed session's changes not purged yet");
+                        }
+                    });
+                    return Ok(true);
+                }
+                Err(AppendError::Conflict) => runtime
+                    .block_on(self.catch_up(nats, slot, &mut session))
+                    .map_err(io::Error::other)?,
+                Err(AppendError::Unavailable(e)) => return Err(io::Error::other(e)),
+            }
+        }
+        Err(io::Error::other(
+            "the session kept changing on other replicas",
+        ))
+    }
+
+    /// Snapshots `slot`'s session when this replica has appended enough
+    /// changes to it since its last, in the background: the bucket gets the
+    /// session as of its sequence, and the subject is purged below it.
+    fn snapshot_if_due(&self, nats: &Arc<Nats>, slot: &Arc<Slot>) {
+        if slot.since_snapshot.fetch_add(1, Ordering::SeqCst) + 1 < self.snapshot_every {
+            return;
+        }
+        slot.since_snapshot.store(0, Ordering::SeqCst);
+        let (nats, slot) = (nats.clone(), slot.clone());
+        tokio::spawn(async move {
+            let session = slot.state.clone().read_owned().await;
+            let seq = slot.seq();
+            let remembered = idempotency::answers(&slot.keys);
+            let of = slot.clone();
+            let snapshot = task::blocking(move || {
+                Snapshot::of(
+                    seq,
+                    &of.created_at,
+                    &session,
+                    remembered,
+                    of.create_answer.clone(),
+                )
+            })
+            .await;
+            match nats.save_snapshot(&slot.id, &snapshot).await {
+                Ok(()) => {
+                    tracing::debug!(session = %slot.id, seq, "snapshot kept; the log purged below it")
+                }
+                Err(e) => {
+                    tracing::warn!(session = %slot.id, error = %e, "snapshot failed; the log keeps every change")
+                }
+            }
+        });
+    }
+}
+
+/// The change `write` asks for, once more (a check consumes it).
+fn again(write: &Write) -> Write {
+    match write {
+        Write::Observe(r) => Write::Observe(r.clone()),
+        Write::Retract(id) => Write::Retract(*id),
+        Write::Site(_) => unreachable!("a site's check is kept, not made again"),
+    }
+}
+
+/// Applies a change from the log to `slot`'s `session` (under its write
+/// lock) at `now`, with `twin` built beforehand for a site; publishes it
+/// to the session's events when `live`.
+fn apply_to(
+    slot: &Slot,
+    session: &mut Session,
+    d: Delivered,
+    twin: Option<Twin>,
+    live: bool,
+    now: u64,
+) -> Result<Outcome, Fault> {
+    let seq = slot.seq();
+    if d.seq <= seq {
+        return Ok(Outcome::Skipped);
+    }
+    if d.prev != seq {
+        return Err(Fault::Gap);
+    }
+    let Event { change, remember } = d.event;
+    let applied = match (change, twin) {
+        (Change::Deleted | Change::Expired, _) => {
+            slot.seq.store(d.seq, Ordering::SeqCst);
+            return Ok(Outcome::Removed);
+        }
+        (Change::Created { .. }, _) => return Err(Fault::Bad("a second creation".into())),
+        (Change::Site { .. }, Some(twin)) => Applied::Site {
+            replayed: session.set_twin(twin, now),
+        },
+        (change, _) => durable::apply(session, change, now).map_err(Fault::Bad)?,
+    };
+    slot.seq.store(d.seq, Ordering::SeqCst);
+    if live {
+        // An observation's event is its answer's body: the observation as JSON.
+        let body = match applied {
+            Applied::Observed(_) => remember.clone().or_else(|| {
+                let o = session.observations().last()?;
+                Some(Remembered::created(
+                    None,
+                    String::new(),
+                    serde_json::to_string(o).ok()?,
+                    now,
+                ))
+            }),
+            _ => None,
+        };
+        match event_of(applied, body.as_ref(), session) {
+            Ok((kind, data)) => slot.events.publish(kind, data),
+            Err(e) => tracing::error!(error = %e, "an event not published"),
+        }
+    }
+    if let Some(r) = remember {
+        idempotency::remember(&slot.keys, r);
+    }
+    Ok(Outcome::Applied)
+}
