@@ -21,7 +21,7 @@ use std::time::Duration;
 use futures_util::StreamExt;
 
 use super::durable::{self, Change, Restored, Snapshot};
-use super::nats::{AppendError, Delivered, Event, Nats, NatsOptions};
+use super::nats::{AppendError, Delivered, Event, Nats, NatsOptions, Unread};
 use super::{
     Applied, Backend, Checked, Claim, PersistError, Recovery, Remembered, Session, SessionView,
     Slot, Store, StoreError, Write, WriteError, answer_of, commit, event_of, idempotency,
@@ -172,57 +172,62 @@ impl Store {
             return;
         };
         let mut ready = Some(ready);
-        let target = loop {
-            match nats.last_seq().await {
-                Ok(seq) => break seq,
+        let empty = loop {
+            match nats.is_empty().await {
+                Ok(empty) => break empty,
                 Err(e) => {
-                    tracing::warn!(error = %e, "the log's last sequence cannot be read yet");
+                    tracing::warn!(error = %e, "the log cannot be read yet");
                     tokio::time::sleep(Duration::from_millis(500)).await;
                 }
             }
         };
         let mut followed = 0;
-        let mut failures = 0;
+        // Caught up once the change that had none after it is applied (or
+        // at once, when the log was empty).
         let tell = |followed: u64, ready: &mut Option<tokio::sync::oneshot::Sender<u64>>| {
-            if followed >= target
-                && let Some(r) = ready.take()
-            {
+            if let Some(r) = ready.take() {
                 let _ = r.send(followed);
             }
         };
-        tell(followed, &mut ready);
+        if empty {
+            tell(followed, &mut ready);
+        }
         loop {
             match nats.follow(followed + 1).await {
                 Ok(changes) => {
                     let mut changes = std::pin::pin!(changes);
-                    while let Some(change) = changes.next().await {
-                        match change {
-                            Ok(d) => {
-                                let seq = d.seq;
+                    // A consumer may not outlive a server restart: it is made
+                    // again at each reconnection.
+                    let mut reconnected = std::pin::pin!(nats.reconnected());
+                    loop {
+                        let change = tokio::select! {
+                            change = changes.next() => change,
+                            () = &mut reconnected => break,
+                        };
+                        let pending = match change {
+                            None => break,
+                            Some(Ok((d, pending))) => {
+                                followed = d.seq;
                                 self.apply_delivered(nats, d, ready.is_none()).await;
-                                (followed, failures) = (seq, 0);
-                                tell(followed, &mut ready);
+                                pending
                             }
-                            Err(e) => {
-                                failures += 1;
+                            // One change that cannot be read must not stop the others.
+                            Some(Err(Unread::Damaged { seq, reason })) => {
+                                tracing::error!(seq, %reason, "a change in the log cannot be read; skipped");
+                                followed = seq;
+                                1
+                            }
+                            Some(Err(Unread::Transient(e))) => {
                                 tracing::warn!(after = followed, error = %e, "following the log failed; following again");
                                 break;
                             }
+                        };
+                        if pending == 0 {
+                            tell(followed, &mut ready);
                         }
                     }
                 }
-                Err(e) => {
-                    failures += 1;
-                    tracing::warn!(error = %e, "the log cannot be followed yet");
-                }
-            }
-            if failures >= 5 {
-                // One change that cannot be read must not stop the others.
-                tracing::error!(
-                    seq = followed + 1,
-                    "a change in the log cannot be read; skipped"
-                );
-                (followed, failures) = (followed + 1, 0);
+                Err(e) => tracing::warn!(error = %e, "the log cannot be followed yet"),
             }
             tokio::time::sleep(Duration::from_millis(250)).await;
         }

@@ -99,6 +99,29 @@ pub enum AppendError {
     Unavailable(String),
 }
 
+/// Why a change could not be read from the log.
+#[derive(Debug, Clone, PartialEq, thiserror::Error)]
+pub enum Unread {
+    /// NATS failed: reading again later may succeed.
+    #[error("{0}")]
+    Transient(String),
+    /// The message at this sequence is not a change: reading it again
+    /// never will.
+    #[error("change {seq}: {reason}")]
+    Damaged {
+        /// Its stream sequence.
+        seq: u64,
+        /// What is wrong with it.
+        reason: String,
+    },
+}
+
+impl From<Unread> for AppendError {
+    fn from(e: Unread) -> AppendError {
+        unavailable(e)
+    }
+}
+
 /// A change read back from the log.
 #[derive(Debug, Clone, PartialEq)]
 pub struct Delivered {
@@ -133,6 +156,8 @@ pub struct Nats {
     objects: object_store::ObjectStore,
     max_payload: usize,
     down_since: Arc<Mutex<Option<Instant>>>,
+    /// Counts reconnections: a consumer made before one is made again.
+    reconnected: tokio::sync::watch::Receiver<u64>,
 }
 
 impl std::fmt::Debug for Nats {
@@ -152,9 +177,11 @@ impl Nats {
     /// and the object store, creating them when they are missing.
     pub async fn connect(options: &NatsOptions) -> Result<Nats, String> {
         let down_since = Arc::new(Mutex::new(None));
+        let (reconnects, reconnected) = tokio::sync::watch::channel(0);
+        let reconnects = Arc::new(reconnects);
         let started = Instant::now();
         let client = loop {
-            match connect_options(options, down_since.clone())
+            match connect_options(options, down_since.clone(), reconnects.clone())
                 .await?
                 .connect(options.url.as_str())
                 .await
@@ -188,19 +215,27 @@ impl Nats {
             })
             .await
             .map_err(|e| format!("the stream {STREAM} cannot be opened: {e}"))?;
-        let snapshots = match js.get_key_value(SNAPSHOTS).await {
-            Ok(kv) => kv,
-            Err(_) => js
-                .create_key_value(kv::Config {
-                    bucket: SNAPSHOTS.into(),
-                    history: 1,
-                    storage: stream::StorageType::File,
-                    num_replicas: replicas,
-                    ..Default::default()
-                })
-                .await
-                .map_err(|e| format!("the bucket {SNAPSHOTS} cannot be opened: {e}"))?,
-        };
+        // The bucket's stream, made as the key-value store makes it
+        // (ADR-8): `create_key_value` first reads the account's limits, in a
+        // form a 2.9 server does not answer in.
+        js.get_or_create_stream(stream::Config {
+            name: format!("KV_{SNAPSHOTS}"),
+            subjects: vec![format!("$KV.{SNAPSHOTS}.>")],
+            max_messages_per_subject: 1,
+            allow_rollup: true,
+            deny_delete: true,
+            allow_direct: true,
+            discard: stream::DiscardPolicy::New,
+            storage: stream::StorageType::File,
+            num_replicas: replicas,
+            ..Default::default()
+        })
+        .await
+        .map_err(|e| format!("the bucket {SNAPSHOTS} cannot be made: {e}"))?;
+        let snapshots = js
+            .get_key_value(SNAPSHOTS)
+            .await
+            .map_err(|e| format!("the bucket {SNAPSHOTS} cannot be opened: {e}"))?;
         let objects = match js.get_object_store(OBJECTS).await {
             Ok(o) => o,
             Err(_) => js
@@ -221,7 +256,15 @@ impl Nats {
             objects,
             max_payload,
             down_since,
+            reconnected,
         })
+    }
+
+    /// Resolves at the next reconnection to NATS.
+    pub async fn reconnected(&self) {
+        let mut r = self.reconnected.clone();
+        r.borrow_and_update();
+        let _ = r.changed().await;
     }
 
     /// How long the connection has been down, if it is.
@@ -290,24 +333,20 @@ impl Nats {
         }
     }
 
-    /// The stream's last sequence now.
-    pub async fn last_seq(&self) -> Result<u64, String> {
-        Ok(self
-            .stream
-            .get_info()
-            .await
-            .map_err(|e| e.to_string())?
-            .state
-            .last_sequence)
+    /// Whether the stream holds no change now.
+    pub async fn is_empty(&self) -> Result<bool, String> {
+        let info = self.stream.get_info().await.map_err(|e| e.to_string())?;
+        Ok(info.state.messages == 0)
     }
 
     /// Every session's changes from stream sequence `from` on, in stream
-    /// order, through an ordered consumer; the stream ends at the first
-    /// fault (the caller starts again after the last change it applied).
+    /// order, through an ordered consumer, each with how many follow it in
+    /// the stream now; the stream ends at the first fault (the caller
+    /// starts again after the last change it applied).
     pub async fn follow(
         &self,
         from: u64,
-    ) -> Result<impl Stream<Item = Result<Delivered, String>> + '_, String> {
+    ) -> Result<impl Stream<Item = Result<(Delivered, u64), Unread>> + '_, String> {
         let consumer = self
             .stream
             .create_consumer(consumer::pull::OrderedConfig {
@@ -321,12 +360,12 @@ impl Nats {
             .map_err(|e| e.to_string())?;
         let messages = consumer.messages().await.map_err(|e| e.to_string())?;
         Ok(messages.then(move |m| async move {
-            let m = m.map_err(|e| e.to_string())?;
-            let seq = m.info().map_err(|e| e.to_string())?.stream_sequence;
+            let m = m.map_err(|e| Unread::Transient(e.to_string()))?;
+            let info = m.info().map_err(|e| Unread::Transient(e.to_string()))?;
+            let (seq, pending) = (info.stream_sequence, info.pending);
             let headers = m.headers.clone().unwrap_or_default();
-            self.decode(&m.subject, seq, &headers, &m.payload)
-                .await
-                .map_err(|e| e.to_string())
+            let delivered = self.decode(&m.subject, seq, &headers, &m.payload).await?;
+            Ok((delivered, pending))
         }))
     }
 
@@ -336,14 +375,21 @@ impl Nats {
         seq: u64,
         headers: &HeaderMap,
         payload: &[u8],
-    ) -> Result<Delivered, AppendError> {
+    ) -> Result<Delivered, Unread> {
         let header = |name: &str| headers.get(name).map(|v| v.as_str().to_string());
-        let bad = |e: event::DecodeError| unavailable(format!("change {seq} on {subject}: {e}"));
+        let bad = |e: event::DecodeError| Unread::Damaged {
+            seq,
+            reason: format!("on {subject}: {e}"),
+        };
         let prev = event::prev(header(event::PREV).as_deref()).map_err(bad)?;
         let event = match Wire::parse(header(event::OBJECT).as_deref(), payload).map_err(bad)? {
             Wire::Inline(e) => *e,
             Wire::Object(name) => {
-                Event::from_object(&name, &self.object(&name).await?).map_err(bad)?
+                let bytes = self
+                    .object(&name)
+                    .await
+                    .map_err(|e| Unread::Transient(e.to_string()))?;
+                Event::from_object(&name, &bytes).map_err(bad)?
             }
         };
         let id = subject
@@ -448,6 +494,7 @@ impl Nats {
 async fn connect_options(
     options: &NatsOptions,
     down_since: Arc<Mutex<Option<Instant>>>,
+    reconnects: Arc<tokio::sync::watch::Sender<u64>>,
 ) -> Result<async_nats::ConnectOptions, String> {
     let mut o = async_nats::ConnectOptions::new();
     if let Some(path) = &options.creds {
@@ -471,7 +518,7 @@ async fn connect_options(
             Duration::from_millis((attempts as u64 * 100).min(1000))
         })
         .event_callback(move |event| {
-            let down_since = down_since.clone();
+            let (down_since, reconnects) = (down_since.clone(), reconnects.clone());
             async move {
                 let mut since = down_since.lock().unwrap_or_else(|e| e.into_inner());
                 match event {
@@ -482,6 +529,7 @@ async fn connect_options(
                     async_nats::Event::Connected => {
                         if since.take().is_some() {
                             tracing::info!("NATS connection back");
+                            reconnects.send_modify(|n| *n += 1);
                         }
                     }
                     other => tracing::debug!(event = %other, "NATS"),
