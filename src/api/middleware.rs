@@ -215,7 +215,19 @@ async fn session_sequence(
     next: Next,
 ) -> Result<Response, ApiError> {
     let Some(id) = session_of(req.uri().path()).map(str::to_string) else {
-        return Ok(next.run(req).await);
+        // A creation names its session in `Location`.
+        let mut response = next.run(req).await;
+        let created = response
+            .headers()
+            .get(header::LOCATION)
+            .and_then(|l| session_of(l.to_str().ok()?))
+            .and_then(|id| state.store.get(id));
+        if let Some(slot) = created {
+            response
+                .headers_mut()
+                .insert(SEQ, HeaderValue::from(slot.seq()));
+        }
+        return Ok(response);
     };
     if let Some(min_seq) = take_min_seq(&mut req)? {
         let store = &state.store;

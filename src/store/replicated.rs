@@ -30,8 +30,22 @@ use crate::task;
 use crate::twin::Twin;
 
 /// Appends tried before a write that keeps meeting newer changes gives up
-/// (503 `storage_unavailable`, nothing applied).
-pub const MAX_ATTEMPTS: usize = 8;
+/// (503 `storage_unavailable`, nothing applied). Each attempt after the
+/// first follows a catch-up of one or two round trips to NATS and a random
+/// pause ([`backoff`]): the replica that won the last append is current
+/// and tends to win the next, and the pause lets the others find a gap.
+pub const MAX_ATTEMPTS: usize = 64;
+
+/// The longest pause between two attempts.
+const MAX_BACKOFF: Duration = Duration::from_millis(8);
+
+/// A random pause before attempt `attempt` (from 1): up to 0.25 ms
+/// doubling each time, at most [`MAX_BACKOFF`].
+async fn backoff(attempt: usize) {
+    let cap = Duration::from_micros(250 << attempt.min(5)).min(MAX_BACKOFF);
+    let fraction = (uuid::Uuid::new_v4().as_u128() % 1024) as u32;
+    tokio::time::sleep(cap * fraction / 1024).await;
+}
 
 /// Snapshots fetched and rebuilt at once when a replica starts.
 const LOAD_CONCURRENCY: usize = 16;
@@ -460,9 +474,13 @@ impl Store {
             Write::Site(twin) => (Some(twin), None),
             other => (None, Some(other)),
         };
-        for _ in 0..MAX_ATTEMPTS {
+        for attempt in 0..MAX_ATTEMPTS {
             if slot.removed.load(Ordering::SeqCst) {
                 return Err(PersistError::Removed(slot.id.clone()).into());
+            }
+            if attempt > 0 {
+                backoff(attempt).await;
+                metrics::counter!("twinpath_log_conflicts_total").increment(1);
             }
             let now = self.now_ms();
             let checked = match (site.take(), &write) {

@@ -310,27 +310,40 @@ impl Nats {
         Ok(ack.sequence)
     }
 
-    /// Session `id`'s changes after stream sequence `after`, oldest first.
+    /// Session `id`'s changes after stream sequence `after`, oldest first:
+    /// its last change first (one request, and the whole answer when only
+    /// one is new, as after most conflicts), then the ones between.
     pub async fn after(&self, id: &str, after: u64) -> Result<Vec<Delivered>, AppendError> {
+        let last = match self.stream.direct_get_last_for_subject(subject(id)).await {
+            Ok(m) => {
+                self.decode(&m.subject, m.sequence, &m.headers, &m.payload)
+                    .await?
+            }
+            Err(e) if e.kind() == stream::DirectGetErrorKind::NotFound => return Ok(Vec::new()),
+            Err(e) => return Err(unavailable(e)),
+        };
+        if last.seq <= after {
+            return Ok(Vec::new());
+        }
         let mut out = Vec::new();
         let mut from = after + 1;
-        loop {
-            match self
+        while last.prev >= from {
+            let m = self
                 .stream
                 .direct_get_next_for_subject(subject(id), Some(from))
                 .await
-            {
-                Ok(m) => {
-                    from = m.sequence + 1;
-                    out.push(
-                        self.decode(&m.subject, m.sequence, &m.headers, &m.payload)
-                            .await?,
-                    );
-                }
-                Err(e) if e.kind() == stream::DirectGetErrorKind::NotFound => return Ok(out),
-                Err(e) => return Err(unavailable(e)),
+                .map_err(unavailable)?;
+            if m.sequence >= last.seq {
+                break;
             }
+            from = m.sequence + 1;
+            out.push(
+                self.decode(&m.subject, m.sequence, &m.headers, &m.payload)
+                    .await?,
+            );
         }
+        out.push(last);
+        Ok(out)
     }
 
     /// Whether the stream holds no change now.
@@ -411,8 +424,8 @@ impl Nats {
         Ok(bytes)
     }
 
-    /// Keeps `snapshot` as session `id`'s, then purges its subject below it:
-    /// the changes it holds are not read again.
+    /// Keeps `snapshot` as session `id`'s, then purges its subject below it
+    /// (all but its last change): the changes it holds are not read again.
     pub async fn save_snapshot(&self, id: &str, snapshot: &Snapshot) -> Result<(), AppendError> {
         let json = serde_json::to_vec(snapshot).map_err(unavailable)?;
         let value = if json.len() + event::HEADROOM <= self.max_payload {
@@ -432,10 +445,12 @@ impl Nats {
             Bytes::from(serde_json::to_vec(&held).map_err(unavailable)?)
         };
         self.snapshots.put(id, value).await.map_err(unavailable)?;
+        // The change the snapshot ends at is kept: a subject purged empty
+        // has no last sequence, and every append would then conflict.
         self.stream
             .purge()
             .filter(subject(id))
-            .sequence(snapshot.seq + 1)
+            .sequence(snapshot.seq)
             .await
             .map_err(unavailable)?;
         Ok(())

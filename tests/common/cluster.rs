@@ -1,0 +1,211 @@
+//! A real `nats-server` with JetStream on a free port and a temporary store
+//! directory, and replicas of the real binary in front of it: what the
+//! replica tests and the replica bench run against.
+//!
+//! Nothing is skipped: without a `nats-server` on the `PATH` (or in
+//! `/usr/sbin`, where Debian puts it) the caller panics with how to install it.
+
+use std::net::TcpStream;
+use std::path::{Path, PathBuf};
+use std::process::{Child, Command, Stdio};
+use std::time::{Duration, Instant};
+
+use serde_json::Value;
+
+/// The `nats-server` binary, or a panic saying how to install it.
+pub fn nats_server_binary() -> PathBuf {
+    let candidates = std::env::var_os("PATH")
+        .map(|p| std::env::split_paths(&p).collect::<Vec<_>>())
+        .unwrap_or_default()
+        .into_iter()
+        .chain([PathBuf::from("/usr/sbin"), PathBuf::from("/usr/local/bin")])
+        .map(|d| d.join("nats-server"));
+    candidates
+        .into_iter()
+        .find(|p| p.is_file())
+        .unwrap_or_else(|| {
+            panic!(
+                "nats-server is not installed: these tests run a real NATS JetStream server. \
+             Install it with `apt-get install -y nats-server` (Debian's 2.9 has JetStream), \
+             or put a nats-server 2.9+ binary on the PATH"
+            )
+        })
+}
+
+/// A free loopback port.
+pub fn free_port() -> u16 {
+    std::net::TcpListener::bind("127.0.0.1:0")
+        .unwrap()
+        .local_addr()
+        .unwrap()
+        .port()
+}
+
+/// A `nats-server -js` with its store in a temporary directory; stopped and
+/// its directory removed when dropped.
+pub struct NatsServer {
+    pub port: u16,
+    dir: PathBuf,
+    child: Option<Child>,
+}
+
+impl NatsServer {
+    /// Starts one, waiting until it takes connections.
+    pub fn start(name: &str) -> NatsServer {
+        let dir = std::env::temp_dir().join(format!("twinpath-nats-{name}-{}", std::process::id()));
+        let _ = std::fs::remove_dir_all(&dir);
+        std::fs::create_dir_all(&dir).unwrap();
+        let mut server = NatsServer {
+            port: free_port(),
+            dir,
+            child: None,
+        };
+        server.resume();
+        server
+    }
+
+    /// `nats://127.0.0.1:<port>`.
+    pub fn url(&self) -> String {
+        format!("nats://127.0.0.1:{}", self.port)
+    }
+
+    /// Stops it (SIGTERM, as an operator or an orchestrator does: a single
+    /// server flushes its file store on the way down; killed with SIGKILL it
+    /// may lose the last writes it acknowledged, which a three-node cluster
+    /// keeps).
+    pub fn stop(&mut self) {
+        if let Some(mut c) = self.child.take() {
+            // SAFETY: `kill` on a child's pid we still own (not yet waited on).
+            unsafe { libc::kill(c.id() as i32, libc::SIGTERM) };
+            let _ = c.wait();
+        }
+    }
+
+    /// Starts it again on the same port and store directory.
+    pub fn resume(&mut self) {
+        let log = std::fs::File::create(self.dir.join("server.log")).unwrap();
+        let child = Command::new(nats_server_binary())
+            .args([
+                "-js",
+                "-a",
+                "127.0.0.1",
+                "-p",
+                &self.port.to_string(),
+                "-sd",
+            ])
+            .arg(self.dir.join("store"))
+            .stdout(Stdio::null())
+            .stderr(log)
+            .spawn()
+            .expect("nats-server starts");
+        self.child = Some(child);
+        wait_for_port(self.port, Duration::from_secs(10));
+    }
+}
+
+impl Drop for NatsServer {
+    fn drop(&mut self) {
+        self.stop();
+        let _ = std::fs::remove_dir_all(&self.dir);
+    }
+}
+
+fn wait_for_port(port: u16, within: Duration) {
+    let started = Instant::now();
+    while TcpStream::connect(("127.0.0.1", port)).is_err() {
+        assert!(started.elapsed() < within, "port {port} never opened");
+        std::thread::sleep(Duration::from_millis(20));
+    }
+}
+
+/// The release binary serving sessions from the NATS at `url`; killed when
+/// dropped.
+pub struct Replica {
+    pub port: u16,
+    pub base: String,
+    url: String,
+    args: Vec<String>,
+    log: PathBuf,
+    child: Option<Child>,
+}
+
+impl Replica {
+    /// Starts a replica on a free port with extra `args`; not yet healthy.
+    pub fn spawn(url: &str, args: &[&str]) -> Replica {
+        let port = free_port();
+        let log = std::env::temp_dir().join(format!("twinpath-replica-{port}.log"));
+        let mut r = Replica {
+            port,
+            base: format!("http://127.0.0.1:{port}"),
+            url: url.to_string(),
+            args: args.iter().map(|a| a.to_string()).collect(),
+            log,
+            child: None,
+        };
+        r.restart();
+        r
+    }
+
+    /// Starts it again (after [`Replica::kill`]) on the same port.
+    pub fn restart(&mut self) {
+        let log = std::fs::File::create(&self.log).unwrap();
+        let child = Command::new(env!("CARGO_BIN_EXE_twinpath"))
+            .args(["serve", "--bind", &format!("127.0.0.1:{}", self.port)])
+            .args(["--store", &self.url, "--max-sessions", "10000"])
+            .args(&self.args)
+            .env("RUST_LOG", "warn")
+            .stdout(Stdio::null())
+            .stderr(log)
+            .spawn()
+            .expect("the binary starts");
+        self.child = Some(child);
+    }
+
+    /// SIGKILL, and waits for it to go.
+    pub fn kill(&mut self) {
+        if let Some(mut c) = self.child.take() {
+            c.kill().unwrap();
+            c.wait().unwrap();
+        }
+    }
+
+    /// Its log so far (for a failing assertion's message).
+    pub fn log(&self) -> String {
+        std::fs::read_to_string(&self.log).unwrap_or_default()
+    }
+
+    /// Waits (up to `within`) until it answers `/healthz`: it has caught up
+    /// with the log by then.
+    pub async fn healthy(&self, client: &reqwest::Client, within: Duration) {
+        let started = Instant::now();
+        loop {
+            if let Ok(r) = client.get(format!("{}/healthz", self.base)).send().await
+                && r.status().is_success()
+            {
+                return;
+            }
+            assert!(
+                started.elapsed() < within,
+                "replica {} never became healthy:\n{}",
+                self.port,
+                self.log()
+            );
+            tokio::time::sleep(Duration::from_millis(25)).await;
+        }
+    }
+}
+
+impl Drop for Replica {
+    fn drop(&mut self) {
+        self.kill();
+        let _ = std::fs::remove_file(&self.log);
+    }
+}
+
+/// A fixture site as JSON.
+pub fn site(name: &str) -> Value {
+    let path = Path::new(env!("CARGO_MANIFEST_DIR"))
+        .join("fixtures")
+        .join(name);
+    serde_json::from_str(&std::fs::read_to_string(path).unwrap()).unwrap()
+}

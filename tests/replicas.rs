@@ -1,0 +1,564 @@
+//! Sessions on NATS JetStream (issue 17), black box: a real `nats-server`
+//! with JetStream, replicas of the real binary, a real HTTP client. Any
+//! replica serves any session, fusion stays exact whichever replica took
+//! each write, nothing acknowledged is lost to a killed replica or a NATS
+//! restart, a key retried elsewhere replays, and a new replica catches up.
+//!
+//! Scores are in eighths and trust is 4, so every count is a multiple of 0.5
+//! and every sum exact in floating point: α, β are compared with `==`.
+
+#[path = "common/cluster.rs"]
+mod cluster;
+
+use std::collections::BTreeMap;
+use std::sync::{Arc, Mutex};
+use std::time::Duration;
+
+use cluster::{NatsServer, Replica, site};
+use reqwest::StatusCode;
+use serde_json::{Value, json};
+
+const TRUST: f64 = 4.0;
+const SCORED: [&str; 2] = ["cement-1", "welding-1"];
+
+fn client() -> reqwest::Client {
+    reqwest::Client::builder()
+        .timeout(Duration::from_secs(15))
+        .build()
+        .unwrap()
+}
+
+/// Starts `n` replicas on `nats` with `args`, healthy.
+async fn replicas(nats: &NatsServer, n: usize, args: &[&str]) -> Vec<Replica> {
+    let rs: Vec<Replica> = (0..n).map(|_| Replica::spawn(&nats.url(), args)).collect();
+    for r in &rs {
+        r.healthy(&client(), Duration::from_secs(20)).await;
+    }
+    rs
+}
+
+/// The `k`-th observation body of client `c`: a score in eighths.
+fn body(c: usize, k: usize) -> Value {
+    let s = ((c * 7 + k * 3) % 9) as f64 / 8.0;
+    json!({"scores": {"cement-1": s, "welding-1": 1.0 - s}, "trust": TRUST})
+}
+
+/// α, β of the scored obstacles after the prior Beta(1, 1) and `bodies`.
+fn sums<'a>(bodies: impl IntoIterator<Item = &'a Value>) -> BTreeMap<String, (f64, f64)> {
+    let mut out: BTreeMap<String, (f64, f64)> =
+        SCORED.iter().map(|o| (o.to_string(), (1.0, 1.0))).collect();
+    for b in bodies {
+        for (oid, s) in b["scores"].as_object().unwrap() {
+            let s = s.as_f64().unwrap();
+            let e = out.get_mut(oid).unwrap();
+            e.0 += TRUST * s;
+            e.1 += TRUST * (1.0 - s);
+        }
+    }
+    out
+}
+
+/// α, β of the scored obstacles as `replica` reports them once it has
+/// applied change `min_seq` (with the sequence it answers at).
+async fn beliefs(
+    client: &reqwest::Client,
+    replica: &Replica,
+    id: &str,
+    min_seq: u64,
+) -> (BTreeMap<String, (f64, f64)>, u64) {
+    let r = client
+        .get(format!(
+            "{}/v1/sessions/{id}/obstacles?min_seq={min_seq}",
+            replica.base
+        ))
+        .send()
+        .await
+        .unwrap();
+    assert_eq!(r.status(), StatusCode::OK, "replica {}", replica.port);
+    let seq = seq_of(&r);
+    let v: Value = r.json().await.unwrap();
+    let got = v["obstacles"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .filter(|o| SCORED.contains(&o["id"].as_str().unwrap()))
+        .map(|o| {
+            let id = o["id"].as_str().unwrap().to_string();
+            (
+                id,
+                (o["alpha"].as_f64().unwrap(), o["beta"].as_f64().unwrap()),
+            )
+        })
+        .collect();
+    (got, seq)
+}
+
+fn seq_of(r: &reqwest::Response) -> u64 {
+    r.headers()
+        .get("x-twinpath-seq")
+        .expect("a session's answer names its sequence")
+        .to_str()
+        .unwrap()
+        .parse()
+        .unwrap()
+}
+
+/// Creates a session holding the cement bay on `replica`; its id and sequence.
+async fn create(client: &reqwest::Client, replica: &Replica) -> (String, u64) {
+    let r = client
+        .post(format!("{}/v1/sessions", replica.base))
+        .json(&json!({"site": site("cement.site.json")}))
+        .send()
+        .await
+        .unwrap();
+    assert_eq!(r.status(), StatusCode::CREATED);
+    let seq = seq_of(&r);
+    let v: Value = r.json().await.unwrap();
+    (v["id"].as_str().unwrap().to_string(), seq)
+}
+
+/// POSTs an observation with `key` to `replica`: status, sequence, body.
+/// `None` when no answer came (the replica is gone). `id` may carry a
+/// `?min_seq=` (a session created on another replica).
+async fn post(
+    client: &reqwest::Client,
+    replica: &str,
+    id: &str,
+    key: &str,
+    body: &Value,
+) -> Option<(StatusCode, u64, Value)> {
+    let url = match id.split_once('?') {
+        Some((id, query)) => format!("{replica}/v1/sessions/{id}/observations?{query}"),
+        None => format!("{replica}/v1/sessions/{id}/observations"),
+    };
+    let r = client
+        .post(url)
+        .header("idempotency-key", key)
+        .json(body)
+        .send()
+        .await
+        .ok()?;
+    let status = r.status();
+    let seq = r
+        .headers()
+        .get("x-twinpath-seq")
+        .and_then(|v| v.to_str().ok()?.parse().ok())
+        .unwrap_or(0);
+    Some((status, seq, r.json().await.ok()?))
+}
+
+/// A small deterministic generator (xorshift), for the retractions.
+struct Rng(u64);
+
+impl Rng {
+    fn below(&mut self, n: u64) -> u64 {
+        self.0 ^= self.0 << 13;
+        self.0 ^= self.0 >> 7;
+        self.0 ^= self.0 << 17;
+        self.0 % n
+    }
+}
+
+#[tokio::test(flavor = "multi_thread", worker_threads = 4)]
+async fn fusion_is_exact_across_three_replicas_with_retractions() {
+    const CLIENTS: usize = 16;
+    const PER_CLIENT: usize = 300;
+    let nats = NatsServer::start("exact");
+    let rs = Arc::new(replicas(&nats, 3, &[]).await);
+    let client = client();
+    let (id, created) = create(&client, &rs[0]).await;
+    let at = format!("{id}?min_seq={created}");
+
+    // Each client writes round-robin to its replica and retracts some of its
+    // own observations on the next one; a second retraction of the same one,
+    // on the third replica, must be 404.
+    let mut tasks = Vec::new();
+    for c in 0..CLIENTS {
+        let (client, rs, id, at) = (client.clone(), rs.clone(), id.clone(), at.clone());
+        tasks.push(tokio::spawn(async move {
+            let mut rng = Rng(0x9E37_79B9_7F4A_7C15 ^ (c as u64 + 1));
+            let mut kept: Vec<(u64, Value)> = Vec::new();
+            let (mut retracted, mut max_seq) = (0, 0);
+            for k in 0..PER_CLIENT {
+                let home = &rs[c % 3].base;
+                let b = body(c, k);
+                let (status, seq, o) = post(&client, home, &at, &format!("c{c}-{k}"), &b)
+                    .await
+                    .unwrap();
+                assert_eq!(status, StatusCode::CREATED, "{o}");
+                max_seq = max_seq.max(seq);
+                kept.push((o["id"].as_u64().unwrap(), b));
+                if rng.below(5) == 0 {
+                    let (oid, _) = kept.swap_remove(rng.below(kept.len() as u64) as usize);
+                    let next = &rs[(c + 1) % 3].base;
+                    let url = format!("{next}/v1/sessions/{id}/observations/{oid}");
+                    // The write was acknowledged elsewhere: wait for it here.
+                    let r = client
+                        .delete(format!("{url}?min_seq={max_seq}"))
+                        .send()
+                        .await
+                        .unwrap();
+                    assert_eq!(r.status(), StatusCode::NO_CONTENT);
+                    max_seq = max_seq.max(seq_of(&r));
+                    retracted += 1;
+                    if retracted % 10 == 1 {
+                        let third = &rs[(c + 2) % 3].base;
+                        let again = client
+                            .delete(format!(
+                                "{third}/v1/sessions/{id}/observations/{oid}?min_seq={max_seq}"
+                            ))
+                            .send()
+                            .await
+                            .unwrap();
+                        assert_eq!(again.status(), StatusCode::NOT_FOUND, "retracted twice");
+                    }
+                }
+            }
+            (kept, retracted, max_seq)
+        }));
+    }
+    let (mut kept, mut retracted, mut max_seq) = (Vec::new(), 0, 0);
+    for t in tasks {
+        let (k, r, s) = t.await.unwrap();
+        kept.extend(k);
+        retracted += r;
+        max_seq = max_seq.max(s);
+    }
+    assert!(retracted > 0);
+    let expect = sums(kept.iter().map(|(_, b)| b));
+    for r in rs.iter() {
+        let (got, _) = beliefs(&client, r, &id, max_seq).await;
+        assert_eq!(got, expect, "replica {}", r.port);
+        let v: Value = client
+            .get(format!("{}/v1/sessions/{id}", r.base))
+            .send()
+            .await
+            .unwrap()
+            .json()
+            .await
+            .unwrap();
+        assert_eq!(v["observations"].as_u64().unwrap() as usize, kept.len());
+    }
+    assert_eq!(kept.len() + retracted, CLIENTS * PER_CLIENT);
+}
+
+#[tokio::test(flavor = "multi_thread", worker_threads = 4)]
+async fn a_replica_killed_mid_burst_loses_nothing_acknowledged_and_catches_up() {
+    const CLIENTS: usize = 6;
+    const PER_CLIENT: usize = 150;
+    const KILL_AFTER: usize = 250;
+    let nats = NatsServer::start("kill");
+    let rs = replicas(&nats, 3, &[]).await;
+    let bases: Arc<Vec<String>> = Arc::new(rs.iter().map(|r| r.base.clone()).collect());
+    let client = client();
+    let (id, created) = create(&client, &rs[0]).await;
+    let at = format!("{id}?min_seq={created}");
+
+    // Each client writes to its replica; when that replica stops answering
+    // it retries the same key on the next one, and stays there.
+    let acked = Arc::new(Mutex::new(0usize));
+    let mut tasks = Vec::new();
+    for c in 0..CLIENTS {
+        let (client, bases, at, acked) = (client.clone(), bases.clone(), at.clone(), acked.clone());
+        tasks.push(tokio::spawn(async move {
+            let mut home = c % 3;
+            let mut max_seq = 0;
+            let mut failovers = 0;
+            for k in 0..PER_CLIENT {
+                let (key, b) = (format!("c{c}-{k}"), body(c, k));
+                loop {
+                    match post(&client, &bases[home], &at, &key, &b).await {
+                        Some((StatusCode::CREATED, seq, _)) => {
+                            max_seq = max_seq.max(seq);
+                            *acked.lock().unwrap() += 1;
+                            break;
+                        }
+                        Some((status, _, o)) => panic!("{status}: {o}"),
+                        None => {
+                            failovers += 1;
+                            home = (home + 1) % 3;
+                        }
+                    }
+                }
+            }
+            (max_seq, failovers)
+        }));
+    }
+    while *acked.lock().unwrap() < KILL_AFTER {
+        tokio::time::sleep(Duration::from_millis(2)).await;
+    }
+    let mut rs = rs;
+    rs[2].kill();
+    let before = *acked.lock().unwrap();
+    assert!(before < CLIENTS * PER_CLIENT, "killed mid-burst");
+    let (mut max_seq, mut failovers) = (0, 0);
+    for t in tasks {
+        let (s, f) = t.await.unwrap();
+        max_seq = max_seq.max(s);
+        failovers += f;
+    }
+    assert!(
+        failovers > 0,
+        "the clients of the killed replica went elsewhere"
+    );
+    // Every request was acknowledged once, wherever: each counted exactly once.
+    let all: Vec<Value> = (0..CLIENTS)
+        .flat_map(|c| (0..PER_CLIENT).map(move |k| body(c, k)))
+        .collect();
+    let expect = sums(&all);
+    for r in &rs[..2] {
+        assert_eq!(
+            beliefs(&client, r, &id, max_seq).await.0,
+            expect,
+            "replica {}",
+            r.port
+        );
+    }
+    rs[2].restart();
+    rs[2].healthy(&client, Duration::from_secs(20)).await;
+    let (got, seq) = beliefs(&client, &rs[2], &id, max_seq).await;
+    assert_eq!(got, expect, "the restarted replica caught up");
+    assert!(seq >= max_seq);
+}
+
+#[tokio::test(flavor = "multi_thread", worker_threads = 4)]
+async fn a_nats_restart_under_load_answers_503_and_applies_nothing_half() {
+    const CLIENTS: usize = 4;
+    const PER_CLIENT: usize = 120;
+    let mut nats = NatsServer::start("restart");
+    let rs = replicas(&nats, 2, &[]).await;
+    let bases: Arc<Vec<String>> = Arc::new(rs.iter().map(|r| r.base.clone()).collect());
+    let client = client();
+    let (id, created) = create(&client, &rs[0]).await;
+    let at = format!("{id}?min_seq={created}");
+
+    let acked = Arc::new(Mutex::new(0usize));
+    let refused = Arc::new(Mutex::new(0usize));
+    let mut tasks = Vec::new();
+    for c in 0..CLIENTS {
+        let (client, bases, at) = (client.clone(), bases.clone(), at.clone());
+        let (acked, refused) = (acked.clone(), refused.clone());
+        tasks.push(tokio::spawn(async move {
+            let mut max_seq = 0;
+            for k in 0..PER_CLIENT {
+                let (key, b) = (format!("c{c}-{k}"), body(c, k));
+                // Retried with its key until it is acknowledged: a 503 made
+                // nothing, or made it once (then the retry replays).
+                loop {
+                    let (status, seq, o) =
+                        post(&client, &bases[c % 2], &at, &key, &b).await.unwrap();
+                    match status {
+                        StatusCode::CREATED => {
+                            max_seq = max_seq.max(seq);
+                            *acked.lock().unwrap() += 1;
+                            break;
+                        }
+                        StatusCode::SERVICE_UNAVAILABLE => {
+                            assert_eq!(o["code"], "storage_unavailable", "{o}");
+                            *refused.lock().unwrap() += 1;
+                            tokio::time::sleep(Duration::from_millis(20)).await;
+                        }
+                        other => panic!("{other}: {o}"),
+                    }
+                }
+            }
+            max_seq
+        }));
+    }
+    while *acked.lock().unwrap() < 100 {
+        tokio::time::sleep(Duration::from_millis(2)).await;
+    }
+    nats.stop();
+    while *refused.lock().unwrap() == 0 {
+        tokio::time::sleep(Duration::from_millis(5)).await;
+    }
+    // While it is down: reads are served, saying how stale they may be; a
+    // write is refused and never made (this one is never retried).
+    let probe = json!({"scores": {"cement-1": 1.0}, "trust": TRUST});
+    for r in &rs {
+        let read = client
+            .get(format!("{}/v1/sessions/{id}/obstacles", r.base))
+            .send()
+            .await
+            .unwrap();
+        assert_eq!(read.status(), StatusCode::OK);
+        assert!(read.headers().contains_key("x-twinpath-stale-seconds"));
+        let (status, _, o) = post(&client, &r.base, &id, &format!("probe-{}", r.port), &probe)
+            .await
+            .unwrap();
+        assert_eq!(status, StatusCode::SERVICE_UNAVAILABLE, "{o}");
+        assert_eq!(o["code"], "storage_unavailable");
+    }
+    tokio::time::sleep(Duration::from_millis(500)).await;
+    nats.resume();
+    let mut max_seq = 0;
+    for t in tasks {
+        max_seq = max_seq.max(t.await.unwrap());
+    }
+    assert!(*refused.lock().unwrap() > 0);
+    let all: Vec<Value> = (0..CLIENTS)
+        .flat_map(|c| (0..PER_CLIENT).map(move |k| body(c, k)))
+        .collect();
+    let expect = sums(&all);
+    for r in &rs {
+        let (got, _) = beliefs(&client, r, &id, max_seq).await;
+        assert_eq!(
+            got, expect,
+            "replica {}: every request once, the probes never",
+            r.port
+        );
+        let fresh = client
+            .get(format!("{}/v1/sessions/{id}", r.base))
+            .send()
+            .await
+            .unwrap();
+        assert!(!fresh.headers().contains_key("x-twinpath-stale-seconds"));
+        let v: Value = fresh.json().await.unwrap();
+        assert_eq!(v["observations"].as_u64().unwrap() as usize, all.len());
+    }
+}
+
+#[tokio::test(flavor = "multi_thread", worker_threads = 2)]
+async fn a_key_retried_on_another_replica_replays_the_first_answer() {
+    let nats = NatsServer::start("keys");
+    let rs = replicas(&nats, 2, &[]).await;
+    let client = client();
+    let (a, b) = (&rs[0].base, &rs[1].base);
+    // A creation retried elsewhere at once is the same session.
+    let create = |base: &str| {
+        client
+            .post(format!("{base}/v1/sessions"))
+            .header("idempotency-key", "create-1")
+            .json(&json!({"site": site("cement.site.json"), "name": "bay"}))
+            .send()
+    };
+    let first = create(a).await.unwrap();
+    assert_eq!(first.status(), StatusCode::CREATED);
+    let first: Value = first.json().await.unwrap();
+    let again = create(b).await.unwrap();
+    assert_eq!(again.status(), StatusCode::CREATED);
+    assert_eq!(again.headers()["idempotent-replayed"], "true");
+    assert_eq!(again.json::<Value>().await.unwrap(), first);
+    let id = first["id"].as_str().unwrap();
+
+    // An observation retried elsewhere at once: the first answer, and one
+    // observation in the history.
+    let b0 = body(0, 1);
+    let (s1, seq, o1) = post(&client, a, id, "obs-1", &b0).await.unwrap();
+    assert_eq!(s1, StatusCode::CREATED);
+    let r = client
+        .post(format!("{b}/v1/sessions/{id}/observations?min_seq={seq}"))
+        .header("idempotency-key", "obs-1")
+        .json(&b0)
+        .send()
+        .await
+        .unwrap();
+    assert_eq!(r.status(), StatusCode::CREATED);
+    assert_eq!(r.headers()["idempotent-replayed"], "true");
+    assert_eq!(r.json::<Value>().await.unwrap(), o1);
+    // The same key for another request, on either replica, is refused.
+    for base in [a, b] {
+        let (status, _, o) = post(&client, base, id, "obs-1", &body(0, 2)).await.unwrap();
+        assert_eq!(status, StatusCode::UNPROCESSABLE_ENTITY);
+        assert_eq!(o["code"], "idempotency_key_reused");
+    }
+    for r in &rs {
+        let v: Value = client
+            .get(format!("{}/v1/sessions/{id}?min_seq={seq}", r.base))
+            .send()
+            .await
+            .unwrap()
+            .json()
+            .await
+            .unwrap();
+        assert_eq!(v["observations"], 1);
+        assert_eq!(beliefs(&client, r, id, seq).await.0, sums([&b0]));
+    }
+    // A sequence past any the session has is answered, after the bounded
+    // wait, with the code that says so.
+    let far = client
+        .get(format!("{a}/v1/sessions/{id}?min_seq={}", seq + 1_000_000))
+        .send()
+        .await
+        .unwrap();
+    assert_eq!(far.status(), StatusCode::GATEWAY_TIMEOUT);
+    assert_eq!(far.json::<Value>().await.unwrap()["code"], "not_caught_up");
+}
+
+#[tokio::test(flavor = "multi_thread", worker_threads = 4)]
+async fn a_new_replica_catches_up_from_snapshots_and_the_log() {
+    // Sized down from the bench's 1,000 × 1,000; snapshots every 30 changes
+    // so most of each session comes from the bucket, the rest from the log.
+    const SESSIONS: usize = 40;
+    const PER_SESSION: usize = 100;
+    let nats = NatsServer::start("catchup");
+    let first = replicas(&nats, 1, &["--snapshot-every", "30"]).await;
+    let client = client();
+    let mut ids = Vec::new();
+    for _ in 0..SESSIONS {
+        ids.push(create(&client, &first[0]).await.0);
+    }
+    let writers: Vec<_> = ids
+        .iter()
+        .enumerate()
+        .map(|(s, id)| {
+            let (client, base, id) = (client.clone(), first[0].base.clone(), id.clone());
+            tokio::spawn(async move {
+                let mut max_seq = 0;
+                for k in 0..PER_SESSION {
+                    let (status, seq, o) = post(&client, &base, &id, &format!("k{k}"), &body(s, k))
+                        .await
+                        .unwrap();
+                    assert_eq!(status, StatusCode::CREATED, "{o}");
+                    max_seq = max_seq.max(seq);
+                }
+                // One retraction each, so the snapshots hold a gap in the ids.
+                let r = client
+                    .delete(format!("{base}/v1/sessions/{id}/observations/1"))
+                    .send()
+                    .await
+                    .unwrap();
+                assert_eq!(r.status(), StatusCode::NO_CONTENT);
+                max_seq.max(seq_of(&r))
+            })
+        })
+        .collect();
+    let mut seqs = Vec::new();
+    for w in writers {
+        seqs.push(w.await.unwrap());
+    }
+    // Snapshots are written in the background: let the last settle.
+    tokio::time::sleep(Duration::from_millis(500)).await;
+    let late = replicas(&nats, 1, &[]).await;
+    for (s, id) in ids.iter().enumerate() {
+        let expect = sums(
+            (1..PER_SESSION)
+                .map(|k| body(s, k))
+                .collect::<Vec<_>>()
+                .iter(),
+        );
+        let (got, seq) = beliefs(&client, &late[0], id, 0).await;
+        assert_eq!(got, expect, "session {s} on the new replica");
+        assert_eq!(seq, seqs[s], "at the sequence its last write answered");
+        let v: Value = client
+            .get(format!(
+                "{}/v1/sessions/{id}/observations?limit=1",
+                late[0].base
+            ))
+            .send()
+            .await
+            .unwrap()
+            .json()
+            .await
+            .unwrap();
+        assert_eq!(
+            v["observations"][0]["id"], 2,
+            "observation 1 stays retracted"
+        );
+    }
+    assert!(
+        late[0].log().is_empty() || !late[0].log().contains("ERROR"),
+        "{}",
+        late[0].log()
+    );
+}
