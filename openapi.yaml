@@ -221,6 +221,7 @@ paths:
   /v1/sessions/{id}:
     parameters:
       - $ref: "#/components/parameters/SessionId"
+      - $ref: "#/components/parameters/MinSeq"
     get:
       tags: [sessions]
       operationId: readSession
@@ -234,6 +235,7 @@ paths:
         "401": {$ref: "#/components/responses/Unauthorized"}
         "404": {$ref: "#/components/responses/NotFound"}
         "503": {$ref: "#/components/responses/Timeout"}
+        "504": {$ref: "#/components/responses/NotCaughtUp"}
     delete:
       tags: [sessions]
       operationId: deleteSession
@@ -243,10 +245,12 @@ paths:
         "401": {$ref: "#/components/responses/Unauthorized"}
         "404": {$ref: "#/components/responses/NotFound"}
         "503": {$ref: "#/components/responses/Timeout"}
+        "504": {$ref: "#/components/responses/NotCaughtUp"}
 
   /v1/sessions/{id}/site:
     parameters:
       - $ref: "#/components/parameters/SessionId"
+      - $ref: "#/components/parameters/MinSeq"
     put:
       tags: [sessions]
       operationId: uploadSite
@@ -328,10 +332,12 @@ paths:
               schema: {$ref: "#/components/schemas/Problem"}
         "422": {$ref: "#/components/responses/Invalid"}
         "503": {$ref: "#/components/responses/Timeout"}
+        "504": {$ref: "#/components/responses/NotCaughtUp"}
 
   /v1/sessions/{id}/site.geojson:
     parameters:
       - $ref: "#/components/parameters/SessionId"
+      - $ref: "#/components/parameters/MinSeq"
     get:
       tags: [sessions]
       operationId: exportSiteGeoJson
@@ -352,10 +358,12 @@ paths:
         "404": {$ref: "#/components/responses/NotFound"}
         "409": {$ref: "#/components/responses/NoSite"}
         "503": {$ref: "#/components/responses/Timeout"}
+        "504": {$ref: "#/components/responses/NotCaughtUp"}
 
   /v1/sessions/{id}/nav2/map.yaml:
     parameters:
       - $ref: "#/components/parameters/SessionId"
+      - $ref: "#/components/parameters/MinSeq"
     get:
       tags: [maps]
       operationId: nav2MapYaml
@@ -370,10 +378,12 @@ paths:
         "404": {$ref: "#/components/responses/NotFound"}
         "409": {$ref: "#/components/responses/NoSite"}
         "503": {$ref: "#/components/responses/Timeout"}
+        "504": {$ref: "#/components/responses/NotCaughtUp"}
 
   /v1/sessions/{id}/nav2/map.pgm:
     parameters:
       - $ref: "#/components/parameters/SessionId"
+      - $ref: "#/components/parameters/MinSeq"
     get:
       tags: [maps]
       operationId: nav2MapPgm
@@ -388,10 +398,12 @@ paths:
         "404": {$ref: "#/components/responses/NotFound"}
         "409": {$ref: "#/components/responses/NoSite"}
         "503": {$ref: "#/components/responses/Timeout"}
+        "504": {$ref: "#/components/responses/NotCaughtUp"}
 
   /v1/sessions/{id}/nav2/costmap.pgm:
     parameters:
       - $ref: "#/components/parameters/SessionId"
+      - $ref: "#/components/parameters/MinSeq"
     get:
       tags: [maps]
       operationId: nav2CostmapPgm
@@ -406,10 +418,12 @@ paths:
         "404": {$ref: "#/components/responses/NotFound"}
         "409": {$ref: "#/components/responses/NoSite"}
         "503": {$ref: "#/components/responses/Timeout"}
+        "504": {$ref: "#/components/responses/NotCaughtUp"}
 
   /v1/sessions/{id}/obstacles:
     parameters:
       - $ref: "#/components/parameters/SessionId"
+      - $ref: "#/components/parameters/MinSeq"
     get:
       tags: [evidence]
       operationId: listObstacles
@@ -430,10 +444,12 @@ paths:
         "404": {$ref: "#/components/responses/NotFound"}
         "409": {$ref: "#/components/responses/NoSite"}
         "503": {$ref: "#/components/responses/Timeout"}
+        "504": {$ref: "#/components/responses/NotCaughtUp"}
 
   /v1/sessions/{id}/observations:
     parameters:
       - $ref: "#/components/parameters/SessionId"
+      - $ref: "#/components/parameters/MinSeq"
     post:
       tags: [evidence]
       operationId: postScores
@@ -463,6 +479,7 @@ paths:
         "413": {$ref: "#/components/responses/TooLarge"}
         "422": {$ref: "#/components/responses/Invalid"}
         "503": {$ref: "#/components/responses/Timeout"}
+        "504": {$ref: "#/components/responses/NotCaughtUp"}
     get:
       tags: [evidence]
       operationId: listObservations
@@ -510,10 +527,12 @@ paths:
         "404": {$ref: "#/components/responses/NotFound"}
         "422": {$ref: "#/components/responses/Invalid"}
         "503": {$ref: "#/components/responses/Timeout"}
+        "504": {$ref: "#/components/responses/NotCaughtUp"}
 
   /v1/sessions/{id}/observations/{oid}:
     parameters:
       - $ref: "#/components/parameters/SessionId"
+      - $ref: "#/components/parameters/MinSeq"
       - name: oid
         in: path
         required: true
@@ -528,10 +547,12 @@ paths:
         "401": {$ref: "#/components/responses/Unauthorized"}
         "404": {$ref: "#/components/responses/NotFound"}
         "503": {$ref: "#/components/responses/Timeout"}
+        "504": {$ref: "#/components/responses/NotCaughtUp"}
 
   /v1/sessions/{id}/prompts:
     parameters:
       - $ref: "#/components/parameters/SessionId"
+      - $ref: "#/components/parameters/MinSeq"
     post:
       tags: [evidence]
       operationId: postPrompt
@@ -568,7 +589,7 @@ paths:
               schema: {$ref: "#/components/schemas/Problem"}
         "503": {$ref: "#/components/responses/Timeout"}
         "504":
-          description: "`sensor_timeout`: every attempt outlasted the sensor's time limit; no belief changed."
+          description: "`sensor_timeout`: every attempt outlasted the sensor's time limit; no belief changed. Or `not_caught_up`: a `min_seq` this replica has not reached in time."
           content:
             application/problem+json:
               schema: {$ref: "#/components/schemas/Problem"}
@@ -576,6 +597,7 @@ paths:
   /v1/sessions/{id}/plans:
     parameters:
       - $ref: "#/components/parameters/SessionId"
+      - $ref: "#/components/parameters/MinSeq"
     post:
       tags: [planning]
       operationId: plan
@@ -605,10 +627,12 @@ paths:
         "413": {$ref: "#/components/responses/TooLarge"}
         "422": {$ref: "#/components/responses/Invalid"}
         "503": {$ref: "#/components/responses/Timeout"}
+        "504": {$ref: "#/components/responses/NotCaughtUp"}
 
   /v1/sessions/{id}/costmap.png:
     parameters:
       - $ref: "#/components/parameters/SessionId"
+      - $ref: "#/components/parameters/MinSeq"
     get:
       tags: [planning]
       operationId: costmap
@@ -648,10 +672,12 @@ paths:
         "409": {$ref: "#/components/responses/NoSite"}
         "422": {$ref: "#/components/responses/Invalid"}
         "503": {$ref: "#/components/responses/Timeout"}
+        "504": {$ref: "#/components/responses/NotCaughtUp"}
 
   /v1/sessions/{id}/events:
     parameters:
       - $ref: "#/components/parameters/SessionId"
+      - $ref: "#/components/parameters/MinSeq"
     get:
       tags: [live]
       operationId: sessionEvents
@@ -737,6 +763,7 @@ paths:
           content:
             application/problem+json:
               schema: {$ref: "#/components/schemas/Problem"}
+        "504": {$ref: "#/components/responses/NotCaughtUp"}
 
 components:
   securitySchemes:
@@ -767,8 +794,27 @@ components:
         directory. A request that fails changed nothing; its key is released.
         A key that is empty, longer than 255 or not visible ASCII is 400
         `invalid_idempotency_key`.
+    MinSeq:
+      name: min_seq
+      in: query
+      required: false
+      schema: {type: integer, minimum: 0, format: int64}
+      description: |
+        Answer only once this replica has applied the session's change with
+        this sequence (the `X-Twinpath-Seq` of an earlier answer, from any
+        replica): a client that wrote on one replica and reads on another
+        sees its write. Waits at most `TWINPATH_MIN_SEQ_WAIT_MS` (2 s), then
+        504 `not_caught_up`. Every answer about a session carries
+        `X-Twinpath-Seq`, the session's sequence when it was sent; with
+        `--store nats://...`, while NATS is out of reach, reads also carry
+        `X-Twinpath-Stale-Seconds`.
 
   responses:
+    NotCaughtUp:
+      description: "`not_caught_up`: the request asked for `min_seq`, and this replica had not applied that change of the session within `TWINPATH_MIN_SEQ_WAIT_MS` (alone, without `--store`, it is answered at once). Nothing was done; `Retry-After: 1`."
+      content:
+        application/problem+json:
+          schema: {$ref: "#/components/schemas/Problem"}
     Malformed:
       description: "`malformed_json` (the body is not the JSON this route takes; `pointer` names the field), `malformed_query` or `invalid_idempotency_key`."
       content:
@@ -869,6 +915,7 @@ components:
             - too_many_subscribers
             - storage_unavailable
             - sensor_timeout
+            - not_caught_up
             - internal
         pointer:
           type: string

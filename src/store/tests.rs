@@ -306,7 +306,7 @@ fn a_durable_store_serves_every_session_as_it_was() {
             at_ms: store.now_ms(),
         };
         persist(
-            store.disk.as_ref(),
+            store.disk(),
             &a,
             Change::Retracted { id: ids[0] },
             Some(remembered.clone()),
@@ -320,7 +320,7 @@ fn a_durable_store_serves_every_session_as_it_was() {
         store.remove(&b.id).unwrap();
         // A writer that held the slot through the deletion cannot write.
         assert!(matches!(
-            persist(store.disk.as_ref(), &b, Change::Retracted { id: 1 }, None),
+            persist(store.disk(), &b, Change::Retracted { id: 1 }, None),
             Err(PersistError::Removed(_))
         ));
         let expect = state(&a);
@@ -431,7 +431,7 @@ fn a_failed_journal_write_changes_nothing_and_answers_storage_unavailable() {
             .prepare(reading(&[("cement-1", 1.0)]), store.now_ms())
             .unwrap();
         let e = persist(
-            store.disk.as_ref(),
+            store.disk(),
             &a,
             Change::Observed(Box::new(Stored::of(&o))),
             None,
