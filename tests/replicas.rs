@@ -562,3 +562,119 @@ async fn a_new_replica_catches_up_from_snapshots_and_the_log() {
         late[0].log()
     );
 }
+
+/// Reads an event stream until `want` event types have come (bounded).
+async fn events_until(mut response: reqwest::Response, want: &[&str]) -> Vec<(String, Value)> {
+    let mut buffer = String::new();
+    let mut out = Vec::new();
+    while out.len() < want.len() {
+        let chunk = tokio::time::timeout(Duration::from_secs(10), response.chunk())
+            .await
+            .expect("an event within 10 s")
+            .unwrap()
+            .expect("the stream goes on");
+        buffer.push_str(std::str::from_utf8(&chunk).unwrap());
+        while let Some(end) = buffer.find("\n\n") {
+            let block: String = buffer.drain(..end + 2).collect();
+            let field = |name: &str| {
+                block
+                    .lines()
+                    .find_map(|l| l.strip_prefix(name).map(|v| v.trim().to_string()))
+            };
+            if let (Some(kind), Some(data)) = (field("event:"), field("data:")) {
+                out.push((kind, serde_json::from_str(&data).unwrap()));
+            }
+        }
+    }
+    let kinds: Vec<&str> = out.iter().map(|(k, _)| k.as_str()).collect();
+    assert_eq!(kinds, want);
+    out
+}
+
+#[tokio::test(flavor = "multi_thread", worker_threads = 2)]
+async fn another_replica_streams_the_changes_and_a_deletion_ends_them() {
+    let nats = NatsServer::start("events");
+    let rs = replicas(&nats, 2, &[]).await;
+    let client = client();
+    let (id, created) = create(&client, &rs[0]).await;
+    let stream = client
+        .get(format!(
+            "{}/v1/sessions/{id}/events?min_seq={created}",
+            rs[1].base
+        ))
+        .send()
+        .await
+        .unwrap();
+    assert_eq!(stream.status(), StatusCode::OK);
+    let b = body(1, 1);
+    let (_, _, o) = post(&client, &rs[0].base, &id, "e-1", &b).await.unwrap();
+    let r = client
+        .delete(format!("{}/v1/sessions/{id}/observations/1", rs[0].base))
+        .send()
+        .await
+        .unwrap();
+    assert_eq!(r.status(), StatusCode::NO_CONTENT);
+    let r = client
+        .delete(format!("{}/v1/sessions/{id}", rs[0].base))
+        .send()
+        .await
+        .unwrap();
+    assert_eq!(r.status(), StatusCode::NO_CONTENT);
+    let got = events_until(stream, &["observation", "retraction", "deleted"]).await;
+    assert_eq!(
+        got[0].1, o,
+        "the observation as the writing replica answered it"
+    );
+    assert_eq!(got[1].1, json!({"id": 1}));
+    let gone = client
+        .get(format!("{}/v1/sessions/{id}", rs[1].base))
+        .send()
+        .await
+        .unwrap();
+    assert_eq!(gone.status(), StatusCode::NOT_FOUND);
+}
+
+#[tokio::test(flavor = "multi_thread", worker_threads = 2)]
+async fn idle_expiry_counts_a_use_on_any_replica_and_is_decided_once() {
+    let nats = NatsServer::start("expiry");
+    let rs = replicas(&nats, 2, &["--session-idle-secs", "2"]).await;
+    let client = client();
+    let (id, created) = create(&client, &rs[0]).await;
+    // Watched on one replica, read on none: used all the same, on both.
+    let stream = client
+        .get(format!(
+            "{}/v1/sessions/{id}/events?min_seq={created}",
+            rs[1].base
+        ))
+        .send()
+        .await
+        .unwrap();
+    tokio::time::sleep(Duration::from_secs(5)).await;
+    for r in &rs {
+        let there = client
+            .get(format!("{}/v1/sessions/{id}", r.base))
+            .send()
+            .await
+            .unwrap();
+        assert_eq!(there.status(), StatusCode::OK, "replica {}", r.port);
+    }
+    // Unwatched and unused, it expires: once, and on both.
+    drop(stream);
+    let (gone, _) = create(&client, &rs[0]).await;
+    let watch = client
+        .get(format!("{}/v1/sessions/{gone}/events", rs[0].base))
+        .send()
+        .await
+        .unwrap();
+    drop(watch);
+    tokio::time::sleep(Duration::from_secs(5)).await;
+    for r in &rs {
+        let status = client
+            .get(format!("{}/v1/sessions/{gone}", r.base))
+            .send()
+            .await
+            .unwrap()
+            .status();
+        assert_eq!(status, StatusCode::NOT_FOUND, "replica {}", r.port);
+    }
+}

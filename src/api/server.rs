@@ -69,6 +69,9 @@ async fn follow(
     let (ready, caught_up) = tokio::sync::oneshot::channel();
     let follower = state.clone();
     tokio::spawn(async move { follower.store.follow(ready).await });
+    let sharer = state.clone();
+    let every = sharer.config.session_idle() / 4;
+    tokio::spawn(async move { sharer.store.share_uses(every).await });
     let seq = caught_up.await.unwrap_or(0);
     tracing::info!(
         store = %url, snapshots = recovery.loaded, damaged = recovery.failed.len(),

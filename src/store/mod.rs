@@ -51,6 +51,9 @@ pub struct Slot {
     id: String,
     created_at: String,
     last_used_ms: AtomicU64,
+    /// The last use by a request to this replica (`last_used_ms` also
+    /// counts the uses other replicas share).
+    used_here_ms: AtomicU64,
     state: Arc<tokio::sync::RwLock<Session>>,
     keys: KeyTable,
     files: Option<Mutex<durable::SessionFiles>>,
@@ -85,6 +88,7 @@ impl Slot {
             id,
             created_at,
             last_used_ms: AtomicU64::new(now),
+            used_here_ms: AtomicU64::new(now),
             state: Arc::new(tokio::sync::RwLock::new(session)),
             keys,
             files: files.map(Mutex::new),
@@ -590,7 +594,9 @@ impl Store {
     /// The session with this id, marked as used now.
     pub fn get(&self, id: &str) -> Option<Arc<Slot>> {
         let slot = self.read_map().get(id).cloned()?;
-        slot.last_used_ms.store(self.now_ms(), Ordering::Relaxed);
+        let now = self.now_ms();
+        slot.last_used_ms.store(now, Ordering::Relaxed);
+        slot.used_here_ms.store(now, Ordering::Relaxed);
         Some(slot)
     }
 

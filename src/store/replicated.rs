@@ -175,6 +175,60 @@ impl Store {
         tokio::time::timeout(within, wait).await.unwrap_or(false)
     }
 
+    /// Shares this replica's uses of sessions with the others for ever, and
+    /// counts theirs here: every `every`, the ids of the sessions used (or
+    /// watched) since the last share go out, and the ids that come in are
+    /// marked used now. Each replica's sweep then sees a session used on any
+    /// replica as used. A no-op off the log.
+    pub async fn share_uses(&self, every: Duration) {
+        let Backend::Nats(nats) = &self.backend else {
+            return;
+        };
+        let receive = async {
+            loop {
+                match nats.uses().await {
+                    Ok(uses) => {
+                        let mut uses = std::pin::pin!(uses);
+                        while let Some(ids) = uses.next().await {
+                            let now = self.now_ms();
+                            let map = self.read_map();
+                            for slot in ids.iter().filter_map(|id| map.get(id)) {
+                                slot.last_used_ms.fetch_max(now, Ordering::Relaxed);
+                            }
+                        }
+                    }
+                    Err(e) => tracing::warn!(error = %e, "uses of other replicas not heard yet"),
+                }
+                tokio::time::sleep(Duration::from_secs(1)).await;
+            }
+        };
+        let send = async {
+            let mut tick = tokio::time::interval(every);
+            let every_ms = every.as_millis() as u64;
+            loop {
+                tick.tick().await;
+                let now = self.now_ms();
+                let used: Vec<String> = self
+                    .read_map()
+                    .values()
+                    .filter(|s| {
+                        // Only this replica's own uses: shared ones echoed
+                        // back would keep every session alive for ever.
+                        let here = s.used_here_ms.load(Ordering::Relaxed);
+                        s.events.subscribers() > 0 || now.saturating_sub(here) < every_ms
+                    })
+                    .map(|s| s.id.clone())
+                    .collect();
+                if !used.is_empty()
+                    && let Err(e) = nats.share_uses(&used).await
+                {
+                    tracing::debug!(error = %e, "uses not shared this time");
+                }
+            }
+        };
+        tokio::join!(receive, send);
+    }
+
     /// Follows the replicated log for ever, applying every change to the
     /// sessions; `ready` is told once the changes that were in the log when
     /// it started are applied (they publish no events: a replay, as a

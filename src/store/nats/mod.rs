@@ -37,6 +37,9 @@ pub const SUBJECTS: &str = "twinpath.sessions.>";
 pub const SNAPSHOTS: &str = "twinpath-snapshots";
 /// The object store of changes and snapshots too large for a message.
 pub const OBJECTS: &str = "twinpath-objects";
+/// The subject on which replicas share which sessions they used: idle
+/// expiry is decided once for all, so a use anywhere must count everywhere.
+pub const USES: &str = "twinpath.uses";
 /// How long a publish waits for its acknowledgement before the write is
 /// answered 503 `storage_unavailable`.
 pub const ACK_TIMEOUT: Duration = Duration::from_secs(5);
@@ -258,6 +261,26 @@ impl Nats {
             down_since,
             reconnected,
         })
+    }
+
+    /// Tells every replica that the sessions `ids` were used here (a read,
+    /// a live view): a plain NATS message on [`USES`], not kept in the stream.
+    pub async fn share_uses(&self, ids: &[String]) -> Result<(), String> {
+        let body = serde_json::to_vec(ids).map_err(|e| e.to_string())?;
+        self.client
+            .publish(USES, body.into())
+            .await
+            .map_err(|e| e.to_string())
+    }
+
+    /// The uses other replicas share: each message the ids of sessions used there.
+    pub async fn uses(&self) -> Result<impl Stream<Item = Vec<String>> + use<>, String> {
+        let subscriber = self
+            .client
+            .subscribe(USES)
+            .await
+            .map_err(|e| e.to_string())?;
+        Ok(subscriber.filter_map(|m| async move { serde_json::from_slice(&m.payload).ok() }))
     }
 
     /// Resolves at the next reconnection to NATS.
