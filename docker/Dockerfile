@@ -23,7 +23,6 @@ COPY --from=build /src/target/release/twinpath /usr/local/bin/twinpath
 COPY --from=build --chown=nonroot:nonroot /data /data
 VOLUME /data
 ENV TWINPATH_BIND=0.0.0.0:8080 \
-    TWINPATH_DATA_DIR=/data \
     RUST_LOG=info \
     TWINPATH_LOG_FORMAT=json
 EXPOSE 8080
@@ -31,4 +30,7 @@ USER nonroot:nonroot
 HEALTHCHECK --interval=10s --timeout=3s --start-period=5s --retries=3 \
   CMD ["/usr/local/bin/twinpath", "healthcheck"]
 ENTRYPOINT ["/usr/local/bin/twinpath"]
-CMD ["serve"]
+# The journal in /data by default, as a flag (not an environment default) so
+# a replica can run `serve` with TWINPATH_STORE instead: the two exclude
+# each other.
+CMD ["serve", "--data-dir", "/data"]
