@@ -5,6 +5,9 @@
 //! Nothing is skipped: without a `nats-server` on the `PATH` (or in
 //! `/usr/sbin`, where Debian puts it) the caller panics with how to install it.
 
+// The tests and the bench each use part of this module.
+#![allow(dead_code)]
+
 use std::net::TcpStream;
 use std::path::{Path, PathBuf};
 use std::process::{Child, Command, Stdio};
@@ -167,6 +170,11 @@ impl Replica {
             c.kill().unwrap();
             c.wait().unwrap();
         }
+    }
+
+    /// Its process id.
+    pub fn pid(&self) -> u32 {
+        self.child.as_ref().map_or(0, Child::id)
     }
 
     /// Its log so far (for a failing assertion's message).
