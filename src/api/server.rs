@@ -71,7 +71,7 @@ async fn follow(
     tokio::spawn(async move { follower.store.follow(ready).await });
     let sharer = state.clone();
     let every = sharer.config.session_idle() / 4;
-    tokio::spawn(async move { sharer.store.share_uses(every).await });
+    tokio::spawn(async move { sharer.store.share_with_replicas(every).await });
     let seq = caught_up.await.unwrap_or(0);
     tracing::info!(
         store = %url, snapshots = recovery.loaded, damaged = recovery.failed.len(),

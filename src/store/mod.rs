@@ -72,6 +72,15 @@ pub struct Slot {
     /// The answer to the request that created it, if it had a key (kept
     /// for the replicated log's snapshots).
     create_answer: Option<Remembered>,
+    /// Changes from the replicated log waiting for the session's lock: the
+    /// follower leaves them here rather than wait for a writer, and whoever
+    /// holds the lock next applies them ([`replicated`]).
+    inbox: Mutex<std::collections::VecDeque<replicated::Inbound>>,
+    /// Its settings, which never change after creation (read without the lock).
+    settings: Settings,
+    /// Until when this replica holds back its appends to the session: another
+    /// lost a race for it (the replicated log's fairness, ms since the epoch).
+    give_way_until_ms: AtomicU64,
 }
 
 impl Slot {
@@ -84,6 +93,7 @@ impl Slot {
         files: Option<durable::SessionFiles>,
         events: EventLimits,
     ) -> Slot {
+        let settings = session.settings;
         Slot {
             id,
             created_at,
@@ -97,6 +107,9 @@ impl Slot {
             seq: AtomicU64::new(0),
             since_snapshot: AtomicU64::new(0),
             create_answer: None,
+            inbox: Mutex::default(),
+            settings,
+            give_way_until_ms: AtomicU64::new(0),
         }
     }
 

@@ -12,7 +12,7 @@
 //! retraction of the same observation is 404, and a retry whose key was
 //! answered elsewhere replays that answer.
 
-use std::collections::HashMap;
+use std::collections::{HashMap, HashSet, VecDeque};
 use std::io;
 use std::sync::Arc;
 use std::sync::atomic::Ordering;
@@ -36,6 +36,10 @@ use crate::twin::Twin;
 /// and tends to win the next, and the pause lets the others find a gap.
 pub const MAX_ATTEMPTS: usize = 64;
 
+/// How long a replica holds back its next append to a session after
+/// another said it lost a race for it.
+pub const GIVE_WAY: Duration = Duration::from_millis(3);
+
 /// The longest pause between two attempts.
 const MAX_BACKOFF: Duration = Duration::from_millis(8);
 
@@ -49,6 +53,21 @@ async fn backoff(attempt: usize) {
 
 /// Snapshots fetched and rebuilt at once when a replica starts.
 const LOAD_CONCURRENCY: usize = 16;
+
+/// A change from the log waiting in a session's inbox, with the twin of
+/// its site built beforehand when it sets one.
+#[derive(Debug)]
+pub struct Inbound {
+    d: Delivered,
+    twin: Option<Twin>,
+}
+
+impl Slot {
+    /// The changes waiting for the session's lock.
+    fn waiting(&self) -> std::sync::MutexGuard<'_, VecDeque<Inbound>> {
+        self.inbox.lock().unwrap_or_else(|e| e.into_inner())
+    }
+}
 
 /// What applying a delivered change did.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
@@ -175,14 +194,44 @@ impl Store {
         tokio::time::timeout(within, wait).await.unwrap_or(false)
     }
 
-    /// Shares this replica's uses of sessions with the others for ever, and
-    /// counts theirs here: every `every`, the ids of the sessions used (or
-    /// watched) since the last share go out, and the ids that come in are
-    /// marked used now. Each replica's sweep then sees a session used on any
-    /// replica as used. A no-op off the log.
-    pub async fn share_uses(&self, every: Duration) {
+    /// Waits, before appending to `slot`'s session, while another replica
+    /// said it lost a race for it ([`GIVE_WAY`]): the replica that won the
+    /// last append is current and would win every next one, and the pause
+    /// is the gap the other needs.
+    async fn give_way(&self, slot: &Slot) {
+        let until = slot.give_way_until_ms.load(Ordering::Relaxed);
+        let now = self.now_ms();
+        if until > now {
+            tokio::time::sleep(Duration::from_millis(until - now).min(GIVE_WAY)).await;
+        }
+    }
+
+    /// Shares with the other replicas, for ever, what this one sees: its
+    /// uses of sessions (every `every`, the ids used or watched since the
+    /// last share; the ids that come in are marked used now, so each
+    /// replica's sweep sees a use on any replica), and the races for a
+    /// session it lost (the others then give way, [`Store::give_way`]). A
+    /// no-op off the log.
+    pub async fn share_with_replicas(&self, every: Duration) {
         let Backend::Nats(nats) = &self.backend else {
             return;
+        };
+        let contended = async {
+            loop {
+                match nats.contentions().await {
+                    Ok(ids) => {
+                        let mut ids = std::pin::pin!(ids);
+                        while let Some(id) = ids.next().await {
+                            let until = self.now_ms() + GIVE_WAY.as_millis() as u64;
+                            if let Some(slot) = self.read_map().get(&id) {
+                                slot.give_way_until_ms.fetch_max(until, Ordering::Relaxed);
+                            }
+                        }
+                    }
+                    Err(e) => tracing::warn!(error = %e, "races of other replicas not heard yet"),
+                }
+                tokio::time::sleep(Duration::from_secs(1)).await;
+            }
         };
         let receive = async {
             loop {
@@ -226,7 +275,7 @@ impl Store {
                 }
             }
         };
-        tokio::join!(receive, send);
+        tokio::join!(receive, send, contended);
     }
 
     /// Follows the replicated log for ever, applying every change to the
@@ -250,6 +299,9 @@ impl Store {
             }
         };
         let mut followed = 0;
+        // Sessions whose changes wait in their inbox for a writer's lock.
+        let mut pending = HashSet::new();
+        let mut retry = tokio::time::interval(Duration::from_millis(5));
         // Caught up once the change that had none after it is applied (or
         // at once, when the log was empty).
         let tell = |followed: u64, ready: &mut Option<tokio::sync::oneshot::Sender<u64>>| {
@@ -271,13 +323,18 @@ impl Store {
                         let change = tokio::select! {
                             change = changes.next() => change,
                             () = &mut reconnected => break,
+                            _ = retry.tick(), if !pending.is_empty() => {
+                                self.retry_pending(nats, &mut pending, ready.is_none()).await;
+                                continue;
+                            }
                         };
-                        let pending = match change {
+                        let behind = match change {
                             None => break,
-                            Some(Ok((d, pending))) => {
+                            Some(Ok((d, behind))) => {
                                 followed = d.seq;
-                                self.apply_delivered(nats, d, ready.is_none()).await;
-                                pending
+                                self.apply_delivered(nats, d, ready.is_none(), &mut pending)
+                                    .await;
+                                behind
                             }
                             // One change that cannot be read must not stop the others.
                             Some(Err(Unread::Damaged { seq, reason })) => {
@@ -290,7 +347,7 @@ impl Store {
                                 break;
                             }
                         };
-                        if pending == 0 {
+                        if behind == 0 {
                             tell(followed, &mut ready);
                         }
                     }
@@ -303,7 +360,13 @@ impl Store {
 
     /// Applies one change from the log to its session, creating, loading or
     /// removing the session as the change says.
-    async fn apply_delivered(&self, nats: &Nats, d: Delivered, live: bool) {
+    async fn apply_delivered(
+        &self,
+        nats: &Nats,
+        d: Delivered,
+        live: bool,
+        pending: &mut HashSet<String>,
+    ) {
         let now = self.now_ms();
         let found = self.read_map().get(&d.id).cloned();
         let slot = match (found, &d.event.change) {
@@ -320,36 +383,97 @@ impl Store {
             },
         };
         slot.last_used_ms.store(now, Ordering::Relaxed);
-        // A site is built before the lock is taken: it is the slow part.
+        // A site is built before it waits for the lock: it is the slow part.
         let twin = match &d.event.change {
             Change::Site { site } if d.seq > slot.seq() => {
-                let (site, settings) = (site.clone(), slot.settings().await);
+                let (site, settings) = (site.clone(), slot.settings);
                 task::blocking(move || site.build().map(|s| settings.twin(s)))
                     .await
                     .ok()
             }
             _ => None,
         };
-        let mut session = slot.state.clone().write_owned().await;
-        let outcome = match apply_to(&slot, &mut session, d.clone(), twin, live, now) {
-            Err(Fault::Gap) => match self.reload(nats, &slot, &mut session).await {
-                Ok(()) => apply_to(&slot, &mut session, d, None, live, now),
-                Err(e) => Err(Fault::Bad(e.to_string())),
-            },
-            other => other,
+        slot.waiting().push_back(Inbound { d, twin });
+        if !self.drain_now(nats, &slot, live).await {
+            pending.insert(slot.id.clone());
+        }
+    }
+
+    /// Applies what waits in `slot`'s inbox if its lock is free now; whether
+    /// it was (else the writer holding it applies them, or a later try).
+    async fn drain_now(&self, nats: &Nats, slot: &Slot, live: bool) -> bool {
+        let Ok(mut session) = slot.state.clone().try_write_owned() else {
+            return false;
         };
-        match outcome {
-            Ok(Outcome::Removed) => self.forget(&slot),
-            Ok(_) => {}
-            Err(Fault::Gap) => {
-                tracing::error!(session = %slot.id, "a change after a gap no snapshot fills; skipped")
-            }
-            Err(Fault::Bad(e)) => {
-                tracing::error!(session = %slot.id, error = %e, "a change from the log not applied")
+        if let Err(e) = self.drain(nats, slot, &mut session, live).await {
+            tracing::warn!(session = %slot.id, error = %e, "changes from the log wait for the next try");
+        }
+        true
+    }
+
+    /// Applies, in order, the changes waiting in `slot`'s inbox to its
+    /// `session` (whose write lock the caller holds): the follower's, and
+    /// the first step of every write (a write checks the newest state it has).
+    async fn drain(
+        &self,
+        nats: &Nats,
+        slot: &Slot,
+        session: &mut Session,
+        live: bool,
+    ) -> Result<(), PersistError> {
+        let mut applied = false;
+        loop {
+            let Some(Inbound { d, twin }) = slot.waiting().pop_front() else {
+                break;
+            };
+            let now = self.now_ms();
+            let outcome = match apply_to(slot, session, d.clone(), twin, live, now) {
+                Err(Fault::Gap) => {
+                    slot.waiting().push_front(Inbound {
+                        d: d.clone(),
+                        twin: None,
+                    });
+                    self.reload(nats, slot, session).await.map_err(log_error)?;
+                    slot.waiting().pop_front();
+                    apply_to(slot, session, d, None, live, now)
+                }
+                other => other,
+            };
+            applied = true;
+            match outcome {
+                Ok(Outcome::Removed) => {
+                    self.forget(slot);
+                    slot.waiting().clear();
+                    break;
+                }
+                Ok(_) => {}
+                Err(Fault::Gap) => {
+                    tracing::error!(session = %slot.id, "a change after a gap no snapshot fills; skipped")
+                }
+                Err(Fault::Bad(e)) => {
+                    tracing::error!(session = %slot.id, error = %e, "a change from the log not applied")
+                }
             }
         }
-        drop(session);
-        self.applied.send_modify(|n| *n += 1);
+        if applied {
+            self.applied.send_modify(|n| *n += 1);
+        }
+        Ok(())
+    }
+
+    /// Tries again the sessions whose changes wait for their lock.
+    async fn retry_pending(&self, nats: &Nats, pending: &mut HashSet<String>, live: bool) {
+        let ids: Vec<String> = pending.iter().cloned().collect();
+        for id in ids {
+            let slot = self.read_map().get(&id).cloned();
+            let done = match slot {
+                Some(slot) => slot.waiting().is_empty() || self.drain_now(nats, &slot, live).await,
+                None => true,
+            };
+            if done {
+                pending.remove(&id);
+            }
+        }
     }
 
     /// A session another replica created, built from its creation.
@@ -421,6 +545,11 @@ impl Store {
         slot: &Slot,
         session: &mut Session,
     ) -> Result<(), PersistError> {
+        // What the follower brought first: no round trip.
+        self.drain(nats, slot, session, true).await?;
+        if slot.removed.load(Ordering::SeqCst) {
+            return Ok(());
+        }
         for _ in 0..MAX_ATTEMPTS {
             let now = self.now_ms();
             let mut gap = false;
@@ -523,6 +652,7 @@ impl Store {
         claim: Option<Claim>,
     ) -> Result<(Applied, Option<Remembered>), WriteError> {
         let mut session = slot.state.clone().write_owned().await;
+        self.drain(nats, slot, &mut session, true).await?;
         // A site's check reads no state: it is made once and kept.
         let (mut site, write) = match write {
             Write::Site(twin) => (Some(twin), None),
@@ -532,10 +662,17 @@ impl Store {
             if slot.removed.load(Ordering::SeqCst) {
                 return Err(PersistError::Removed(slot.id.clone()).into());
             }
+            // A retry whose first attempt was stored after all (its answer
+            // lost to a NATS outage), or that another replica answered, met
+            // that answer in what was just applied: it is replayed, not run twice.
+            if let Some(r) = claim.as_ref().and_then(Claim::answered) {
+                return Err(WriteError::Answered(r));
+            }
             if attempt > 0 {
                 backoff(attempt).await;
                 metrics::counter!("twinpath_log_conflicts_total").increment(1);
             }
+            self.give_way(slot).await;
             let now = self.now_ms();
             let checked = match (site.take(), &write) {
                 (Some(twin), _) => Checked::Site(twin),
@@ -561,10 +698,8 @@ impl Store {
                     if let Checked::Site(twin) = checked {
                         site = Some(twin);
                     }
+                    nats.contend(&slot.id).await;
                     self.catch_up(nats, slot, &mut session).await?;
-                    if let Some(r) = claim.as_ref().and_then(Claim::answered) {
-                        return Err(WriteError::Answered(r));
-                    }
                 }
                 Err(AppendError::Unavailable(e)) => return Err(PersistError::Log(e).into()),
             }
@@ -587,6 +722,9 @@ impl Store {
     ) -> io::Result<bool> {
         let runtime = tokio::runtime::Handle::current();
         let mut session = slot.state.blocking_write();
+        runtime
+            .block_on(self.drain(nats, slot, &mut session, true))
+            .map_err(io::Error::other)?;
         for _ in 0..MAX_ATTEMPTS {
             if slot.removed.load(Ordering::SeqCst) || !still(slot) {
                 return Ok(false);

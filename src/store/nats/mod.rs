@@ -40,6 +40,9 @@ pub const OBJECTS: &str = "twinpath-objects";
 /// The subject on which replicas share which sessions they used: idle
 /// expiry is decided once for all, so a use anywhere must count everywhere.
 pub const USES: &str = "twinpath.uses";
+/// The subject on which a replica says it lost a race for a session: the
+/// others give way to it for a moment.
+pub const CONTENDED: &str = "twinpath.contended";
 /// How long a publish waits for its acknowledgement before the write is
 /// answered 503 `storage_unavailable`.
 pub const ACK_TIMEOUT: Duration = Duration::from_secs(5);
@@ -161,6 +164,8 @@ pub struct Nats {
     down_since: Arc<Mutex<Option<Instant>>>,
     /// Counts reconnections: a consumer made before one is made again.
     reconnected: tokio::sync::watch::Receiver<u64>,
+    /// This replica's name on [`CONTENDED`], drawn at start.
+    replica: String,
 }
 
 impl std::fmt::Debug for Nats {
@@ -260,6 +265,7 @@ impl Nats {
             max_payload,
             down_since,
             reconnected,
+            replica: uuid::Uuid::new_v4().simple().to_string(),
         })
     }
 
@@ -281,6 +287,31 @@ impl Nats {
             .await
             .map_err(|e| e.to_string())?;
         Ok(subscriber.filter_map(|m| async move { serde_json::from_slice(&m.payload).ok() }))
+    }
+
+    /// Tells the other replicas that this one lost a race for session `id`
+    /// (a plain NATS message; lost with NATS, which is harmless).
+    pub async fn contend(&self, id: &str) {
+        let body = format!("{} {id}", self.replica);
+        let _ = self.client.publish(CONTENDED, body.into()).await;
+    }
+
+    /// The sessions other replicas lost races for, as they say so.
+    pub async fn contentions(&self) -> Result<impl Stream<Item = String> + use<>, String> {
+        let subscriber = self
+            .client
+            .subscribe(CONTENDED)
+            .await
+            .map_err(|e| e.to_string())?;
+        let me = self.replica.clone();
+        Ok(subscriber.filter_map(move |m| {
+            let said = std::str::from_utf8(&m.payload)
+                .ok()
+                .and_then(|t| t.split_once(' '))
+                .filter(|(replica, _)| *replica != me)
+                .map(|(_, id)| id.to_string());
+            async move { said }
+        }))
     }
 
     /// Resolves at the next reconnection to NATS.
