@@ -529,6 +529,22 @@ async fn a_new_replica_catches_up_from_snapshots_and_the_log() {
     }
     // Snapshots are written in the background: let the last settle.
     tokio::time::sleep(Duration::from_millis(500)).await;
+    // The log was purged below them: it holds far fewer changes than were made.
+    let js = async_nats::jetstream::new(async_nats::connect(nats.url()).await.unwrap());
+    let held = js
+        .get_stream("TWINPATH")
+        .await
+        .unwrap()
+        .get_info()
+        .await
+        .unwrap()
+        .state
+        .messages;
+    let made = (SESSIONS * (PER_SESSION + 2)) as u64;
+    assert!(
+        held < made / 2,
+        "{held} of {made} changes still in the stream"
+    );
     let late = replicas(&nats, 1, &[]).await;
     for (s, id) in ids.iter().enumerate() {
         let expect = sums(
