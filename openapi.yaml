@@ -232,20 +232,22 @@ paths:
           content:
             application/json:
               schema: {$ref: "#/components/schemas/Session"}
+        "400": {$ref: "#/components/responses/Malformed"}
         "401": {$ref: "#/components/responses/Unauthorized"}
         "404": {$ref: "#/components/responses/NotFound"}
         "503": {$ref: "#/components/responses/Timeout"}
-        "504": {$ref: "#/components/responses/NotCaughtUp"}
+        "409": {$ref: "#/components/responses/NotCaughtUp"}
     delete:
       tags: [sessions]
       operationId: deleteSession
       summary: Delete a session.
       responses:
         "204": {description: Deleted.}
+        "400": {$ref: "#/components/responses/Malformed"}
         "401": {$ref: "#/components/responses/Unauthorized"}
         "404": {$ref: "#/components/responses/NotFound"}
         "503": {$ref: "#/components/responses/Timeout"}
-        "504": {$ref: "#/components/responses/NotCaughtUp"}
+        "409": {$ref: "#/components/responses/NotCaughtUp"}
 
   /v1/sessions/{id}/site:
     parameters:
@@ -332,7 +334,7 @@ paths:
               schema: {$ref: "#/components/schemas/Problem"}
         "422": {$ref: "#/components/responses/Invalid"}
         "503": {$ref: "#/components/responses/Timeout"}
-        "504": {$ref: "#/components/responses/NotCaughtUp"}
+        "409": {$ref: "#/components/responses/NotCaughtUp"}
 
   /v1/sessions/{id}/site.geojson:
     parameters:
@@ -354,11 +356,11 @@ paths:
           content:
             application/geo+json:
               schema: {$ref: "#/components/schemas/SiteGeoJson"}
+        "400": {$ref: "#/components/responses/Malformed"}
         "401": {$ref: "#/components/responses/Unauthorized"}
         "404": {$ref: "#/components/responses/NotFound"}
         "409": {$ref: "#/components/responses/NoSite"}
         "503": {$ref: "#/components/responses/Timeout"}
-        "504": {$ref: "#/components/responses/NotCaughtUp"}
 
   /v1/sessions/{id}/nav2/map.yaml:
     parameters:
@@ -374,11 +376,11 @@ paths:
           content:
             application/yaml:
               schema: {type: string}
+        "400": {$ref: "#/components/responses/Malformed"}
         "401": {$ref: "#/components/responses/Unauthorized"}
         "404": {$ref: "#/components/responses/NotFound"}
         "409": {$ref: "#/components/responses/NoSite"}
         "503": {$ref: "#/components/responses/Timeout"}
-        "504": {$ref: "#/components/responses/NotCaughtUp"}
 
   /v1/sessions/{id}/nav2/map.pgm:
     parameters:
@@ -394,11 +396,11 @@ paths:
           content:
             image/x-portable-graymap:
               schema: {type: string, format: binary}
+        "400": {$ref: "#/components/responses/Malformed"}
         "401": {$ref: "#/components/responses/Unauthorized"}
         "404": {$ref: "#/components/responses/NotFound"}
         "409": {$ref: "#/components/responses/NoSite"}
         "503": {$ref: "#/components/responses/Timeout"}
-        "504": {$ref: "#/components/responses/NotCaughtUp"}
 
   /v1/sessions/{id}/nav2/costmap.pgm:
     parameters:
@@ -414,11 +416,11 @@ paths:
           content:
             image/x-portable-graymap:
               schema: {type: string, format: binary}
+        "400": {$ref: "#/components/responses/Malformed"}
         "401": {$ref: "#/components/responses/Unauthorized"}
         "404": {$ref: "#/components/responses/NotFound"}
         "409": {$ref: "#/components/responses/NoSite"}
         "503": {$ref: "#/components/responses/Timeout"}
-        "504": {$ref: "#/components/responses/NotCaughtUp"}
 
   /v1/sessions/{id}/obstacles:
     parameters:
@@ -440,11 +442,11 @@ paths:
                   obstacles:
                     type: array
                     items: {$ref: "#/components/schemas/Obstacle"}
+        "400": {$ref: "#/components/responses/Malformed"}
         "401": {$ref: "#/components/responses/Unauthorized"}
         "404": {$ref: "#/components/responses/NotFound"}
         "409": {$ref: "#/components/responses/NoSite"}
         "503": {$ref: "#/components/responses/Timeout"}
-        "504": {$ref: "#/components/responses/NotCaughtUp"}
 
   /v1/sessions/{id}/observations:
     parameters:
@@ -479,7 +481,6 @@ paths:
         "413": {$ref: "#/components/responses/TooLarge"}
         "422": {$ref: "#/components/responses/Invalid"}
         "503": {$ref: "#/components/responses/Timeout"}
-        "504": {$ref: "#/components/responses/NotCaughtUp"}
     get:
       tags: [evidence]
       operationId: listObservations
@@ -527,7 +528,7 @@ paths:
         "404": {$ref: "#/components/responses/NotFound"}
         "422": {$ref: "#/components/responses/Invalid"}
         "503": {$ref: "#/components/responses/Timeout"}
-        "504": {$ref: "#/components/responses/NotCaughtUp"}
+        "409": {$ref: "#/components/responses/NotCaughtUp"}
 
   /v1/sessions/{id}/observations/{oid}:
     parameters:
@@ -544,10 +545,11 @@ paths:
       summary: Retract one observation exactly.
       responses:
         "204": {description: Retracted; every belief is as if it had never been fused.}
+        "400": {$ref: "#/components/responses/Malformed"}
         "401": {$ref: "#/components/responses/Unauthorized"}
         "404": {$ref: "#/components/responses/NotFound"}
         "503": {$ref: "#/components/responses/Timeout"}
-        "504": {$ref: "#/components/responses/NotCaughtUp"}
+        "409": {$ref: "#/components/responses/NotCaughtUp"}
 
   /v1/sessions/{id}/prompts:
     parameters:
@@ -589,7 +591,7 @@ paths:
               schema: {$ref: "#/components/schemas/Problem"}
         "503": {$ref: "#/components/responses/Timeout"}
         "504":
-          description: "`sensor_timeout`: every attempt outlasted the sensor's time limit; no belief changed. Or `not_caught_up`: a `min_seq` this replica has not reached in time."
+          description: "`sensor_timeout`: every attempt outlasted the sensor's time limit; no belief changed."
           content:
             application/problem+json:
               schema: {$ref: "#/components/schemas/Problem"}
@@ -627,7 +629,6 @@ paths:
         "413": {$ref: "#/components/responses/TooLarge"}
         "422": {$ref: "#/components/responses/Invalid"}
         "503": {$ref: "#/components/responses/Timeout"}
-        "504": {$ref: "#/components/responses/NotCaughtUp"}
 
   /v1/sessions/{id}/costmap.png:
     parameters:
@@ -672,7 +673,6 @@ paths:
         "409": {$ref: "#/components/responses/NoSite"}
         "422": {$ref: "#/components/responses/Invalid"}
         "503": {$ref: "#/components/responses/Timeout"}
-        "504": {$ref: "#/components/responses/NotCaughtUp"}
 
   /v1/sessions/{id}/events:
     parameters:
@@ -752,6 +752,7 @@ paths:
                   - properties:
                       event: {const: reset}
                       data: {contentSchema: {$ref: "#/components/schemas/ResetEvent"}}
+        "400": {$ref: "#/components/responses/Malformed"}
         "401": {$ref: "#/components/responses/Unauthorized"}
         "404": {$ref: "#/components/responses/NotFound"}
         "503":
@@ -763,7 +764,7 @@ paths:
           content:
             application/problem+json:
               schema: {$ref: "#/components/schemas/Problem"}
-        "504": {$ref: "#/components/responses/NotCaughtUp"}
+        "409": {$ref: "#/components/responses/NotCaughtUp"}
 
 components:
   securitySchemes:
@@ -804,14 +805,14 @@ components:
         this sequence (the `X-Twinpath-Seq` of an earlier answer, from any
         replica): a client that wrote on one replica and reads on another
         sees its write. Waits at most `TWINPATH_MIN_SEQ_WAIT_MS` (2 s), then
-        504 `not_caught_up`. Every answer about a session carries
+        409 `not_caught_up`. Every answer about a session carries
         `X-Twinpath-Seq`, the session's sequence when it was sent; with
         `--store nats://...`, while NATS is out of reach, reads also carry
         `X-Twinpath-Stale-Seconds`.
 
   responses:
     NotCaughtUp:
-      description: "`not_caught_up`: the request asked for `min_seq`, and this replica had not applied that change of the session within `TWINPATH_MIN_SEQ_WAIT_MS` (alone, without `--store`, it is answered at once). Nothing was done; `Retry-After: 1`."
+      description: "`not_caught_up`: the request asked for `min_seq`, and this replica had not applied that change of the session within `TWINPATH_MIN_SEQ_WAIT_MS` (alone, without `--store`, it is answered at once). Nothing was done; `Retry-After: 1`: retry, here or on the replica that answered the write."
       content:
         application/problem+json:
           schema: {$ref: "#/components/schemas/Problem"}
@@ -831,7 +832,7 @@ components:
         application/problem+json:
           schema: {$ref: "#/components/schemas/Problem"}
     NoSite:
-      description: "`no_site`: the session has no site yet."
+      description: "`no_site`: the session has no site yet. Or `not_caught_up`: the request asked for `min_seq`, and this replica had not applied that change of the session within `TWINPATH_MIN_SEQ_WAIT_MS` (at once without `--store`); nothing was done, `Retry-After: 1`."
       content:
         application/problem+json:
           schema: {$ref: "#/components/schemas/Problem"}
@@ -887,6 +888,7 @@ components:
             - not_found
             - method_not_allowed
             - no_site
+            - not_caught_up
             - payload_too_large
             - prompt_too_long
             - unsupported_media_type
@@ -915,7 +917,6 @@ components:
             - too_many_subscribers
             - storage_unavailable
             - sensor_timeout
-            - not_caught_up
             - internal
         pointer:
           type: string

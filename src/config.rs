@@ -134,7 +134,7 @@ pub struct ServeConfig {
     #[arg(long, env = "TWINPATH_NATS_REPLICAS", default_value_t = 1, value_parser = clap::value_parser!(u8).range(1..=5))]
     pub nats_replicas: u8,
     /// Longest wait of a read with `?min_seq=` for this replica to apply
-    /// that change, milliseconds; past it 504 `not_caught_up`.
+    /// that change, milliseconds; past it 409 `not_caught_up`.
     #[arg(long, env = "TWINPATH_MIN_SEQ_WAIT_MS", default_value_t = 2_000)]
     pub min_seq_wait_ms: u64,
     /// When journal writes reach the disk: before each answer (`always`), on

@@ -481,7 +481,7 @@ async fn a_key_retried_on_another_replica_replays_the_first_answer() {
         .send()
         .await
         .unwrap();
-    assert_eq!(far.status(), StatusCode::GATEWAY_TIMEOUT);
+    assert_eq!(far.status(), StatusCode::CONFLICT);
     assert_eq!(far.json::<Value>().await.unwrap()["code"], "not_caught_up");
 }
 

@@ -48,6 +48,7 @@ codes! {
     NotFound = "not_found", NOT_FOUND, "No such route";
     MethodNotAllowed = "method_not_allowed", METHOD_NOT_ALLOWED, "The route does not take this method";
     NoSite = "no_site", CONFLICT, "The session has no site yet";
+    NotCaughtUp = "not_caught_up", CONFLICT, "This replica has not applied the change asked for yet";
     PayloadTooLarge = "payload_too_large", PAYLOAD_TOO_LARGE, "The body is over the limit";
     PromptTooLong = "prompt_too_long", PAYLOAD_TOO_LARGE, "The prompt is over the limit";
     UnsupportedMediaType = "unsupported_media_type", UNSUPPORTED_MEDIA_TYPE, "Not a site format";
@@ -74,9 +75,8 @@ codes! {
     Timeout = "timeout", SERVICE_UNAVAILABLE, "The request took longer than the server allows";
     Overloaded = "overloaded", SERVICE_UNAVAILABLE, "The server is busy: retry after the Retry-After seconds";
     TooManySubscribers = "too_many_subscribers", SERVICE_UNAVAILABLE, "The session has its limit of event streams open";
-    StorageUnavailable = "storage_unavailable", SERVICE_UNAVAILABLE, "The change could not be written to disk";
+    StorageUnavailable = "storage_unavailable", SERVICE_UNAVAILABLE, "The change could not be stored";
     SensorTimeout = "sensor_timeout", GATEWAY_TIMEOUT, "The model server did not answer in time";
-    NotCaughtUp = "not_caught_up", GATEWAY_TIMEOUT, "This replica has not applied the change asked for yet";
     Internal = "internal", INTERNAL_SERVER_ERROR, "Internal error";
 }
 

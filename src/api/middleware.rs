@@ -205,7 +205,7 @@ fn take_min_seq(req: &mut Request) -> Result<Option<u64>, ApiError> {
 
 /// On a session's routes: a request with `?min_seq=N` waits (at most
 /// `--min-seq-wait-ms`) until this replica has applied the session's change
-/// `N`, else 504 `not_caught_up`; every answer names the session's
+/// `N`, else 409 `not_caught_up`; every answer names the session's
 /// sequence in `X-Twinpath-Seq` (at least that of the change it made or
 /// the state it read), and while the replicated log is out of reach reads
 /// say for how long in `X-Twinpath-Stale-Seconds`.
