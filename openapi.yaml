@@ -383,6 +383,7 @@ paths:
   /v1/sessions/{id}:
     parameters:
       - $ref: "#/components/parameters/SessionId"
+      - $ref: "#/components/parameters/MinSeq"
     get:
       tags: [sessions]
       operationId: readSession
@@ -429,9 +430,11 @@ paths:
                 },
                 "observations": 2
               }
+        "400": {$ref: "#/components/responses/Malformed"}
         "401": {$ref: "#/components/responses/Unauthorized"}
         "404": {$ref: "#/components/responses/NotFound"}
         "503": {$ref: "#/components/responses/Timeout"}
+        "409": {$ref: "#/components/responses/NotCaughtUp"}
     delete:
       tags: [sessions]
       operationId: deleteSession
@@ -443,9 +446,11 @@ paths:
           description: "Deleted."
           headers:
             X-Request-Id: {$ref: "#/components/headers/XRequestId"}
+        "400": {$ref: "#/components/responses/Malformed"}
         "401": {$ref: "#/components/responses/Unauthorized"}
         "404": {$ref: "#/components/responses/NotFound"}
         "503": {$ref: "#/components/responses/Timeout"}
+        "409": {$ref: "#/components/responses/NotCaughtUp"}
 
   /v1/sessions/{id}/site:
     parameters:
@@ -465,6 +470,7 @@ paths:
       parameters:
         - $ref: "#/components/parameters/IfNoneMatch"
         - $ref: "#/components/parameters/XRequestId"
+        - $ref: "#/components/parameters/MinSeq"
       responses:
         "200":
           description: The site.
@@ -516,7 +522,7 @@ paths:
         "401": {$ref: "#/components/responses/Unauthorized"}
         "404": {$ref: "#/components/responses/NotFound"}
         "409":
-          description: "`no_site`, or `not_exportable`: the site lies over a Nav2 map."
+          description: "`no_site`; `not_exportable`: the site lies over a Nav2 map; or `not_caught_up` (see `min_seq`)."
           headers:
             X-Request-Id: {$ref: "#/components/headers/XRequestId"}
           content:
@@ -686,10 +692,12 @@ paths:
               schema: {$ref: "#/components/schemas/Problem"}
         "422": {$ref: "#/components/responses/Invalid"}
         "503": {$ref: "#/components/responses/Timeout"}
+        "409": {$ref: "#/components/responses/NotCaughtUp"}
 
   /v1/sessions/{id}/site.geojson:
     parameters:
       - $ref: "#/components/parameters/SessionId"
+      - $ref: "#/components/parameters/MinSeq"
     get:
       tags: [sessions]
       operationId: exportSiteGeoJson
@@ -764,7 +772,7 @@ paths:
         "401": {$ref: "#/components/responses/Unauthorized"}
         "404": {$ref: "#/components/responses/NotFound"}
         "409":
-          description: "`no_site`, or `not_exportable`: `crs=wgs84` of a site that is not georeferenced."
+          description: "`no_site`; `not_exportable`: `crs=wgs84` of a site that is not georeferenced; or `not_caught_up` (see `min_seq`)."
           content:
             application/problem+json:
               schema: {$ref: "#/components/schemas/Problem"}
@@ -773,6 +781,7 @@ paths:
   /v1/sessions/{id}/nav2/map.yaml:
     parameters:
       - $ref: "#/components/parameters/SessionId"
+      - $ref: "#/components/parameters/MinSeq"
     get:
       tags: [maps]
       operationId: nav2MapYaml
@@ -799,6 +808,7 @@ paths:
                 occupied_thresh: 0.65
                 free_thresh: 0.25
         "304": {$ref: "#/components/responses/NotModified"}
+        "400": {$ref: "#/components/responses/Malformed"}
         "401": {$ref: "#/components/responses/Unauthorized"}
         "404": {$ref: "#/components/responses/NotFound"}
         "409": {$ref: "#/components/responses/NoSite"}
@@ -807,6 +817,7 @@ paths:
   /v1/sessions/{id}/nav2/map.pgm:
     parameters:
       - $ref: "#/components/parameters/SessionId"
+      - $ref: "#/components/parameters/MinSeq"
     get:
       tags: [maps]
       operationId: nav2MapPgm
@@ -825,6 +836,7 @@ paths:
             image/x-portable-graymap:
               schema: {type: string, format: binary}
         "304": {$ref: "#/components/responses/NotModified"}
+        "400": {$ref: "#/components/responses/Malformed"}
         "401": {$ref: "#/components/responses/Unauthorized"}
         "404": {$ref: "#/components/responses/NotFound"}
         "409": {$ref: "#/components/responses/NoSite"}
@@ -833,6 +845,7 @@ paths:
   /v1/sessions/{id}/nav2/costmap.pgm:
     parameters:
       - $ref: "#/components/parameters/SessionId"
+      - $ref: "#/components/parameters/MinSeq"
     get:
       tags: [maps]
       operationId: nav2CostmapPgm
@@ -851,6 +864,7 @@ paths:
             image/x-portable-graymap:
               schema: {type: string, format: binary}
         "304": {$ref: "#/components/responses/NotModified"}
+        "400": {$ref: "#/components/responses/Malformed"}
         "401": {$ref: "#/components/responses/Unauthorized"}
         "404": {$ref: "#/components/responses/NotFound"}
         "409": {$ref: "#/components/responses/NoSite"}
@@ -859,6 +873,7 @@ paths:
   /v1/sessions/{id}/obstacles:
     parameters:
       - $ref: "#/components/parameters/SessionId"
+      - $ref: "#/components/parameters/MinSeq"
     get:
       tags: [evidence]
       operationId: listObstacles
@@ -917,6 +932,7 @@ paths:
                 ]
               }
         "304": {$ref: "#/components/responses/NotModified"}
+        "400": {$ref: "#/components/responses/Malformed"}
         "401": {$ref: "#/components/responses/Unauthorized"}
         "404": {$ref: "#/components/responses/NotFound"}
         "409": {$ref: "#/components/responses/NoSite"}
@@ -925,6 +941,7 @@ paths:
   /v1/sessions/{id}/observations:
     parameters:
       - $ref: "#/components/parameters/SessionId"
+      - $ref: "#/components/parameters/MinSeq"
     post:
       tags: [evidence]
       operationId: postScores
@@ -1056,10 +1073,12 @@ paths:
         "404": {$ref: "#/components/responses/NotFound"}
         "422": {$ref: "#/components/responses/Invalid"}
         "503": {$ref: "#/components/responses/Timeout"}
+        "409": {$ref: "#/components/responses/NotCaughtUp"}
 
   /v1/sessions/{id}/observations/{oid}:
     parameters:
       - $ref: "#/components/parameters/SessionId"
+      - $ref: "#/components/parameters/MinSeq"
       - name: oid
         in: path
         required: true
@@ -1077,13 +1096,16 @@ paths:
           description: "Retracted; every belief is as if it had never been fused."
           headers:
             X-Request-Id: {$ref: "#/components/headers/XRequestId"}
+        "400": {$ref: "#/components/responses/Malformed"}
         "401": {$ref: "#/components/responses/Unauthorized"}
         "404": {$ref: "#/components/responses/NotFound"}
         "503": {$ref: "#/components/responses/Timeout"}
+        "409": {$ref: "#/components/responses/NotCaughtUp"}
 
   /v1/sessions/{id}/prompts:
     parameters:
       - $ref: "#/components/parameters/SessionId"
+      - $ref: "#/components/parameters/MinSeq"
     post:
       tags: [evidence]
       operationId: postPrompt
@@ -1171,6 +1193,7 @@ paths:
   /v1/sessions/{id}/plans:
     parameters:
       - $ref: "#/components/parameters/SessionId"
+      - $ref: "#/components/parameters/MinSeq"
     post:
       tags: [planning]
       operationId: plan
@@ -1332,6 +1355,7 @@ paths:
   /v1/sessions/{id}/costmap.png:
     parameters:
       - $ref: "#/components/parameters/SessionId"
+      - $ref: "#/components/parameters/MinSeq"
     get:
       tags: [planning]
       operationId: costmap
@@ -1397,6 +1421,7 @@ paths:
   /v1/sessions/{id}/events:
     parameters:
       - $ref: "#/components/parameters/SessionId"
+      - $ref: "#/components/parameters/MinSeq"
     get:
       tags: [live]
       operationId: sessionEvents
@@ -1477,6 +1502,7 @@ paths:
                   - properties:
                       event: {const: reset}
                       data: {contentSchema: {$ref: "#/components/schemas/ResetEvent"}}
+        "400": {$ref: "#/components/responses/Malformed"}
         "401": {$ref: "#/components/responses/Unauthorized"}
         "404": {$ref: "#/components/responses/NotFound"}
         "503":
@@ -1488,6 +1514,7 @@ paths:
           content:
             application/problem+json:
               schema: {$ref: "#/components/schemas/Problem"}
+        "409": {$ref: "#/components/responses/NotCaughtUp"}
 
 components:
   securitySchemes:
@@ -1550,6 +1577,20 @@ components:
         directory. A request that fails changed nothing; its key is released.
         A key that is empty, longer than 255 or not visible ASCII is 400
         `invalid_idempotency_key`.
+    MinSeq:
+      name: min_seq
+      in: query
+      required: false
+      schema: {type: integer, minimum: 0, format: int64}
+      description: |
+        Answer only once this replica has applied the session's change with
+        this sequence (the `X-Twinpath-Seq` of an earlier answer, from any
+        replica): a client that wrote on one replica and reads on another
+        sees its write. Waits at most `TWINPATH_MIN_SEQ_WAIT_MS` (2 s), then
+        409 `not_caught_up`. Every answer about a session carries
+        `X-Twinpath-Seq`, the session's sequence when it was sent; with
+        `--store nats://...`, while NATS is out of reach, reads also carry
+        `X-Twinpath-Stale-Seconds`.
 
   responses:
     NotModified:
@@ -1558,6 +1599,13 @@ components:
         X-Request-Id: {$ref: "#/components/headers/XRequestId"}
         ETag: {$ref: "#/components/headers/ETag"}
         Cache-Control: {$ref: "#/components/headers/CacheControl"}
+    NotCaughtUp:
+      description: "`not_caught_up`: the request asked for `min_seq`, and this replica had not applied that change of the session within `TWINPATH_MIN_SEQ_WAIT_MS` (alone, without `--store`, it is answered at once). Nothing was done; `Retry-After: 1`: retry, here or on the replica that answered the write."
+      headers:
+        X-Request-Id: {$ref: "#/components/headers/XRequestId"}
+      content:
+        application/problem+json:
+          schema: {$ref: "#/components/schemas/Problem"}
     Malformed:
       description: "`malformed_json` (the body is not the JSON this route takes; `pointer` names the field), `malformed_query` or `invalid_idempotency_key`."
       headers:
@@ -1605,7 +1653,7 @@ components:
             "code": "unknown_session"
           }
     NoSite:
-      description: "`no_site`: the session has no site yet."
+      description: "`no_site`: the session has no site yet. Or `not_caught_up`: the request asked for `min_seq`, and this replica had not applied that change of the session within `TWINPATH_MIN_SEQ_WAIT_MS` (at once without `--store`); nothing was done, `Retry-After: 1`."
       headers:
         X-Request-Id: {$ref: "#/components/headers/XRequestId"}
       content:
@@ -1714,6 +1762,7 @@ components:
             - method_not_allowed
             - no_site
             - not_exportable
+            - not_caught_up
             - payload_too_large
             - prompt_too_long
             - unsupported_media_type

@@ -6,6 +6,11 @@
 #     also Ollama, an init step that pulls the model into it, and a second
 #     twinpath on 127.0.0.1:8081 whose default sensor is that model; it starts
 #     only once the model is there, so its first prompt is not a 502.
+#   docker compose -f docker/compose.yaml --profile replicas up --build
+#     also a three-node NATS JetStream cluster, two twinpath replicas on it
+#     (sessions kept three times over, no disk of their own) and HAProxy in
+#     front of them on 127.0.0.1:8090: either replica serves every session,
+#     and either may go.
 #
 # Published on loopback by default: to serve other machines, set
 # TWINPATH_PUBLISH=0.0.0.0 and TWINPATH_API_KEYS (comma-separated) together.
@@ -89,7 +94,65 @@ services:
         condition: service_healthy
     restart: "no"
 
+  # The replicated store: three JetStream servers in one cluster, so a
+  # stream kept three times over loses nothing to the loss of one.
+  nats-1: &nats
+    image: nats:2.10.24-alpine
+    profiles: ["replicas"]
+    command: ["--name", "nats-1", "-js", "-sd", "/data", "-m", "8222",
+              "--cluster_name", "twinpath", "--cluster", "nats://0.0.0.0:6222",
+              "--routes", "nats://nats-2:6222,nats://nats-3:6222"]
+    volumes:
+      - nats-1:/data
+    restart: unless-stopped
+  nats-2:
+    <<: *nats
+    command: ["--name", "nats-2", "-js", "-sd", "/data", "-m", "8222",
+              "--cluster_name", "twinpath", "--cluster", "nats://0.0.0.0:6222",
+              "--routes", "nats://nats-1:6222,nats://nats-3:6222"]
+    volumes:
+      - nats-2:/data
+  nats-3:
+    <<: *nats
+    command: ["--name", "nats-3", "-js", "-sd", "/data", "-m", "8222",
+              "--cluster_name", "twinpath", "--cluster", "nats://0.0.0.0:6222",
+              "--routes", "nats://nats-1:6222,nats://nats-2:6222"]
+    volumes:
+      - nats-3:/data
+
+  # Two replicas of the service on that store: plain `serve`, no data
+  # directory (the store and a data directory refuse each other).
+  replica-1: &replica
+    <<: *twinpath
+    profiles: ["replicas"]
+    command: ["serve"]
+    environment:
+      TWINPATH_BIND: 0.0.0.0:8080
+      TWINPATH_STORE: nats://nats-1:4222,nats://nats-2:4222,nats://nats-3:4222
+      TWINPATH_NATS_REPLICAS: "3"
+      TWINPATH_API_KEYS: ${TWINPATH_API_KEYS:-}
+      TWINPATH_LOG_FORMAT: json
+      RUST_LOG: info
+    depends_on: [nats-1, nats-2, nats-3]
+  replica-2:
+    <<: *replica
+
+  # The one address clients use; a replica that fails its health check is
+  # taken out of the rotation.
+  balancer:
+    image: haproxy:3.0.5-alpine
+    profiles: ["replicas"]
+    volumes:
+      - ./haproxy.cfg:/usr/local/etc/haproxy/haproxy.cfg:ro
+    ports:
+      - "${TWINPATH_PUBLISH:-127.0.0.1}:8090:8090"
+    depends_on: [replica-1, replica-2]
+    restart: unless-stopped
+
 volumes:
   twinpath-data:
   twinpath-llm-data:
   ollama:
+  nats-1:
+  nats-2:
+  nats-3:

@@ -481,8 +481,9 @@ impl Session {
         replayed
     }
 
-    /// Ids of this session's obstacles that `site` does not have.
-    fn dropped_by(&self, site: &crate::site::Site) -> Vec<String> {
+    /// Ids of this session's obstacles that `site` does not have: what
+    /// replacing the site with it drops.
+    pub(crate) fn dropped_by(&self, site: &crate::site::Site) -> Vec<String> {
         let Some(old) = &self.twin else {
             return Vec::new();
         };
