@@ -607,20 +607,23 @@ async fn events_until(mut response: reqwest::Response, want: &[&str]) -> Vec<(St
     out
 }
 
+/// The event stream of session `id` on the replica at `base`, opened once
+/// that replica has applied the session's change `min_seq`.
+async fn events(client: &reqwest::Client, base: &str, id: &str, min_seq: u64) -> reqwest::Response {
+    client
+        .get(format!("{base}/v1/sessions/{id}/events?min_seq={min_seq}"))
+        .send()
+        .await
+        .unwrap()
+}
+
 #[tokio::test(flavor = "multi_thread", worker_threads = 2)]
 async fn another_replica_streams_the_changes_and_a_deletion_ends_them() {
     let nats = NatsServer::start("events");
     let rs = replicas(&nats, 2, &[]).await;
     let client = client();
     let (id, created) = create(&client, &rs[0]).await;
-    let stream = client
-        .get(format!(
-            "{}/v1/sessions/{id}/events?min_seq={created}",
-            rs[1].base
-        ))
-        .send()
-        .await
-        .unwrap();
+    let stream = events(&client, &rs[1].base, &id, created).await;
     assert_eq!(stream.status(), StatusCode::OK);
     let b = body(1, 1);
     let (_, _, o) = post(&client, &rs[0].base, &id, "e-1", &b).await.unwrap();
@@ -657,14 +660,7 @@ async fn idle_expiry_counts_a_use_on_any_replica_and_is_decided_once() {
     let client = client();
     let (id, created) = create(&client, &rs[0]).await;
     // Watched on one replica, read on none: used all the same, on both.
-    let stream = client
-        .get(format!(
-            "{}/v1/sessions/{id}/events?min_seq={created}",
-            rs[1].base
-        ))
-        .send()
-        .await
-        .unwrap();
+    let stream = events(&client, &rs[1].base, &id, created).await;
     tokio::time::sleep(Duration::from_secs(5)).await;
     for r in &rs {
         let there = client
