@@ -242,17 +242,46 @@ async fn fusion_is_exact_across_three_replicas_with_retractions() {
     assert_eq!(kept.len() + retracted, CLIENTS * PER_CLIENT);
 }
 
+/// What a burst of writes over replicas starts from: `n` replicas on
+/// `nats`, their base URLs (shared with the writing tasks), a client, and a
+/// session created on the first, addressed as `id?min_seq=` its creation so
+/// the others wait until they have it.
+struct Burst {
+    rs: Vec<Replica>,
+    bases: Arc<Vec<String>>,
+    client: reqwest::Client,
+    id: String,
+    at: String,
+}
+
+async fn burst(nats: &NatsServer, n: usize) -> Burst {
+    let rs = replicas(nats, n, &[]).await;
+    let bases = Arc::new(rs.iter().map(|r| r.base.clone()).collect());
+    let client = client();
+    let (id, created) = create(&client, &rs[0]).await;
+    let at = format!("{id}?min_seq={created}");
+    Burst {
+        rs,
+        bases,
+        client,
+        id,
+        at,
+    }
+}
+
 #[tokio::test(flavor = "multi_thread", worker_threads = 4)]
 async fn a_replica_killed_mid_burst_loses_nothing_acknowledged_and_catches_up() {
     const CLIENTS: usize = 6;
     const PER_CLIENT: usize = 150;
     const KILL_AFTER: usize = 250;
     let nats = NatsServer::start("kill");
-    let rs = replicas(&nats, 3, &[]).await;
-    let bases: Arc<Vec<String>> = Arc::new(rs.iter().map(|r| r.base.clone()).collect());
-    let client = client();
-    let (id, created) = create(&client, &rs[0]).await;
-    let at = format!("{id}?min_seq={created}");
+    let Burst {
+        rs,
+        bases,
+        client,
+        id,
+        at,
+    } = burst(&nats, 3).await;
 
     // Each client writes to its replica; when that replica stops answering
     // it retries the same key on the next one, and stays there.
@@ -326,11 +355,13 @@ async fn a_nats_restart_under_load_answers_503_and_applies_nothing_half() {
     const CLIENTS: usize = 4;
     const PER_CLIENT: usize = 120;
     let mut nats = NatsServer::start("restart");
-    let rs = replicas(&nats, 2, &[]).await;
-    let bases: Arc<Vec<String>> = Arc::new(rs.iter().map(|r| r.base.clone()).collect());
-    let client = client();
-    let (id, created) = create(&client, &rs[0]).await;
-    let at = format!("{id}?min_seq={created}");
+    let Burst {
+        rs,
+        bases,
+        client,
+        id,
+        at,
+    } = burst(&nats, 2).await;
 
     let acked = Arc::new(Mutex::new(0usize));
     let refused = Arc::new(Mutex::new(0usize));
