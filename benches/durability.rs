@@ -12,8 +12,8 @@ use std::time::{Duration, Instant};
 
 use serde_json::{Value, json};
 use twinpath::belief::Score;
-use twinpath::clock::SystemClock;
-use twinpath::journal::FsyncPolicy;
+use twinpath::store::clock::SystemClock;
+use twinpath::store::disk::journal::FsyncPolicy;
 use twinpath::store::{KeyPolicy, Reading, Session, Settings, Store};
 
 mod server;

@@ -179,7 +179,7 @@ fn maximal_png() -> Vec<u8> {
 #[tokio::main]
 async fn main() {
     // The idle sockets are this process's files too.
-    let limit = twinpath::api::nofile::raise();
+    let limit = twinpath::server::nofile::raise();
     println!("open-file limit of the bench: {limit:?}");
     healthz_rows().await;
     bomb_rows().await;

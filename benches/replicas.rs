@@ -23,7 +23,7 @@ use cluster::{NatsServer, Replica};
 use futures_util::StreamExt;
 use serde_json::{Value, json};
 use twinpath::belief::Score;
-use twinpath::clock::SystemClock;
+use twinpath::store::clock::SystemClock;
 use twinpath::store::nats::NatsOptions;
 use twinpath::store::{KeyPolicy, Reading, Session, Settings, Store};
 

@@ -9,7 +9,7 @@ mod common;
 use std::hint::black_box;
 
 use criterion::{Criterion, criterion_group, criterion_main};
-use twinpath::ageing::Ageing;
+use twinpath::belief::ageing::Ageing;
 use twinpath::belief::{Evidence, HalfLife, Score, Trust};
 use twinpath::field::InfluenceRadius;
 use twinpath::planner::{NEVER, Scratch, SearchParams, search};

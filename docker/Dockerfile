@@ -6,15 +6,16 @@ WORKDIR /src
 # Dependencies first: this layer is rebuilt only when Cargo.toml/Cargo.lock change.
 # Every bench Cargo.toml names gets a stub, so a new bench needs no edit here.
 COPY Cargo.toml Cargo.lock ./
-RUN mkdir -p src benches examples \
- && echo 'fn main() {}' > src/main.rs && touch src/lib.rs \
+COPY crates/twinpath-core/Cargo.toml crates/twinpath-core/
+RUN mkdir -p src benches examples crates/twinpath-core/src \
+ && echo 'fn main() {}' > src/main.rs && touch src/lib.rs crates/twinpath-core/src/lib.rs \
  && for b in $(grep -A1 '^\[\[bench\]\]' Cargo.toml | sed -n 's/^name = "\(.*\)"/\1/p'); do echo 'fn main() {}' > benches/$b.rs; done \
  && echo 'fn main() {}' > examples/calibrate.rs \
  && cargo build --release --locked \
- && rm -rf src benches examples
+ && rm -rf src benches examples crates/twinpath-core/src
 COPY . .
 # The stub build left fresh timestamps on stub sources; touch the real ones.
-RUN touch src/main.rs src/lib.rs && cargo build --release --locked --bin twinpath \
+RUN touch src/main.rs src/lib.rs crates/twinpath-core/src/lib.rs && cargo build --release --locked --bin twinpath \
  && mkdir -p /data
 
 FROM gcr.io/distroless/cc-debian12:nonroot

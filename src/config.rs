@@ -151,7 +151,7 @@ pub struct ServeConfig {
     /// When journal writes reach the disk: before each answer (`always`), on
     /// a timer (`interval`), or when the OS decides (`never`).
     #[arg(long, env = "TWINPATH_FSYNC", value_enum, default_value = "always")]
-    pub fsync: crate::journal::FsyncPolicy,
+    pub fsync: crate::store::disk::journal::FsyncPolicy,
     /// The `interval` policy's period, milliseconds.
     #[arg(long, env = "TWINPATH_FSYNC_INTERVAL_MS", default_value_t = 200)]
     pub fsync_interval_ms: u64,
@@ -290,15 +290,15 @@ impl ServeConfig {
     /// The connection limits, the cap derived from `nofile` open files
     /// unless `--max-connections` sets it: a session's journal and a
     /// snapshot being written are two files each, kept free.
-    pub fn connection_limits(&self, nofile: Option<u64>) -> crate::api::connections::Limits {
+    pub fn connection_limits(&self, nofile: Option<u64>) -> crate::server::connections::Limits {
         let reserved = if self.data_dir.is_some() {
             2 * self.max_sessions as u64
         } else {
             0
         };
-        let derived = crate::api::nofile::connection_cap(nofile, reserved);
-        crate::api::connections::Limits {
-            timeouts: crate::api::connections::Timeouts {
+        let derived = crate::server::nofile::connection_cap(nofile, reserved);
+        crate::server::connections::Limits {
+            timeouts: crate::server::connections::Timeouts {
                 header: Duration::from_secs_f64(self.header_timeout_secs),
                 body: Duration::from_secs_f64(self.body_timeout_secs),
                 idle: Duration::from_secs_f64(self.keep_alive_secs),

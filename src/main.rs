@@ -280,7 +280,7 @@ fn run(cli: Cli) -> Result<()> {
 
 fn serve(config: twinpath::config::ServeConfig) -> Result<()> {
     init_logging(config.log_format);
-    tokio::runtime::Runtime::new()?.block_on(twinpath::api::serve(config))
+    tokio::runtime::Runtime::new()?.block_on(twinpath::server::serve(config))
 }
 
 fn init_logging(format: twinpath::config::LogFormat) {

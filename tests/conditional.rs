@@ -10,7 +10,7 @@ use std::time::Duration;
 use common::{OBSERVATION, OBSERVATIONS, Server, fixture, route};
 use reqwest::{Method, StatusCode};
 use serde_json::json;
-use twinpath::clock::ManualClock;
+use twinpath::store::clock::ManualClock;
 
 /// The tagged reads, as OpenAPI templates and the tail of their path.
 const TAGGED: [(&str, &str); 7] = [

@@ -12,7 +12,7 @@ use common::{
 };
 use reqwest::StatusCode;
 use serde_json::{Value, json};
-use twinpath::clock::ManualClock;
+use twinpath::store::clock::ManualClock;
 
 const T0: u64 = 1_800_000_000_000;
 

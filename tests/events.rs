@@ -392,10 +392,10 @@ async fn the_servers_shutdown_ends_open_streams() {
     let config = twinpath::config::ServeConfig::for_tests();
     let listener = tokio::net::TcpListener::bind(config.bind).await.unwrap();
     let base = format!("http://{}", listener.local_addr().unwrap());
-    let limits = config.connection_limits(twinpath::api::nofile::current());
+    let limits = config.connection_limits(twinpath::server::nofile::current());
     let state = twinpath::api::AppState::new(config);
     let (stop, stopped) = tokio::sync::oneshot::channel::<()>();
-    let served = tokio::spawn(twinpath::api::server::serve_on(
+    let served = tokio::spawn(twinpath::server::serve_on(
         listener,
         state,
         limits,

@@ -11,7 +11,7 @@ use std::time::Duration;
 use common::{COSTMAP, OBSERVATION, OBSERVATIONS, OBSTACLES, PLANS, SESSIONS, Server, code, route};
 use reqwest::StatusCode;
 use serde_json::{Value, json};
-use twinpath::clock::ManualClock;
+use twinpath::store::clock::ManualClock;
 
 /// An axis-aligned rectangle obstacle: id, family, centre, size, prior Beta(1, beta).
 fn rect(id: &str, family: &str, center: [f64; 2], size: [f64; 2], beta: f64) -> Value {

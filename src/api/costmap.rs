@@ -57,7 +57,7 @@ pub const MAX_SCALE: u32 = 32;
 
 /// `GET .../costmap.png?layer=combined&scale=1&start=x,y&goal=x,y`.
 /// Runs on the work pool within the session's share, once the memory
-/// budget holds the image's estimate ([`crate::budget::COSTMAP_PIXEL_BYTES`] a pixel).
+/// budget holds the image's estimate ([`crate::work::budget::COSTMAP_PIXEL_BYTES`] a pixel).
 pub async fn render(
     State(state): State<Arc<AppState>>,
     Path(id): Path<String>,
@@ -82,7 +82,7 @@ pub async fn render(
     let params = settings.search;
     // An image too large is refused before any path is planned for it.
     let (w, h) = render::check_size(twin.grid(), scale, q.legend)?;
-    let bytes = w * h * crate::budget::COSTMAP_PIXEL_BYTES;
+    let bytes = w * h * crate::work::budget::COSTMAP_PIXEL_BYTES;
     let keepout = settings.safety.keepout;
     let job = move |work: &mut Work<'_>| -> Result<(Tagged, render::Image), ApiError> {
         let zones = Zones::of(&twin, keepout);

@@ -5,12 +5,11 @@
 //! ([`error`]), the middleware stack in [`middleware`], the server and its
 //! timers in [`server`]. CPU-heavy work (site builds, searches, renders)
 //! runs on the work pool ([`crate::work`], through [`AppState::work`]);
-//! journal writes on tokio's blocking pool ([`crate::task::blocking`]);
+//! journal writes on tokio's blocking pool ([`crate::work::blocking::run`]);
 //! every change of state is one call into [`crate::store::Store`].
 
 pub mod bundle;
 pub mod code;
-pub mod connections;
 pub mod costmap;
 pub mod docs;
 pub mod error;
@@ -20,13 +19,11 @@ pub mod extract;
 pub mod idempotency;
 pub mod middleware;
 pub mod nav2;
-pub mod nofile;
 pub mod observations;
 pub mod ops;
 pub mod page;
 pub mod plans;
 pub mod prompts;
-pub mod server;
 pub mod sessions;
 pub mod site;
 pub mod viewer;
@@ -38,13 +35,12 @@ use axum::http::StatusCode;
 use axum::routing::{delete, get, post, put};
 use metrics_exporter_prometheus::PrometheusHandle;
 
-use crate::budget::Budget;
 use crate::config::{SensorKind, ServeConfig};
 use crate::sensor::{DangerSensor, Lexicon};
 use crate::store::Store;
+use crate::work::budget::Budget;
 use crate::work::{Pool, Work};
 use error::ApiError;
-pub use server::serve;
 
 /// What every handler shares.
 pub struct AppState {
@@ -70,7 +66,7 @@ impl AppState {
     /// State for `config` with an empty store in memory (its `data_dir` is
     /// not read): for tests and embedding.
     pub fn new(config: ServeConfig) -> Arc<AppState> {
-        let store = empty_store(&config, Arc::new(crate::clock::SystemClock));
+        let store = empty_store(&config, Arc::new(crate::store::clock::SystemClock));
         AppState::with_store(config, store)
     }
 
@@ -78,7 +74,7 @@ impl AppState {
     /// `data_dir` when it names one.
     pub fn open(
         config: ServeConfig,
-        clock: Arc<dyn crate::clock::Clock>,
+        clock: Arc<dyn crate::store::clock::Clock>,
     ) -> std::io::Result<(Arc<AppState>, Option<crate::store::Recovery>)> {
         let store = empty_store(&config, clock);
         let (store, recovery) = match &config.data_dir {
@@ -97,7 +93,7 @@ impl AppState {
         config: ServeConfig,
         options: &crate::store::nats::NatsOptions,
     ) -> Result<(Arc<AppState>, crate::store::Recovery), String> {
-        let store = empty_store(&config, Arc::new(crate::clock::SystemClock));
+        let store = empty_store(&config, Arc::new(crate::store::clock::SystemClock));
         let (store, recovery) = store
             .open_replicated(options, config.snapshot_every)
             .await?;
@@ -172,7 +168,7 @@ impl AppState {
 }
 
 /// An empty store under `config`'s limits, on `clock`.
-fn empty_store(config: &ServeConfig, clock: Arc<dyn crate::clock::Clock>) -> Store {
+fn empty_store(config: &ServeConfig, clock: Arc<dyn crate::store::clock::Clock>) -> Store {
     Store::with_clock(config.max_sessions, clock, config.key_policy())
         .with_max_observations(config.max_observations)
         .with_event_limits(config.event_limits())

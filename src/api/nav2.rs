@@ -1,7 +1,7 @@
 //! `GET /v1/sessions/{id}/nav2/map.yaml`, `.../map.pgm` and `.../costmap.pgm`:
 //! the session's grid as a Nav2 map, and its cost field as a costmap image.
 //! The images are made on the work pool within the session's share, once the
-//! memory budget holds their estimate ([`crate::budget::MAP_CELL_BYTES`] a cell).
+//! memory budget holds their estimate ([`crate::work::budget::MAP_CELL_BYTES`] a cell).
 //! Each carries an entity tag ([`super::etag`]).
 
 use std::sync::Arc;
@@ -55,7 +55,7 @@ async fn pgm(
     twin: Arc<Twin>,
     make: impl FnOnce(&Twin) -> Vec<u8> + Send + 'static,
 ) -> Result<Tagged, ApiError> {
-    let bytes = twin.grid().len() as u64 * crate::budget::MAP_CELL_BYTES;
+    let bytes = twin.grid().len() as u64 * crate::work::budget::MAP_CELL_BYTES;
     state
         .render(id, bytes, move |_| {
             Tagged::new("image/x-portable-graymap", make(&twin))

@@ -185,7 +185,7 @@ pub fn refused(twin: &Twin, refusal: Refusal) -> ApiError {
             .with("path", json!(d.path.path))
             .with("keepout", json!(ids(twin, &d.keepout)));
             match d.clears_at_ms {
-                Some(t) => e.with("clears_at", json!(crate::clock::rfc3339(t))),
+                Some(t) => e.with("clears_at", json!(crate::store::clock::rfc3339(t))),
                 None => e,
             }
         }

@@ -15,7 +15,7 @@ use super::idempotency::{Keyed, created, once};
 use super::page::{self, PageLimit};
 use crate::formats::native;
 use crate::store::{Session, SessionView, Settings, SettingsPatch};
-use crate::task::blocking;
+use crate::work::blocking;
 
 /// Body of `POST /v1/sessions`; every field optional.
 #[derive(Debug, Default, Deserialize)]
@@ -148,7 +148,7 @@ pub async fn remove(
     SessionPath(slot): SessionPath,
 ) -> Result<StatusCode, ApiError> {
     let id = slot.id().to_string();
-    let gone = blocking(move || state.store.remove(&id).map(|gone| (gone, id))).await?;
+    let gone = blocking::run(move || state.store.remove(&id).map(|gone| (gone, id))).await?;
     if !gone.0 {
         return Err(ApiError::unknown_session(&gone.1));
     }

@@ -12,7 +12,8 @@
 //! that fails its check or its write leaves the session as it was, and one
 //! that is acknowledged is on disk under the fsync policy.
 
-pub mod durable;
+pub mod clock;
+pub mod disk;
 pub mod events;
 pub mod idempotency;
 pub mod nats;
@@ -28,7 +29,7 @@ use std::sync::atomic::{AtomicU64, Ordering};
 use std::sync::{Arc, Mutex, RwLock};
 use std::time::Duration;
 
-pub use durable::{Change, Disk, SiteDoc};
+pub use disk::{Change, Disk, SiteDoc};
 pub use events::{EventKind, EventLimits, Events, Item, SubscribeError, Subscription};
 pub use idempotency::{Begin, Claim, KeyPolicy, KeyTable, Remembered};
 pub use session::{
@@ -48,13 +49,13 @@ pub struct Snapshot {
     /// The moment, milliseconds since the Unix epoch.
     pub now_ms: u64,
     /// The ageing readings' sums, when any age.
-    pub ageing: Option<Arc<crate::ageing::Ageing>>,
+    pub ageing: Option<Arc<crate::belief::ageing::Ageing>>,
 }
 
-use crate::clock::Clock;
-use crate::journal::FsyncPolicy;
-use crate::task;
+use crate::store::clock::Clock;
+use crate::store::disk::journal::FsyncPolicy;
 use crate::twin::Twin;
+use crate::work::blocking;
 
 /// A session with its identity, its lock and its keys. Its state is read
 /// through [`Store`] and [`Slot`] methods and changed only through [`Store`]'s
@@ -69,7 +70,7 @@ pub struct Slot {
     used_here_ms: AtomicU64,
     state: Arc<tokio::sync::RwLock<Session>>,
     keys: KeyTable,
-    files: Option<Mutex<durable::SessionFiles>>,
+    files: Option<Mutex<disk::SessionFiles>>,
     /// Set once the session is deleted: a writer that waited for its lock
     /// through the deletion must not write.
     removed: std::sync::atomic::AtomicBool,
@@ -103,7 +104,7 @@ impl Slot {
         now: u64,
         session: Session,
         keys: KeyTable,
-        files: Option<durable::SessionFiles>,
+        files: Option<disk::SessionFiles>,
         events: EventLimits,
     ) -> Slot {
         let settings = session.settings;
@@ -453,7 +454,7 @@ impl Store {
         }
         let now = self.now_ms();
         let id = uuid::Uuid::new_v4().to_string();
-        let created_at = crate::clock::rfc3339(now);
+        let created_at = crate::store::clock::rfc3339(now);
         let body = serde_json::to_string(&SessionView::of(&id, &created_at, &session))
             .map_err(io::Error::other)?;
         let answer = Remembered::created(claim.as_ref(), format!("/v1/sessions/{id}"), body, now);
@@ -461,7 +462,7 @@ impl Store {
         let (session, files) = {
             let (id, created_at, answer) = (id.clone(), created_at.clone(), answer.clone());
             let remember = claim.is_some().then_some(answer);
-            task::blocking(move || {
+            blocking::run(move || {
                 let files = disk
                     .map(|disk| {
                         disk.create(
@@ -564,7 +565,7 @@ impl Store {
         let mut session = slot.state.clone().write_owned().await;
         let (slot, disk, clock) = (slot.clone(), self.disk().cloned(), self.clock.clone());
         let max_observations = self.max_observations;
-        let done = task::blocking(move || {
+        let done = blocking::run(move || {
             let now = clock.now_ms();
             let checked = session.check(write, now, max_observations)?;
             let answer = answer_of(&slot, &checked, claim.as_ref(), now)?;
@@ -617,7 +618,7 @@ impl Store {
         if inline {
             age()
         } else {
-            task::blocking(age).await
+            blocking::run(age).await
         }
     }
 
@@ -753,7 +754,7 @@ impl Store {
 fn load_all(
     sessions: Vec<(String, std::path::PathBuf)>,
     now: u64,
-) -> Vec<(String, Result<durable::Loaded, String>)> {
+) -> Vec<(String, Result<disk::Loaded, String>)> {
     let threads = std::thread::available_parallelism().map_or(1, |n| n.get());
     let chunk = sessions.len().div_ceil(threads).max(1);
     std::thread::scope(|scope| {
@@ -762,7 +763,7 @@ fn load_all(
             .map(|part| {
                 let worker = scope.spawn(move || {
                     part.iter()
-                        .map(|(id, dir)| (id.clone(), durable::load(id, dir, now)))
+                        .map(|(id, dir)| (id.clone(), disk::load(id, dir, now)))
                         .collect::<Vec<_>>()
                 });
                 (part, worker)

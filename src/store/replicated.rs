@@ -20,14 +20,14 @@ use std::time::Duration;
 
 use futures_util::StreamExt;
 
-use super::durable::{self, Change, Restored, Snapshot};
+use super::disk::{self, Change, Restored, Snapshot};
 use super::nats::{AppendError, Delivered, Event, Nats, NatsOptions, Unread};
 use super::{
     Applied, Backend, Checked, Claim, PersistError, Recovery, Remembered, Session, SessionView,
     Slot, Store, StoreError, Write, WriteError, answer_of, commit, event_of, idempotency,
 };
-use crate::task;
 use crate::twin::Twin;
+use crate::work::blocking;
 
 /// Appends tried before a write that keeps meeting newer changes gives up
 /// (503 `storage_unavailable`, nothing applied). Each attempt after the
@@ -111,9 +111,7 @@ impl Store {
                 async move {
                     let snapshot = nats.snapshot(&id).await.map_err(|e| e.to_string());
                     let restored = match snapshot {
-                        Ok(Some(s)) => {
-                            task::blocking(move || durable::restore(Some(s), [], now)).await
-                        }
+                        Ok(Some(s)) => blocking::run(move || disk::restore(Some(s), [], now)).await,
                         Ok(None) => Err("its snapshot was removed while loading".into()),
                         Err(e) => Err(e),
                     };
@@ -387,7 +385,7 @@ impl Store {
         let twin = match &d.event.change {
             Change::Site { site } if d.seq > slot.seq() => {
                 let (site, settings) = (site.clone(), slot.settings);
-                task::blocking(move || site.build().map(|s| settings.twin(s)))
+                blocking::run(move || site.build().map(|s| settings.twin(s)))
                     .await
                     .ok()
             }
@@ -479,10 +477,9 @@ impl Store {
     /// A session another replica created, built from its creation.
     async fn adopt_created(&self, d: Delivered, now: u64) {
         let Delivered { seq, id, event, .. } = d;
-        let restored = task::blocking(move || {
-            durable::restore(None, [(seq, event.change, event.remember)], now)
-        })
-        .await;
+        let restored =
+            blocking::run(move || disk::restore(None, [(seq, event.change, event.remember)], now))
+                .await;
         match restored {
             Ok(r) => {
                 idempotency::restore(
@@ -506,7 +503,7 @@ impl Store {
     /// A session known only by its snapshot, loaded.
     async fn adopt_snapshot(&self, nats: &Nats, id: &str, now: u64) -> Option<Arc<Slot>> {
         let snapshot = nats.snapshot(id).await.ok()??;
-        let restored = task::blocking(move || durable::restore(Some(snapshot), [], now))
+        let restored = blocking::run(move || disk::restore(Some(snapshot), [], now))
             .await
             .ok()?;
         let slot = Arc::new(self.slot_of(id.to_string(), restored, now));
@@ -528,7 +525,7 @@ impl Store {
             return Ok(());
         }
         let now = self.now_ms();
-        let restored = task::blocking(move || durable::restore(Some(snapshot), [], now))
+        let restored = blocking::run(move || disk::restore(Some(snapshot), [], now))
             .await
             .map_err(AppendError::Unavailable)?;
         *session = restored.session;
@@ -592,7 +589,7 @@ impl Store {
         let id = claim
             .as_ref()
             .map_or_else(|| uuid::Uuid::new_v4().to_string(), Claim::derived_id);
-        let created_at = crate::clock::rfc3339(now);
+        let created_at = crate::store::clock::rfc3339(now);
         let body = serde_json::to_string(&SessionView::of(&id, &created_at, &session))
             .map_err(io::Error::other)?;
         let answer = Remembered::created(claim.as_ref(), format!("/v1/sessions/{id}"), body, now);
@@ -770,7 +767,7 @@ impl Store {
             let seq = slot.seq();
             let remembered = idempotency::answers(&slot.keys);
             let of = slot.clone();
-            let snapshot = task::blocking(move || {
+            let snapshot = blocking::run(move || {
                 Snapshot::of(
                     seq,
                     &of.created_at,
@@ -833,7 +830,7 @@ fn apply_to(
                 dropped,
             }
         }
-        (change, _) => durable::apply(session, change, now).map_err(Fault::Bad)?,
+        (change, _) => disk::apply(session, change, now).map_err(Fault::Bad)?,
     };
     slot.seq.store(d.seq, Ordering::SeqCst);
     if live {

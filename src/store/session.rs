@@ -6,7 +6,7 @@
 //! their weighed sums in an [`Ageing`] updated as readings come and go; the
 //! twin's aged counts are read from those sums at the moment asked
 //! ([`Session::age`]), at a cost that does not grow with the history, and
-//! retraction and replay stay exact (see [`crate::ageing`]).
+//! retraction and replay stay exact (see [`crate::belief::ageing`]).
 
 use std::collections::BTreeMap;
 use std::sync::Arc;
@@ -14,7 +14,7 @@ use std::sync::Arc;
 use serde::{Deserialize, Serialize};
 
 use super::settings::Settings;
-use crate::ageing::{self, Ageing};
+use crate::belief::ageing::{self, Ageing};
 use crate::belief::{Evidence, HalfLife, Score, Trust};
 use crate::sensor::{Clamped, DisagreementAction, Disagreements, FailedSample, ReadBy, SensorKind};
 use crate::site::Site;
@@ -560,7 +560,7 @@ impl Session {
             clamped: reading.clamped,
             disagreements: reading.disagreements,
             failed_samples: reading.failed_samples,
-            created_at: crate::clock::rfc3339(now_ms),
+            created_at: crate::store::clock::rfc3339(now_ms),
             at_ms: now_ms,
             evidence: updates
                 .iter()

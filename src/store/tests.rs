@@ -5,10 +5,10 @@ use proptest::prelude::*;
 
 use super::*;
 use crate::belief::{HalfLife, Score};
-use crate::clock::ManualClock;
 use crate::scenario;
 use crate::sensor::SensorKind;
 use crate::site::Prior;
+use crate::store::clock::ManualClock;
 
 const T0: u64 = 1_800_000_000_000;
 const HOUR: u64 = 3_600_000;

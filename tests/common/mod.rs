@@ -30,13 +30,13 @@ impl Server {
 
     /// Starts the app with settings changed by `f`.
     pub async fn with(f: impl FnOnce(&mut ServeConfig)) -> Server {
-        Server::on_clock(Arc::new(twinpath::clock::SystemClock), f).await
+        Server::on_clock(Arc::new(twinpath::store::clock::SystemClock), f).await
     }
 
     /// Starts the app reading time from `clock` (and its `data_dir`, if `f`
     /// sets one).
     pub async fn on_clock(
-        clock: Arc<dyn twinpath::clock::Clock>,
+        clock: Arc<dyn twinpath::store::clock::Clock>,
         f: impl FnOnce(&mut ServeConfig),
     ) -> Server {
         let mut config = ServeConfig::for_tests();
@@ -44,9 +44,9 @@ impl Server {
         let key = config.keys().first().cloned();
         let listener = tokio::net::TcpListener::bind(config.bind).await.unwrap();
         let base = format!("http://{}", listener.local_addr().unwrap());
-        let limits = config.connection_limits(twinpath::api::nofile::current());
+        let limits = config.connection_limits(twinpath::server::nofile::current());
         let (state, _) = AppState::open(config, clock).unwrap();
-        tokio::spawn(twinpath::api::server::serve_on(
+        tokio::spawn(twinpath::server::serve_on(
             listener,
             state,
             limits,

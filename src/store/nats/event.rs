@@ -16,7 +16,7 @@ use bytes::Bytes;
 use serde::{Deserialize, Serialize};
 use sha2::{Digest, Sha256};
 
-use crate::store::durable::Change;
+use crate::store::disk::Change;
 use crate::store::idempotency::Remembered;
 
 /// The header naming the previous change's sequence.

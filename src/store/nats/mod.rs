@@ -26,7 +26,7 @@ use futures_util::{Stream, StreamExt};
 use serde::{Deserialize, Serialize};
 use tokio::io::AsyncReadExt;
 
-use super::durable::Snapshot;
+use super::disk::Snapshot;
 pub use event::{Event, Wire};
 
 /// The stream of every session's changes.

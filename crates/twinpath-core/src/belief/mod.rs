@@ -10,7 +10,7 @@
 //! `N·2^(−age/h)`, so the belief drifts back to its prior. A belief holds the
 //! aged counts it is given for the moment asked ([`Belief::set_aged`]), never
 //! summed into; they come from exact sums kept as readings come and go
-//! (`src/ageing.rs`), so retraction and replay stay exact.
+//! ([`ageing`]), so retraction and replay stay exact.
 //!
 //! Counts are summed in 64.64 fixed point, where addition is associative: any
 //! order of observations gives the same α, β to the last bit, and retracting an
@@ -21,6 +21,8 @@ use statrs::distribution::{Beta, ContinuousCDF};
 use thiserror::Error;
 
 use crate::site::Prior;
+
+pub mod ageing;
 
 /// Trust `N` when a session names none: the paper's value.
 pub const DEFAULT_TRUST: f64 = 5.0;

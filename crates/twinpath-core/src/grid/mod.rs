@@ -27,7 +27,7 @@ use std::ops::Range;
 
 use crate::site::{Footprint, ObstacleKind, Point, Site};
 
-use crate::edt;
+pub mod edt;
 
 /// Which moves a path may make between cells.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Default, serde::Serialize, serde::Deserialize)]
@@ -390,7 +390,7 @@ fn mark_solids(grid: &Grid, site: &Site, reach: f64, cells: &mut [bool]) {
 /// Distances from each cell's centre to the centre of the nearest occupied
 /// base-map cell that no solid footprint covers: the raster's own
 /// occupancy, measured cell to cell as `nav2_costmap_2d` measures it, by the
-/// exact distance transform ([`crate::edt`]). Its blocking rule
+/// exact distance transform ([`crate::grid::edt`]). Its blocking rule
 /// ([`Occupancy::rasterise`]) and the clearance the field reports
 /// ([`crate::field::PotentialField::clearance`]) both read it, so they
 /// cannot disagree.

@@ -50,7 +50,10 @@ pub fn capture<T>(parse: impl FnOnce() -> T) -> (T, Option<OutOfRange>) {
     (result, FIRST.with(|f| f.borrow_mut().take()))
 }
 
-/// `impl Deserialize` for a newtype checked by `$new: fn(f64) -> Result<_, _>`.
+/// `impl Deserialize` for a newtype checked by `$new: fn(f64) -> Result<_, _>`:
+/// a value out of range fails to parse and is recorded for [`capture`].
+#[macro_export]
+#[doc(hidden)]
 macro_rules! range_checked {
     ($ty:ty, $new:expr) => {
         impl<'de> serde::Deserialize<'de> for $ty {
@@ -60,7 +63,7 @@ macro_rules! range_checked {
         }
     };
 }
-pub(crate) use range_checked;
+pub use range_checked;
 
 #[cfg(test)]
 mod tests {

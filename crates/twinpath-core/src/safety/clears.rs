@@ -27,7 +27,7 @@ use crate::twin::Twin;
 use super::rules::Safety;
 use super::searcher::Searcher;
 use super::verdict::{Refusal, Shortest, judge};
-use crate::ageing::Ageing;
+use crate::belief::ageing::Ageing;
 use crate::planner::SearchParams;
 
 /// The precision of `clears_at`, and the first step: a minute.

@@ -190,9 +190,9 @@ mod tests {
     fn written_sites_read_back_equal() {
         let limits = SiteLimits::default();
         let fixtures = [
-            include_str!("../../fixtures/work-zone.site.json"),
-            include_str!("../../fixtures/cement.site.json"),
-            include_str!("../../fixtures/mep.site.json"),
+            include_str!("../../../../fixtures/work-zone.site.json"),
+            include_str!("../../../../fixtures/cement.site.json"),
+            include_str!("../../../../fixtures/mep.site.json"),
         ];
         let mut sites: Vec<Site> = fixtures
             .iter()

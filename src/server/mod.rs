@@ -4,9 +4,13 @@
 use std::sync::Arc;
 use std::time::{Duration, Instant};
 
-use super::connections::Limits;
-use super::{AppState, app};
+use crate::api::{AppState, app};
+
+pub mod connections;
+pub mod nofile;
+
 use crate::config::ServeConfig;
+use connections::Limits;
 
 /// Serves until SIGINT or SIGTERM, then finishes the requests in flight.
 pub async fn serve(config: ServeConfig) -> anyhow::Result<()> {
@@ -23,7 +27,7 @@ pub async fn serve(config: ServeConfig) -> anyhow::Result<()> {
             let state = follow(&options, config, started).await?;
             (state, None)
         }
-        None => AppState::open(config, Arc::new(crate::clock::SystemClock))?,
+        None => AppState::open(config, Arc::new(crate::store::clock::SystemClock))?,
     };
     match (&state.config.data_dir, recovery) {
         (Some(dir), Some(r)) => tracing::info!(
@@ -37,7 +41,7 @@ pub async fn serve(config: ServeConfig) -> anyhow::Result<()> {
     }
     spawn_expiry(state.clone());
     spawn_flusher(state.clone());
-    let nofile = super::nofile::raise();
+    let nofile = nofile::raise();
     let limits = state.config.connection_limits(nofile);
     tracing::info!(
         open_files = nofile,
@@ -95,7 +99,7 @@ pub async fn serve_on(
         // Event streams never end by themselves: the drain would wait on them.
         closing.closing.close();
     };
-    super::connections::serve(listener, app(state), limits, shutdown).await;
+    connections::serve(listener, app(state), limits, shutdown).await;
 }
 
 /// Under the `interval` fsync policy, flushes the journals on a timer.

@@ -7,7 +7,7 @@
 /// Runs `f` on the blocking pool inside the current tracing span and waits
 /// for it. A panic in `f` resumes in the caller (where the service's
 /// panic layer answers 500), exactly as if `f` had run inline.
-pub async fn blocking<T: Send + 'static>(f: impl FnOnce() -> T + Send + 'static) -> T {
+pub async fn run<T: Send + 'static>(f: impl FnOnce() -> T + Send + 'static) -> T {
     let span = tracing::Span::current();
     match tokio::task::spawn_blocking(move || span.in_scope(f)).await {
         Ok(value) => value,

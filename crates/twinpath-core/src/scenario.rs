@@ -18,18 +18,21 @@ use crate::planner::{PlanError, Scratch, SearchParams};
 use crate::site::{Point, SiteLimits};
 use crate::twin::{Plan, Twin};
 
-const SCENARIOS: &str = include_str!("../fixtures/scenarios.json");
+const SCENARIOS: &str = include_str!("../../../fixtures/scenarios.json");
 
 /// Embedded site fixtures by file name.
 pub const SITES: [(&str, &str); 3] = [
     (
         "work-zone.site.json",
-        include_str!("../fixtures/work-zone.site.json"),
+        include_str!("../../../fixtures/work-zone.site.json"),
     ),
-    ("mep.site.json", include_str!("../fixtures/mep.site.json")),
+    (
+        "mep.site.json",
+        include_str!("../../../fixtures/mep.site.json"),
+    ),
     (
         "cement.site.json",
-        include_str!("../fixtures/cement.site.json"),
+        include_str!("../../../fixtures/cement.site.json"),
     ),
 ];
 

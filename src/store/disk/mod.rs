@@ -2,7 +2,7 @@
 //! changes and, once it grows, a snapshot that the journal continues.
 //!
 //! ```text
-//! DATA_DIR/sessions/<id>/journal.log   framed records (crate::journal)
+//! DATA_DIR/sessions/<id>/journal.log   framed records (crate::store::disk::journal)
 //! DATA_DIR/sessions/<id>/snapshot      one framed record: the whole session
 //! ```
 //!
@@ -20,9 +20,11 @@ use super::idempotency::Remembered;
 use super::session::{Checked, Session, Stored};
 use super::settings::{Settings, SettingsPatch};
 use crate::formats::native;
-use crate::journal::{self, FsyncPolicy, Journal};
 use crate::site::basemap::{BaseMap, BaseMapDoc};
 use crate::site::{Site, SiteLimits};
+use journal::{FsyncPolicy, Journal};
+
+pub mod journal;
 
 /// A site as the journal keeps it: native JSON, and a base map beside it.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]

@@ -25,6 +25,9 @@ use tokio::sync::oneshot;
 use crate::planner::Scratch;
 use crate::stop::Stop;
 
+pub mod blocking;
+pub mod budget;
+
 /// The `Retry-After` of a refused job, seconds: about one large plan's time,
 /// and a pause long enough that retrying clients do not keep the cores busy
 /// with refusals.
@@ -99,7 +102,7 @@ pub enum Overloaded {
         /// Its jobs waiting.
         waiting: usize,
     },
-    /// The renders in flight hold the memory budget ([`crate::budget`]).
+    /// The renders in flight hold the memory budget ([`crate::work::budget`]).
     #[error(
         "the renders in flight hold the memory budget; {bytes} bytes did not come free in time"
     )]
