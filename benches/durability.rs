@@ -14,7 +14,9 @@ use serde_json::{Value, json};
 use twinpath::belief::Score;
 use twinpath::store::clock::SystemClock;
 use twinpath::store::disk::journal::FsyncPolicy;
-use twinpath::store::{KeyPolicy, Reading, Session, Settings, Store};
+use twinpath::store::{
+    self, BackendOptions, Reading, Recovery, Session, Settings, Store, StoreOptions,
+};
 
 mod server;
 
@@ -82,11 +84,9 @@ async fn throughput(args: &[&str], clients: usize, seconds: f64) -> (f64, f64, f
 /// through the store as the service writes it (but unflushed, to be quick).
 fn populate(name: &str, sessions: usize, observations: usize) -> std::path::PathBuf {
     let dir = bench_dir(name);
-    let (store, _) = Store::with_clock(usize::MAX, Arc::new(SystemClock), KeyPolicy::default())
-        .open(&dir, FsyncPolicy::Never, 10_000)
-        .unwrap();
-    let site = twinpath::formats::native::from_value(site(), &Default::default()).unwrap();
     let runtime = tokio::runtime::Runtime::new().unwrap();
+    let (store, _) = runtime.block_on(open(&dir, FsyncPolicy::Never));
+    let site = twinpath::formats::native::from_value(site(), &Default::default()).unwrap();
     for _ in 0..sessions {
         let mut session = Session::new(None, Settings::default());
         session.set_site(site.clone(), store.now_ms());
@@ -106,15 +106,25 @@ fn populate(name: &str, sessions: usize, observations: usize) -> std::path::Path
     dir
 }
 
+/// The store kept in `dir`, as the service opens it.
+async fn open(dir: &std::path::Path, fsync: FsyncPolicy) -> (Store, Recovery) {
+    let backend = BackendOptions::Disk {
+        dir: dir.to_path_buf(),
+        fsync,
+        snapshot_every: 10_000,
+    };
+    store::open(StoreOptions::new(backend), Arc::new(SystemClock))
+        .await
+        .unwrap()
+}
+
 fn restart(dir: &std::path::Path, runs: usize) -> (f64, usize) {
     let mut times = Vec::new();
     let mut loaded = 0;
+    let runtime = tokio::runtime::Runtime::new().unwrap();
     for _ in 0..runs {
         let t = Instant::now();
-        let (store, recovery) =
-            Store::with_clock(usize::MAX, Arc::new(SystemClock), KeyPolicy::default())
-                .open(dir, FsyncPolicy::Always, 10_000)
-                .unwrap();
+        let (store, recovery) = runtime.block_on(open(dir, FsyncPolicy::Always));
         times.push(t.elapsed().as_secs_f64() * 1e3);
         loaded = recovery.loaded;
         assert!(recovery.failed.is_empty());

@@ -25,7 +25,7 @@ use serde_json::{Value, json};
 use twinpath::belief::Score;
 use twinpath::store::clock::SystemClock;
 use twinpath::store::nats::NatsOptions;
-use twinpath::store::{KeyPolicy, Reading, Session, Settings, Store};
+use twinpath::store::{self, BackendOptions, Reading, Session, Settings, StoreOptions};
 
 fn cement() -> Value {
     serde_json::from_str(include_str!("../fixtures/cement.site.json")).unwrap()
@@ -126,8 +126,11 @@ async fn populate(url: &str, sessions: usize, observations: usize, snapshot_ever
         replicas: 1,
         ..Default::default()
     };
-    let (store, _) = Store::with_clock(usize::MAX, Arc::new(SystemClock), KeyPolicy::default())
-        .open_replicated(&options, snapshot_every)
+    let backend = BackendOptions::Nats {
+        options,
+        snapshot_every,
+    };
+    let (store, _) = store::open(StoreOptions::new(backend), Arc::new(SystemClock))
         .await
         .unwrap();
     let store = Arc::new(store);

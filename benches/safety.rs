@@ -12,10 +12,11 @@ use criterion::{Criterion, criterion_group, criterion_main};
 use twinpath::belief::ageing::Ageing;
 use twinpath::belief::{Evidence, HalfLife, Score, Trust};
 use twinpath::field::InfluenceRadius;
-use twinpath::planner::{NEVER, Scratch, SearchParams, search};
+use twinpath::planner::{Scratch, SearchParams, search};
 use twinpath::safety::{self, Fading, MaxRisk, Safety, Searcher};
 use twinpath::scenario;
 use twinpath::site::Point;
+use twinpath::stop::Stop;
 
 fn exposure_on_fixtures(c: &mut Criterion) {
     let mut g = c.benchmark_group("exposure_fixtures");
@@ -90,7 +91,8 @@ fn too_dangerous_with_clears_at(c: &mut Criterion) {
         now_ms: NOW,
     };
     let mut verdict = |fading: Option<Fading<'_>>| {
-        let mut searcher = Searcher::new(&mut scratch, &NEVER);
+        let never = Stop::never();
+        let mut searcher = Searcher::new(&mut scratch, &never);
         let refused = safety::assess(&twin, ends, &params, &safety, false, fading, &mut searcher);
         (refused, searcher.effort)
     };

@@ -336,6 +336,32 @@ impl ServeConfig {
         })
     }
 
+    /// The store these settings describe: its limits, and where it keeps
+    /// sessions (`--store`, else `--data-dir`, else memory; the two flags
+    /// exclude each other).
+    pub fn store_options(&self) -> crate::store::StoreOptions {
+        use crate::store::BackendOptions;
+        let backend = match (self.nats(), &self.data_dir) {
+            (Some(options), _) => BackendOptions::Nats {
+                options,
+                snapshot_every: self.snapshot_every,
+            },
+            (None, Some(dir)) => BackendOptions::Disk {
+                dir: dir.clone(),
+                fsync: self.fsync,
+                snapshot_every: self.snapshot_every,
+            },
+            (None, None) => BackendOptions::Memory,
+        };
+        crate::store::StoreOptions {
+            max_sessions: self.max_sessions,
+            key_policy: self.key_policy(),
+            max_observations: self.max_observations,
+            event_limits: self.event_limits(),
+            backend,
+        }
+    }
+
     /// How long a read with `?min_seq=` waits.
     pub fn min_seq_wait(&self) -> Duration {
         Duration::from_millis(self.min_seq_wait_ms)

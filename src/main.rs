@@ -453,7 +453,8 @@ fn plan(args: PlanArgs) -> Result<()> {
     twin.fuse(&readings, trust);
     let params = settings.search;
     let mut scratch = Scratch::new();
-    let mut searcher = Searcher::new(&mut scratch, &twinpath::planner::NEVER);
+    let never = twinpath::stop::Stop::never();
+    let mut searcher = Searcher::new(&mut scratch, &never);
     let ends = (args.start, args.goal);
     let verdict = safety::assess(
         &twin,

@@ -268,12 +268,12 @@ fn parameters_parse_not_validate() {
     );
 }
 
-/// A raised cancel flag stops every search with `Cancelled` after at most
-/// `CHECK_EVERY` expansions; a lowered one changes nothing.
+/// A raised stop ends every search with `Cancelled` after at most
+/// `CHECK_EVERY` expansions; one not raised changes nothing.
 #[test]
-fn a_raised_cancel_flag_stops_every_search() {
-    use std::sync::atomic::AtomicBool;
+fn a_raised_stop_ends_every_search() {
     use twinpath::planner::{CHECK_EVERY, search_until};
+    use twinpath::stop::Stop;
     let (w, h) = (200, 200);
     let grid = Grid::new(Point::new(0.0, 0.0), 0.05, w, h);
     let blocked = vec![false; w * h];
@@ -290,15 +290,8 @@ fn a_raised_cancel_flag_stops_every_search() {
         };
         let space = SearchSpace::new(&grid, &blocked, &potential, &p);
         let mut scratch = Scratch::new();
-        let whole = search_until(
-            &space,
-            &p,
-            start,
-            goal,
-            &mut scratch,
-            &AtomicBool::new(false),
-        )
-        .expect("a lowered flag lets the search finish");
+        let whole = search_until(&space, &p, start, goal, &mut scratch, &Stop::new())
+            .expect("a stop not raised lets the search finish");
         assert!(
             whole.expansions > CHECK_EVERY,
             "{algorithm:?}: the grid is big enough"
@@ -307,16 +300,11 @@ fn a_raised_cancel_flag_stops_every_search() {
             whole,
             search(&space, &p, start, goal, &mut scratch).unwrap()
         );
-        match search_until(
-            &space,
-            &p,
-            start,
-            goal,
-            &mut scratch,
-            &AtomicBool::new(true),
-        ) {
+        let raised = Stop::new();
+        raised.raise();
+        match search_until(&space, &p, start, goal, &mut scratch, &raised) {
             Err(PlanError::Cancelled { expansions }) => assert_eq!(expansions, CHECK_EVERY),
-            other => panic!("{algorithm:?}: a raised flag must cancel, got {other:?}"),
+            other => panic!("{algorithm:?}: a raised stop must cancel, got {other:?}"),
         }
         // The scratch a cancelled search leaves behind serves the next one.
         assert_eq!(

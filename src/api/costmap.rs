@@ -132,7 +132,7 @@ pub async fn render(
             legend: q.legend,
             keepout: &kept_out,
         };
-        let stop = work.stop();
+        let stop = work.stop.clone();
         let mut image =
             render::render_until(&twin, q.layer, params.gamma.get(), scale, &notes, &stop)?;
         let png = std::mem::take(&mut image.png);

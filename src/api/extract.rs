@@ -13,7 +13,7 @@ use super::AppState;
 use super::error::{ApiError, Code};
 use crate::param;
 use crate::pointer::JsonPointer;
-use crate::store::{Settings, Slot, Snapshot};
+use crate::store::{SessionEntry, Settings, TwinNow};
 use crate::twin::Twin;
 
 /// A JSON body parsed into `T`; a type or syntax fault is a 400 naming the JSON
@@ -89,7 +89,7 @@ impl<S: Send + Sync, T: DeserializeOwned> FromRequestParts<S> for QueryParams<T>
 /// takes it receives a session that exists (and is marked as used), or the
 /// request is answered 404 `unknown_session` before its body is read.
 #[derive(Debug, Clone)]
-pub struct SessionPath(pub Arc<Slot>);
+pub struct SessionPath(pub Arc<SessionEntry>);
 
 impl FromRequestParts<Arc<AppState>> for SessionPath {
     type Rejection = ApiError;
@@ -126,18 +126,18 @@ impl FromRequestParts<Arc<AppState>> for SessionTwin {
         parts: &mut Parts,
         state: &Arc<AppState>,
     ) -> Result<Self, ApiError> {
-        let SessionSnapshot(now) = SessionSnapshot::from_request_parts(parts, state).await?;
+        let SessionNow(now) = SessionNow::from_request_parts(parts, state).await?;
         Ok(SessionTwin(now.twin, now.settings))
     }
 }
 
 /// The twin of the session a path names as of now, with its settings, the
-/// moment and the sums of its ageing readings ([`crate::store::Store::snapshot`]);
+/// moment and the sums of its ageing readings ([`crate::store::Store::twin_now`]);
 /// fails as [`SessionTwin`] does.
 #[derive(Debug, Clone)]
-pub struct SessionSnapshot(pub Snapshot);
+pub struct SessionNow(pub TwinNow);
 
-impl FromRequestParts<Arc<AppState>> for SessionSnapshot {
+impl FromRequestParts<Arc<AppState>> for SessionNow {
     type Rejection = ApiError;
 
     async fn from_request_parts(
@@ -145,6 +145,6 @@ impl FromRequestParts<Arc<AppState>> for SessionSnapshot {
         state: &Arc<AppState>,
     ) -> Result<Self, ApiError> {
         let SessionPath(slot) = SessionPath::from_request_parts(parts, state).await?;
-        Ok(SessionSnapshot(state.store.snapshot(&slot).await?))
+        Ok(SessionNow(state.store.twin_now(&slot).await?))
     }
 }

@@ -104,7 +104,7 @@ fn hex(bytes: &[u8]) -> String {
 /// its claim (which the store completes when it commits); a key already
 /// answered replays; a key running waits for it; a key used for another
 /// request is a 422 `idempotency_key_reused`. `begin` looks a key and
-/// fingerprint up in the table that holds them ([`crate::store::Slot::begin`],
+/// fingerprint up in the table that holds them ([`crate::store::SessionEntry::begin`],
 /// [`crate::store::Store::begin_create`]).
 pub async fn once<F, Fut>(
     begin: impl Fn(&str, &str) -> Begin,

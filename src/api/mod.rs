@@ -63,44 +63,21 @@ pub struct AppState {
 }
 
 impl AppState {
-    /// State for `config` with an empty store in memory (its `data_dir` is
-    /// not read): for tests and embedding.
+    /// State for `config` with an empty store in memory under its limits
+    /// (its `data_dir` and `--store` are not read): for tests and embedding.
     pub fn new(config: ServeConfig) -> Arc<AppState> {
-        let store = empty_store(&config, Arc::new(crate::store::clock::SystemClock));
+        let store = Store::with_clock(
+            config.max_sessions,
+            Arc::new(crate::store::clock::SystemClock),
+            config.key_policy(),
+        )
+        .with_max_observations(config.max_observations)
+        .with_event_limits(config.event_limits());
         AppState::with_store(config, store)
     }
 
-    /// State for `config` on `clock`, its sessions read back from its
-    /// `data_dir` when it names one.
-    pub fn open(
-        config: ServeConfig,
-        clock: Arc<dyn crate::store::clock::Clock>,
-    ) -> std::io::Result<(Arc<AppState>, Option<crate::store::Recovery>)> {
-        let store = empty_store(&config, clock);
-        let (store, recovery) = match &config.data_dir {
-            Some(dir) => {
-                let (store, r) = store.open(dir, config.fsync, config.snapshot_every)?;
-                (store, Some(r))
-            }
-            None => (store, None),
-        };
-        Ok((AppState::with_store(config, store), recovery))
-    }
-
-    /// State for `config` on the replicated log its `--store` names, with
-    /// every snapshot loaded ([`Store::follow`] applies the rest).
-    pub async fn open_replicated(
-        config: ServeConfig,
-        options: &crate::store::nats::NatsOptions,
-    ) -> Result<(Arc<AppState>, crate::store::Recovery), String> {
-        let store = empty_store(&config, Arc::new(crate::store::clock::SystemClock));
-        let (store, recovery) = store
-            .open_replicated(options, config.snapshot_every)
-            .await?;
-        Ok((AppState::with_store(config, store), recovery))
-    }
-
-    fn with_store(config: ServeConfig, store: Store) -> Arc<AppState> {
+    /// State for `config` around `store`, opened by [`crate::store::open`].
+    pub fn with_store(config: ServeConfig, store: Store) -> Arc<AppState> {
         Arc::new(AppState {
             store,
             lexicon: Box::new(Lexicon),
@@ -124,7 +101,7 @@ impl AppState {
     /// Runs `f` on the work pool within `session`'s share of it and waits
     /// for its answer: 503 `overloaded` (nothing run) when the queue is
     /// full. Dropping the future cancels the job (a queued job is skipped, a
-    /// running one sees [`Work::cancel`] raised).
+    /// running one sees [`Work::stop`] raised).
     pub async fn work<T: Send + 'static>(
         &self,
         session: Option<&str>,
@@ -165,13 +142,6 @@ impl AppState {
         })
         .await
     }
-}
-
-/// An empty store under `config`'s limits, on `clock`.
-fn empty_store(config: &ServeConfig, clock: Arc<dyn crate::store::clock::Clock>) -> Store {
-    Store::with_clock(config.max_sessions, clock, config.key_policy())
-        .with_max_observations(config.max_observations)
-        .with_event_limits(config.event_limits())
 }
 
 /// The whole application: every route, inside the middleware stack.

@@ -13,7 +13,7 @@ use serde_json::json;
 
 use super::AppState;
 use super::error::{ApiError, Code};
-use super::extract::{JsonBody, QueryParams, SessionSnapshot};
+use super::extract::{JsonBody, QueryParams, SessionNow};
 use super::site::geo_json;
 use crate::formats::geojson;
 use crate::grid::Connectivity;
@@ -109,7 +109,7 @@ fn ids(twin: &Twin, indices: &[usize]) -> Vec<String> {
 }
 
 /// Plans on `twin` from `start` to `goal` within `zones` on a worker's
-/// scratch, until the worker's cancel flag is raised; counted as a verdict.
+/// scratch, until the worker's stop is raised; counted as a verdict.
 pub fn plan_on(
     twin: &Twin,
     zones: &Zones,
@@ -117,7 +117,7 @@ pub fn plan_on(
     params: &SearchParams,
     work: &mut Work<'_>,
 ) -> Result<Plan, ApiError> {
-    let result = zones.plan(twin, ends, params, work.scratch, work.cancel);
+    let result = zones.plan(twin, ends, params, work.scratch, work.stop);
     let effort = Effort {
         searches: 1,
         expansions: match &result {
@@ -233,7 +233,7 @@ impl PlanAnswer {
 pub async fn create(
     State(state): State<Arc<AppState>>,
     Path(id): Path<String>,
-    SessionSnapshot(now): SessionSnapshot,
+    SessionNow(now): SessionNow,
     QueryParams(q): QueryParams<PlanQuery>,
     JsonBody(body): JsonBody<PlanRequest>,
 ) -> Result<Response, ApiError> {
@@ -248,7 +248,7 @@ pub async fn create(
             ageing,
             now_ms: now.now_ms,
         });
-        let mut searcher = Searcher::new(w.scratch, w.cancel);
+        let mut searcher = Searcher::new(w.scratch, w.stop);
         let verdict = safety::assess(
             &now.twin,
             ends,

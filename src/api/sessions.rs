@@ -45,7 +45,7 @@ pub async fn create(
             .bounded(None, move |work| -> Result<Session, ApiError> {
                 let site = native::from_value(site, &limits)
                     .map_err(|e| ApiError::from(e).under("site"))?;
-                let twin = session.settings.twin_until(site, &work.stop())?;
+                let twin = session.settings.twin_until(site, work.stop)?;
                 session.set_twin(twin, now);
                 Ok(session)
             })

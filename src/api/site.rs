@@ -166,7 +166,7 @@ pub async fn upload(
             let format = body.format(q.format, media.as_deref())?;
             let options = ImportOptions {
                 max_inflated_bytes,
-                stop: work.stop(),
+                stop: work.stop.clone(),
                 memory,
                 ..options_of(&q, format, limits)?
             };

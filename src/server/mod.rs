@@ -10,6 +10,8 @@ pub mod connections;
 pub mod nofile;
 
 use crate::config::ServeConfig;
+use crate::store::nats::NatsOptions;
+use crate::store::{BackendOptions, Recovery};
 use connections::Limits;
 
 /// Serves until SIGINT or SIGTERM, then finishes the requests in flight.
@@ -22,20 +24,17 @@ pub async fn serve(config: ServeConfig) -> anyhow::Result<()> {
         );
     }
     let started = Instant::now();
-    let (state, recovery) = match config.nats() {
-        Some(options) => {
-            let state = follow(&options, config, started).await?;
-            (state, None)
-        }
-        None => AppState::open(config, Arc::new(crate::store::clock::SystemClock))?,
-    };
-    match (&state.config.data_dir, recovery) {
-        (Some(dir), Some(r)) => tracing::info!(
-            data_dir = %dir.display(), fsync = ?state.config.fsync, sessions = r.loaded,
-            damaged = r.failed.len(), took_ms = started.elapsed().as_millis() as u64,
+    let options = config.store_options();
+    let (store, recovery) =
+        crate::store::open(options.clone(), Arc::new(crate::store::clock::SystemClock)).await?;
+    let state = AppState::with_store(config, store);
+    match &options.backend {
+        BackendOptions::Nats { options, .. } => follow(&state, options, recovery, started).await,
+        BackendOptions::Disk { dir, fsync, .. } => tracing::info!(
+            data_dir = %dir.display(), fsync = ?fsync, sessions = recovery.loaded,
+            damaged = recovery.failed.len(), took_ms = started.elapsed().as_millis() as u64,
             "sessions read back from the data directory"),
-        _ if state.store.is_replicated() => {}
-        _ => tracing::warn!(
+        BackendOptions::Memory => tracing::warn!(
             "sessions live in memory only: a restart loses them (set --data-dir or TWINPATH_DATA_DIR to keep them)"
         ),
     }
@@ -58,18 +57,16 @@ pub async fn serve(config: ServeConfig) -> anyhow::Result<()> {
     Ok(())
 }
 
-/// Opens the replicated log `options` names, loads its snapshots, and
-/// follows it (for ever, in the background) once the changes already in it
-/// are applied: the replica then serves every session as the log has it.
+/// Follows the replicated log whose snapshots `state`'s store has loaded
+/// (for ever, in the background) and returns once the changes already in
+/// it are applied: the replica then serves every session as the log has it.
 async fn follow(
-    options: &crate::store::nats::NatsOptions,
-    config: ServeConfig,
+    state: &Arc<AppState>,
+    options: &NatsOptions,
+    recovery: Recovery,
     started: Instant,
-) -> anyhow::Result<Arc<AppState>> {
+) {
     let url = crate::store::nats::redacted(&options.url);
-    let (state, recovery) = AppState::open_replicated(config, options)
-        .await
-        .map_err(anyhow::Error::msg)?;
     let (ready, caught_up) = tokio::sync::oneshot::channel();
     let follower = state.clone();
     tokio::spawn(async move { follower.store.follow(ready).await });
@@ -82,7 +79,6 @@ async fn follow(
         sessions = state.store.len(), seq, took_ms = started.elapsed().as_millis() as u64,
         "caught up with the replicated log (NATS JetStream); following it"
     );
-    Ok(state)
 }
 
 /// Serves `state` on `listener` under `limits` until `shutdown` resolves,

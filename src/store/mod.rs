@@ -33,15 +33,15 @@ pub use disk::{Change, Disk, SiteDoc};
 pub use events::{EventKind, EventLimits, Events, Item, SubscribeError, Subscription};
 pub use idempotency::{Begin, Claim, KeyPolicy, KeyTable, Remembered};
 pub use session::{
-    Applied, BeliefSnapshot, Checked, Observation, ObservationKind, ObstacleUpdate, Reading,
-    Session, SessionError, Stored, Write,
+    Applied, Checked, Observation, ObservationKind, ObstacleUpdate, Posterior, Reading, Session,
+    SessionError, Stored, Write,
 };
 pub use settings::{SettingError, Settings, SettingsPatch};
 pub use view::{SessionView, SiteSummary};
 
-/// A session's twin as of a moment, taken under its lock ([`Store::snapshot`]).
+/// A session's twin as of a moment, taken under its lock ([`Store::twin_now`]).
 #[derive(Debug, Clone)]
-pub struct Snapshot {
+pub struct TwinNow {
     /// The twin, aged to `now_ms`.
     pub twin: Arc<Twin>,
     /// The session's settings.
@@ -57,11 +57,12 @@ use crate::store::disk::journal::FsyncPolicy;
 use crate::twin::Twin;
 use crate::work::blocking;
 
-/// A session with its identity, its lock and its keys. Its state is read
-/// through [`Store`] and [`Slot`] methods and changed only through [`Store`]'s
+/// One entry of the store's map: a session with its identity, its lock and
+/// its keys. Its state is read
+/// through [`Store`] and [`SessionEntry`] methods and changed only through [`Store`]'s
 /// writes, so every change goes check → journal → commit.
 #[derive(Debug)]
-pub struct Slot {
+pub struct SessionEntry {
     id: String,
     created_at: String,
     last_used_ms: AtomicU64,
@@ -97,7 +98,7 @@ pub struct Slot {
     give_way_until_ms: AtomicU64,
 }
 
-impl Slot {
+impl SessionEntry {
     fn new(
         id: String,
         created_at: String,
@@ -106,9 +107,9 @@ impl Slot {
         keys: KeyTable,
         files: Option<disk::SessionFiles>,
         events: EventLimits,
-    ) -> Slot {
+    ) -> SessionEntry {
         let settings = session.settings;
-        Slot {
+        SessionEntry {
             id,
             created_at,
             last_used_ms: AtomicU64::new(now),
@@ -265,7 +266,7 @@ pub const DEFAULT_MAX_OBSERVATIONS: usize = 100_000;
 /// All sessions.
 #[derive(Debug)]
 pub struct Store {
-    sessions: RwLock<HashMap<String, Arc<Slot>>>,
+    sessions: RwLock<HashMap<String, Arc<SessionEntry>>>,
     max_sessions: usize,
     clock: Arc<dyn Clock>,
     key_policy: KeyPolicy,
@@ -294,7 +295,100 @@ enum Backend {
     Nats(Arc<nats::Nats>),
 }
 
-/// What [`Store::open`] found on disk.
+/// Where a store keeps its sessions: what [`open`] is given, and the one
+/// place a backend is chosen.
+#[derive(Debug, Clone)]
+pub enum BackendOptions {
+    /// The process's memory only: a restart loses every session.
+    Memory,
+    /// A file journal per session under `dir` ([`disk`]).
+    Disk {
+        /// The data directory.
+        dir: std::path::PathBuf,
+        /// When an append reaches the disk.
+        fsync: FsyncPolicy,
+        /// Records of one session between two snapshots.
+        snapshot_every: u64,
+    },
+    /// The replicated log on NATS JetStream ([`nats`]), shared by replicas.
+    Nats {
+        /// The servers and credentials.
+        options: nats::NatsOptions,
+        /// Changes of one session (of this replica) between two snapshots.
+        snapshot_every: u64,
+    },
+}
+
+/// Everything [`open`] needs: the store's limits and its backend.
+#[derive(Debug, Clone)]
+pub struct StoreOptions {
+    /// Most sessions held at once ([`SessionLimit`] past it).
+    pub max_sessions: usize,
+    /// How idempotency keys are kept.
+    pub key_policy: KeyPolicy,
+    /// Most observations one session's history holds.
+    pub max_observations: usize,
+    /// The bounds of each session's events.
+    pub event_limits: EventLimits,
+    /// Where sessions are kept.
+    pub backend: BackendOptions,
+}
+
+impl StoreOptions {
+    /// `backend` with no limit on sessions and the default limits otherwise
+    /// (benchmarks, tools).
+    pub fn new(backend: BackendOptions) -> StoreOptions {
+        StoreOptions {
+            max_sessions: usize::MAX,
+            key_policy: KeyPolicy::default(),
+            max_observations: DEFAULT_MAX_OBSERVATIONS,
+            event_limits: EventLimits::default(),
+            backend,
+        }
+    }
+}
+
+/// The backend could not be opened: nothing is served.
+#[derive(Debug, thiserror::Error)]
+pub enum OpenError {
+    /// The data directory cannot be read or written.
+    #[error("the data directory cannot be opened: {0}")]
+    Disk(#[from] io::Error),
+    /// NATS cannot be reached, or its stream, bucket or object store
+    /// cannot be opened.
+    #[error("the replicated log cannot be opened: {0}")]
+    Nats(String),
+}
+
+/// Opens the store `options` describe on `clock`: empty in memory; every
+/// session of the data directory replayed; or every snapshot of the
+/// replicated log loaded (the changes after them are applied by
+/// [`Store::follow`], which the caller runs).
+pub async fn open(
+    options: StoreOptions,
+    clock: Arc<dyn Clock>,
+) -> Result<(Store, Recovery), OpenError> {
+    let store = Store::with_clock(options.max_sessions, clock, options.key_policy)
+        .with_max_observations(options.max_observations)
+        .with_event_limits(options.event_limits);
+    match options.backend {
+        BackendOptions::Memory => Ok((store, Recovery::default())),
+        BackendOptions::Disk {
+            dir,
+            fsync,
+            snapshot_every,
+        } => Ok(store.open_disk(&dir, fsync, snapshot_every)?),
+        BackendOptions::Nats {
+            options,
+            snapshot_every,
+        } => store
+            .open_replicated(&options, snapshot_every)
+            .await
+            .map_err(OpenError::Nats),
+    }
+}
+
+/// What [`open`] found on disk or in the replicated log.
 #[derive(Debug, Default, Clone, PartialEq, Eq)]
 pub struct Recovery {
     /// Sessions served again.
@@ -340,7 +434,7 @@ impl Store {
     /// A store kept in `data_dir`: every session found there is replayed
     /// and served as it was. A session whose files are damaged is logged and
     /// skipped; the others load.
-    pub fn open(
+    fn open_disk(
         mut self,
         data_dir: &Path,
         policy: FsyncPolicy,
@@ -358,7 +452,7 @@ impl Store {
                     let keys = idempotency::table(self.key_policy);
                     idempotency::restore(&keys, loaded.remembered);
                     let seq = loaded.files.seq();
-                    let slot = Slot::new(
+                    let slot = SessionEntry::new(
                         loaded.id,
                         loaded.created_at,
                         now,
@@ -447,7 +541,7 @@ impl Store {
         &self,
         session: Session,
         claim: Option<Claim>,
-    ) -> Result<(Arc<Slot>, Remembered), StoreError> {
+    ) -> Result<(Arc<SessionEntry>, Remembered), StoreError> {
         self.check_room()?;
         if let Backend::Nats(nats) = &self.backend {
             return self.create_replicated(nats, session, claim).await;
@@ -478,7 +572,7 @@ impl Store {
             .await?
         };
         let keys = idempotency::table(self.key_policy);
-        let slot = Arc::new(Slot::new(
+        let slot = Arc::new(SessionEntry::new(
             id.clone(),
             created_at,
             now,
@@ -515,7 +609,7 @@ impl Store {
     /// under `claim`'s key.
     pub async fn observe(
         &self,
-        slot: &Arc<Slot>,
+        slot: &Arc<SessionEntry>,
         reading: Reading,
         claim: Option<Claim>,
     ) -> Result<Remembered, WriteError> {
@@ -529,7 +623,7 @@ impl Store {
     }
 
     /// Retracts observation `id` of `slot`'s session exactly.
-    pub async fn retract(&self, slot: &Arc<Slot>, id: u64) -> Result<(), WriteError> {
+    pub async fn retract(&self, slot: &Arc<SessionEntry>, id: u64) -> Result<(), WriteError> {
         self.write(slot, Write::Retract(id), None).await.map(drop)
     }
 
@@ -537,7 +631,11 @@ impl Store {
     /// the history onto it: how many observations were replayed, which
     /// obstacles the old site had and the new one lacks, and the twin as
     /// installed.
-    pub async fn set_site(&self, slot: &Arc<Slot>, twin: Twin) -> Result<SiteReplaced, WriteError> {
+    pub async fn set_site(
+        &self,
+        slot: &Arc<SessionEntry>,
+        twin: Twin,
+    ) -> Result<SiteReplaced, WriteError> {
         let (applied, _) = self.write(slot, Write::Site(Box::new(twin)), None).await?;
         let Applied::Site { replayed, dropped } = applied else {
             unreachable!("a site write applies as one")
@@ -555,7 +653,7 @@ impl Store {
     /// when due. A failed check or journal write leaves the session as it was.
     async fn write(
         &self,
-        slot: &Arc<Slot>,
+        slot: &Arc<SessionEntry>,
         write: Write,
         claim: Option<Claim>,
     ) -> Result<(Applied, Option<Remembered>), WriteError> {
@@ -590,10 +688,10 @@ impl Store {
     /// lock only to age evidence that has a half-life, and all under the same
     /// lock (so the sums index the same site as the twin). 409 `no_site`
     /// when it has no site yet.
-    pub async fn snapshot(&self, slot: &Slot) -> Result<Snapshot, SessionError> {
+    pub async fn twin_now(&self, slot: &SessionEntry) -> Result<TwinNow, SessionError> {
         let now = self.now_ms();
-        let take = move |session: &Session| -> Result<Snapshot, SessionError> {
-            Ok(Snapshot {
+        let take = move |session: &Session| -> Result<TwinNow, SessionError> {
+            Ok(TwinNow {
                 twin: session.twin().cloned().ok_or(SessionError::NoSite)?,
                 settings: session.settings,
                 now_ms: now,
@@ -625,7 +723,7 @@ impl Store {
     /// Flushes every journal with unflushed appends (the `interval` policy's
     /// tick); how many failed.
     pub fn flush(&self) -> usize {
-        let slots: Vec<Arc<Slot>> = self.read_map().values().cloned().collect();
+        let slots: Vec<Arc<SessionEntry>> = self.read_map().values().cloned().collect();
         let mut failed = 0;
         for slot in slots {
             if let Some(files) = &slot.files
@@ -639,7 +737,7 @@ impl Store {
     }
 
     /// The session with this id, marked as used now.
-    pub fn get(&self, id: &str) -> Option<Arc<Slot>> {
+    pub fn get(&self, id: &str) -> Option<Arc<SessionEntry>> {
         let slot = self.read_map().get(id).cloned()?;
         let now = self.now_ms();
         slot.last_used_ms.store(now, Ordering::Relaxed);
@@ -657,7 +755,12 @@ impl Store {
     /// [`Store::remove`], if `still` holds of the slot once its writes in
     /// flight are done; `why` is [`Change::Deleted`] or [`Change::Expired`]
     /// (what the replicated log records). Its last event is `deleted`.
-    fn remove_if(&self, id: &str, why: Change, still: impl Fn(&Slot) -> bool) -> io::Result<bool> {
+    fn remove_if(
+        &self,
+        id: &str,
+        why: Change,
+        still: impl Fn(&SessionEntry) -> bool,
+    ) -> io::Result<bool> {
         let Some(slot) = self.read_map().get(id).cloned() else {
             return Ok(false);
         };
@@ -707,8 +810,12 @@ impl Store {
     /// most `limit` of those after `after` (a creation time and id, as a
     /// previous page's last session has them), and whether more follow.
     /// Listing is not a use: no session's idle time is reset.
-    pub fn page(&self, after: Option<(&str, &str)>, limit: usize) -> (Vec<Arc<Slot>>, bool) {
-        let mut slots: Vec<Arc<Slot>> = self
+    pub fn page(
+        &self,
+        after: Option<(&str, &str)>,
+        limit: usize,
+    ) -> (Vec<Arc<SessionEntry>>, bool) {
+        let mut slots: Vec<Arc<SessionEntry>> = self
             .read_map()
             .values()
             .filter(|s| after.is_none_or(|a| (s.created_at(), s.id()) < a))
@@ -733,7 +840,7 @@ impl Store {
 
     /// Marks `slot` removed (under its write lock), ends its event streams
     /// and drops it from the map.
-    fn forget(&self, slot: &Slot) {
+    fn forget(&self, slot: &SessionEntry) {
         slot.removed.store(true, Ordering::SeqCst);
         let gone = serde_json::json!({ "id": slot.id }).to_string();
         slot.events.publish(EventKind::Deleted, gone);
@@ -744,7 +851,7 @@ impl Store {
         self.applied.send_modify(|n| *n += 1);
     }
 
-    fn read_map(&self) -> std::sync::RwLockReadGuard<'_, HashMap<String, Arc<Slot>>> {
+    fn read_map(&self) -> std::sync::RwLockReadGuard<'_, HashMap<String, Arc<SessionEntry>>> {
         self.sessions.read().unwrap_or_else(|e| e.into_inner())
     }
 }
@@ -813,7 +920,7 @@ fn event_of(
 
 /// The answer a checked change gives, if it has one: an observation's 201.
 fn answer_of(
-    slot: &Slot,
+    slot: &SessionEntry,
     checked: &Checked,
     claim: Option<&Claim>,
     now: u64,
@@ -830,7 +937,7 @@ fn answer_of(
 /// `slot`'s session at `now`, and publishes it to the session's events
 /// (under the lock, so events keep the changes' order).
 fn commit(
-    slot: &Slot,
+    slot: &SessionEntry,
     session: &mut Session,
     checked: Checked,
     answer: Option<&Remembered>,
@@ -848,7 +955,7 @@ fn commit(
 /// memory. Called under the session's write lock, before the commit.
 fn persist(
     disk: Option<&Disk>,
-    slot: &Slot,
+    slot: &SessionEntry,
     change: Change,
     remember: Option<Remembered>,
 ) -> Result<(), PersistError> {
@@ -867,7 +974,7 @@ fn persist(
 /// Folds the journal into a snapshot when it has grown enough. Called under
 /// the session's write lock, after the commit. A failure is logged: the
 /// journal still holds everything.
-fn compact_if_due(disk: Option<&Disk>, slot: &Slot, session: &Session) {
+fn compact_if_due(disk: Option<&Disk>, slot: &SessionEntry, session: &Session) {
     let (Some(disk), Some(files)) = (disk, &slot.files) else {
         return;
     };

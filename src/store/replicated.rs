@@ -23,8 +23,8 @@ use futures_util::StreamExt;
 use super::disk::{self, Change, Restored, Snapshot};
 use super::nats::{AppendError, Delivered, Event, Nats, NatsOptions, Unread};
 use super::{
-    Applied, Backend, Checked, Claim, PersistError, Recovery, Remembered, Session, SessionView,
-    Slot, Store, StoreError, Write, WriteError, answer_of, commit, event_of, idempotency,
+    Applied, Backend, Checked, Claim, PersistError, Recovery, Remembered, Session, SessionEntry,
+    SessionView, Store, StoreError, Write, WriteError, answer_of, commit, event_of, idempotency,
 };
 use crate::twin::Twin;
 use crate::work::blocking;
@@ -62,7 +62,7 @@ pub struct Inbound {
     twin: Option<Twin>,
 }
 
-impl Slot {
+impl SessionEntry {
     /// The changes waiting for the session's lock.
     fn waiting(&self) -> std::sync::MutexGuard<'_, VecDeque<Inbound>> {
         self.inbox.lock().unwrap_or_else(|e| e.into_inner())
@@ -97,7 +97,7 @@ impl Store {
     /// A store on the replicated log: connects to NATS, opens (or creates)
     /// its stream, bucket and object store, and loads every snapshot. The
     /// changes after them are applied by [`Store::follow`].
-    pub async fn open_replicated(
+    pub(super) async fn open_replicated(
         mut self,
         options: &NatsOptions,
         snapshot_every: u64,
@@ -146,10 +146,10 @@ impl Store {
     }
 
     /// A slot for a session rebuilt from the log.
-    fn slot_of(&self, id: String, r: Restored, now: u64) -> Slot {
+    fn slot_of(&self, id: String, r: Restored, now: u64) -> SessionEntry {
         let keys = idempotency::table(self.key_policy);
         idempotency::restore(&keys, r.remembered);
-        let mut slot = Slot::new(
+        let mut slot = SessionEntry::new(
             id,
             r.created_at,
             now,
@@ -196,7 +196,7 @@ impl Store {
     /// said it lost a race for it ([`GIVE_WAY`]): the replica that won the
     /// last append is current and would win every next one, and the pause
     /// is the gap the other needs.
-    async fn give_way(&self, slot: &Slot) {
+    async fn give_way(&self, slot: &SessionEntry) {
         let until = slot.give_way_until_ms.load(Ordering::Relaxed);
         let now = self.now_ms();
         if until > now {
@@ -399,7 +399,7 @@ impl Store {
 
     /// Applies what waits in `slot`'s inbox if its lock is free now; whether
     /// it was (else the writer holding it applies them, or a later try).
-    async fn drain_now(&self, nats: &Nats, slot: &Slot, live: bool) -> bool {
+    async fn drain_now(&self, nats: &Nats, slot: &SessionEntry, live: bool) -> bool {
         let Ok(mut session) = slot.state.clone().try_write_owned() else {
             return false;
         };
@@ -415,7 +415,7 @@ impl Store {
     async fn drain(
         &self,
         nats: &Nats,
-        slot: &Slot,
+        slot: &SessionEntry,
         session: &mut Session,
         live: bool,
     ) -> Result<(), PersistError> {
@@ -501,7 +501,7 @@ impl Store {
     }
 
     /// A session known only by its snapshot, loaded.
-    async fn adopt_snapshot(&self, nats: &Nats, id: &str, now: u64) -> Option<Arc<Slot>> {
+    async fn adopt_snapshot(&self, nats: &Nats, id: &str, now: u64) -> Option<Arc<SessionEntry>> {
         let snapshot = nats.snapshot(id).await.ok()??;
         let restored = blocking::run(move || disk::restore(Some(snapshot), [], now))
             .await
@@ -515,7 +515,7 @@ impl Store {
     async fn reload(
         &self,
         nats: &Nats,
-        slot: &Slot,
+        slot: &SessionEntry,
         session: &mut Session,
     ) -> Result<(), AppendError> {
         let Some(snapshot) = nats.snapshot(&slot.id).await? else {
@@ -539,7 +539,7 @@ impl Store {
     async fn catch_up(
         &self,
         nats: &Nats,
-        slot: &Slot,
+        slot: &SessionEntry,
         session: &mut Session,
     ) -> Result<(), PersistError> {
         // What the follower brought first: no round trip.
@@ -584,7 +584,7 @@ impl Store {
         nats: &Nats,
         session: Session,
         claim: Option<Claim>,
-    ) -> Result<(Arc<Slot>, Remembered), StoreError> {
+    ) -> Result<(Arc<SessionEntry>, Remembered), StoreError> {
         let now = self.now_ms();
         let id = claim
             .as_ref()
@@ -614,7 +614,7 @@ impl Store {
             Err(AppendError::Unavailable(e)) => return Err(StoreError::Log(e)),
         };
         let keys = idempotency::table(self.key_policy);
-        let mut slot = Slot::new(
+        let mut slot = SessionEntry::new(
             id.clone(),
             created_at,
             now,
@@ -644,7 +644,7 @@ impl Store {
     pub(super) async fn write_replicated(
         &self,
         nats: &Arc<Nats>,
-        slot: &Arc<Slot>,
+        slot: &Arc<SessionEntry>,
         write: Write,
         claim: Option<Claim>,
     ) -> Result<(Applied, Option<Remembered>), WriteError> {
@@ -713,9 +713,9 @@ impl Store {
     pub(super) fn remove_replicated(
         &self,
         nats: &Arc<Nats>,
-        slot: &Arc<Slot>,
+        slot: &Arc<SessionEntry>,
         why: Change,
-        still: impl Fn(&Slot) -> bool,
+        still: impl Fn(&SessionEntry) -> bool,
     ) -> io::Result<bool> {
         let runtime = tokio::runtime::Handle::current();
         let mut session = slot.state.blocking_write();
@@ -756,7 +756,7 @@ impl Store {
     /// Snapshots `slot`'s session when this replica has appended enough
     /// changes to it since its last, in the background: the bucket gets the
     /// session as of its sequence, and the subject is purged below it.
-    fn snapshot_if_due(&self, nats: &Arc<Nats>, slot: &Arc<Slot>) {
+    fn snapshot_if_due(&self, nats: &Arc<Nats>, slot: &Arc<SessionEntry>) {
         if slot.since_snapshot.fetch_add(1, Ordering::SeqCst) + 1 < self.snapshot_every {
             return;
         }
@@ -802,7 +802,7 @@ fn again(write: &Write) -> Write {
 /// lock) at `now`, with `twin` built beforehand for a site; publishes it
 /// to the session's events when `live`.
 fn apply_to(
-    slot: &Slot,
+    slot: &SessionEntry,
     session: &mut Session,
     d: Delivered,
     twin: Option<Twin>,

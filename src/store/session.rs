@@ -30,14 +30,14 @@ pub enum ObservationKind {
     Prompt,
 }
 
-/// α, β and posterior mean of one obstacle at one moment.
+/// One obstacle's Beta posterior at one moment, as an answer reports it.
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
-pub struct BeliefSnapshot {
-    /// α.
+pub struct Posterior {
+    /// α: the prior's plus the (aged) pseudo-counts of danger.
     pub alpha: f64,
-    /// β.
+    /// β: the prior's plus the (aged) pseudo-counts of safety.
     pub beta: f64,
-    /// α / (α + β).
+    /// The posterior mean α / (α + β), strictly inside (0, 1).
     pub mean: f64,
 }
 
@@ -49,9 +49,9 @@ pub struct ObstacleUpdate {
     /// Score fused.
     pub score: f64,
     /// Belief before.
-    pub before: BeliefSnapshot,
+    pub before: Posterior,
     /// Belief after.
-    pub after: BeliefSnapshot,
+    pub after: Posterior,
 }
 
 /// One fused reading, as the history keeps and reports it.
@@ -519,7 +519,7 @@ impl Session {
         let trust = reading.trust.unwrap_or(self.settings.trust);
         let updates = twin.preview(&indexed, trust);
         let site = twin.site();
-        let snapshot = |s: crate::twin::BeliefState| BeliefSnapshot {
+        let snapshot = |s: crate::twin::BeliefState| Posterior {
             alpha: s.alpha,
             beta: s.beta,
             mean: s.mean,

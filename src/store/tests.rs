@@ -242,7 +242,7 @@ fn settings_patches_are_checked_and_round_trip() {
 /// A durable store in `dir` on `clock`, snapshotting every `every` records.
 fn durable(dir: &std::path::Path, clock: Arc<ManualClock>, every: u64) -> (Store, Recovery) {
     Store::with_clock(100, clock, KeyPolicy::default())
-        .open(dir, FsyncPolicy::Always, every)
+        .open_disk(dir, FsyncPolicy::Always, every)
         .unwrap()
 }
 
@@ -254,22 +254,22 @@ fn run<T>(f: impl std::future::Future<Output = T>) -> T {
         .block_on(f)
 }
 
-fn insert(store: &Store, session: Session) -> Result<(Arc<Slot>, Remembered), StoreError> {
+fn insert(store: &Store, session: Session) -> Result<(Arc<SessionEntry>, Remembered), StoreError> {
     run(store.create(session, None))
 }
 
 /// Observes through the store as the service does; the observation's id.
-fn observe(store: &Store, slot: &Arc<Slot>, r: Reading) -> u64 {
+fn observe(store: &Store, slot: &Arc<SessionEntry>, r: Reading) -> u64 {
     let answer = run(store.observe(slot, r, None)).unwrap();
     let body: serde_json::Value = serde_json::from_str(&answer.body).unwrap();
     body["id"].as_u64().unwrap()
 }
 
-fn retract(store: &Store, slot: &Arc<Slot>, id: u64) {
+fn retract(store: &Store, slot: &Arc<SessionEntry>, id: u64) {
     run(store.retract(slot, id)).unwrap();
 }
 
-fn state(slot: &Slot) -> (Vec<(f64, f64)>, Vec<Observation>, u64) {
+fn state(slot: &SessionEntry) -> (Vec<(f64, f64)>, Vec<Observation>, u64) {
     let s = slot.state.try_read().unwrap();
     (
         alpha_beta(&s),
@@ -464,7 +464,7 @@ fn a_torn_tail_is_dropped_and_damage_fails_only_its_session() {
     let (a_state, b_state) = (state(&a), state(&b));
     observe(&store, &a, reading(&[("cement-1", 1.0)]));
     drop(store);
-    let journal = |s: &Slot| dir.join("sessions").join(&s.id).join("journal.log");
+    let journal = |s: &SessionEntry| dir.join("sessions").join(&s.id).join("journal.log");
     // a: its last record torn by a power cut.
     let bytes = std::fs::read(journal(&a)).unwrap();
     std::fs::write(journal(&a), &bytes[..bytes.len() - 7]).unwrap();
@@ -554,7 +554,7 @@ fn a_failed_journal_write_changes_nothing_and_answers_storage_unavailable() {
 fn every_kind_of_write_folds_the_journal_when_due() {
     // Snapshots every 2 records: creation is 1, so the next write of any
     // kind is due. Retractions and site uploads must fold it as observations do.
-    let snapshot = |dir: &std::path::Path, slot: &Slot| {
+    let snapshot = |dir: &std::path::Path, slot: &SessionEntry| {
         dir.join("sessions")
             .join(&slot.id)
             .join("snapshot")

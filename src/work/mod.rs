@@ -10,13 +10,12 @@
 //!
 //! A job is cancelled when the future waiting for it is dropped (the request
 //! timed out, or its client went away): a job still queued is skipped, and a
-//! running one sees its [`Work::cancel`] flag raised (searches look at it
-//! every few thousand expansions).
+//! running one sees its [`Work::stop`] raised (searches look at it every few
+//! thousand expansions).
 
 use std::collections::{HashMap, VecDeque};
 use std::future::Future;
 use std::pin::Pin;
-use std::sync::atomic::{AtomicBool, Ordering};
 use std::sync::{Arc, Condvar, Mutex, MutexGuard};
 use std::task::{Context, Poll};
 
@@ -75,16 +74,9 @@ pub struct Work<'a> {
     /// The worker's own search scratch, sized to the largest grid it has
     /// searched.
     pub scratch: &'a mut Scratch,
-    /// Raised when nobody waits for the answer any more.
-    pub cancel: &'a Arc<AtomicBool>,
-}
-
-impl Work<'_> {
-    /// The job's [`Stop`], for core work that is not a search (site builds,
-    /// imports, renders): raised with [`Work::cancel`].
-    pub fn stop(&self) -> Stop {
-        Stop::on(Arc::clone(self.cancel))
-    }
+    /// Raised when nobody waits for the answer any more: hand it to every
+    /// search, build, import and render the job runs.
+    pub stop: &'a Stop,
 }
 
 /// A job was refused: the queue, or the session's part of it, is full.
@@ -116,7 +108,7 @@ type Run = Box<dyn FnOnce(&mut Work<'_>) + Send>;
 
 struct Job {
     session: Option<Arc<str>>,
-    cancel: Arc<AtomicBool>,
+    stop: Stop,
     run: Run,
 }
 
@@ -149,17 +141,14 @@ impl Queue {
 
     /// Drops queued jobs nobody waits for.
     fn purge(&mut self) {
-        self.waiting.retain(|j| !j.cancel.load(Ordering::Relaxed));
+        self.waiting.retain(|j| !j.stop.is_raised());
     }
 
     /// Takes the queued jobs nobody waits for out of the queue, for the
     /// caller to drop with no lock held (a job may own the last reference
     /// to a twin, or a memory reservation).
     fn take_cancelled(&mut self) -> VecDeque<Job> {
-        let (gone, keep) = self
-            .waiting
-            .drain(..)
-            .partition(|j| j.cancel.load(Ordering::Relaxed));
+        let (gone, keep) = self.waiting.drain(..).partition(|j| j.stop.is_raised());
         self.waiting = keep;
         gone
     }
@@ -259,7 +248,7 @@ impl Pool {
         f: impl FnOnce(&mut Work<'_>) -> T + Send + 'static,
     ) -> Result<Ticket<T>, Overloaded> {
         let (tx, rx) = oneshot::channel();
-        let cancel = Arc::new(AtomicBool::new(false));
+        let stop = Stop::new();
         let span = tracing::Span::current();
         let run: Run = Box::new(move |work: &mut Work<'_>| {
             let out = std::panic::catch_unwind(std::panic::AssertUnwindSafe(|| {
@@ -270,7 +259,7 @@ impl Pool {
         });
         let job = Job {
             session: session.map(Arc::from),
-            cancel: cancel.clone(),
+            stop: stop.clone(),
             run,
         };
         let limits = self.shared.limits;
@@ -291,7 +280,7 @@ impl Pool {
         self.shared.ready.notify_all();
         Ok(Ticket {
             rx,
-            _cancel: CancelOnDrop(cancel, Arc::downgrade(&self.shared)),
+            _cancel: CancelOnDrop(stop, Arc::downgrade(&self.shared)),
         })
     }
 }
@@ -319,14 +308,10 @@ fn worker(shared: &Shared) {
                 q = shared.ready.wait(q).unwrap_or_else(|e| e.into_inner());
             }
         };
-        let Job {
-            session,
-            cancel,
-            run,
-        } = job;
+        let Job { session, stop, run } = job;
         run(&mut Work {
             scratch: &mut scratch,
-            cancel: &cancel,
+            stop: &stop,
         });
         shared.lock().done(&session);
         // A session back under its share may unblock a queued job.
@@ -335,14 +320,14 @@ fn worker(shared: &Shared) {
 }
 
 /// Raises the flag when dropped.
-struct CancelOnDrop(Arc<AtomicBool>, std::sync::Weak<Shared>);
+struct CancelOnDrop(Stop, std::sync::Weak<Shared>);
 
 impl Drop for CancelOnDrop {
     /// Raises the flag (a running job sees it) and drops the job at once if
     /// it is still queued, so what it holds (a render's memory reservation)
     /// is given back now, not when a worker next looks at the queue.
     fn drop(&mut self) {
-        self.0.store(true, Ordering::Relaxed);
+        self.0.raise();
         if let Some(shared) = self.1.upgrade() {
             let gone = shared.lock().take_cancelled();
             drop(gone);
@@ -375,6 +360,7 @@ impl<T> Future for Ticket<T> {
 #[cfg(test)]
 mod tests {
     use super::*;
+    use std::sync::atomic::{AtomicBool, Ordering};
     use std::sync::mpsc;
 
     fn limits(workers: usize, depth: usize, share: usize) -> PoolLimits {
@@ -485,7 +471,7 @@ mod tests {
                 // Bounded: the test fails rather than hangs if no flag comes.
                 let until = std::time::Instant::now() + std::time::Duration::from_secs(10);
                 while std::time::Instant::now() < until {
-                    if w.cancel.load(Ordering::Relaxed) {
+                    if w.stop.is_raised() {
                         seen_tx.send(true).unwrap();
                         return;
                     }

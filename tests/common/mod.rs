@@ -45,7 +45,10 @@ impl Server {
         let listener = tokio::net::TcpListener::bind(config.bind).await.unwrap();
         let base = format!("http://{}", listener.local_addr().unwrap());
         let limits = config.connection_limits(twinpath::server::nofile::current());
-        let (state, _) = AppState::open(config, clock).unwrap();
+        let (store, _) = twinpath::store::open(config.store_options(), clock)
+            .await
+            .unwrap();
+        let state = AppState::with_store(config, store);
         tokio::spawn(twinpath::server::serve_on(
             listener,
             state,

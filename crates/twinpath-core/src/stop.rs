@@ -1,10 +1,10 @@
-//! Cooperative cancellation of long core work: site builds, imports,
-//! decodes and renders look at a [`Stop`] between steps of bounded size
-//! (a band of rows, a zip entry, an IFC element) and give up with
-//! [`Stopped`] once it is raised. The service raises it when the request
-//! behind the work timed out or its client went away, so the CPU comes free
-//! within one step of the answer. Searches take the flag itself
-//! ([`crate::planner::search_until`]).
+//! Cooperative cancellation of long core work, the one kind the project
+//! has: searches look at a [`Stop`] every few thousand expansions
+//! ([`crate::planner::search_until`]); site builds, imports, decodes and
+//! renders between steps of bounded size (a band of rows, a zip entry, an
+//! IFC element), and give up with [`Stopped`] once it is raised. The service
+//! raises it when the request behind the work timed out or its client went
+//! away, so the CPU comes free within one step of the answer.
 
 use std::sync::Arc;
 use std::sync::atomic::{AtomicBool, Ordering};
@@ -14,7 +14,8 @@ use std::sync::atomic::{AtomicBool, Ordering};
 #[error("the work was stopped: its request timed out or its client went away")]
 pub struct Stopped;
 
-/// A flag that asks work to stop; [`Stop::never`] is never raised.
+/// A flag that asks work to stop, shared by its clones: [`Stop::raise`] on
+/// one is seen by all. [`Stop::never`] is never raised.
 #[derive(Debug, Clone, Default)]
 pub struct Stop(Option<Arc<AtomicBool>>);
 
@@ -24,12 +25,21 @@ impl Stop {
         Stop(None)
     }
 
-    /// Raised when `flag` is.
-    pub fn on(flag: Arc<AtomicBool>) -> Stop {
-        Stop(Some(flag))
+    /// A stop not raised yet, raised by [`Stop::raise`] on it or any clone.
+    pub fn new() -> Stop {
+        Stop(Some(Arc::new(AtomicBool::new(false))))
     }
 
-    /// Whether the work should stop now.
+    /// Asks the work to stop; no effect on [`Stop::never`].
+    pub fn raise(&self) {
+        if let Some(flag) = &self.0 {
+            flag.store(true, Ordering::Relaxed);
+        }
+    }
+
+    /// Whether the work should stop now: one relaxed load, cheap enough for
+    /// a search's inner loop every few thousand expansions.
+    #[inline]
     pub fn is_raised(&self) -> bool {
         self.0.as_ref().is_some_and(|f| f.load(Ordering::Relaxed))
     }
@@ -59,14 +69,17 @@ mod tests {
     use super::*;
 
     #[test]
-    fn a_stop_is_raised_with_its_flag_and_never_otherwise() {
-        let flag = Arc::new(AtomicBool::new(false));
-        let stop = Stop::on(flag.clone());
-        assert_eq!(stop.check(), Ok(()));
-        flag.store(true, Ordering::Relaxed);
-        assert_eq!(stop.check(), Err(Stopped));
-        assert!(!Stop::never().is_raised());
-        assert_eq!(stop, stop.clone());
+    fn a_stop_is_raised_through_any_clone_and_never_otherwise() {
+        let stop = Stop::new();
+        let seen = stop.clone();
+        assert_eq!(seen.check(), Ok(()));
+        stop.raise();
+        assert_eq!(seen.check(), Err(Stopped));
+        let never = Stop::never();
+        never.raise();
+        assert!(!never.is_raised());
+        assert_eq!(stop, seen);
+        assert_ne!(stop, Stop::new());
         assert_ne!(stop, Stop::never());
     }
 }

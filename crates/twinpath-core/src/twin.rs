@@ -7,7 +7,7 @@
 //! field always equals a fresh build from the current beliefs (to rounding:
 //! tested at 1e-12).
 
-use std::sync::atomic::AtomicBool;
+use crate::stop::Stop;
 use std::time::Instant;
 
 use serde::Serialize;
@@ -19,7 +19,7 @@ use crate::planner::exposure::{self, ExposureReport};
 use crate::planner::metrics::{self, Metrics};
 use crate::planner::{self, PlanError, Scratch, SearchParams, SearchSpace};
 use crate::site::{Point, Prior, Site};
-use crate::stop::{Stop, Stopped};
+use crate::stop::Stopped;
 
 /// One obstacle's belief as reported: α, β, posterior mean and gain.
 #[derive(Debug, Clone, Copy, PartialEq, Serialize)]
@@ -262,10 +262,10 @@ impl Twin {
         params: &SearchParams,
         scratch: &mut Scratch,
     ) -> Result<Plan, PlanError> {
-        self.plan_until(start, goal, params, scratch, &planner::NEVER)
+        self.plan_until(start, goal, params, scratch, &Stop::never())
     }
 
-    /// [`Twin::plan`], stopped with [`PlanError::Cancelled`] once `cancel`
+    /// [`Twin::plan`], stopped with [`PlanError::Cancelled`] once `stop`
     /// is raised.
     pub fn plan_until(
         &self,
@@ -273,9 +273,9 @@ impl Twin {
         goal: Point,
         params: &SearchParams,
         scratch: &mut Scratch,
-        cancel: &AtomicBool,
+        stop: &Stop,
     ) -> Result<Plan, PlanError> {
-        self.plan_in(&self.space(params), start, goal, params, scratch, cancel)
+        self.plan_in(&self.space(params), start, goal, params, scratch, stop)
     }
 
     /// [`Twin::plan_until`] on `space`: this twin's grid with other blocked
@@ -289,11 +289,11 @@ impl Twin {
         goal: Point,
         params: &SearchParams,
         scratch: &mut Scratch,
-        cancel: &AtomicBool,
+        stop: &Stop,
     ) -> Result<Plan, PlanError> {
         let (s, g) = space.endpoints(start, goal)?;
         let clock = Instant::now();
-        let route = planner::search_until(space, params, s, g, scratch, cancel)?;
+        let route = planner::search_until(space, params, s, g, scratch, stop)?;
         let elapsed = clock.elapsed();
         let metrics = metrics::measure(
             &route,

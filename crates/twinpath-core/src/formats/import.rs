@@ -111,7 +111,7 @@ fn document(format: Format, value: Value) -> Result<SiteDraft, SiteError> {
 #[cfg(test)]
 mod tests {
     use std::sync::Arc;
-    use std::sync::atomic::{AtomicBool, AtomicU64, Ordering};
+    use std::sync::atomic::{AtomicU64, Ordering};
 
     use super::*;
     use crate::formats::MemoryGate;
@@ -159,9 +159,10 @@ mod tests {
 
     #[test]
     fn a_stopped_import_gives_up_before_its_decode() {
-        let flag = Arc::new(AtomicBool::new(true));
+        let stop = Stop::new();
+        stop.raise();
         let options = ImportOptions {
-            stop: Stop::on(flag.clone()),
+            stop,
             memory: MemoryGate::new(|_| panic!("no decode once stopped")),
             ..ImportOptions::default()
         };
@@ -169,9 +170,8 @@ mod tests {
             import_bundle(bundle(), &options),
             Err(ImportError::Stopped(Stopped))
         ));
-        flag.store(false, Ordering::Relaxed);
         let options = ImportOptions {
-            stop: Stop::on(flag),
+            stop: Stop::new(),
             ..ImportOptions::default()
         };
         assert!(import_bundle(bundle(), &options).is_ok());

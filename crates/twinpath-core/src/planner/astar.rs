@@ -5,19 +5,19 @@
 //! optimal; with `w > 1` its cost is within `w` of the optimum. A cell is expanded
 //! at most once: stale queue entries are skipped when popped, never reopened.
 
-use std::sync::atomic::AtomicBool;
+use crate::stop::Stop;
 
 use super::{Entry, PlanError, Route, Scratch, SearchSpace, Successor, Weight, cancelled, flag};
 
 /// Finds a path from `start` to `goal` (free cells of `space`), unless
-/// `cancel` is raised first.
+/// `stop` is raised first.
 pub fn search(
     space: &SearchSpace<'_>,
     start: usize,
     goal: usize,
     w: Weight,
     scratch: &mut Scratch,
-    cancel: &AtomicBool,
+    stop: &Stop,
 ) -> Result<Route, PlanError> {
     let w = w.get();
     let target = space.grid().coords(goal);
@@ -36,7 +36,7 @@ pub fn search(
         }
         scratch.set(u, flag::CLOSED_ANCHOR);
         expansions += 1;
-        cancelled(expansions, cancel)?;
+        cancelled(expansions, stop)?;
         let gu = scratch.g[u];
         space.for_each_successor(
             u,

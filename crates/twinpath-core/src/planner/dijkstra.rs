@@ -5,19 +5,19 @@
 //! own distance array and heap, sharing only the graph ([`SearchSpace`]) whose
 //! costs define what "optimal" means.
 
+use crate::stop::Stop;
 use std::cmp::Reverse;
 use std::collections::BinaryHeap;
-use std::sync::atomic::AtomicBool;
 
 use super::{PlanError, Route, SearchSpace, cancelled};
 
 /// Finds a least-cost path from `start` to `goal` (free cells of `space`),
-/// unless `cancel` is raised first.
+/// unless `stop` is raised first.
 pub fn search(
     space: &SearchSpace<'_>,
     start: usize,
     goal: usize,
-    cancel: &AtomicBool,
+    stop: &Stop,
 ) -> Result<Route, PlanError> {
     let n = space.grid().len();
     let mut dist = vec![f64::INFINITY; n];
@@ -48,7 +48,7 @@ pub fn search(
         }
         done[u] = true;
         expansions += 1;
-        cancelled(expansions, cancel)?;
+        cancelled(expansions, stop)?;
         space.for_each_successor(u, |s| {
             let (v, d) = (s.cell, dist[u] + s.cost);
             if d < dist[v] {

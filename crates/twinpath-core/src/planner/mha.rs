@@ -17,7 +17,7 @@
 //! doubles in size is swept of dead entries: memory stays on the order of the
 //! open list, at amortised O(1) per push.
 
-use std::sync::atomic::AtomicBool;
+use crate::stop::Stop;
 
 use super::{
     Entry, Heuristic, PlanError, Route, Scratch, SearchParams, SearchSpace, Successor, cancelled,
@@ -64,14 +64,14 @@ impl Keys<'_, '_> {
 }
 
 /// Finds a path from `start` to `goal` (free cells of `space`) whose cost is at
-/// most `w1·w2` times the optimum, unless `cancel` is raised first.
+/// most `w1·w2` times the optimum, unless `stop` is raised first.
 pub fn search(
     space: &SearchSpace<'_>,
     start: usize,
     goal: usize,
     params: &SearchParams,
     scratch: &mut Scratch,
-    cancel: &AtomicBool,
+    stop: &Stop,
 ) -> Result<Route, PlanError> {
     let keys = Keys {
         space,
@@ -122,7 +122,7 @@ pub fn search(
         };
         expand(&keys, scratch, cell as usize, closed, w2);
         expansions += 1;
-        cancelled(expansions, cancel)?;
+        cancelled(expansions, stop)?;
         for (queue, at) in sweep_at.iter_mut().enumerate() {
             if scratch.queues[queue].len() > *at {
                 sweep(&keys, scratch, queue);

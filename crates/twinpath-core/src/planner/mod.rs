@@ -17,13 +17,13 @@ pub mod mha;
 
 use dary_heap::QuaternaryHeap;
 use std::cmp::Ordering;
-use std::sync::atomic::{AtomicBool, Ordering as AtomicOrdering};
 
 use serde::{Deserialize, Serialize};
 use thiserror::Error;
 
 use crate::grid::{Connectivity, Grid, Move};
 use crate::site::Point;
+use crate::stop::Stop;
 
 /// γ when a session names none.
 pub const DEFAULT_GAMMA: f64 = 3.0;
@@ -297,7 +297,7 @@ pub enum PlanError {
     /// Start and goal are not connected.
     #[error("no path connects start and goal")]
     NoPath,
-    /// The caller raised the search's cancel flag (its request timed out or
+    /// The caller raised the search's [`Stop`] (its request timed out or
     /// its client went away): the search stopped, returning nothing.
     #[error("the search was cancelled after {expansions} expansions")]
     Cancelled {
@@ -526,10 +526,10 @@ pub fn search(
     goal: usize,
     scratch: &mut Scratch,
 ) -> Result<Route, PlanError> {
-    search_until(space, params, start, goal, scratch, &NEVER)
+    search_until(space, params, start, goal, scratch, &Stop::never())
 }
 
-/// Runs the search `params` names on `space` until it ends or `cancel` is
+/// Runs the search `params` names on `space` until it ends or `stop` is
 /// raised ([`PlanError::Cancelled`], looked at every [`CHECK_EVERY`]
 /// expansions).
 pub fn search_until(
@@ -538,23 +538,20 @@ pub fn search_until(
     start: usize,
     goal: usize,
     scratch: &mut Scratch,
-    cancel: &AtomicBool,
+    stop: &Stop,
 ) -> Result<Route, PlanError> {
     match params.algorithm {
         // With no field to inform it, MHA* is weighted A* (`docs/method.md`, "MHA search").
         Algorithm::Mha if params.gamma.get() == 0.0 => {
-            astar::search(space, start, goal, params.w1, scratch, cancel)
+            astar::search(space, start, goal, params.w1, scratch, stop)
         }
-        Algorithm::Mha => mha::search(space, start, goal, params, scratch, cancel),
-        Algorithm::Astar => astar::search(space, start, goal, params.w1, scratch, cancel),
-        Algorithm::Dijkstra => dijkstra::search(space, start, goal, cancel),
+        Algorithm::Mha => mha::search(space, start, goal, params, scratch, stop),
+        Algorithm::Astar => astar::search(space, start, goal, params.w1, scratch, stop),
+        Algorithm::Dijkstra => dijkstra::search(space, start, goal, stop),
     }
 }
 
-/// A cancel flag nobody raises: for searches that run to the end.
-pub static NEVER: AtomicBool = AtomicBool::new(false);
-
-/// How many expansions a search makes between looks at its cancel flag: a
+/// How many expansions a search makes between looks at its [`Stop`]: a
 /// relaxed load per 4,096 expansions costs nothing measurable, and even at
 /// tens of microseconds per expansion a cancelled search stops within
 /// milliseconds.
@@ -562,8 +559,8 @@ pub const CHECK_EVERY: u64 = 4096;
 
 /// Whether a search that has made `expansions` expansions must stop now.
 #[inline]
-fn cancelled(expansions: u64, cancel: &AtomicBool) -> Result<(), PlanError> {
-    if expansions.is_multiple_of(CHECK_EVERY) && cancel.load(AtomicOrdering::Relaxed) {
+fn cancelled(expansions: u64, stop: &Stop) -> Result<(), PlanError> {
+    if expansions.is_multiple_of(CHECK_EVERY) && stop.is_raised() {
         return Err(PlanError::Cancelled { expansions });
     }
     Ok(())

@@ -141,8 +141,8 @@ impl Probe<'_> {
 mod tests {
     use super::*;
     use crate::belief::{Evidence, HalfLife, Score, Trust};
-    use crate::planner::NEVER;
     use crate::safety::{MaxRisk, assess};
+    use crate::stop::Stop;
 
     const NOW: u64 = 1_800_000_000_000;
 
@@ -151,7 +151,8 @@ mod tests {
         let mut at = twin.clone();
         at.set_aged(&ageing.at(t_ms, 3).unwrap());
         let mut scratch = crate::planner::Scratch::new();
-        let mut searcher = Searcher::new(&mut scratch, &NEVER);
+        let never = Stop::never();
+        let mut searcher = Searcher::new(&mut scratch, &never);
         let (ends, params, safety) = (moment.ends, moment.params, moment.safety);
         judge(&at, ends, params, safety, false, &mut None, &mut searcher).is_ok()
     }
@@ -176,7 +177,8 @@ mod tests {
                 max_risk: Some(MaxRisk::new(budget * calm.exposure.risk).unwrap()),
                 ..Safety::default()
             };
-            let mut searcher = Searcher::new(&mut scratch, &NEVER);
+            let never = Stop::never();
+            let mut searcher = Searcher::new(&mut scratch, &never);
             let refusal = assess(
                 &twin,
                 ends,

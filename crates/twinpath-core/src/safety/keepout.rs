@@ -8,8 +8,8 @@
 //! solid blocks by (`src/grid.rs`), widened by `distance`, so the robot's body
 //! keeps `distance` from it along every step between cell centres.
 
+use crate::stop::Stop;
 use std::collections::VecDeque;
-use std::sync::atomic::AtomicBool;
 
 use serde::{Deserialize, Serialize};
 
@@ -177,7 +177,7 @@ impl Zones {
         (start, goal): (Point, Point),
         params: &SearchParams,
         scratch: &mut Scratch,
-        cancel: &AtomicBool,
+        stop: &Stop,
     ) -> Result<crate::twin::Plan, KeptOut> {
         let open = twin.space(params);
         let (s, g) = open.endpoints(start, goal)?;
@@ -187,7 +187,7 @@ impl Zones {
             goal,
             params,
             scratch,
-            cancel,
+            stop,
         ) {
             Err(error @ PlanError::StartBlocked { .. }) => {
                 Err(KeptOut::by(error, self.covering(twin, s)))
@@ -197,7 +197,7 @@ impl Zones {
             }
             Err(PlanError::NoPath) if self.blocked.is_some() => {
                 // The zones are to blame only if the site alone joins the two.
-                planner::search_until(&open, &params.baseline(), s, g, scratch, cancel)?;
+                planner::search_until(&open, &params.baseline(), s, g, scratch, stop)?;
                 Err(KeptOut::by(
                     PlanError::NoPath,
                     self.bordering(twin, s, params),

@@ -1,6 +1,6 @@
 //! The searches of a verdict: run on one scratch until cancelled, and counted.
 
-use std::sync::atomic::AtomicBool;
+use crate::stop::Stop;
 
 use serde::Serialize;
 
@@ -20,22 +20,22 @@ pub struct Effort {
     pub probes: u32,
 }
 
-/// Runs the searches of a verdict on one scratch until `cancel` is raised,
+/// Runs the searches of a verdict on one scratch until `stop` is raised,
 /// counting them.
 #[derive(Debug)]
 pub struct Searcher<'s> {
     scratch: &'s mut Scratch,
-    cancel: &'s AtomicBool,
+    stop: &'s Stop,
     /// The work so far.
     pub effort: Effort,
 }
 
 impl<'s> Searcher<'s> {
-    /// A searcher on `scratch`, stopped by `cancel`.
-    pub fn new(scratch: &'s mut Scratch, cancel: &'s AtomicBool) -> Searcher<'s> {
+    /// A searcher on `scratch`, stopped by `stop`.
+    pub fn new(scratch: &'s mut Scratch, stop: &'s Stop) -> Searcher<'s> {
         Searcher {
             scratch,
-            cancel,
+            stop,
             effort: Effort::default(),
         }
     }
@@ -58,7 +58,7 @@ impl<'s> Searcher<'s> {
         goal: Point,
         params: &SearchParams,
     ) -> Result<Plan, PlanError> {
-        let plan = twin.plan_in(space, start, goal, params, self.scratch, self.cancel);
+        let plan = twin.plan_in(space, start, goal, params, self.scratch, self.stop);
         self.count(&plan, |p| p.metrics.expansions);
         plan
     }
@@ -71,7 +71,7 @@ impl<'s> Searcher<'s> {
         ends: (Point, Point),
         params: &SearchParams,
     ) -> Result<Plan, KeptOut> {
-        let plan = zones.plan(twin, ends, params, self.scratch, self.cancel);
+        let plan = zones.plan(twin, ends, params, self.scratch, self.stop);
         let as_plan = plan.as_ref().map_err(|k| k.error.clone());
         self.count(&as_plan, |p| p.metrics.expansions);
         plan
