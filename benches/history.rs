@@ -1,4 +1,4 @@
-//! A long history against the real binary on loopback (issue 12).
+//! A long history against the real binary on loopback.
 //!
 //! 1. Plan p50 on a session whose history holds 100,000 ageing observations
 //!    against a session with no history, on the work-zone fixture, plans

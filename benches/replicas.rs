@@ -1,4 +1,4 @@
-//! What the replicated store costs and gives (issue 17): observations per
+//! What the replicated store costs and gives: observations per
 //! second and latency through the real binary with the file journal, one
 //! replica on NATS JetStream and three (same run, same machine, so the
 //! ratios hold on a noisy one); the time a new replica takes to catch up

@@ -1,4 +1,4 @@
-//! Sessions on NATS JetStream (issue 17), black box: a real `nats-server`
+//! Sessions on NATS JetStream, black box: a real `nats-server`
 //! with JetStream, replicas of the real binary, a real HTTP client. Any
 //! replica serves any session, fusion stays exact whichever replica took
 //! each write, nothing acknowledged is lost to a killed replica or a NATS

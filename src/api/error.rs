@@ -1,8 +1,10 @@
 //! Every failure as RFC 9457 `application/problem+json` with a stable `code`.
 //!
 //! Handlers return `Result<_, ApiError>` and use `?`: core errors convert with
-//! `From`, each to its status and code. Internal errors are logged with their
-//! cause and shown only as "internal error". The members are RFC 9457's:
+//! `From`, each to its status and code. Building an error logs nothing: the
+//! HTTP layer logs each failed request once, with its code, inside the
+//! request's span ([`ApiError::log`]); an internal error's cause goes to that
+//! log line only, and the answer says "internal error". The members are RFC 9457's:
 //! `type` (`https://twinpath.dev/problems/{code}`, an identifier), `title`
 //! (the code's own, from [`Code::title`]), `status`, `detail`, `instance`
 //! (the request's path, added by the middleware that sees the request:
@@ -49,6 +51,9 @@ pub struct ApiError {
     /// Extension members of the problem (RFC 9457 §3.2): the reasons of a
     /// refused plan (`blocked_by`, `risk`, `obstacles`, ...).
     pub extensions: serde_json::Map<String, serde_json::Value>,
+    /// What the log says beyond the answer (an internal error's cause, the
+    /// storage fault behind a 503); never sent to the client.
+    pub cause: Option<String>,
 }
 
 /// `Retry-After` of 429 `session_limit`: idle sessions are swept at least
@@ -93,6 +98,31 @@ impl ApiError {
             retry_after: None,
             answer: None,
             extensions: serde_json::Map::new(),
+            cause: None,
+        }
+    }
+
+    /// The same error with `cause` for the log line ([`ApiError::cause`]).
+    pub fn caused_by(self, cause: impl std::fmt::Display) -> Self {
+        ApiError {
+            cause: Some(cause.to_string()),
+            ..self
+        }
+    }
+
+    /// Logs this error once, as the HTTP layer answers it: server faults
+    /// (500) at `error`, other 5xx (overload, storage, timeouts) at `warn`,
+    /// client errors at `info`. The span around it names the request.
+    pub fn log(&self) {
+        let (status, code, detail) = (self.status.as_u16(), self.code.as_str(), &self.detail);
+        let cause = self.cause.as_deref().unwrap_or("");
+        let answer = self.answer.as_deref().unwrap_or("");
+        if self.status == StatusCode::INTERNAL_SERVER_ERROR {
+            tracing::error!(status, code, detail, cause, answer, "request failed");
+        } else if self.status.is_server_error() {
+            tracing::warn!(status, code, detail, cause, answer, "request failed");
+        } else {
+            tracing::info!(status, code, detail, answer, "request refused");
         }
     }
 
@@ -144,10 +174,9 @@ impl ApiError {
         ApiError::new(Code::UnknownSession, format!("no session has id `{id}`"))
     }
 
-    /// 500 `internal`: logged with its cause, shown without it.
+    /// 500 `internal`: its cause is logged, never shown.
     pub fn internal(cause: impl std::fmt::Display) -> Self {
-        tracing::error!(%cause, "internal error");
-        ApiError::new(Code::Internal, "internal error")
+        ApiError::new(Code::Internal, "internal error").caused_by(cause)
     }
 
     /// The body for a bare status from a middleware layer (timeout, panic).
@@ -307,7 +336,6 @@ impl From<WriteError> for ApiError {
 /// nothing was applied, and a retry (with its `Idempotency-Key`, in case the
 /// log stored it after all) may succeed once NATS is back.
 fn log_unavailable(e: &str) -> ApiError {
-    tracing::warn!(error = %e, "the replicated log did not store a change; it was not made");
     ApiError::new(
         Code::StorageUnavailable,
         format!(
@@ -316,17 +344,18 @@ fn log_unavailable(e: &str) -> ApiError {
         ),
     )
     .retry_after(1)
+    .caused_by("the replicated log did not store a change; it was not made")
 }
 
 impl From<std::io::Error> for ApiError {
     /// A journal write that failed: nothing was changed, and the client may
     /// retry once the disk is back.
     fn from(e: std::io::Error) -> Self {
-        tracing::error!(error = %e, "journal write failed; the change was not made");
         ApiError::new(
             Code::StorageUnavailable,
             format!("the change could not be written to disk and was not made: {e}"),
         )
+        .caused_by("journal write failed")
     }
 }
 

@@ -265,12 +265,14 @@ async fn session_sequence(
 
 /// Gives every error answer its problem body with `instance`, the request's
 /// path: an [`ApiError`] is answered again with it, and a bare error status
-/// from a layer (timeout, body limit) gets a problem body of its own.
+/// from a layer (timeout, body limit) gets a problem body of its own. Each
+/// error is logged here, once ([`ApiError::log`]).
 async fn problem_bodies(req: Request, next: Next) -> Response {
     let path = req.uri().path().to_string();
     let response = next.run(req).await;
     let status = response.status();
     if let Some(error) = response.extensions().get::<ApiError>() {
+        error.log();
         return error.respond(Some(&path));
     }
     let is_problem = response
@@ -278,7 +280,9 @@ async fn problem_bodies(req: Request, next: Next) -> Response {
         .get(header::CONTENT_TYPE)
         .is_some_and(|v| v.as_bytes().starts_with(PROBLEM_JSON.as_bytes()));
     if (status.is_client_error() || status.is_server_error()) && !is_problem {
-        return ApiError::for_status(status).respond(Some(&path));
+        let error = ApiError::for_status(status);
+        error.log();
+        return error.respond(Some(&path));
     }
     response
 }

@@ -46,7 +46,7 @@ use error::ApiError;
 pub struct AppState {
     /// The settings the server started with.
     pub config: ServeConfig,
-    /// Sessions.
+    /// Sessions: every read and write goes through it.
     pub store: Store,
     /// The embedded sensor.
     pub lexicon: Box<dyn DangerSensor>,

@@ -71,10 +71,9 @@ pub async fn create(
         let sensor = state.sensor(body.sensor);
         metrics::counter!("twinpath_sensor_calls_total", "sensor" => sensor.name().to_string())
             .increment(1);
-        let read = sensor.read_in(&text, &briefs, samples, body.language).await.inspect_err(|e| {
+        let read = sensor.read_in(&text, &briefs, samples, body.language).await.inspect_err(|_| {
             metrics::counter!("twinpath_sensor_failures_total", "sensor" => sensor.name().to_string()).increment(1);
-            tracing::warn!(sensor = sensor.name(), error = %e, answer = e.answer(), "the sensor gave no reading");
-        })?;
+        }).map_err(|e| ApiError::from(e).caused_by(format!("the {} sensor gave no reading", sensor.name())))?;
         let reading = Reading {
             half_life,
             ..Reading::prompt(text, sensor.kind(), read, &briefs, trust, body.source)

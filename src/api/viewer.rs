@@ -23,38 +23,26 @@ struct Asset {
     body: &'static str,
 }
 
+/// An embedded file of `assets/viewer/`, served under `/viewer/` by its
+/// name with media type `$media`.
+macro_rules! asset {
+    ($name:literal, $media:literal) => {
+        Asset {
+            name: $name,
+            media: $media,
+            body: include_str!(concat!("../../assets/viewer/", $name)),
+        }
+    };
+}
+
 /// Every file of the viewer, by the name it is served under `/viewer/`.
 const ASSETS: &[Asset] = &[
-    Asset {
-        name: "index.html",
-        media: "text/html; charset=utf-8",
-        body: include_str!("../../assets/viewer/index.html"),
-    },
-    Asset {
-        name: "viewer.css",
-        media: "text/css; charset=utf-8",
-        body: include_str!("../../assets/viewer/viewer.css"),
-    },
-    Asset {
-        name: "viewer.js",
-        media: "text/javascript; charset=utf-8",
-        body: include_str!("../../assets/viewer/viewer.js"),
-    },
-    Asset {
-        name: "api.js",
-        media: "text/javascript; charset=utf-8",
-        body: include_str!("../../assets/viewer/api.js"),
-    },
-    Asset {
-        name: "map.js",
-        media: "text/javascript; charset=utf-8",
-        body: include_str!("../../assets/viewer/map.js"),
-    },
-    Asset {
-        name: "icon.svg",
-        media: "image/svg+xml",
-        body: include_str!("../../assets/viewer/icon.svg"),
-    },
+    asset!("index.html", "text/html; charset=utf-8"),
+    asset!("viewer.css", "text/css; charset=utf-8"),
+    asset!("viewer.js", "text/javascript; charset=utf-8"),
+    asset!("api.js", "text/javascript; charset=utf-8"),
+    asset!("map.js", "text/javascript; charset=utf-8"),
+    asset!("icon.svg", "image/svg+xml"),
 ];
 
 /// The policy every viewer file is served with: this origin only.

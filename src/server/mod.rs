@@ -17,7 +17,8 @@ use connections::Limits;
 /// Serves until SIGINT or SIGTERM, then finishes the requests in flight.
 pub async fn serve(config: ServeConfig) -> anyhow::Result<()> {
     let listener = tokio::net::TcpListener::bind(config.bind).await?;
-    tracing::info!(addr = %listener.local_addr()?, sensor = ?config.sensor, "twinpath listening");
+    let addr = listener.local_addr()?;
+    tracing::info!(%addr, sensor = ?config.sensor, "twinpath listening");
     if config.keys().is_empty() {
         tracing::warn!(
             "no API keys configured (TWINPATH_API_KEYS): /v1 is open to anyone who can reach it"
@@ -50,11 +51,23 @@ pub async fn serve(config: ServeConfig) -> anyhow::Result<()> {
         keep_alive_s = limits.timeouts.idle.as_secs_f64(),
         "connection limits"
     );
+    let base = base_url(addr);
+    tracing::info!(viewer = %format!("{base}/"), docs = %format!("{base}/docs"), "ready: open the viewer, or the API reference");
     serve_on(listener, state.clone(), limits, shutdown_signal()).await;
     // What the `interval` policy has not flushed yet reaches the disk now.
     state.store.flush();
     tracing::info!("shut down");
     Ok(())
+}
+
+/// The URL a browser on this machine reaches `addr` at: an address bound
+/// to every interface (`0.0.0.0`, `::`) is reached as `localhost`.
+fn base_url(addr: std::net::SocketAddr) -> String {
+    match addr.ip() {
+        ip if ip.is_unspecified() => format!("http://localhost:{}", addr.port()),
+        std::net::IpAddr::V6(ip) => format!("http://[{ip}]:{}", addr.port()),
+        ip => format!("http://{ip}:{}", addr.port()),
+    }
 }
 
 /// Follows the replicated log whose snapshots `state`'s store has loaded
@@ -69,10 +82,10 @@ async fn follow(
     let url = crate::store::nats::redacted(&options.url);
     let (ready, caught_up) = tokio::sync::oneshot::channel();
     let follower = state.clone();
-    tokio::spawn(async move { follower.store.follow(ready).await });
+    tokio::spawn(async move { follower.store.replica().follow(ready).await });
     let sharer = state.clone();
     let every = sharer.config.session_idle() / 4;
-    tokio::spawn(async move { sharer.store.share_with_replicas(every).await });
+    tokio::spawn(async move { sharer.store.replica().share_with_replicas(every).await });
     let seq = caught_up.await.unwrap_or(0);
     tracing::info!(
         store = %url, snapshots = recovery.loaded, damaged = recovery.failed.len(),
@@ -156,4 +169,17 @@ async fn shutdown_signal() {
         () = terminate => {},
     }
     tracing::info!("shutdown signal received");
+}
+
+#[cfg(test)]
+mod tests {
+    use super::base_url;
+
+    #[test]
+    fn the_logged_urls_are_ones_a_local_browser_opens() {
+        assert_eq!(base_url("127.0.0.1:8080".parse().unwrap()), "http://127.0.0.1:8080");
+        assert_eq!(base_url("0.0.0.0:8080".parse().unwrap()), "http://localhost:8080");
+        assert_eq!(base_url("[::]:9000".parse().unwrap()), "http://localhost:9000");
+        assert_eq!(base_url("[::1]:9000".parse().unwrap()), "http://[::1]:9000");
+    }
 }

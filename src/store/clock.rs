@@ -6,7 +6,8 @@ use std::time::{Duration, SystemTime, UNIX_EPOCH};
 
 /// Milliseconds since the Unix epoch.
 pub trait Clock: Send + Sync + std::fmt::Debug {
-    /// Now.
+    /// The current time, milliseconds since the Unix epoch; never goes
+    /// backwards within one clock.
     fn now_ms(&self) -> u64;
 }
 

@@ -37,6 +37,7 @@ pub use session::{
     SessionError, Stored, Write,
 };
 pub use settings::{SettingError, Settings, SettingsPatch};
+pub use replicated::Replica;
 pub use view::{SessionView, SiteSummary};
 
 /// A session's twin as of a moment, taken under its lock ([`Store::twin_now`]).
@@ -363,7 +364,7 @@ pub enum OpenError {
 /// Opens the store `options` describe on `clock`: empty in memory; every
 /// session of the data directory replayed; or every snapshot of the
 /// replicated log loaded (the changes after them are applied by
-/// [`Store::follow`], which the caller runs).
+/// [`Replica::follow`], which the caller runs).
 pub async fn open(
     options: StoreOptions,
     clock: Arc<dyn Clock>,
@@ -381,8 +382,7 @@ pub async fn open(
         BackendOptions::Nats {
             options,
             snapshot_every,
-        } => store
-            .open_replicated(&options, snapshot_every)
+        } => replicated::open(store, &options, snapshot_every)
             .await
             .map_err(OpenError::Nats),
     }
@@ -508,6 +508,42 @@ impl Store {
         }
     }
 
+    /// This store as a replica of the replicated log: the follower and the
+    /// uses and races it shares with the other replicas, each a no-op off
+    /// the log.
+    pub fn replica(&self) -> Replica<'_> {
+        Replica { store: self }
+    }
+
+    /// How long the replicated log has been out of reach, if it is: what
+    /// reads say in `X-Twinpath-Stale-Seconds`.
+    pub fn stale_for(&self) -> Option<Duration> {
+        match &self.backend {
+            Backend::Nats(nats) => nats.down_for(),
+            _ => None,
+        }
+    }
+
+    /// Waits up to `within` until session `id` has applied change `min_seq`;
+    /// whether it has. Only a replica of the replicated log waits: alone, a
+    /// store has every change it will ever have.
+    pub async fn wait_for(&self, id: &str, min_seq: u64, within: Duration) -> bool {
+        let mut applied = self.applied.subscribe();
+        let reached = || self.read_map().get(id).is_some_and(|s| s.seq() >= min_seq);
+        if reached() || !self.is_replicated() {
+            return reached();
+        }
+        let wait = async {
+            while applied.changed().await.is_ok() {
+                if reached() {
+                    return true;
+                }
+            }
+            false
+        };
+        tokio::time::timeout(within, wait).await.unwrap_or(false)
+    }
+
     /// Whether other replicas share these sessions (the replicated log).
     pub fn is_replicated(&self) -> bool {
         matches!(self.backend, Backend::Nats(_))
@@ -544,7 +580,7 @@ impl Store {
     ) -> Result<(Arc<SessionEntry>, Remembered), StoreError> {
         self.check_room()?;
         if let Backend::Nats(nats) = &self.backend {
-            return self.create_replicated(nats, session, claim).await;
+            return self.replica().create(nats, session, claim).await;
         }
         let now = self.now_ms();
         let id = uuid::Uuid::new_v4().to_string();
@@ -658,7 +694,7 @@ impl Store {
         claim: Option<Claim>,
     ) -> Result<(Applied, Option<Remembered>), WriteError> {
         if let Backend::Nats(nats) = &self.backend {
-            return self.write_replicated(nats, slot, write, claim).await;
+            return self.replica().write(nats, slot, write, claim).await;
         }
         let mut session = slot.state.clone().write_owned().await;
         let (slot, disk, clock) = (slot.clone(), self.disk().cloned(), self.clock.clone());
@@ -765,7 +801,7 @@ impl Store {
             return Ok(false);
         };
         if let Backend::Nats(nats) = &self.backend {
-            return self.remove_replicated(nats, &slot, why, still);
+            return self.replica().remove(nats, &slot, why, still);
         }
         // Writers hold the session lock from check to commit: taking it
         // waits for them, and the mark stops any that was already waiting

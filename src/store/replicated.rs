@@ -93,112 +93,92 @@ fn log_error(e: AppendError) -> PersistError {
     PersistError::Log(e.to_string())
 }
 
-impl Store {
-    /// A store on the replicated log: connects to NATS, opens (or creates)
-    /// its stream, bucket and object store, and loads every snapshot. The
-    /// changes after them are applied by [`Store::follow`].
-    pub(super) async fn open_replicated(
-        mut self,
-        options: &NatsOptions,
-        snapshot_every: u64,
-    ) -> Result<(Store, Recovery), String> {
-        let nats = Arc::new(Nats::connect(options).await?);
-        let now = self.now_ms();
-        let ids = nats.snapshot_ids().await.map_err(|e| e.to_string())?;
-        let loads = futures_util::stream::iter(ids)
-            .map(|id| {
-                let nats = nats.clone();
-                async move {
-                    let snapshot = nats.snapshot(&id).await.map_err(|e| e.to_string());
-                    let restored = match snapshot {
-                        Ok(Some(s)) => blocking::run(move || disk::restore(Some(s), [], now)).await,
-                        Ok(None) => Err("its snapshot was removed while loading".into()),
-                        Err(e) => Err(e),
-                    };
-                    (id, restored)
-                }
-            })
-            .buffer_unordered(LOAD_CONCURRENCY)
-            .collect::<Vec<_>>()
-            .await;
-        let mut recovery = Recovery::default();
-        let mut map = HashMap::new();
-        for (id, restored) in loads {
-            match restored {
-                Ok(r) => {
-                    idempotency::restore(
-                        &self.create_keys,
-                        r.create_answer.clone().into_iter().collect(),
-                    );
-                    map.insert(id.clone(), Arc::new(self.slot_of(id, r, now)));
-                    recovery.loaded += 1;
-                }
-                Err(e) => {
-                    tracing::error!(session = %id, error = %e, "snapshot not loaded; its session follows from the log, if the log still holds it");
-                    recovery.failed.push(id);
-                }
+/// A store on the replicated log: connects to NATS, opens (or creates)
+/// its stream, bucket and object store, and loads every snapshot. The
+/// changes after them are applied by [`Replica::follow`].
+pub(super) async fn open(
+    mut store: Store,
+    options: &NatsOptions,
+    snapshot_every: u64,
+) -> Result<(Store, Recovery), String> {
+    let nats = Arc::new(Nats::connect(options).await?);
+    let now = store.now_ms();
+    let ids = nats.snapshot_ids().await.map_err(|e| e.to_string())?;
+    let loads = futures_util::stream::iter(ids)
+        .map(|id| {
+            let nats = nats.clone();
+            async move {
+                let snapshot = nats.snapshot(&id).await.map_err(|e| e.to_string());
+                let restored = match snapshot {
+                    Ok(Some(s)) => blocking::run(move || disk::restore(Some(s), [], now)).await,
+                    Ok(None) => Err("its snapshot was removed while loading".into()),
+                    Err(e) => Err(e),
+                };
+                (id, restored)
+            }
+        })
+        .buffer_unordered(LOAD_CONCURRENCY)
+        .collect::<Vec<_>>()
+        .await;
+    let mut recovery = Recovery::default();
+    let mut map = HashMap::new();
+    for (id, restored) in loads {
+        match restored {
+            Ok(r) => {
+                idempotency::restore(
+                    &store.create_keys,
+                    r.create_answer.clone().into_iter().collect(),
+                );
+                map.insert(id.clone(), Arc::new(entry_of(&store, id, r, now)));
+                recovery.loaded += 1;
+            }
+            Err(e) => {
+                tracing::error!(session = %id, error = %e, "snapshot not loaded; its session follows from the log, if the log still holds it");
+                recovery.failed.push(id);
             }
         }
-        self.sessions = std::sync::RwLock::new(map);
-        self.backend = Backend::Nats(nats);
-        self.snapshot_every = snapshot_every.max(1);
-        Ok((self, recovery))
     }
+    store.sessions = std::sync::RwLock::new(map);
+    store.backend = Backend::Nats(nats);
+    store.snapshot_every = snapshot_every.max(1);
+    Ok((store, recovery))
+}
 
-    /// A slot for a session rebuilt from the log.
-    fn slot_of(&self, id: String, r: Restored, now: u64) -> SessionEntry {
-        let keys = idempotency::table(self.key_policy);
-        idempotency::restore(&keys, r.remembered);
-        let mut slot = SessionEntry::new(
-            id,
-            r.created_at,
-            now,
-            r.session,
-            keys,
-            None,
-            self.event_limits,
-        );
-        slot.seq.store(r.seq, Ordering::SeqCst);
-        slot.create_answer = r.create_answer;
-        slot
-    }
+/// The entry of a session rebuilt from the log.
+fn entry_of(store: &Store, id: String, r: Restored, now: u64) -> SessionEntry {
+    let keys = idempotency::table(store.key_policy);
+    idempotency::restore(&keys, r.remembered);
+    let mut slot = SessionEntry::new(
+        id,
+        r.created_at,
+        now,
+        r.session,
+        keys,
+        None,
+        store.event_limits,
+    );
+    slot.seq.store(r.seq, Ordering::SeqCst);
+    slot.create_answer = r.create_answer;
+    slot
+}
 
-    /// How long the replicated log has been out of reach, if it is: what
-    /// reads say in `X-Twinpath-Stale-Seconds`.
-    pub fn stale_for(&self) -> Option<Duration> {
-        match &self.backend {
-            Backend::Nats(nats) => nats.down_for(),
-            _ => None,
-        }
-    }
+/// The store as one replica of the replicated log: its write protocol
+/// (create, write, remove on the log) and the follower that applies what
+/// the other replicas append. A view over the store's sessions, made for
+/// each call ([`Store::replica`]); the log's handle is the store's backend.
+#[derive(Debug, Clone, Copy)]
+pub struct Replica<'s> {
+    pub(super) store: &'s Store,
+}
 
-    /// Waits up to `within` until session `id` has applied change `min_seq`;
-    /// whether it has. Only a replica of the replicated log waits: alone, a
-    /// store has every change it will ever have.
-    pub async fn wait_for(&self, id: &str, min_seq: u64, within: Duration) -> bool {
-        let mut applied = self.applied.subscribe();
-        let reached = || self.read_map().get(id).is_some_and(|s| s.seq() >= min_seq);
-        if reached() || !self.is_replicated() {
-            return reached();
-        }
-        let wait = async {
-            while applied.changed().await.is_ok() {
-                if reached() {
-                    return true;
-                }
-            }
-            false
-        };
-        tokio::time::timeout(within, wait).await.unwrap_or(false)
-    }
-
+impl Replica<'_> {
     /// Waits, before appending to `slot`'s session, while another replica
     /// said it lost a race for it ([`GIVE_WAY`]): the replica that won the
     /// last append is current and would win every next one, and the pause
     /// is the gap the other needs.
     async fn give_way(&self, slot: &SessionEntry) {
         let until = slot.give_way_until_ms.load(Ordering::Relaxed);
-        let now = self.now_ms();
+        let now = self.store.now_ms();
         if until > now {
             tokio::time::sleep(Duration::from_millis(until - now).min(GIVE_WAY)).await;
         }
@@ -208,10 +188,10 @@ impl Store {
     /// uses of sessions (every `every`, the ids used or watched since the
     /// last share; the ids that come in are marked used now, so each
     /// replica's sweep sees a use on any replica), and the races for a
-    /// session it lost (the others then give way, [`Store::give_way`]). A
+    /// session it lost (the others then give way, [`Replica::give_way`]). A
     /// no-op off the log.
     pub async fn share_with_replicas(&self, every: Duration) {
-        let Backend::Nats(nats) = &self.backend else {
+        let Backend::Nats(nats) = &self.store.backend else {
             return;
         };
         let contended = async {
@@ -220,8 +200,8 @@ impl Store {
                     Ok(ids) => {
                         let mut ids = std::pin::pin!(ids);
                         while let Some(id) = ids.next().await {
-                            let until = self.now_ms() + GIVE_WAY.as_millis() as u64;
-                            if let Some(slot) = self.read_map().get(&id) {
+                            let until = self.store.now_ms() + GIVE_WAY.as_millis() as u64;
+                            if let Some(slot) = self.store.read_map().get(&id) {
                                 slot.give_way_until_ms.fetch_max(until, Ordering::Relaxed);
                             }
                         }
@@ -237,8 +217,8 @@ impl Store {
                     Ok(uses) => {
                         let mut uses = std::pin::pin!(uses);
                         while let Some(ids) = uses.next().await {
-                            let now = self.now_ms();
-                            let map = self.read_map();
+                            let now = self.store.now_ms();
+                            let map = self.store.read_map();
                             for slot in ids.iter().filter_map(|id| map.get(id)) {
                                 slot.last_used_ms.fetch_max(now, Ordering::Relaxed);
                             }
@@ -254,7 +234,7 @@ impl Store {
             let every_ms = every.as_millis() as u64;
             loop {
                 tick.tick().await;
-                let now = self.now_ms();
+                let now = self.store.now_ms();
                 let used: Vec<String> = self
                     .read_map()
                     .values()
@@ -282,7 +262,7 @@ impl Store {
     /// journal's at start). Reconnects by itself: a consumer that fails is
     /// made again after the last change applied. A no-op off the log.
     pub async fn follow(&self, ready: tokio::sync::oneshot::Sender<u64>) {
-        let Backend::Nats(nats) = &self.backend else {
+        let Backend::Nats(nats) = &self.store.backend else {
             let _ = ready.send(0);
             return;
         };
@@ -365,8 +345,8 @@ impl Store {
         live: bool,
         pending: &mut HashSet<String>,
     ) {
-        let now = self.now_ms();
-        let found = self.read_map().get(&d.id).cloned();
+        let now = self.store.now_ms();
+        let found = self.store.read_map().get(&d.id).cloned();
         let slot = match (found, &d.event.change) {
             (Some(slot), _) => slot,
             (None, Change::Created { .. }) => return self.adopt_created(d, now).await,
@@ -424,7 +404,7 @@ impl Store {
             let Some(Inbound { d, twin }) = slot.waiting().pop_front() else {
                 break;
             };
-            let now = self.now_ms();
+            let now = self.store.now_ms();
             let outcome = match apply_to(slot, session, d.clone(), twin, live, now) {
                 Err(Fault::Gap) => {
                     slot.waiting().push_front(Inbound {
@@ -440,7 +420,7 @@ impl Store {
             applied = true;
             match outcome {
                 Ok(Outcome::Removed) => {
-                    self.forget(slot);
+                    self.store.forget(slot);
                     slot.waiting().clear();
                     break;
                 }
@@ -454,7 +434,7 @@ impl Store {
             }
         }
         if applied {
-            self.applied.send_modify(|n| *n += 1);
+            self.store.applied.send_modify(|n| *n += 1);
         }
         Ok(())
     }
@@ -463,7 +443,7 @@ impl Store {
     async fn retry_pending(&self, nats: &Nats, pending: &mut HashSet<String>, live: bool) {
         let ids: Vec<String> = pending.iter().cloned().collect();
         for id in ids {
-            let slot = self.read_map().get(&id).cloned();
+            let slot = self.store.read_map().get(&id).cloned();
             let done = match slot {
                 Some(slot) => slot.waiting().is_empty() || self.drain_now(nats, &slot, live).await,
                 None => true,
@@ -483,11 +463,11 @@ impl Store {
         match restored {
             Ok(r) => {
                 idempotency::restore(
-                    &self.create_keys,
+                    &self.store.create_keys,
                     r.create_answer.clone().into_iter().collect(),
                 );
-                let slot = Arc::new(self.slot_of(id.clone(), r, now));
-                self.sessions
+                let slot = Arc::new(entry_of(self.store, id.clone(), r, now));
+                self.store.sessions
                     .write()
                     .unwrap_or_else(|e| e.into_inner())
                     .entry(id)
@@ -497,7 +477,7 @@ impl Store {
                 tracing::error!(session = %id, error = %e, "a creation from the log not applied")
             }
         }
-        self.applied.send_modify(|n| *n += 1);
+        self.store.applied.send_modify(|n| *n += 1);
     }
 
     /// A session known only by its snapshot, loaded.
@@ -506,8 +486,8 @@ impl Store {
         let restored = blocking::run(move || disk::restore(Some(snapshot), [], now))
             .await
             .ok()?;
-        let slot = Arc::new(self.slot_of(id.to_string(), restored, now));
-        let mut map = self.sessions.write().unwrap_or_else(|e| e.into_inner());
+        let slot = Arc::new(entry_of(self.store, id.to_string(), restored, now));
+        let mut map = self.store.sessions.write().unwrap_or_else(|e| e.into_inner());
         Some(map.entry(id.to_string()).or_insert(slot).clone())
     }
 
@@ -524,7 +504,7 @@ impl Store {
         if snapshot.seq <= slot.seq() {
             return Ok(());
         }
-        let now = self.now_ms();
+        let now = self.store.now_ms();
         let restored = blocking::run(move || disk::restore(Some(snapshot), [], now))
             .await
             .map_err(AppendError::Unavailable)?;
@@ -548,12 +528,12 @@ impl Store {
             return Ok(());
         }
         for _ in 0..MAX_ATTEMPTS {
-            let now = self.now_ms();
+            let now = self.store.now_ms();
             let mut gap = false;
             for d in nats.after(&slot.id, slot.seq()).await.map_err(log_error)? {
                 match apply_to(slot, session, d, None, true, now) {
                     Ok(Outcome::Removed) => {
-                        self.forget(slot);
+                        self.store.forget(slot);
                         return Ok(());
                     }
                     Ok(_) => {}
@@ -564,7 +544,7 @@ impl Store {
                     Err(Fault::Bad(e)) => return Err(PersistError::Log(e)),
                 }
             }
-            self.applied.send_modify(|n| *n += 1);
+            self.store.applied.send_modify(|n| *n += 1);
             if !gap {
                 return Ok(());
             }
@@ -579,13 +559,13 @@ impl Store {
     /// change (expected sequence 0). A keyed request's session id is drawn
     /// from its key and fingerprint, so a retry on another replica meets
     /// the first creation and replays its answer.
-    pub(super) async fn create_replicated(
+    pub(super) async fn create(
         &self,
         nats: &Nats,
         session: Session,
         claim: Option<Claim>,
     ) -> Result<(Arc<SessionEntry>, Remembered), StoreError> {
-        let now = self.now_ms();
+        let now = self.store.now_ms();
         let id = claim
             .as_ref()
             .map_or_else(|| uuid::Uuid::new_v4().to_string(), Claim::derived_id);
@@ -613,7 +593,7 @@ impl Store {
             }
             Err(AppendError::Unavailable(e)) => return Err(StoreError::Log(e)),
         };
-        let keys = idempotency::table(self.key_policy);
+        let keys = idempotency::table(self.store.key_policy);
         let mut slot = SessionEntry::new(
             id.clone(),
             created_at,
@@ -621,7 +601,7 @@ impl Store {
             session,
             keys,
             None,
-            self.event_limits,
+            self.store.event_limits,
         );
         slot.seq.store(seq, Ordering::SeqCst);
         slot.create_answer = remember;
@@ -636,12 +616,12 @@ impl Store {
         if let Some(c) = claim {
             c.complete(answer.clone());
         }
-        self.applied.send_modify(|n| *n += 1);
+        self.store.applied.send_modify(|n| *n += 1);
         Ok((slot, answer))
     }
 
     /// [`Store::write`] on the log.
-    pub(super) async fn write_replicated(
+    pub(super) async fn write(
         &self,
         nats: &Arc<Nats>,
         slot: &Arc<SessionEntry>,
@@ -670,10 +650,10 @@ impl Store {
                 metrics::counter!("twinpath_log_conflicts_total").increment(1);
             }
             self.give_way(slot).await;
-            let now = self.now_ms();
+            let now = self.store.now_ms();
             let checked = match (site.take(), &write) {
                 (Some(twin), _) => Checked::Site(twin),
-                (None, Some(w)) => session.check(again(w), now, self.max_observations)?,
+                (None, Some(w)) => session.check(again(w), now, self.store.max_observations)?,
                 (None, None) => unreachable!("a write is a site or another change"),
             };
             let answer = answer_of(slot, &checked, claim.as_ref(), now)?;
@@ -687,7 +667,7 @@ impl Store {
                     if let (Some(c), Some(a)) = (claim, &answer) {
                         c.complete(a.clone());
                     }
-                    self.applied.send_modify(|n| *n += 1);
+                    self.store.applied.send_modify(|n| *n += 1);
                     self.snapshot_if_due(nats, slot);
                     return Ok((applied, answer));
                 }
@@ -710,7 +690,7 @@ impl Store {
     /// [`Store::remove_if`] on the log: the removal is appended (whoever
     /// appends first decides it), then the session's subject purged to it
     /// and its snapshot dropped. Blocking, as [`Store::remove`].
-    pub(super) fn remove_replicated(
+    pub(super) fn remove(
         &self,
         nats: &Arc<Nats>,
         slot: &Arc<SessionEntry>,
@@ -733,7 +713,7 @@ impl Store {
             match runtime.block_on(nats.append(&slot.id, slot.seq(), &event)) {
                 Ok(seq) => {
                     slot.seq.store(seq, Ordering::SeqCst);
-                    self.forget(slot);
+                    self.store.forget(slot);
                     let (nats, id) = (nats.clone(), slot.id.clone());
                     runtime.spawn(async move {
                         if let Err(e) = nats.forget(&id).await {
@@ -757,7 +737,7 @@ impl Store {
     /// changes to it since its last, in the background: the bucket gets the
     /// session as of its sequence, and the subject is purged below it.
     fn snapshot_if_due(&self, nats: &Arc<Nats>, slot: &Arc<SessionEntry>) {
-        if slot.since_snapshot.fetch_add(1, Ordering::SeqCst) + 1 < self.snapshot_every {
+        if slot.since_snapshot.fetch_add(1, Ordering::SeqCst) + 1 < self.store.snapshot_every {
             return;
         }
         slot.since_snapshot.store(0, Ordering::SeqCst);

@@ -342,7 +342,7 @@ pub enum Applied {
 pub struct Session {
     /// Display name.
     pub name: Option<String>,
-    /// Settings.
+    /// Its settings, valid by construction.
     pub settings: Settings,
     twin: Option<Arc<Twin>>,
     observations: Vec<Observation>,

@@ -54,15 +54,15 @@ impl Settings {
 #[derive(Debug, Clone, Default, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct SettingsPatch {
-    /// Trust N.
+    /// Trust N: pseudo-counts each reading adds, in (0, 10⁶].
     pub trust: Option<Trust>,
-    /// Default prior.
+    /// The prior of obstacles whose site names none.
     pub prior: Option<Prior>,
-    /// γ.
+    /// γ: the potential's weight in the step cost, ≥ 0.
     pub gamma: Option<Gamma>,
-    /// w1.
+    /// w1: MHA*'s heuristic inflation, ≥ 1.
     pub w1: Option<Weight>,
-    /// w2.
+    /// w2: MHA*'s bound on the inadmissible queues, ≥ 1.
     pub w2: Option<Weight>,
     /// Cost model.
     pub cost_model: Option<CostModel>,

@@ -24,9 +24,9 @@ use crate::stop::Stopped;
 /// One obstacle's belief as reported: α, β, posterior mean and gain.
 #[derive(Debug, Clone, Copy, PartialEq, Serialize)]
 pub struct BeliefState {
-    /// α.
+    /// α: prior plus (aged) pseudo-counts of danger.
     pub alpha: f64,
-    /// β.
+    /// β: prior plus (aged) pseudo-counts of safety.
     pub beta: f64,
     /// Posterior mean E[p].
     pub mean: f64,
@@ -54,7 +54,7 @@ pub struct Update {
 pub struct Plan {
     /// Cell centres from start to goal, metres.
     pub path: Vec<[f64; 2]>,
-    /// Its figures.
+    /// Its length, clearance, cost, expansions and suboptimality bound.
     pub metrics: Metrics,
     /// What it passes: exposure per obstacle, most exposed first, and risk.
     #[serde(flatten)]

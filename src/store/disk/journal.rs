@@ -1,5 +1,5 @@
 //! An append-only journal of checksummed records, and atomic snapshot files:
-//! the on-disk half of a durable session (issue 6).
+//! the on-disk half of a durable session.
 //!
 //! A record is framed as `len: u32 LE | crc: u32 LE | payload`, where `crc` is
 //! CRC-32 (IEEE, `crc32fast`) over the length bytes and the payload, so a

@@ -1,4 +1,4 @@
-//! Sessions on NATS JetStream (issue 17): the replicated log every replica
+//! Sessions on NATS JetStream: the replicated log every replica
 //! appends to and follows, its snapshots, and the objects too large for a
 //! message.
 //!
@@ -66,7 +66,7 @@ pub struct NatsOptions {
     pub user: Option<String>,
     /// Password of `user`.
     pub password: Option<String>,
-    /// Token.
+    /// An authentication token, instead of `user` and `password`.
     pub token: Option<String>,
     /// Copies of the stream, bucket and objects a cluster keeps (1 to 5).
     pub replicas: usize,

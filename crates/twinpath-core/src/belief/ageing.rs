@@ -1,5 +1,5 @@
 //! Ageing evidence summed incrementally, so that bringing a twin's aged counts
-//! to a moment costs the same however long the history (issue 12).
+//! to a moment costs the same however long the history.
 //!
 //! A reading of counts `n` at `t_i` with half-life `h` weighs
 //! `n·2^(−(t−t_i)/h)` at `t`. Factored about an anchor `a`, that is

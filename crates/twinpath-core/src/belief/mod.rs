@@ -6,7 +6,7 @@
 //! never fall below the prior's, the posterior mean stays strictly inside (0, 1)
 //! and a hallucinated 0 or 1 can never lock a belief.
 //!
-//! Evidence may age (issue 6): read with a half-life `h`, a reading weighs
+//! Evidence may age: read with a half-life `h`, a reading weighs
 //! `N·2^(−age/h)`, so the belief drifts back to its prior. A belief holds the
 //! aged counts it is given for the moment asked ([`Belief::set_aged`]), never
 //! summed into; they come from exact sums kept as readings come and go

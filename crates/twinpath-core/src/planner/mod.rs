@@ -122,7 +122,7 @@ impl Weight {
     /// Weight 1: no inflation.
     pub const ONE: Weight = Weight(1.0);
 
-    /// The weight.
+    /// The weight, ≥ 1.
     pub fn get(self) -> f64 {
         self.0
     }
@@ -133,7 +133,7 @@ impl Weight {
 pub struct Gamma(f64);
 
 impl Gamma {
-    /// Parses γ.
+    /// γ, or [`ParamError::Gamma`] unless finite and within `[0, MAX_GAMMA]`.
     pub fn new(value: f64) -> Result<Self, ParamError> {
         if value.is_finite() && (0.0..=MAX_GAMMA).contains(&value) {
             Ok(Gamma(value))
@@ -145,7 +145,7 @@ impl Gamma {
     /// γ = 0: the field is ignored.
     pub const ZERO: Gamma = Gamma(0.0);
 
-    /// γ.
+    /// The value of γ, ≥ 0.
     pub fn get(self) -> f64 {
         self.0
     }
@@ -192,13 +192,13 @@ impl Default for SearchParams {
 /// overrides are applied.
 #[derive(Debug, Clone, Copy, Default, PartialEq, Serialize, Deserialize)]
 pub struct SearchParamsPatch {
-    /// Which search.
+    /// Which search, when overridden.
     pub algorithm: Option<Algorithm>,
-    /// γ.
+    /// γ, when overridden.
     pub gamma: Option<Gamma>,
-    /// w1.
+    /// w1, when overridden.
     pub w1: Option<Weight>,
-    /// w2.
+    /// w2, when overridden.
     pub w2: Option<Weight>,
     /// MHA*'s informed heuristic.
     pub heuristic: Option<Heuristic>,
@@ -324,11 +324,11 @@ impl PlanError {
 /// A free neighbour offered by [`SearchSpace::for_each_successor`].
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct Successor {
-    /// Flat index.
+    /// The cell's flat index, `y · width + x`.
     pub cell: usize,
-    /// Column.
+    /// Its column, from the west edge.
     pub x: usize,
-    /// Row.
+    /// Its row, from the south edge.
     pub y: usize,
     /// Index of the move that reaches it (for back-pointers).
     pub dir: u8,

@@ -69,7 +69,7 @@ impl Layer {
 pub struct Overlay<'a> {
     /// Flat cell indices, in order along the path.
     pub cells: &'a [usize],
-    /// RGB.
+    /// The line's colour, 8-bit RGB.
     pub colour: [u8; 3],
     /// What the legend calls it.
     pub label: &'a str,

@@ -115,7 +115,7 @@ pub struct IfcOptions {
 /// A storey of the file.
 #[derive(Debug, Clone, PartialEq, Serialize)]
 pub struct Storey {
-    /// Name.
+    /// Its name as the file gives it (`IfcBuildingStorey.Name`).
     pub name: String,
     /// Elevation, metres.
     pub elevation: f64,
