@@ -1,5 +1,5 @@
 //! Criterion benchmarks of cost-map images: the work zone at scale 2 (the
-//! README's picture) bare, annotated (paths, marks, legend) and on the danger
+//! picture in `docs/api.md`) bare, annotated (paths, marks, legend) and on the danger
 //! layer; the 2000 × 2000 bench site at scale 1, bare and on the danger layer;
 //! and the entity tag (SHA-256) of each image, against its render.
 

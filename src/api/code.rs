@@ -14,7 +14,7 @@ macro_rules! codes {
         }
 
         impl Code {
-            /// Every code, in the order the README's table lists them.
+            /// Every code, in the order the errors table of `docs/api.md` lists them.
             pub const ALL: &[Code] = &[$(Code::$variant),*];
 
             /// The code as answers spell it.
@@ -157,17 +157,17 @@ mod tests {
     }
 
     #[test]
-    fn the_readme_error_table_names_every_code() {
-        let readme = include_str!("../../README.md");
-        let table = readme
-            .split("### Errors")
+    fn the_api_doc_error_table_names_every_code() {
+        let doc = include_str!("../../docs/api.md");
+        let table = doc
+            .split("## Errors")
             .nth(1)
-            .and_then(|rest| rest.split("\n### ").next())
-            .expect("the README has an Errors section");
+            .and_then(|rest| rest.split("\n## ").next())
+            .expect("docs/api.md has an Errors section");
         for c in Code::ALL {
             assert!(
                 table.contains(&format!("`{c}`")),
-                "`{c}` is not in the README's error table"
+                "`{c}` is not in the error table of docs/api.md"
             );
         }
     }

@@ -15,7 +15,7 @@ use crate::site::{Prior, Site};
 use crate::stop::{Stop, Stopped};
 use crate::twin::Twin;
 
-/// Validated per-session settings (the README's "Session settings").
+/// Validated per-session settings (`docs/api.md`, "Session settings").
 #[derive(Debug, Clone, Copy, PartialEq, Default, Serialize)]
 pub struct Settings {
     /// Trust N of a reading that names none.
