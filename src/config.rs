@@ -1,5 +1,5 @@
 //! Settings of `twinpath serve`, from flags and their `TWINPATH_*` environment
-//! twins (flags win), with the defaults the README's "Configuration" table lists.
+//! twins (flags win), with the defaults `docs/configuration.md` lists.
 
 use std::net::SocketAddr;
 use std::time::Duration;
