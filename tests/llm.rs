@@ -6,7 +6,7 @@
 //! every failure must leave the beliefs as they were.
 //!
 //! The end-to-end tests at the bottom run against a real model when
-//! `TWINPATH_LLM_E2E_URL` points at one (see the README).
+//! `TWINPATH_LLM_E2E_URL` points at one (see `docs/sensors.md`, "Against a real model").
 
 mod common;
 
