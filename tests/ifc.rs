@@ -110,7 +110,7 @@ fn ious(stem: &str, classes: &dyn Fn(&str) -> bool) -> Vec<(String, f64)> {
 fn wall_sections_match_ifcopenshell() {
     // Walls are closed solids, cut by their openings: the cross-sections at
     // the band limits carry them. Furniture, windows and stairs are open
-    // meshes, read next (see the README).
+    // meshes, read next (see `docs/formats.md`, "IFC").
     for stem in [
         "bsi-wall-standard-case",
         "AC20-FZK-Haus",

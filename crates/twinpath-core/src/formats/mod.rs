@@ -1,7 +1,7 @@
 //! Site formats in one place: every file a site comes in or goes out as,
 //! read into the [`crate::site`] model and written from it.
 //!
-//! - [`native`]: twinpath's native site JSON (README, "Site JSON");
+//! - [`native`]: twinpath's native site JSON (`docs/formats.md`, "Site JSON");
 //! - [`geojson`]: GeoJSON, RFC 7946;
 //! - [`ifc`]: IFC (ISO 16739) models in STEP files (ISO 10303-21), in only;
 //! - [`nav2`]: the ROS map format of Nav2's `map_server` (YAML, PGM, PNG),

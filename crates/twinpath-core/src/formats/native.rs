@@ -1,5 +1,5 @@
 //! Native site JSON in and out: twinpath's own site document, described in
-//! the README ("Site JSON") and in `openapi.yaml` (schema `Site`); its
+//! `docs/formats.md` ("Site JSON") and in `openapi.yaml` (schema `Site`); its
 //! `Polygon` and `MultiPolygon` footprints are RFC 7946 geometries, beside
 //! the `Rectangle` and `Circle` shorthands (both read and written in
 //! `shape.rs`, which GeoJSON shares).

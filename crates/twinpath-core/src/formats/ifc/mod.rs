@@ -3,7 +3,7 @@
 //! of their part inside the robot's height band.
 //!
 //! Meshing is `ifc-lite` (pinned: it agrees with IfcOpenShell on the shared
-//! files, see the README): world coordinates in metres, openings subtracted.
+//! files, see `docs/formats.md`): world coordinates in metres, openings subtracted.
 //! This module checks the file ([`step`]), picks the storey and walks
 //! containment (IFC's `IfcRelContainedInSpatialStructure` and
 //! `IfcRelAggregates`); `section.rs` cuts each element's mesh at the band;

@@ -89,7 +89,7 @@ pub fn section(vertices: &[[f64; 3]], indices: &[u32], band: [f64; 2]) -> MultiP
 /// windings (a solid's top and bottom) would otherwise cancel where they
 /// overlap, and a union came out empty. One pass instead of a balanced tree
 /// of pairwise unions is what keeps a model of thousands of hollow members
-/// within its second (README, "IFC import").
+/// within its second (`docs/performance.md`, "IFC import").
 pub fn union_all(pieces: &[GeoPolygon<f64>]) -> MultiPolygon<f64> {
     use geo::orient::{Direction, Orient};
     match pieces {
