@@ -1,4 +1,4 @@
-//! The sweep behind the defaults in the README ("How the defaults were chosen"):
+//! The sweep behind the defaults in `docs/method.md` ("Defaults and calibration"):
 //! for each influence radius, γ and cost model, the share of synthetic rooms
 //! (`twinpath::scenario::room`) where the paper's directions hold, their mean
 //! detours, and whether the three fixtures hold them too.

@@ -1,4 +1,4 @@
-//! Draws the README's pictures of the two blocking rules (`twinpath::grid`)
+//! Draws the pictures in `docs/method.md` of the two blocking rules (`twinpath::grid`)
 //! with the service's own cost-map renderer (`twinpath::render`, the
 //! `occupancy` layer: blocked cells black, the A* path blue), adding the
 //! cell borders in grey and the obstacles as they were given in red.

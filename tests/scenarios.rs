@@ -128,7 +128,7 @@ fn assert_close(golden: &serde_json::Value, now: &serde_json::Value, at: &str) {
 
 #[test]
 fn defaults_hold_the_directions_on_synthetic_rooms() {
-    // The README's calibration: on 60 seeded rooms the defaults hold the
+    // The calibration of `docs/method.md`: on 60 seeded rooms the defaults hold the
     // directions in 44 of the 56 valid ones under A* (the cost's optimum) and
     // 40 under the default MHA*; a change that loses more than a few is a
     // change of behaviour, not of numbers.

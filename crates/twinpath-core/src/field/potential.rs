@@ -19,7 +19,7 @@ use crate::grid::{Grid, RasterDistance, RowSpan};
 use crate::site::{Footprint, Site};
 use crate::stop::{Stop, Stopped};
 
-/// Influence radius when a session names none, metres (see the README's calibration).
+/// Influence radius when a session names none, metres (see `docs/method.md`, "Defaults and calibration").
 pub const DEFAULT_INFLUENCE_RADIUS: f64 = 0.6;
 /// Largest influence radius, metres: beyond it a term is below e^(−10) ≈ 4.5e-5
 /// of its gain, and every field build and gain change would cost the radius squared.

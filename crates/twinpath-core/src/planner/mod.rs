@@ -80,7 +80,7 @@ pub enum Heuristic {
     /// distance bound, so the informed queue heads for the goal and shies from
     /// danger. Where the field is zero it is the anchor's heuristic. On the
     /// fixtures it expands about a ninth of what `Potential` does, with the
-    /// same paths (the README's calibration table).
+    /// same paths (the calibration tables of `docs/method.md`).
     #[default]
     Guided,
     /// `h1(v) = F(v)`, the source paper's. It does not point at the goal, so

@@ -6,7 +6,7 @@
 //! (Handler & Zang, "A dual algorithm for the constrained shortest path
 //! problem", Networks 1980). For a weight `μ`, A* finds the path minimising
 //! `length + μ·risk`, costing a step `d·(1 + μ·E(v))` with `E = Σ_i mean_i ·
-//! τ_R(D_i)` the exposure density (per metre: the cost the README's
+//! τ_R(D_i)` the exposure density (per metre: the cost `docs/method.md`'s
 //! `per_metre` model gives the field). As `μ` grows the optimum's risk can only
 //! fall and its length only grow, so the weights of [`WEIGHTS`] are tried in
 //! order: the first path that meets the budget is the answer, and the first

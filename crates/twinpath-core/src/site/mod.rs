@@ -21,7 +21,7 @@ pub use footprint::{Aabb, Footprint, FootprintError, Point};
 pub const DEFAULT_RESOLUTION: f64 = 0.05;
 /// Robot radius when a site names none, metres.
 pub const DEFAULT_ROBOT_RADIUS: f64 = 0.15;
-/// Base repulsive gain λ⁰ when an obstacle names none; see the README's calibration.
+/// Base repulsive gain λ⁰ when an obstacle names none; see `docs/method.md`, "Defaults and calibration".
 pub const DEFAULT_BASE_GAIN: f64 = 1.0;
 /// Free margin around the obstacles when a site gives no bounds, metres.
 pub const DEFAULT_MARGIN: f64 = 1.0;
