@@ -1749,7 +1749,7 @@ components:
           examples: ["/v1/sessions/0b7c4b5e-1f0a-4d36-9f5e-7a1c2e3d4f50/plans"]
         code:
           type: string
-          description: Stable machine code; the README's error table says when each is answered.
+          description: Stable machine code; the error table of docs/api.md says when each is answered.
           enum:
             - malformed_json
             - malformed_query
