@@ -80,7 +80,7 @@ Answer with JSON only: an object with one entry per obstacle id, each {\"danger\
 pub struct LlmConfig {
     /// The part of the URL before `/chat/completions`.
     pub base_url: String,
-    /// Model name.
+    /// The model to ask for, as the server names it (the request's `model`).
     pub model: String,
     /// Bearer key, if the server wants one.
     pub api_key: Option<String>,

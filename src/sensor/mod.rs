@@ -66,11 +66,14 @@ impl From<SensorKind> for ReadBy {
 /// What a sensor is told about one obstacle.
 #[derive(Debug, Clone, PartialEq, serde::Serialize)]
 pub struct ObstacleBrief {
-    /// Id.
+    /// The obstacle's id, unique in its site: the key its score is returned
+    /// under, and a name a prompt may call it by.
     pub id: String,
-    /// Family.
+    /// Its family, as the site names it (`Walls`, `Welding-Station`): what
+    /// kind of thing it is, and so its base rate.
     pub family: String,
-    /// Name.
+    /// Its name within the family (`Basic Wall`, `Welding station`): more
+    /// words a prompt may call it by.
     pub name: String,
     /// `solid` or `zone`.
     pub kind: crate::site::ObstacleKind,
@@ -166,33 +169,35 @@ pub enum SensorError {
     /// The server has no such sensor set up: a request the client can change.
     #[error("sensor `{sensor}` is not configured on this server: {reason}")]
     NotConfigured {
-        /// Sensor name.
+        /// The sensor's name, as [`SensorKind::as_str`] spells it.
         sensor: String,
-        /// Why.
+        /// Why it is not set up, in words shown to the client.
         reason: String,
     },
     /// The sensor could not be reached or kept failing.
     #[error("sensor `{sensor}` is unavailable: {reason}")]
     Unavailable {
-        /// Sensor name.
+        /// The sensor's name, as [`SensorKind::as_str`] spells it.
         sensor: String,
-        /// Why.
+        /// What failed (the last failure, when it was retried), in words shown
+        /// to the client.
         reason: String,
     },
     /// The sensor did not answer in time, on every attempt.
     #[error("sensor `{sensor}` timed out: {reason}")]
     Timeout {
-        /// Sensor name.
+        /// The sensor's name, as [`SensorKind::as_str`] spells it.
         sensor: String,
-        /// Why.
+        /// What timed out and after how many attempts, in words shown to the
+        /// client.
         reason: String,
     },
     /// The sensor answered, but not with scores that can be read.
     #[error("sensor `{sensor}` gave an answer that cannot be read: {reason}")]
     BadAnswer {
-        /// Sensor name.
+        /// The sensor's name, as [`SensorKind::as_str`] spells it.
         sensor: String,
-        /// Why.
+        /// What in the answer could not be read, in words shown to the client.
         reason: String,
         /// The raw text of the answer, its first [`llm::MAX_SHOWN_ANSWER_BYTES`]
         /// bytes, when there was text: shown so a user can see why.

@@ -14,10 +14,11 @@
 //! An obstacle's own words and ids belong to the site, not to a language, and
 //! are not counted.
 
+use super::clauses::split;
 use super::forms;
-use super::language::Language;
-use super::text::{self, Clause, Join, Raw, RawClause};
-use super::words::{correct, vocabulary};
+use super::languages::Language;
+use super::text::{Clause, Join, RawClause, RawToken, raw_tokens};
+use super::vocabulary::{correct, vocabulary};
 
 /// Share of the words its language must know for a prompt to be read.
 const READABLE: f64 = 0.5;
@@ -34,11 +35,11 @@ const SWITCH: f64 = 2.0;
 /// read in the language around it.
 const SKIPPABLE: usize = 3;
 
-/// What is known of a word as written (lower case): which languages know it,
-/// by [`Language::index`], or `None` for a word of the site's own (a family or
-/// name word, an id), which belongs to no language. [`kinds`] for a site with
-/// no words of its own.
-pub type Kinds<'a> = dyn Fn(&str) -> Option<[bool; 3]> + 'a;
+/// Which languages know a word as written (lower case), by
+/// [`Language::index`], or `None` for a word of the site's own (a family or
+/// name word, an id), which belongs to no language. [`known_by`] for a site
+/// with no words of its own.
+pub type KnownBy<'a> = dyn Fn(&str) -> Option<[bool; Language::COUNT]> + 'a;
 
 /// A prompt's clauses with the languages they read in.
 #[derive(Debug, Clone, PartialEq)]
@@ -61,24 +62,24 @@ pub struct Unreadable {
 }
 
 /// Counts words by the languages that know them.
-struct Lookup<'k, 'a> {
-    kinds: &'k Kinds<'a>,
+struct WordCounter<'k, 'a> {
+    known_by: &'k KnownBy<'a>,
 }
 
-impl Lookup<'_, '_> {
+impl WordCounter<'_, '_> {
     /// How many of `words` each language knows.
     fn count<'w>(&self, words: impl Iterator<Item = &'w str>) -> Counted<'w> {
         let mut counted = Counted {
             words: Vec::new(),
-            kinds: Vec::new(),
-            known: [0.0; 3],
+            known_by: Vec::new(),
+            known: [0.0; Language::COUNT],
         };
         for w in words {
-            let Some(k) = (self.kinds)(w) else {
+            let Some(k) = (self.known_by)(w) else {
                 continue;
             };
             counted.words.push(w);
-            counted.kinds.push(k);
+            counted.known_by.push(k);
             for l in Language::ALL {
                 if k[l.index()] {
                     counted.known[l.index()] += 1.0;
@@ -89,24 +90,27 @@ impl Lookup<'_, '_> {
     }
 }
 
-/// Which languages know `word` (lower case, as written).
-pub fn kinds(word: &str) -> [bool; 3] {
+/// Which languages know `word` (lower case, as written), by
+/// [`Language::index`].
+pub fn known_by(word: &str) -> [bool; Language::COUNT] {
     Language::ALL.map(|l| knows(l, word))
 }
 
 /// How many of some words (not the site's own) each language knows.
 struct Counted<'w> {
+    /// The words counted, in order.
     words: Vec<&'w str>,
     /// Which languages know each word.
-    kinds: Vec<[bool; 3]>,
-    known: [f64; 3],
+    known_by: Vec<[bool; Language::COUNT]>,
+    /// How many of the words each language knows, by [`Language::index`].
+    known: [f64; Language::COUNT],
 }
 
 impl Counted<'_> {
     /// How many of the words `other` knows that `language` does not.
     fn only(&self, other: Language, language: Language) -> f64 {
         let (o, l) = (other.index(), language.index());
-        self.kinds.iter().filter(|k| k[o] && !k[l]).count() as f64
+        self.known_by.iter().filter(|k| k[o] && !k[l]).count() as f64
     }
 
     /// The language that knows most of the words; ties go to the first in
@@ -154,19 +158,19 @@ impl Counted<'_> {
 /// inflection of a listed word, a compound of listed words; every part of a
 /// contraction.
 fn knows(language: Language, word: &str) -> bool {
-    let tongue = language.tongue();
+    let table = language.table();
     let vocab = vocabulary(language);
     let known = |p: &str| {
-        let f = tongue.fold(p);
+        let f = table.fold(p);
         vocab.known.contains(f.as_ref())
-            || forms::inflected(&f, tongue, vocab).is_some()
-            || forms::compound(&f, tongue, vocab, &|_| false).is_some()
+            || forms::inflected(&f, table, vocab).is_some()
+            || forms::compound(&f, table, vocab, &|_| false).is_some()
     };
     if !word.contains('\'') {
         return known(word);
     }
     let mut parts = Vec::new();
-    tongue.expand(word, &mut parts);
+    table.expand(word, &mut parts);
     parts.iter().all(|p| known(p))
 }
 
@@ -186,12 +190,14 @@ fn identify(text: &str) -> Identified {
     let Some(info) = whatlang::detect(text) else {
         return Identified::Unsure;
     };
-    match info.lang() {
-        whatlang::Lang::Eng => Identified::Read(Language::English),
-        whatlang::Lang::Spa => Identified::Read(Language::Spanish),
-        whatlang::Lang::Deu => Identified::Read(Language::German),
-        _ if info.is_reliable() => Identified::Foreign,
-        _ => Identified::Unsure,
+    let code = info.lang().code();
+    let read = Language::ALL
+        .into_iter()
+        .find(|l| l.identifier_code() == code);
+    match read {
+        Some(l) => Identified::Read(l),
+        None if info.is_reliable() => Identified::Foreign,
+        None => Identified::Unsure,
     }
 }
 
@@ -214,7 +220,7 @@ fn unreadable(text: &str, c: &Counted<'_>, language: Language) -> bool {
 
 /// Whether `word` is within a typo of a word `language` knows.
 fn is_typo(language: Language, word: &str) -> bool {
-    let f = language.tongue().fold(word);
+    let f = language.table().fold(word);
     let Some(initial) = f.chars().next() else {
         return false;
     };
@@ -230,11 +236,11 @@ fn is_typo(language: Language, word: &str) -> bool {
 pub fn clauses(
     text: &str,
     forced: Option<Language>,
-    kinds: &Kinds<'_>,
+    known_by: &KnownBy<'_>,
 ) -> Result<Detected, Unreadable> {
-    let raw = text::raw_tokens(text);
-    let lookup = Lookup { kinds };
-    let whole = lookup.count(words(&raw));
+    let raw = raw_tokens(text);
+    let counter = WordCounter { known_by };
+    let whole = counter.count(words(&raw));
     let mut language = forced.unwrap_or_else(|| whole.best());
     if whole.exact(language) < READABLE
         && forced.is_none()
@@ -245,7 +251,7 @@ pub fn clauses(
     }
     let strict = unreadable(text, &whole, language);
     let mut reader = Reader {
-        lookup,
+        counter,
         fixed: forced.is_some(),
         strict,
         out: Detected {
@@ -265,20 +271,22 @@ pub fn clauses(
     Ok(out)
 }
 
-fn words(raw: &[Raw]) -> impl Iterator<Item = &str> {
+/// The words of `raw`, as written.
+fn words(raw: &[RawToken]) -> impl Iterator<Item = &str> {
     raw.iter().filter_map(|r| match r {
-        Raw::Word(w) => Some(w.as_str()),
+        RawToken::Word(w) => Some(w.as_str()),
         _ => None,
     })
 }
 
 /// Gives each clause of a prompt its language.
 struct Reader<'k, 'a> {
-    lookup: Lookup<'k, 'a>,
+    counter: WordCounter<'k, 'a>,
     /// Every clause in the forced language.
     fixed: bool,
     /// The whole prompt reads badly: skip any unreadable clause, short too.
     strict: bool,
+    /// The clauses given a language so far, and those skipped.
     out: Detected,
 }
 
@@ -286,9 +294,9 @@ impl Reader<'_, '_> {
     /// Splits `raw` in `language` and gives each piece its language, splitting
     /// again a piece that reads in another, or that mixes in words another
     /// language knows and joins.
-    fn read_in(&mut self, raw: &[Raw], join: Join, language: Language, depth: usize) {
-        for piece in text::split(raw, join, language.tongue()) {
-            let c = self.lookup.count(piece.words());
+    fn read_in(&mut self, raw: &[RawToken], join: Join, language: Language, depth: usize) {
+        for piece in split(raw, join, language) {
+            let c = self.counter.count(piece.words());
             if let Some(other) = self.other(&c, &piece, language, depth) {
                 self.read_in(&piece.raw, piece.join, other, depth + 1);
                 continue;
@@ -306,7 +314,7 @@ impl Reader<'_, '_> {
             }
             self.out
                 .clauses
-                .push((piece.spelled(language.tongue()), language));
+                .push((piece.spelled(language.table()), language));
         }
     }
 
@@ -332,7 +340,7 @@ impl Reader<'_, '_> {
         Language::ALL.into_iter().find(|l| {
             *l != language
                 && c.only(*l, language) >= SWITCH
-                && text::split(&piece.raw, piece.join, l.tongue()).len() > 1
+                && split(&piece.raw, piece.join, *l).len() > 1
         })
     }
 }
@@ -342,7 +350,7 @@ mod tests {
     use super::*;
 
     fn languages(text: &str) -> Result<Vec<Language>, Unreadable> {
-        clauses(text, None, &|w| Some(kinds(w)))
+        clauses(text, None, &|w| Some(known_by(w)))
             .map(|d| d.clauses.iter().map(|(_, l)| *l).collect())
     }
 
@@ -383,7 +391,7 @@ mod tests {
         }
         // Forced into a language it is not in.
         let forced = clauses("The work zone is busy.", Some(Language::German), &|w| {
-            Some(kinds(w))
+            Some(known_by(w))
         });
         assert_eq!(forced.map_err(|u| u.forced), Err(Some(Language::German)));
     }
@@ -393,7 +401,7 @@ mod tests {
         let d = clauses(
             "The welding station is busy. Le poste de travail est très occupé.",
             None,
-            &|w| Some(kinds(w)),
+            &|w| Some(known_by(w)),
         )
         .unwrap();
         assert_eq!(d.clauses.len(), 1);

@@ -1,14 +1,14 @@
 //! English: the lexicon's first language. Its wordings, joins, inflections,
-//! contractions and time words (see [`Tongue`] for what each table is).
+//! contractions and time words (see [`LanguageTable`] for what each table is).
 
-use super::language::{Contractions, Language, Plurals, TimeWords, Tongue};
-use super::time::{HOUR, MINUTE, MONTH, SECOND, WEEK, YEAR};
-use super::words::Lex;
-use super::words::meaning::*;
+use super::meaning::Meaning;
+use super::meaning::shared::*;
+use super::table::{
+    Contractions, HOUR, LanguageTable, MINUTE, MONTH, Plurals, SECOND, TimeWords, WEEK, YEAR,
+};
 
-/// English.
-pub static TONGUE: Tongue = Tongue {
-    language: Language::English,
+/// The table that teaches the lexicon English.
+pub static TABLE: LanguageTable = LanguageTable {
     entries: ENTRIES,
     neutral: NEUTRAL,
     // `yet`, `so` and `since` are left out: "not yet", "so busy", "since noon".
@@ -165,7 +165,7 @@ pub static TONGUE: Tongue = Tongue {
 
 /// Each entry: `|`-separated wordings (a wording may be several words) and
 /// what they mean, in order.
-static ENTRIES: &[(&str, &[Lex])] = &[
+static ENTRIES: &[(&str, &[Meaning])] = &[
     // Activity.
     (
         "busy|crowded|crowding|crowd|crowds|packed|bustling|hectic|congested|swarming|in full swing|full of people|full of workers|rush|rushed",

@@ -4,13 +4,24 @@
 
 use std::borrow::Cow;
 
-use super::language::Language;
-use super::profile::Profile;
-use super::{Assessment, shift};
+use super::languages::Language;
+use super::profile::{Profile, shift};
 
 /// Share of a site-wide remark that still reaches an obstacle the prompt also
 /// names on its own.
 const SITE_SPILL: f64 = 0.5;
+
+/// What the lexicon read about one obstacle: its score and the reason that
+/// tells how it came to it.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Assessment {
+    /// Danger in [0, 1]: the obstacle's base rate moved toward 1 or 0 by what
+    /// the prompt said of it.
+    pub score: f64,
+    /// Why, in a few words: what was said of it and its weight, or its base
+    /// rate when nothing was, ending with the languages read.
+    pub reason: String,
+}
 
 /// One piece of evidence, as the reason will tell it.
 #[derive(Debug, Clone)]

@@ -3,8 +3,9 @@
 //! that writes compounds as one word, the known words a compound is made of
 //! (`Schweißplatz` → `schweiß` + `platz`, `Lagerregale` → `lager` + `regale`).
 
-use super::language::Tongue;
-use super::words::Vocabulary;
+use super::meaning::Meaning;
+use super::table::LanguageTable;
+use super::vocabulary::Vocabulary;
 
 /// Shortest part of a compound, in letters.
 const MIN_PART: usize = 3;
@@ -16,8 +17,8 @@ const MIN_COMPOUND: usize = 6;
 
 /// The listed word that `word` (folded) is an unlisted inflection of: the
 /// first of the language's suffix replacements that makes a known word.
-pub fn inflected(word: &str, tongue: &Tongue, vocab: &Vocabulary) -> Option<String> {
-    for (suffix, replacements) in tongue.inflections {
+pub fn inflected(word: &str, table: &LanguageTable, vocab: &Vocabulary) -> Option<String> {
+    for (suffix, replacements) in table.inflections {
         if let Some(stem) = word.strip_suffix(suffix).filter(|s| s.len() >= 3) {
             for r in *replacements {
                 let candidate = format!("{stem}{r}");
@@ -36,11 +37,11 @@ pub fn inflected(word: &str, tongue: &Tongue, vocab: &Vocabulary) -> Option<Stri
 /// `own` says whether a part is one of an obstacle's own words.
 pub fn compound(
     word: &str,
-    tongue: &Tongue,
+    table: &LanguageTable,
     vocab: &Vocabulary,
     own: &dyn Fn(&str) -> bool,
 ) -> Option<Vec<String>> {
-    let links = tongue.compound_links?;
+    let links = table.compound_links?;
     let ends: Vec<usize> = word
         .char_indices()
         .map(|(i, _)| i)
@@ -59,7 +60,7 @@ pub fn compound(
                     .lookup(&[part])
                     .filter(|(n, _, _)| *n == 1)
                     .is_some_and(|(_, m, _)| letters > SHORT_PART || !is_neutral(m))
-                || (last && letters > SHORT_PART && inflected(part, tongue, vocab).is_some()))
+                || (last && letters > SHORT_PART && inflected(part, table, vocab).is_some()))
     };
     let best = cover(word, &ends, links, known, |prefix| {
         vocab.stems.contains(prefix)
@@ -126,22 +127,21 @@ fn cover(
     best
 }
 
-fn is_neutral(meaning: &[super::words::Lex]) -> bool {
-    meaning
-        .iter()
-        .all(|m| matches!(m, super::words::Lex::Neutral))
+/// Whether a meaning says nothing: every part of it [`Meaning::Neutral`].
+fn is_neutral(meaning: &[Meaning]) -> bool {
+    meaning.iter().all(|m| matches!(m, Meaning::Neutral))
 }
 
 #[cfg(test)]
 mod tests {
-    use super::super::language::Language;
-    use super::super::words::vocabulary;
+    use super::super::languages::Language;
+    use super::super::vocabulary::vocabulary;
     use super::*;
 
     fn split(word: &str) -> Option<Vec<String>> {
         let de = Language::German;
-        let folded = de.tongue().fold(word);
-        compound(&folded, de.tongue(), vocabulary(de), &|_| false)
+        let folded = de.table().fold(word);
+        compound(&folded, de.table(), vocabulary(de), &|_| false)
     }
 
     #[test]
@@ -170,7 +170,7 @@ mod tests {
         // English writes its compounds apart.
         let en = Language::English;
         assert_eq!(
-            compound("workbench", en.tongue(), vocabulary(en), &|_| false),
+            compound("workbench", en.table(), vocabulary(en), &|_| false),
             None
         );
     }
@@ -180,11 +180,11 @@ mod tests {
         let es = Language::Spanish;
         let de = Language::German;
         assert_eq!(
-            inflected("ocupadas", es.tongue(), vocabulary(es)).as_deref(),
+            inflected("ocupadas", es.table(), vocabulary(es)).as_deref(),
             Some("ocupado")
         );
         assert_eq!(
-            inflected("leeren", de.tongue(), vocabulary(de)).as_deref(),
+            inflected("leeren", de.table(), vocabulary(de)).as_deref(),
             Some("leer")
         );
     }

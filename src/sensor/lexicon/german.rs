@@ -6,14 +6,14 @@
 //! `werden verlegt`) is work going on, where the same participle alone
 //! (`ist montiert`) is work done.
 
-use super::language::{Contractions, Language, Plurals, TimeWords, Tongue};
-use super::time::{HOUR, MINUTE, MONTH, SECOND, WEEK, YEAR};
-use super::words::Lex;
-use super::words::meaning::*;
+use super::meaning::Meaning;
+use super::meaning::shared::*;
+use super::table::{
+    Contractions, HOUR, LanguageTable, MINUTE, MONTH, Plurals, SECOND, TimeWords, WEEK, YEAR,
+};
 
-/// German.
-pub static TONGUE: Tongue = Tongue {
-    language: Language::German,
+/// The table that teaches the lexicon German.
+pub static TABLE: LanguageTable = LanguageTable {
     entries: ENTRIES,
     neutral: NEUTRAL,
     joins: &[
@@ -190,7 +190,7 @@ pub static TONGUE: Tongue = Tongue {
 
 /// Each entry: `|`-separated wordings (a wording may be several words) and
 /// what they mean, in order.
-static ENTRIES: &[(&str, &[Lex])] = &[
+static ENTRIES: &[(&str, &[Meaning])] = &[
     // Activity.
     (
         "belebt|voll|voller|überfüllt|gedrängt|hochbetrieb|viel los|voller leute|voller menschen|voller arbeiter|voll besetzt|stark frequentiert|hektisch|trubel|andrang|rappelvoll|ausgelastet|viel betrieb|reger betrieb|betriebsam|beschäftigt|viele leute|viele arbeiter|viel verkehr|gewusel",

@@ -16,47 +16,89 @@
 //! evidence, so no single word is certainty. Words within a typo of a known
 //! word are read as it; accents are optional; German compounds read as their
 //! known parts. A prompt in no language it reads gets no score at all.
+//!
+//! # Layers
+//!
+//! Each file imports (its `use super::…` lines) only files listed before it
+//! here, so no import goes in a circle; no file of the lexicon imports this
+//! one, whose public items the sensor's `mod.rs` re-exports. From outside the
+//! lexicon, only this file and `profile.rs` import anything of the sensor's
+//! (the [`ObstacleBrief`] read, and here the [`DangerSensor`] implemented).
+//!
+//! 1. `meaning.rs`: what a wording means ([`Concept`](meaning::Concept),
+//!    [`Meaning`](meaning::Meaning), the meanings every language shares).
+//!    Imports nothing of the lexicon.
+//! 2. `table.rs`: the shape of one language's tables
+//!    ([`LanguageTable`](table::LanguageTable)) and the time units they use.
+//!    Imports `meaning`.
+//! 3. `english.rs`, `spanish.rs`, `german.rs`: each fills a
+//!    [`LanguageTable`](table::LanguageTable). Import `meaning`, `table`.
+//! 4. `languages.rs`: [`Language`], and the one table that registers every
+//!    language ([`Language::table`]): where a language is added. Imports
+//!    `table`, `english`, `spanish`, `german`.
+//! 5. `text.rs`: words, numbers and punctuation, grouped into clauses.
+//!    Imports `table`.
+//! 6. `time.rs`: a language's time words folded, and the age a clause
+//!    states. Imports `table`, `text` (its tests, `languages` too).
+//! 7. `vocabulary.rs`: each language's vocabulary, built from its table, and
+//!    typo correction. Imports `languages`, `meaning`, `table`, `text`,
+//!    `time`.
+//! 8. `clauses.rs`: a prompt into clauses at the language's joins. Imports
+//!    `languages`, `text`, `vocabulary`.
+//! 9. `forms.rs`: inflections and compounds of listed words. Imports
+//!    `meaning`, `table`, `vocabulary` (its tests, `languages` too).
+//! 10. `detect.rs`: the language of a prompt and of each clause. Imports
+//!     `clauses`, `forms`, `languages`, `text`, `vocabulary`.
+//! 11. `profile.rs`: what the lexicon knows of an obstacle and a site, and
+//!     how a score moves ([`shift`](profile::shift)). Imports `clauses`,
+//!     `detect`, `forms`, `languages`, `meaning`, `text`, `vocabulary`.
+//! 12. `evidence.rs`: what was said of an obstacle, scored
+//!     ([`Assessment`]). Imports `languages`, `profile`.
+//! 13. `read.rs`: what one clause says. Imports `evidence`, `languages`,
+//!     `meaning`, `profile`, `text`, `time`, `vocabulary`.
+//! 14. This file: [`Lexicon`], reading a prompt clause by clause. Imports
+//!     `detect`, `evidence`, `languages`, `profile`, `read`, `text`.
+//!
+//! Unit tests follow the same order: a file's tests import only what the
+//! file may. `tests.rs` holds the tests of the whole sensor.
 
+mod clauses;
 mod detect;
 mod english;
 mod evidence;
 mod forms;
 mod german;
-mod language;
+mod languages;
+mod meaning;
 mod profile;
 mod read;
 mod spanish;
+mod table;
 mod text;
 mod time;
-mod words;
+mod vocabulary;
 
-pub use language::Language;
+pub use evidence::Assessment;
+pub use languages::Language;
 
 use std::collections::BTreeSet;
 
 use self::evidence::Evidence;
 use self::profile::Site;
-use self::read::{Hit, Read};
+use self::read::{ClauseCue, ClauseReading};
 use self::text::Join;
 use super::{DangerSensor, ObstacleBrief, SensorFuture, SensorReading};
 
-/// The embedded sensor.
+/// The embedded sensor: reads prompts in the languages of [`Language::ALL`]
+/// with no model, network or files. Deterministic: a prompt and a site always
+/// read the same.
 #[derive(Debug, Clone, Copy, Default)]
 pub struct Lexicon;
-
-/// What the lexicon read about one obstacle.
-#[derive(Debug, Clone, PartialEq)]
-pub struct Assessment {
-    /// Danger in [0, 1].
-    pub score: f64,
-    /// Why, in a few words, ending with the language read.
-    pub reason: String,
-}
 
 /// What the lexicon made of a prompt.
 #[derive(Debug, Clone, PartialEq)]
 pub enum Understanding {
-    /// Read.
+    /// The prompt was read, in one language or clause by clause in several.
     Read {
         /// The languages its clauses were read in, first read first (the
         /// prompt's language alone when it has no words).
@@ -95,25 +137,25 @@ impl Lexicon {
     ) -> Understanding {
         let site = Site::of(obstacles);
         let profiles = &site.profiles;
-        let kinds = |w: &str| site.kinds(w);
-        let detected = match detect::clauses(prompt, language, &kinds) {
+        let known_by = |w: &str| site.known_by(w);
+        let detected = match detect::clauses(prompt, language, &known_by) {
             Ok(d) => d,
             Err(u) => return Understanding::Unreadable { forced: u.forced },
         };
         let mut evidence: Vec<Evidence> = vec![Evidence::default(); obstacles.len()];
-        let mut previous: Option<Read> = None;
+        let mut previous: Option<ClauseReading> = None;
         let mut carried: BTreeSet<usize> = BTreeSet::new();
         let mut languages: Vec<Language> = Vec::new();
         for (clause, language) in &detected.clauses {
             if !languages.contains(language) {
                 languages.push(*language);
             }
-            let mut read = Read::of(clause, *language, &site);
+            let mut read = ClauseReading::of(clause, *language, &site);
             if clause.join == Join::Exception
                 && read.cues.is_empty()
                 && let Some(prev) = &previous
             {
-                read.cues = prev.cues.iter().map(Hit::opposite).collect();
+                read.cues = prev.cues.iter().map(ClauseCue::opposite).collect();
             }
             if read.cues.is_empty() && read.fallback.is_empty() && read.age.is_none() {
                 // A list of subjects whose verb comes in the next clause.
@@ -232,16 +274,6 @@ fn unread_reading(obstacles: &[ObstacleBrief], forced: Option<Language>) -> Sens
         note: Some(why),
         ..SensorReading::default()
     }
-}
-
-/// `base` moved toward 1 by `v > 0` or toward 0 by `v < 0` (`|v| < 1`).
-fn shift(base: f64, v: f64) -> f64 {
-    let s = if v >= 0.0 {
-        base + v * (1.0 - base)
-    } else {
-        base * (1.0 + v)
-    };
-    s.clamp(0.0, 1.0)
 }
 
 #[cfg(test)]

@@ -2,16 +2,19 @@
 //! of thing it is (from the words of its family and name, in any language
 //! read), its own words in each language, its id, its base rate and how far a
 //! site-wide remark reaches it; and how a prompt's words are read against a
-//! site's obstacles (typos, inflections, compounds of their words).
+//! site's obstacles (typos, inflections, compounds of their words). A score
+//! starts from the base rate and is moved by [`shift`].
 
 use std::borrow::Cow;
 use std::cell::RefCell;
 use std::collections::{BTreeSet, HashMap, HashSet};
 use std::rc::Rc;
 
-use super::language::Language;
-use super::text::{self, Clause, Token};
-use super::words::{self, Concept, Lex, vocabulary};
+use super::clauses::{clauses, clauses_in};
+use super::languages::Language;
+use super::meaning::{Concept, Meaning};
+use super::text::{Clause, Token};
+use super::vocabulary::{correct, vocabulary};
 use super::{detect, forms};
 use crate::sensor::ObstacleBrief;
 
@@ -25,7 +28,7 @@ pub struct Profile {
     pub concepts: Vec<Concept>,
     /// Per language (by [`Language::index`]), the singular words of its family
     /// and name that point at it, folded.
-    pub words: [Vec<String>; 3],
+    pub words: [Vec<String>; Language::COUNT],
     /// Its id as tokens, to find it named verbatim.
     pub id: Vec<Token>,
     /// Danger before anyone speaks.
@@ -86,7 +89,7 @@ impl Profile {
         let mut gathered = Gathered::default();
         let words = Language::ALL.map(|l| {
             let mut words = Vec::new();
-            for clause in text::clauses_in(&text, l) {
+            for clause in clauses_in(&text, l) {
                 gathered.read(&clause, l, &mut words);
             }
             words
@@ -98,7 +101,7 @@ impl Profile {
             .fold(None, |m: Option<f64>, b| Some(m.map_or(b, |m| m.max(b))))
             .unwrap_or(UNKNOWN_BASE_RATE);
         // A family that says "dry" or "live" of itself shifts its base rate a little.
-        let base = super::shift(base, (0.3 * gathered.own).tanh());
+        let base = shift(base, (0.3 * gathered.own).tanh());
         let reach = if concepts.is_empty() {
             1.0
         } else {
@@ -107,10 +110,7 @@ impl Profile {
         Profile {
             reach,
             cures: concepts.iter().any(|c| c.cures()),
-            id: text::clauses(&o.id)
-                .into_iter()
-                .flat_map(|c| c.tokens)
-                .collect(),
+            id: clauses(&o.id).into_iter().flat_map(|c| c.tokens).collect(),
             concepts,
             words,
             base,
@@ -126,16 +126,16 @@ pub struct Site {
     /// The id, family and name of each obstacle, to know the site again.
     keys: Vec<[String; 3]>,
     /// Per language: an obstacle's own word → the obstacles it points at.
-    words: [HashMap<String, Vec<usize>>; 3],
+    words: [HashMap<String, Vec<usize>>; Language::COUNT],
     /// The words of the obstacles' ids.
     ids: HashSet<String>,
     /// Which languages know each word seen in this site's prompts (`None`
     /// for the site's own words): looked up once, not once a prompt.
-    kinds: RefCell<HashMap<String, Option<[bool; 3]>>>,
+    known_by: RefCell<HashMap<String, Option<[bool; Language::COUNT]>>>,
 }
 
 /// Words whose languages a site remembers, at most: past it, it forgets.
-const KINDS_KEPT: usize = 65_536;
+const KNOWN_BY_KEPT: usize = 65_536;
 
 thread_local! {
     /// The site read last on this thread: a session's prompts read one site
@@ -168,7 +168,7 @@ impl Site {
 
     fn index(obstacles: &[ObstacleBrief]) -> Site {
         let profiles: Vec<Rc<Profile>> = obstacles.iter().map(Profile::cached).collect();
-        let mut words: [HashMap<String, Vec<usize>>; 3] = Default::default();
+        let mut words: [HashMap<String, Vec<usize>>; Language::COUNT] = Default::default();
         let mut ids = HashSet::new();
         for (o, p) in profiles.iter().enumerate() {
             for l in Language::ALL {
@@ -189,31 +189,31 @@ impl Site {
                 .collect(),
             words,
             ids,
-            kinds: RefCell::new(HashMap::new()),
+            known_by: RefCell::new(HashMap::new()),
         }
     }
 
     /// Which languages know `word` (lower case, as written), or `None` for
     /// a word of the site's own.
-    pub fn kinds(&self, word: &str) -> Option<[bool; 3]> {
-        if let Some(k) = self.kinds.borrow().get(word) {
+    pub fn known_by(&self, word: &str) -> Option<[bool; Language::COUNT]> {
+        if let Some(k) = self.known_by.borrow().get(word) {
             return *k;
         }
         let own = Language::ALL
             .iter()
-            .any(|l| self.owned(*l, &l.tongue().fold(word)));
-        let k = (!own).then(|| detect::kinds(word));
-        let mut kinds = self.kinds.borrow_mut();
-        if kinds.len() >= KINDS_KEPT {
-            kinds.clear();
+            .any(|l| self.owned(*l, &l.table().fold(word)));
+        let k = (!own).then(|| detect::known_by(word));
+        let mut known_by = self.known_by.borrow_mut();
+        if known_by.len() >= KNOWN_BY_KEPT {
+            known_by.clear();
         }
-        kinds.insert(word.to_string(), k);
+        known_by.insert(word.to_string(), k);
         k
     }
 
     /// The obstacles `word` (folded, in `language`) is an own word of.
     pub fn named(&self, language: Language, word: &str) -> &[usize] {
-        let w = language.tongue().singular(word);
+        let w = language.table().singular(word);
         self.words[language.index()]
             .get(w)
             .map_or(&[], |v| v.as_slice())
@@ -242,10 +242,10 @@ impl Gathered {
     /// in the first language of [`Language::ALL`] that lists it, so a family
     /// in English reads as it always has.
     fn read(&mut self, clause: &Clause, language: Language, words: &mut Vec<String>) {
-        let tongue = language.tongue();
+        let table = language.table();
         let english = vocabulary(Language::English);
         let raw: Vec<&str> = clause.tokens.iter().filter_map(Token::word).collect();
-        let ws: Vec<Cow<'_, str>> = raw.iter().map(|w| tongue.fold(w)).collect();
+        let ws: Vec<Cow<'_, str>> = raw.iter().map(|w| table.fold(w)).collect();
         let ws: Vec<&str> = ws.iter().map(|w| w.as_ref()).collect();
         let mut i = 0;
         while i < ws.len() {
@@ -253,20 +253,20 @@ impl Gathered {
             let decides = language == Language::English || english.lookup(&raw[i..]).is_none();
             for m in meaning.iter().filter(|_| decides) {
                 match m {
-                    Lex::Target(c) | Lex::Working(c) => {
+                    Meaning::Target(c) | Meaning::Working(c) => {
                         self.concepts.insert(*c);
                     }
-                    Lex::Cue(w, _) => self.own += w,
+                    Meaning::Cue(w, _) => self.own += w,
                     _ => {}
                 }
             }
             let pointing = meaning.is_empty()
                 || meaning
                     .iter()
-                    .any(|m| matches!(m, Lex::Target(_) | Lex::Working(_)));
+                    .any(|m| matches!(m, Meaning::Target(_) | Meaning::Working(_)));
             for w in &ws[i..i + n] {
                 if pointing && w.len() >= 3 {
-                    words.push(tongue.singular(w).to_string());
+                    words.push(table.singular(w).to_string());
                 }
             }
             i += n;
@@ -277,28 +277,28 @@ impl Gathered {
 /// What the words at the start of `ws` (folded) mean in `language`: the
 /// longest wording there, else an inflection of a listed word, else the
 /// meanings of a compound's parts; how many words that took.
-fn meaning_at(ws: &[&str], language: Language) -> (usize, Vec<Lex>) {
-    let tongue = language.tongue();
+fn meaning_at(ws: &[&str], language: Language) -> (usize, Vec<Meaning>) {
+    let table = language.table();
     let vocab = vocabulary(language);
     if let Some((n, meaning, _)) = vocab.lookup(ws) {
         return (n, meaning.to_vec());
     }
-    if let Some(listed) = forms::inflected(ws[0], tongue, vocab)
+    if let Some(listed) = forms::inflected(ws[0], table, vocab)
         && let Some((_, meaning, _)) = vocab.lookup(&[listed.as_str()])
     {
         return (1, meaning.to_vec());
     }
-    let parts = forms::compound(ws[0], tongue, vocab, &|_| false).unwrap_or_default();
+    let parts = forms::compound(ws[0], table, vocab, &|_| false).unwrap_or_default();
     let meaning = parts
         .iter()
         .flat_map(|p| {
-            let p = forms::inflected(p, tongue, vocab).unwrap_or_else(|| p.clone());
+            let p = forms::inflected(p, table, vocab).unwrap_or_else(|| p.clone());
             vocab
                 .lookup(&[p.as_str()])
                 .map(|(_, m, _)| m.to_vec())
                 .unwrap_or_default()
         })
-        .filter(|m| !matches!(m, Lex::Neutral))
+        .filter(|m| !matches!(m, Meaning::Neutral))
         .collect();
     (1, meaning)
 }
@@ -307,13 +307,13 @@ fn meaning_at(ws: &[&str], language: Language) -> (usize, Vec<Lex>) {
 /// known (to the lexicon or as an obstacle's word), else a listed inflection
 /// ("crowding" → "crowded"), else the one known word within a typo of it.
 pub fn normalise<'a>(word: &'a str, site: &Site, language: Language) -> Cow<'a, str> {
-    let tongue = language.tongue();
+    let table = language.table();
     let vocab = vocabulary(language);
-    let word = tongue.fold(word);
+    let word = table.fold(word);
     if vocab.words.contains(word.as_ref()) || site.owns(language, &word) {
         return word;
     }
-    if let Some(listed) = forms::inflected(&word, tongue, vocab) {
+    if let Some(listed) = forms::inflected(&word, table, vocab) {
         return Cow::Owned(listed);
     }
     let Some(initial) = word.chars().next() else {
@@ -325,7 +325,7 @@ pub fn normalise<'a>(word: &'a str, site: &Site, language: Language) -> Cow<'a, 
         .map(|v| v.as_slice())
         .unwrap_or(&[]);
     let own = site.words(language).filter(|w| w.starts_with(initial));
-    match words::correct(&word, known.iter().map(String::as_str).chain(own)) {
+    match correct(&word, known.iter().map(String::as_str).chain(own)) {
         Some(fixed) => Cow::Owned(fixed.to_string()),
         None => word,
     }
@@ -339,8 +339,8 @@ pub fn split_compounds<'t>(
     site: &Site,
     language: Language,
 ) -> Cow<'t, [Token]> {
-    let tongue = language.tongue();
-    if tongue.compound_links.is_none() {
+    let table = language.table();
+    if table.compound_links.is_none() {
         return Cow::Borrowed(tokens);
     }
     let vocab = vocabulary(language);
@@ -348,12 +348,12 @@ pub fn split_compounds<'t>(
     let mut out = Vec::with_capacity(tokens.len());
     for t in tokens {
         let parts = t.word().and_then(|w| {
-            let f = tongue.fold(w);
+            let f = table.fold(w);
             let known = vocab.words.contains(f.as_ref())
                 || own(&f)
-                || forms::inflected(&f, tongue, vocab).is_some();
+                || forms::inflected(&f, table, vocab).is_some();
             (!known)
-                .then(|| forms::compound(&f, tongue, vocab, &own))
+                .then(|| forms::compound(&f, table, vocab, &own))
                 .flatten()
         });
         match parts {
@@ -362,4 +362,16 @@ pub fn split_compounds<'t>(
         }
     }
     Cow::Owned(out)
+}
+
+/// `base` moved toward 1 by `v > 0` or toward 0 by `v < 0`, by the share
+/// `|v|` (below 1) of the way there: how an obstacle's family words move its
+/// base rate, and how a prompt's evidence moves its score.
+pub fn shift(base: f64, v: f64) -> f64 {
+    let s = if v >= 0.0 {
+        base + v * (1.0 - base)
+    } else {
+        base * (1.0 + v)
+    };
+    s.clamp(0.0, 1.0)
 }

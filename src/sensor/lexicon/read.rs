@@ -8,11 +8,12 @@ use std::collections::BTreeSet;
 use std::rc::Rc;
 
 use super::evidence::{Evidence, Said};
-use super::language::Language;
+use super::languages::Language;
+use super::meaning::{Concept, CueClass, Meaning};
 use super::profile::{self, Profile, Site};
 use super::text::{Clause, Token};
-use super::time::{self, Age};
-use super::words::{Concept, CueClass, Lex, vocabulary};
+use super::time::{Age, curing_weight};
+use super::vocabulary::vocabulary;
 
 /// Weight left of present danger said of the past ("was busy") and of the
 /// future ("welding tomorrow"): the robot drives now.
@@ -25,9 +26,12 @@ const NEGATED: f64 = -0.8;
 
 /// One cue read in a clause, with negation and degree applied.
 #[derive(Debug, Clone, PartialEq)]
-pub struct Hit {
+pub struct ClauseCue {
+    /// Its weight, signed: positive danger, negative safety.
     weight: f64,
+    /// What it is about, which decides how tense and age treat it.
     class: CueClass,
+    /// The wording that gave it, for the reason.
     words: &'static str,
     /// Read off the clause before an `except`, turned.
     turned: bool,
@@ -35,10 +39,10 @@ pub struct Hit {
     negated: bool,
 }
 
-impl Hit {
+impl ClauseCue {
     /// The cue turned, as an `except` clause reads the clause before it.
-    pub fn opposite(&self) -> Hit {
-        Hit {
+    pub fn opposite(&self) -> ClauseCue {
+        ClauseCue {
             weight: -self.weight,
             turned: true,
             ..self.clone()
@@ -48,34 +52,39 @@ impl Hit {
 
 /// What one clause says.
 #[derive(Debug, Clone, Default)]
-pub struct Read {
-    /// Obstacles it names.
+pub struct ClauseReading {
+    /// The obstacles it names, by their place in the site.
     pub targets: BTreeSet<usize>,
     /// Whether it speaks of the whole site.
     pub site: bool,
     /// Names things the site does not have ("the electricians are busy" on a
     /// site with no services): read as a remark about the site, weakly.
     pub foreign: bool,
-    /// Its cues.
-    pub cues: Vec<Hit>,
+    /// The cues it gives, in order, negation and degree applied.
+    pub cues: Vec<ClauseCue>,
     /// Activity implied by naming a kind of work ("welding today"), used only
     /// when the clause has no cue of its own: (obstacle, weight).
     pub fallback: Vec<(usize, f64)>,
+    /// What its strongest hedge leaves of it (1 unhedged, `maybe` 0.6).
     hedge: f64,
+    /// It speaks of the past ("was busy"): present danger counts less.
     past: bool,
+    /// It speaks of the future ("welding tomorrow"): present danger counts less.
     future: bool,
     /// The age it states.
     pub age: Option<Age>,
     /// It has a present passive auxiliary (`wird verlegt`).
     progressive: bool,
-    /// Which of `cues` are participles of work ([`Lex::Participle`]).
+    /// Which of `cues` are participles of work ([`Meaning::Participle`]).
     done: Vec<usize>,
 }
 
 /// A negation waiting for the cue it governs.
 #[derive(Debug, Clone, Copy)]
 struct Pending {
+    /// Where the negation stands among the clause's tokens.
     at: usize,
+    /// It was `nobody` (no one there), not a plain `not`.
     nobody: bool,
     /// A thing was named after it ("no welders"): if no cue follows, that
     /// thing is absent.
@@ -85,16 +94,16 @@ struct Pending {
     after: usize,
 }
 
-impl Read {
+impl ClauseReading {
     /// What `clause`, in `language`, says about the obstacles of `site`.
-    pub fn of(clause: &Clause, language: Language, site: &Site) -> Read {
+    pub fn of(clause: &Clause, language: Language, site: &Site) -> ClauseReading {
         let profiles = &site.profiles;
         let vocab = vocabulary(language);
         let tokens = profile::split_compounds(&clause.tokens, site, language);
         let tokens: &[Token] = &tokens;
-        let mut read = Read {
+        let mut read = ClauseReading {
             hedge: 1.0,
-            age: time::age(tokens, language),
+            age: vocab.time.age(tokens, language.table()),
             ..Default::default()
         };
         // Typos and unlisted inflections read as the word they stand for.
@@ -136,41 +145,41 @@ impl Read {
             };
             for m in meaning {
                 match *m {
-                    Lex::Cue(w, class) => {
+                    Meaning::Cue(w, class) => {
                         read.push_cue(w * degree, class, wording, negation.take().is_some());
                         degree = 1.0;
                     }
-                    Lex::Participle(w, class) => {
+                    Meaning::Participle(w, class) => {
                         read.done.push(read.cues.len());
                         let negated = negation.take().is_some();
                         read.push_cue(w * degree, class, wording, negated);
                         degree = 1.0;
                     }
-                    Lex::Progressive => read.progressive = true,
-                    Lex::Negator | Lex::Nobody => {
+                    Meaning::Progressive => read.progressive = true,
+                    Meaning::Negator | Meaning::Nobody => {
                         if let Some(p) = negation.take() {
                             read.absent(p, language);
                         }
                         negation = Some(Pending {
                             at: i,
-                            nobody: matches!(m, Lex::Nobody),
+                            nobody: matches!(m, Meaning::Nobody),
                             named: false,
                             after: read.cues.len(),
                         });
                     }
-                    Lex::Modifier(f) => degree *= f,
-                    Lex::Hedge(f) => read.hedge = read.hedge.min(f),
-                    Lex::Past => read.past = true,
-                    Lex::Future => read.future = true,
-                    Lex::Site => read.site = true,
-                    Lex::Target(c) | Lex::Working(c) => {
+                    Meaning::Modifier(f) => degree *= f,
+                    Meaning::Hedge(f) => read.hedge = read.hedge.min(f),
+                    Meaning::Past => read.past = true,
+                    Meaning::Future => read.future = true,
+                    Meaning::Site => read.site = true,
+                    Meaning::Target(c) | Meaning::Working(c) => {
                         let named = read.named_by_concept(c, profiles);
-                        if let (Lex::Working(_), false) = (m, named.is_empty()) {
+                        if let (Meaning::Working(_), false) = (m, named.is_empty()) {
                             read.fallback.extend(named.iter().map(|o| (*o, 0.8)));
                         }
                         negation = negation.map(|p| Pending { named: true, ..p });
                     }
-                    Lex::Neutral => {}
+                    Meaning::Neutral => {}
                 }
             }
             i += n;
@@ -191,7 +200,7 @@ impl Read {
     }
 
     fn push_cue(&mut self, weight: f64, class: CueClass, words: &'static str, negated: bool) {
-        self.cues.push(Hit {
+        self.cues.push(ClauseCue {
             weight: if negated { weight * NEGATED } else { weight },
             class,
             words,
@@ -206,7 +215,7 @@ impl Read {
     /// turns the cues before it, or says the work named before it is absent;
     /// else a bare "not" says nothing.
     fn absent(&mut self, p: Pending, language: Language) {
-        if language.tongue().negation_after && !p.named && self.turn_before(p.after) {
+        if language.table().negation_after && !p.named && self.turn_before(p.after) {
             return;
         }
         if p.nobody || p.named {
@@ -216,7 +225,7 @@ impl Read {
                 if p.nobody { "nobody" } else { "none" },
                 false,
             );
-        } else if language.tongue().negation_after && !self.fallback.is_empty() {
+        } else if language.table().negation_after && !self.fallback.is_empty() {
             self.push_cue(-1.3, CueClass::Calm, "none", false);
         }
     }
@@ -324,11 +333,7 @@ impl Read {
             say(Cow::Borrowed(h.words), w, h.turned);
         }
         if let Some(a) = aged {
-            say(
-                Cow::Owned(a.phrase.clone()),
-                time::curing_weight(a.days),
-                false,
-            );
+            say(Cow::Owned(a.phrase.clone()), curing_weight(a.days), false);
         }
         if self.cues.is_empty() {
             let tense = match (self.past, self.future) {

@@ -5,14 +5,14 @@
 //! the masculine singular; the other genders and numbers reach them through
 //! the inflections.
 
-use super::language::{Contractions, Language, Plurals, TimeWords, Tongue};
-use super::time::{HOUR, MINUTE, MONTH, SECOND, WEEK, YEAR};
-use super::words::Lex;
-use super::words::meaning::*;
+use super::meaning::Meaning;
+use super::meaning::shared::*;
+use super::table::{
+    Contractions, HOUR, LanguageTable, MINUTE, MONTH, Plurals, SECOND, TimeWords, WEEK, YEAR,
+};
 
-/// Spanish.
-pub static TONGUE: Tongue = Tongue {
-    language: Language::Spanish,
+/// The table that teaches the lexicon Spanish.
+pub static TABLE: LanguageTable = LanguageTable {
     entries: ENTRIES,
     neutral: NEUTRAL,
     joins: &[
@@ -161,7 +161,7 @@ pub static TONGUE: Tongue = Tongue {
 
 /// Each entry: `|`-separated wordings (a wording may be several words) and
 /// what they mean, in order.
-static ENTRIES: &[(&str, &[Lex])] = &[
+static ENTRIES: &[(&str, &[Meaning])] = &[
     // Activity.
     (
         "ocupado|lleno|abarrotado|concurrido|atestado|saturado|ajetreado|bullicioso|congestionado|repleto|a tope|a reventar|lleno de gente|lleno de trabajadores|mucha gente|mucho personal|muchos trabajadores|mucho movimiento|en plena actividad|a pleno rendimiento|hasta arriba",

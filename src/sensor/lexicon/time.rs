@@ -1,9 +1,13 @@
 //! How long ago a clause says something happened, and what that age means for
 //! a material that cures (concrete, screed, paint). Each language says it in
-//! its own words ([`TimeWords`]): a quantity and a unit with a word after
+//! its own words ([`TimeWords`](super::table::TimeWords)): a quantity and a unit with a word after
 //! (`40 minutes ago`, `zwei Wochen alt`) or before (`hace cuarenta minutos`,
 //! `vor einer Stunde`, `seit drei Wochen`), or a word that dates the event by
 //! itself (`just`, `yesterday`, `recién`, `frisch`).
+//!
+//! This module imports only the shape of a language's table
+//! ([`super::table`]) and the tokens it reads ([`super::text`]); the
+//! vocabulary keeps each language's [`FoldedTimeWords`].
 //!
 //! Ages follow common site practice for concrete: too soft for foot traffic in
 //! the first day, for light vehicles for about a week, near design strength at
@@ -11,9 +15,8 @@
 
 use std::borrow::Cow;
 
-use super::language::{Language, Tongue};
+use super::table::LanguageTable;
 use super::text::Token;
-use super::words::vocabulary;
 
 /// An age read from a clause, in days, with the words that said it.
 #[derive(Debug, Clone, PartialEq)]
@@ -27,22 +30,11 @@ pub struct Age {
     pub counted: bool,
 }
 
-/// Units in days, for the tables.
-pub const MINUTE: f64 = 1.0 / 1440.0;
-/// A second.
-pub const SECOND: f64 = MINUTE / 60.0;
-/// An hour.
-pub const HOUR: f64 = 1.0 / 24.0;
-/// A week.
-pub const WEEK: f64 = 7.0;
-/// A month, as a site counts one.
-pub const MONTH: f64 = 30.0;
-/// A year.
-pub const YEAR: f64 = 365.0;
-
-/// A language's [`TimeWords`](super::language::TimeWords), folded once.
+/// A language's [`TimeWords`](super::table::TimeWords), folded as the
+/// language folds words, once: what [`FoldedTimeWords::age`] compares a
+/// clause's folded words with.
 #[derive(Debug, Clone, Default)]
-pub struct Time {
+pub struct FoldedTimeWords {
     units: Vec<(String, f64, bool)>,
     numbers: Vec<(String, f64)>,
     articles: Vec<(String, f64)>,
@@ -55,14 +47,14 @@ pub struct Time {
     phrases: Vec<(Vec<String>, f64)>,
 }
 
-impl Time {
-    /// The time words of `tongue`, folded.
-    pub fn of(tongue: &Tongue) -> Time {
-        let t = &tongue.time;
-        let fold = |w: &str| tongue.fold(w).into_owned();
+impl FoldedTimeWords {
+    /// The time words of `table`, folded.
+    pub fn of(table: &LanguageTable) -> FoldedTimeWords {
+        let t = &table.time;
+        let fold = |w: &str| table.fold(w).into_owned();
         let list = |ws: &[&str]| ws.iter().map(|w| fold(w)).collect();
         let valued = |ws: &[(&str, f64)]| ws.iter().map(|(w, v)| (fold(w), *v)).collect();
-        Time {
+        FoldedTimeWords {
             units: t.units.iter().map(|(w, d, p)| (fold(w), *d, *p)).collect(),
             numbers: valued(t.numbers),
             articles: valued(t.articles),
@@ -80,7 +72,8 @@ impl Time {
         }
     }
 
-    /// Every word these time words use.
+    /// Every word these time words use, folded: each counts as a word of the
+    /// language when detecting which language a prompt is in.
     pub fn words(&self) -> impl Iterator<Item = &str> {
         (self.units.iter().map(|u| u.0.as_str()))
             .chain(self.numbers.iter().map(|n| n.0.as_str()))
@@ -103,20 +96,41 @@ impl Time {
                     .flat_map(|(p, _)| p.iter().map(String::as_str)),
             )
     }
+
+    /// The age a clause's `tokens` state, read with these time words and
+    /// folded as `table` folds (the table these words were folded from), if
+    /// any: "40 minutes ago", "three weeks old", "curing for two days",
+    /// "yesterday", "this morning", "just poured"; `hace cuarenta minutos`,
+    /// `vor einer Stunde`, `seit drei Wochen`, `recién vaciado`, `frisch
+    /// gegossen`.
+    pub fn age(&self, tokens: &[Token], table: &LanguageTable) -> Option<Age> {
+        let words = FoldedClause {
+            tokens,
+            folded: tokens
+                .iter()
+                .map(|t| t.word().map_or(Cow::Borrowed(""), |w| table.fold(w)))
+                .collect(),
+            time: self,
+        };
+        counted_age(&words).or_else(|| dated(&words))
+    }
 }
 
+/// Whether `list` holds `word`.
 fn has(list: &[String], word: &str) -> bool {
     list.iter().any(|w| w == word)
 }
 
-/// A clause's words folded, with what they say about time.
-struct Words<'a> {
+/// A clause's tokens, their words folded, and the time words to read them
+/// with.
+struct FoldedClause<'a> {
     tokens: &'a [Token],
+    /// One per token: its word folded, "" for a number.
     folded: Vec<Cow<'a, str>>,
-    time: &'a Time,
+    time: &'a FoldedTimeWords,
 }
 
-impl Words<'_> {
+impl FoldedClause<'_> {
     /// The folded word at `i`, or "" past the end or at a number.
     fn at(&self, i: usize) -> &str {
         self.folded.get(i).map_or("", |w| w.as_ref())
@@ -193,7 +207,7 @@ impl Words<'_> {
 
 /// The value of a number word, and whether it is an article; German writes
 /// `fünfundzwanzig` as one word.
-fn number_word(word: &str, time: &Time) -> Option<(f64, bool)> {
+fn number_word(word: &str, time: &FoldedTimeWords) -> Option<(f64, bool)> {
     let value = |w: &str| time.numbers.iter().find(|(x, _)| x == w).map(|(_, n)| *n);
     let article = |w: &str| time.articles.iter().find(|(x, _)| x == w).map(|(_, n)| *n);
     if let Some(n) = value(word) {
@@ -207,26 +221,9 @@ fn number_word(word: &str, time: &Time) -> Option<(f64, bool)> {
     Some((value(a).or_else(|| article(a))? + value(b)?, false))
 }
 
-/// The age a clause states in `tongue`, if any: "40 minutes ago", "three
-/// weeks old", "curing for two days", "yesterday", "this morning", "just
-/// poured"; `hace cuarenta minutos`, `vor einer Stunde`, `seit drei Wochen`,
-/// `recién vaciado`, `frisch gegossen`.
-pub fn age(tokens: &[Token], language: Language) -> Option<Age> {
-    let tongue = language.tongue();
-    let words = Words {
-        tokens,
-        folded: tokens
-            .iter()
-            .map(|t| t.word().map_or(Cow::Borrowed(""), |w| tongue.fold(w)))
-            .collect(),
-        time: &vocabulary(language).time,
-    };
-    counted_age(&words).or_else(|| dated(&words))
-}
-
 /// "<quantity> <unit> ago|old", "for|over <quantity> <unit>", "hace|vor|seit
 /// <quantity> <unit>".
-fn counted_age(w: &Words<'_>) -> Option<Age> {
+fn counted_age(w: &FoldedClause<'_>) -> Option<Age> {
     for i in 0..w.tokens.len() {
         let Some((unit, plural)) = w.unit(i) else {
             continue;
@@ -251,7 +248,7 @@ fn counted_age(w: &Words<'_>) -> Option<Age> {
 }
 
 /// A wording that dates the event by itself: "just", "yesterday", "recién".
-fn dated(w: &Words<'_>) -> Option<Age> {
+fn dated(w: &FoldedClause<'_>) -> Option<Age> {
     for i in 0..w.tokens.len() {
         for (wording, days) in &w.time.phrases {
             if wording.iter().enumerate().all(|(k, x)| w.at(i + k) == x) {
@@ -294,18 +291,26 @@ pub fn curing_weight(days: f64) -> f64 {
 
 #[cfg(test)]
 mod tests {
-    use super::super::language::Language;
-    use super::super::text::{clauses, clauses_in};
+    use super::super::languages::Language;
+    use super::super::text::{Join, RawClause, raw_tokens};
     use super::*;
 
     fn days(text: &str) -> Option<f64> {
-        let c = &clauses(text)[0];
-        age(&c.tokens, Language::English).map(|a| a.days)
+        days_in(Language::English, text)
     }
 
+    /// The age `text`, one clause of `language`, states.
     fn days_in(language: Language, text: &str) -> Option<f64> {
-        let c = &clauses_in(text, language)[0];
-        age(&c.tokens, language).map(|a| a.days)
+        let table = language.table();
+        let raw = raw_tokens(text);
+        let clause = RawClause {
+            join: Join::Start,
+            raw,
+        }
+        .spelled(table);
+        FoldedTimeWords::of(table)
+            .age(&clause.tokens, table)
+            .map(|a| a.days)
     }
 
     #[test]

@@ -1,82 +1,44 @@
-//! The languages the lexicon reads, and the shape of the tables that teach it
-//! one: its words and what they mean, how its clauses join, how its words
-//! inflect, contract and compound, and how it says how long ago.
+//! The shape of the tables that teach the lexicon one language
+//! ([`LanguageTable`]): its words and what they mean, how its clauses join,
+//! how its words inflect, contract and compound, and how it says how long
+//! ago; and how a table folds, singularises and spells out a word.
 //!
-//! Each language's tables are data in a file of their own (`english.rs`,
-//! `spanish.rs`, `german.rs`); the reader has no branch on a language. Words
-//! are compared folded: lower case, accents dropped (Unicode NFD without its
-//! combining marks, so `estación` and `estacion` are one word) and the
-//! language's own letter folds applied (German `ß` → `ss`, `ä`/`ae` → `a`).
+//! Each language fills one in a file of its own (`english.rs`, `spanish.rs`,
+//! `german.rs`) and `languages.rs` lists them; the reader has no branch on a
+//! language. Words are compared folded: lower case, accents dropped (Unicode
+//! NFD without its combining marks, so `estación` and `estacion` are one
+//! word) and the language's own letter folds applied (German `ß` → `ss`,
+//! `ä`/`ae` → `a`).
+//!
+//! This module imports only the meanings a table's words carry
+//! ([`super::meaning`]); no language and nothing that reads one.
 
 use std::borrow::Cow;
 
 use unicode_normalization::UnicodeNormalization;
 use unicode_normalization::char::is_combining_mark;
 
-use super::words::Lex;
+use super::meaning::Meaning;
 
-/// A language the lexicon reads, by its ISO 639-1 code.
-#[derive(
-    Debug, Clone, Copy, PartialEq, Eq, Hash, PartialOrd, Ord, serde::Serialize, serde::Deserialize,
-)]
-pub enum Language {
-    /// English (`en`).
-    #[serde(rename = "en")]
-    English,
-    /// Spanish (`es`).
-    #[serde(rename = "es")]
-    Spanish,
-    /// German (`de`).
-    #[serde(rename = "de")]
-    German,
-}
-
-impl Language {
-    /// Every language read, in the order ties are broken (English first: the
-    /// language the lexicon was first written in).
-    pub const ALL: [Language; 3] = [Language::English, Language::Spanish, Language::German];
-
-    /// The ISO 639-1 code.
-    pub const fn code(self) -> &'static str {
-        match self {
-            Language::English => "en",
-            Language::Spanish => "es",
-            Language::German => "de",
-        }
-    }
-
-    /// The English name, for reasons.
-    pub const fn name(self) -> &'static str {
-        match self {
-            Language::English => "English",
-            Language::Spanish => "Spanish",
-            Language::German => "German",
-        }
-    }
-
-    /// Its place in [`Language::ALL`], to index per-language arrays.
-    pub(super) const fn index(self) -> usize {
-        self as usize
-    }
-
-    /// Its tables.
-    pub(super) fn tongue(self) -> &'static Tongue {
-        match self {
-            Language::English => &super::english::TONGUE,
-            Language::Spanish => &super::spanish::TONGUE,
-            Language::German => &super::german::TONGUE,
-        }
-    }
-}
+/// A second, in days: the unit of [`TimeWords::units`].
+pub const SECOND: f64 = MINUTE / 60.0;
+/// A minute, in days.
+pub const MINUTE: f64 = 1.0 / 1440.0;
+/// An hour, in days.
+pub const HOUR: f64 = 1.0 / 24.0;
+/// A week, in days.
+pub const WEEK: f64 = 7.0;
+/// A month, in days, as a site counts one (30).
+pub const MONTH: f64 = 30.0;
+/// A year, in days (365).
+pub const YEAR: f64 = 365.0;
 
 /// Everything the lexicon knows of one language. Wordings are written as a
 /// person would (accents and all) and folded when the vocabulary is built.
-pub struct Tongue {
-    /// Which language this is.
-    pub language: Language,
+pub struct LanguageTable {
     /// `|`-separated wordings (a wording may be several words) and what they
     /// mean, in order.
-    pub entries: &'static [(&'static str, &'static [Lex])],
+    pub entries: &'static [(&'static str, &'static [Meaning])],
     /// Words with no meaning here, known so that typo correction leaves them
     /// be: articles, prepositions, navigation words, time words.
     pub neutral: &'static str,
@@ -173,7 +135,7 @@ impl Contractions {
     };
 }
 
-impl Tongue {
+impl LanguageTable {
     /// `word` folded as this language compares words: lower case as given,
     /// accents dropped, the language's folds applied. Borrowed when nothing
     /// changes (every ASCII word of a language without folds).
@@ -260,61 +222,4 @@ fn fold_digraph(word: &str, from: &str, to: &str) -> String {
     }
     out.push_str(rest);
     out
-}
-
-#[cfg(test)]
-mod tests {
-    use super::*;
-
-    #[test]
-    fn folding_drops_accents_and_applies_the_languages_folds() {
-        let es = Language::Spanish.tongue();
-        let de = Language::German.tongue();
-        assert_eq!(es.fold("estación"), "estacion");
-        assert_eq!(es.fold("estacion"), "estacion");
-        assert_eq!(es.fold("año"), "ano");
-        assert_eq!(de.fold("schweißplatz"), de.fold("schweissplatz"));
-        assert_eq!(de.fold("für"), de.fold("fuer"));
-        assert_eq!(de.fold("werkbänke"), "werkbanke");
-        assert_eq!(de.fold("boeden"), de.fold("böden"));
-        assert_eq!(
-            de.fold("feuer"),
-            "feuer",
-            "a vowel before `ue`: not an umlaut"
-        );
-        assert_eq!(de.fold("bauen"), "bauen");
-        assert!(matches!(
-            Language::English.tongue().fold("busy"),
-            Cow::Borrowed(_)
-        ));
-    }
-
-    #[test]
-    fn contractions_spell_out() {
-        let en = Language::English.tongue();
-        let spelled = |w: &str| {
-            let mut out = Vec::new();
-            en.expand(w, &mut out);
-            out
-        };
-        assert_eq!(spelled("isn't"), ["is", "not"]);
-        assert_eq!(spelled("won't"), ["will", "not"]);
-        assert_eq!(spelled("it's"), ["it", "is"]);
-        assert_eq!(spelled("tom's"), ["tom"]);
-        assert_eq!(spelled("they're"), ["they", "are"]);
-        let mut out = Vec::new();
-        Language::German.tongue().expand("geht's", &mut out);
-        assert_eq!(out, ["geht"]);
-    }
-
-    #[test]
-    fn codes_parse_through_serde() {
-        for l in Language::ALL {
-            let json = format!("\"{}\"", l.code());
-            assert_eq!(serde_json::from_str::<Language>(&json).unwrap(), l);
-            assert_eq!(l.tongue().language, l);
-            assert_eq!(Language::ALL[l.index()], l);
-        }
-        assert!(serde_json::from_str::<Language>("\"fr\"").is_err());
-    }
 }
