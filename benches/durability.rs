@@ -68,11 +68,7 @@ async fn throughput(args: &[&str], clients: usize, seconds: f64) -> (f64, f64, f
             })
         })
         .collect();
-    let mut lat = Vec::new();
-    for t in tasks {
-        lat.extend(t.await.unwrap());
-    }
-    lat.sort();
+    let lat = server::latencies(tasks).await;
     (
         lat.len() as f64 / start.elapsed().as_secs_f64(),
         server::pct(&lat, 0.5),

@@ -19,14 +19,6 @@ use serde_json::{Value, json};
 
 mod server;
 
-fn arg(name: &str, default: usize) -> usize {
-    std::env::args()
-        .skip_while(|a| a != name)
-        .nth(1)
-        .and_then(|s| s.parse().ok())
-        .unwrap_or(default)
-}
-
 /// Posts `n` ageing observations to session `id` from 8 clients: three
 /// obstacles each, half-lives of 10 min, 1 h and 1 day in turn.
 async fn fill(client: &reqwest::Client, base: &str, id: &str, n: usize) {
@@ -174,7 +166,7 @@ async fn memory_row(label: &str, args: &[&str]) {
 #[tokio::main(flavor = "multi_thread", worker_threads = 2)]
 async fn main() {
     let seconds = server::seconds(8.0);
-    let n = arg("--observations", 100_000);
+    let n = server::arg("--observations", 100_000);
     println!(
         "history: plans on the work-zone fixture, a session with {n} ageing observations \
          against one with none, interleaved, {seconds} s; client and server on the same 2 cores"

@@ -113,15 +113,8 @@ fn row(name: &str, n: usize, t: &Tally, elapsed: Duration, rss: f64) {
 }
 
 async fn session(client: &reqwest::Client, base: &str, body: Value) -> String {
-    let r = client
-        .post(format!("{base}/v1/sessions"))
-        .json(&body)
-        .send()
-        .await
-        .unwrap();
-    assert_eq!(r.status(), 201, "the session is created");
-    let v: Value = r.json().await.unwrap();
-    format!("{base}/v1/sessions/{}/plans", v["id"].as_str().unwrap())
+    let id = server::create(client, base, &body).await;
+    format!("{base}/v1/sessions/{id}/plans")
 }
 
 #[tokio::main(flavor = "multi_thread", worker_threads = 2)]

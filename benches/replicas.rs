@@ -12,16 +12,14 @@
 //! `cargo bench --bench replicas` (`-- --seconds 5` changes the run length of
 //! the throughput rows; `-- --sessions 100` sizes the catch-up down).
 
-#[path = "../tests/common/cluster.rs"]
-mod cluster;
 mod server;
 
 use std::sync::Arc;
 use std::time::{Duration, Instant};
 
-use cluster::{NatsServer, Replica};
 use futures_util::StreamExt;
 use serde_json::{Value, json};
+use server::cluster::{NatsServer, Replica};
 use twinpath::belief::Score;
 use twinpath::store::clock::SystemClock;
 use twinpath::store::nats::NatsOptions;
@@ -29,15 +27,6 @@ use twinpath::store::{self, BackendOptions, Reading, Session, Settings, StoreOpt
 
 fn cement() -> Value {
     serde_json::from_str(include_str!("../fixtures/cement.site.json")).unwrap()
-}
-
-/// A number after `--name`, else `default`.
-fn arg(name: &str, default: usize) -> usize {
-    std::env::args()
-        .skip_while(|a| a != name)
-        .nth(1)
-        .and_then(|s| s.parse().ok())
-        .unwrap_or(default)
 }
 
 /// One measured row: requests per second and latency percentiles, ms.
@@ -71,11 +60,7 @@ async fn drive(urls: &[String], body: &Value, clients: usize, seconds: f64) -> R
             })
         })
         .collect();
-    let mut lat = Vec::new();
-    for t in tasks {
-        lat.extend(t.await.unwrap());
-    }
-    lat.sort();
+    let lat = server::latencies(tasks).await;
     Row {
         rate: lat.len() as f64 / start.elapsed().as_secs_f64(),
         p50: server::pct(&lat, 0.5),
@@ -93,18 +78,7 @@ async fn sessions(bases: &[String], clients: usize, shared: bool) -> Vec<String>
         let base = &bases[c % bases.len()];
         let id = match (&one, shared) {
             (Some(id), true) => String::clone(id),
-            _ => {
-                let r: Value = client
-                    .post(format!("{base}/v1/sessions"))
-                    .json(&json!({"site": cement()}))
-                    .send()
-                    .await
-                    .unwrap()
-                    .json()
-                    .await
-                    .unwrap();
-                r["id"].as_str().unwrap().to_string()
-            }
+            _ => server::session(&client, base, &cement()).await,
         };
         one.get_or_insert(id.clone());
         urls.push(format!("{base}/v1/sessions/{id}/observations"));
@@ -172,20 +146,10 @@ async fn catch_up(url: &str, runs: usize) -> (f64, f64) {
         let replica = Replica::spawn(url, &[]);
         replica.healthy(&client, Duration::from_secs(600)).await;
         times.push(t.elapsed().as_secs_f64());
-        rss = peak_rss_mib(replica.pid());
+        rss = server::peak_rss(replica.pid()) as f64 / (1024.0 * 1024.0);
     }
     times.sort_by(f64::total_cmp);
     (times[times.len() / 2], rss)
-}
-
-fn peak_rss_mib(pid: u32) -> f64 {
-    let status = std::fs::read_to_string(format!("/proc/{pid}/status")).unwrap();
-    let kb: f64 = status
-        .lines()
-        .find_map(|l| l.strip_prefix("VmHWM:"))
-        .and_then(|v| v.trim().trim_end_matches("kB").trim().parse().ok())
-        .unwrap();
-    kb / 1024.0
 }
 
 #[tokio::main(flavor = "multi_thread", worker_threads = 2)]
@@ -236,8 +200,8 @@ async fn main() {
         print(name, &drive(&urls, &observation(), clients, seconds).await);
     }
 
-    let sessions_n = arg("--sessions", 1_000);
-    let observations = arg("--observations", 1_000);
+    let sessions_n = server::arg("--sessions", 1_000);
+    let observations = server::arg("--observations", 1_000);
     println!();
     println!(
         "catch-up: a new replica joining {sessions_n} sessions x {observations} observations \
@@ -276,16 +240,7 @@ async fn main() {
     }
     let site: Value =
         serde_json::from_str(include_str!("../fixtures/work-zone.site.json")).unwrap();
-    let created: Value = client
-        .post(format!("{}/v1/sessions", rs[0].base))
-        .json(&json!({"site": site}))
-        .send()
-        .await
-        .unwrap()
-        .json()
-        .await
-        .unwrap();
-    let id = created["id"].as_str().unwrap();
+    let id = server::session(&client, &rs[0].base, &site).await;
     tokio::time::sleep(Duration::from_millis(300)).await;
     let plan = json!({"start": [7.8, 11.25], "goal": [11.86, 11.66]});
     let url = |r: &Replica| format!("{}/v1/sessions/{id}/plans", r.base);

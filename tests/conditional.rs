@@ -69,8 +69,7 @@ async fn tags(s: &Server, id: &str) -> Vec<String> {
 
 #[tokio::test]
 async fn every_polled_read_is_tagged_and_revalidates_to_304() {
-    let s = Server::start().await;
-    let id = s.session_with(fixture("work-zone.site.json")).await;
+    let (s, id) = Server::with_session_on("work-zone.site.json").await;
     for (template, tail) in TAGGED {
         let path = route(&id, tail);
         let (status, tag, bytes) = get(&s, template, &path, None).await;
@@ -106,8 +105,7 @@ async fn every_polled_read_is_tagged_and_revalidates_to_304() {
 /// occupancy map; a retraction brings the documents' tags back.
 #[tokio::test]
 async fn tags_follow_the_beliefs_and_return_with_a_retraction() {
-    let s = Server::start().await;
-    let id = s.session_with(fixture("work-zone.site.json")).await;
+    let (s, id) = Server::with_session_on("work-zone.site.json").await;
     let before = tags(&s, &id).await;
     assert_eq!(before, tags(&s, &id).await, "the same state, the same tags");
     let (status, obs) = s
@@ -179,8 +177,7 @@ async fn a_tag_changes_as_beliefs_age() {
 /// the same tag, and either form revalidates it.
 #[tokio::test]
 async fn a_gzipped_answer_carries_the_weak_tag() {
-    let s = Server::start().await;
-    let id = s.session_with(fixture("work-zone.site.json")).await;
+    let (s, id) = Server::with_session_on("work-zone.site.json").await;
     let url = format!("{}{}", s.base, route(&id, "/obstacles"));
     let plain = s.client.get(&url).send().await.unwrap();
     let strong = plain.headers()["etag"].to_str().unwrap().to_string();

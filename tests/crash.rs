@@ -10,7 +10,8 @@ use std::time::Duration;
 
 mod common;
 
-use common::{free_port, healthy};
+use common::{OBSERVATIONS, OBSTACLES, Server, fixture, free_port, healthy, route, try_post_keyed};
+use reqwest::Method;
 use reqwest::StatusCode;
 use serde_json::{Value, json};
 
@@ -41,21 +42,16 @@ fn request(c: usize, k: usize) -> (String, Value) {
     )
 }
 
+/// POSTs with `key`: status and body, `None` when the server died with it
+/// in flight (so not through [`Server::send`], which would panic).
 async fn post(
     client: &reqwest::Client,
     url: &str,
     key: &str,
     body: &Value,
 ) -> Option<(StatusCode, Value)> {
-    let r = client
-        .post(url)
-        .header("idempotency-key", key)
-        .json(body)
-        .send()
-        .await
-        .ok()?;
-    let status = r.status();
-    Some((status, r.json().await.ok()?))
+    let (status, _, body) = try_post_keyed(client, url, key, body).await?;
+    Some((status, body))
 }
 
 #[tokio::test(flavor = "multi_thread", worker_threads = 4)]
@@ -70,14 +66,7 @@ async fn acknowledged_observations_survive_sigkill_exactly_once() {
     let base = format!("http://127.0.0.1:{port}");
     let mut server = start(&dir, port);
     healthy(&client, &base).await;
-    let site: Value = serde_json::from_str(
-        &std::fs::read_to_string(concat!(
-            env!("CARGO_MANIFEST_DIR"),
-            "/fixtures/cement.site.json"
-        ))
-        .unwrap(),
-    )
-    .unwrap();
+    let site = fixture("cement.site.json");
     let (status, session) = post(
         &client,
         &format!("{base}/v1/sessions"),
@@ -126,11 +115,8 @@ async fn acknowledged_observations_survive_sigkill_exactly_once() {
 
     let mut server = start(&dir, port);
     healthy(&client, &base).await;
-    let history = |client: reqwest::Client, url: String| async move {
-        let v: Value = client.get(url).send().await.unwrap().json().await.unwrap();
-        v["observations"].as_array().unwrap().clone()
-    };
-    let after = history(client.clone(), format!("{url}?limit=1000")).await;
+    let judged = Server::at(&base).with_client(client.clone());
+    let after = history(&judged, &id).await;
     let by_id: HashMap<u64, &Value> = after
         .iter()
         .map(|o| (o["id"].as_u64().unwrap(), o))
@@ -148,7 +134,7 @@ async fn acknowledged_observations_survive_sigkill_exactly_once() {
         after.len() <= acked.len() + unanswered.len(),
         "only what was sent"
     );
-    check_sums(&client, &base, &id, &after).await;
+    check_sums(&judged, &id, &after).await;
 
     // Retrying what got no answer, with its key: journaled ones replay,
     // the others run now. Every request is then there exactly once.
@@ -156,17 +142,26 @@ async fn acknowledged_observations_survive_sigkill_exactly_once() {
         let (status, _) = post(&client, &url, key, body).await.unwrap();
         assert_eq!(status, StatusCode::CREATED);
     }
-    let last = history(client.clone(), format!("{url}?limit=1000")).await;
+    let last = history(&judged, &id).await;
     assert_eq!(last.len(), acked.len() + unanswered.len());
-    check_sums(&client, &base, &id, &last).await;
+    check_sums(&judged, &id, &last).await;
     server.kill().unwrap();
     server.wait().unwrap();
     std::fs::remove_dir_all(&dir).unwrap();
 }
 
+/// The observations of session `id`, all of them.
+async fn history(server: &Server, id: &str) -> Vec<Value> {
+    let path = format!("{}?limit=1000", route(id, "/observations"));
+    let v = server
+        .expect(StatusCode::OK, Method::GET, OBSERVATIONS, &path, None)
+        .await;
+    v["observations"].as_array().unwrap().clone()
+}
+
 /// α, β of the scored obstacles equal the prior plus the exact sums of the
 /// counts of `history`.
-async fn check_sums(client: &reqwest::Client, base: &str, id: &str, history: &[Value]) {
+async fn check_sums(server: &Server, id: &str, history: &[Value]) {
     let mut expect: BTreeMap<String, (f64, f64)> = BTreeMap::new();
     for o in history {
         for (oid, s) in o["scores"].as_object().unwrap() {
@@ -176,14 +171,10 @@ async fn check_sums(client: &reqwest::Client, base: &str, id: &str, history: &[V
             e.1 += TRUST * (1.0 - s);
         }
     }
-    let v: Value = client
-        .get(format!("{base}/v1/sessions/{id}/obstacles"))
-        .send()
-        .await
-        .unwrap()
-        .json()
-        .await
-        .unwrap();
+    let path = route(id, "/obstacles");
+    let v = server
+        .expect(StatusCode::OK, Method::GET, OBSTACLES, &path, None)
+        .await;
     for o in v["obstacles"].as_array().unwrap() {
         if let Some(&(a, b)) = expect.get(o["id"].as_str().unwrap()) {
             assert_eq!(

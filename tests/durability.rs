@@ -8,7 +8,8 @@ use std::sync::Arc;
 use std::time::Duration;
 
 use common::{
-    OBSERVATION, OBSERVATIONS, OBSTACLES, SESSION, SESSIONS, Server, code, fixture, obstacle, route,
+    OBSERVATION, OBSERVATIONS, OBSTACLES, SESSION, SESSIONS, Server, assert_problem, code, fixture,
+    obstacle, route,
 };
 use reqwest::StatusCode;
 use serde_json::{Value, json};
@@ -68,10 +69,7 @@ async fn a_retry_with_its_key_answers_the_first_response_and_changes_nothing() {
     let (status, _, problem) = s
         .post_keyed(OBSERVATIONS, &path, "obs-1", other.clone())
         .await;
-    assert_eq!(
-        (status, code(&problem)),
-        (StatusCode::UNPROCESSABLE_ENTITY, "idempotency_key_reused")
-    );
+    assert_problem(status, &problem, 422, "idempotency_key_reused");
     assert_eq!(history(&s, id).await.len(), 1);
     // Keys are per session: another session may use the same one.
     let other_id = s.session_with(fixture("cement.site.json")).await;
@@ -91,10 +89,7 @@ async fn a_retry_with_its_key_answers_the_first_response_and_changes_nothing() {
         let (status, _, p) = s
             .post_keyed(OBSERVATIONS, &path, "obs-2", bad.clone())
             .await;
-        assert_eq!(
-            (status, code(&p)),
-            (StatusCode::UNPROCESSABLE_ENTITY, "unknown_obstacle")
-        );
+        assert_problem(status, &p, 422, "unknown_obstacle");
     }
     let (status, _, _) = s.post_keyed(OBSERVATIONS, &path, "obs-2", scores).await;
     assert_eq!(status, StatusCode::CREATED);
@@ -217,10 +212,7 @@ async fn evidence_with_a_half_life_ages_and_retraction_stays_exact() {
             json!({"scores": {"cement-1": 0.0}, "half_life_s": -1.0}),
         )
         .await;
-    assert_eq!(
-        (status, code(&p)),
-        (StatusCode::UNPROCESSABLE_ENTITY, "invalid_value")
-    );
+    assert_problem(status, &p, 422, "invalid_value");
 }
 
 #[tokio::test]

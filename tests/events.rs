@@ -10,7 +10,9 @@ mod common;
 
 use std::time::Duration;
 
-use common::{OBSERVATION, OBSERVATIONS, PROMPTS, SESSION, SITE, Server, code, fixture, route};
+use common::{
+    OBSERVATION, OBSERVATIONS, PROMPTS, SESSION, SITE, Server, assert_problem, code, fixture, route,
+};
 use reqwest::StatusCode;
 use serde_json::{Value, json};
 use tokio::io::{AsyncReadExt, AsyncWriteExt};
@@ -58,6 +60,12 @@ impl Stream {
         let hello = stream.item().await.expect("a greeting");
         assert_eq!(hello.comment, "twinpath events", "{hello:?}");
         stream
+    }
+
+    /// Fuses `score` into `id`: the next event is that observation as answered.
+    async fn sees_observed(&mut self, server: &Server, id: &str, score: f64) {
+        let answered = observe(server, id, score).await;
+        assert_eq!(self.event().await.json(), answered);
     }
 
     /// The next item, or `None` when the server ended the stream.
@@ -117,6 +125,13 @@ async fn session(server: &Server) -> String {
     server.session_with(fixture("work-zone.site.json")).await
 }
 
+/// A server with its settings changed by `f`, and a session on it.
+async fn served(f: impl FnOnce(&mut twinpath::config::ServeConfig)) -> (Server, String) {
+    let server = Server::with(f).await;
+    let id = session(&server).await;
+    (server, id)
+}
+
 /// Fuses a direct score into `id`; the observation as answered.
 async fn observe(server: &Server, id: &str, score: f64) -> Value {
     let (status, body) = server
@@ -132,8 +147,7 @@ async fn observe(server: &Server, id: &str, score: f64) -> Value {
 
 #[tokio::test]
 async fn events_come_in_the_order_of_the_changes_with_what_changed() {
-    let server = Server::start().await;
-    let id = session(&server).await;
+    let (server, id) = served(|_| {}).await;
     let mut stream = Stream::open(&server, &id, None).await;
 
     let (status, _) = server
@@ -179,8 +193,7 @@ async fn events_come_in_the_order_of_the_changes_with_what_changed() {
 
 #[tokio::test]
 async fn a_resume_with_last_event_id_misses_nothing_and_repeats_nothing() {
-    let server = Server::start().await;
-    let id = session(&server).await;
+    let (server, id) = served(|_| {}).await;
     let mut first = Stream::open(&server, &id, None).await;
     let mut fused = vec![observe(&server, &id, 0.1).await["id"].clone()];
     let seen = first.event().await;
@@ -218,8 +231,7 @@ async fn a_resume_with_last_event_id_misses_nothing_and_repeats_nothing() {
 
 #[tokio::test]
 async fn a_resume_older_than_the_ring_is_reset_and_one_inside_it_is_not() {
-    let server = Server::with(|c| c.events_replay = 2).await;
-    let id = session(&server).await;
+    let (server, id) = served(|c| c.events_replay = 2).await;
     let mut watch = Stream::open(&server, &id, None).await;
     let mut ids = Vec::new();
     for s in [0.1, 0.2, 0.3, 0.4] {
@@ -236,44 +248,39 @@ async fn a_resume_older_than_the_ring_is_reset_and_one_inside_it_is_not() {
     assert_eq!(reset.event, "reset");
     assert_eq!(reset.id, ids[3]);
     assert!(reset.json()["detail"].is_string());
-    let next = observe(&server, &id, 0.5).await;
-    assert_eq!(past.event().await.json(), next);
+    past.sees_observed(&server, &id, 0.5).await;
     // An id of another session's stream (or of none) is reset too.
     let mut foreign = Stream::open(&server, &id, Some("0123456789ab-3")).await;
     assert_eq!(foreign.event().await.event, "reset");
     // An empty one is none: the stream starts now.
     let mut fresh = Stream::open(&server, &id, Some("")).await;
-    let next = observe(&server, &id, 0.6).await;
-    assert_eq!(fresh.event().await.json(), next);
+    fresh.sees_observed(&server, &id, 0.6).await;
 }
 
 #[tokio::test]
 async fn a_quiet_stream_sends_heartbeats_and_outlives_the_keep_alive() {
     // Heartbeats at most half the keep-alive: 0.3 s asked, 0.25 s sent.
-    let server = Server::with(|c| {
+    let (server, id) = served(|c| {
         c.keep_alive_secs = 0.5;
         c.events_heartbeat_secs = 0.3;
     })
     .await;
-    let id = session(&server).await;
     let mut stream = Stream::open(&server, &id, None).await;
     // Eight heartbeats span four keep-alive periods with nothing else said.
     for _ in 0..8 {
         let item = stream.item().await.expect("the stream stays open");
         assert_eq!(item.comment, "heartbeat");
     }
-    let fused = observe(&server, &id, 0.7).await;
-    assert_eq!(stream.event().await.json(), fused);
+    stream.sees_observed(&server, &id, 0.7).await;
 }
 
 #[tokio::test]
 async fn subscribers_are_bounded_per_session_and_a_closed_stream_frees_its_place() {
-    let server = Server::with(|c| {
+    let (server, id) = served(|c| {
         c.events_max_subscribers = 2;
         c.events_heartbeat_secs = 0.1;
     })
     .await;
-    let id = session(&server).await;
     let a = Stream::open(&server, &id, None).await;
     let _b = Stream::open(&server, &id, None).await;
     let refused = request(&server, &id, None).await;
@@ -306,8 +313,7 @@ async fn subscribers_are_bounded_per_session_and_a_closed_stream_frees_its_place
 
 #[tokio::test]
 async fn the_stream_needs_a_key_as_all_of_v1_does() {
-    let server = Server::with(|c| c.api_keys = vec!["k-1".into()]).await;
-    let id = session(&server).await;
+    let (server, id) = served(|c| c.api_keys = vec!["k-1".into()]).await;
     let none = server
         .client
         .get(format!("{}{}", server.base, route(&id, "/events")))
@@ -315,10 +321,7 @@ async fn the_stream_needs_a_key_as_all_of_v1_does() {
         .await
         .unwrap();
     let (status, _, body) = server.judge(reqwest::Method::GET, EVENTS, none).await;
-    assert_eq!(
-        (status, code(&body)),
-        (StatusCode::UNAUTHORIZED, "unauthorized")
-    );
+    assert_problem(status, &body, 401, "unauthorized");
     let wrong = server
         .client
         .get(format!("{}{}", server.base, route(&id, "/events")))
@@ -332,8 +335,7 @@ async fn the_stream_needs_a_key_as_all_of_v1_does() {
 
 #[tokio::test]
 async fn deleting_the_session_ends_its_stream_and_a_new_one_is_404() {
-    let server = Server::start().await;
-    let id = session(&server).await;
+    let (server, id) = served(|_| {}).await;
     let mut stream = Stream::open(&server, &id, None).await;
     let (status, _) = server.delete(SESSION, &route(&id, "")).await;
     assert_eq!(status, StatusCode::NO_CONTENT);
@@ -343,16 +345,12 @@ async fn deleting_the_session_ends_its_stream_and_a_new_one_is_404() {
     assert_eq!(stream.item().await, None, "the stream ends after `deleted`");
     let again = request(&server, &id, None).await;
     let (status, _, body) = server.judge(reqwest::Method::GET, EVENTS, again).await;
-    assert_eq!(
-        (status, code(&body)),
-        (StatusCode::NOT_FOUND, "unknown_session")
-    );
+    assert_problem(status, &body, 404, "unknown_session");
 }
 
 #[tokio::test]
 async fn at_the_connection_cap_the_idle_connection_goes_not_the_stream() {
-    let server = Server::with(|c| c.max_connections = Some(2)).await;
-    let id = session(&server).await;
+    let (server, id) = served(|c| c.max_connections = Some(2)).await;
     let mut stream = Stream::open(&server, &id, None).await;
     // The second connection: one answered request, then idle.
     let mut idle = tokio::net::TcpStream::connect(server.base.trim_start_matches("http://"))
@@ -403,21 +401,12 @@ async fn the_servers_shutdown_ends_open_streams() {
             let _ = stopped.await;
         },
     ));
-    let client = reqwest::Client::new();
-    let created: Value = client
-        .post(format!("{base}/v1/sessions"))
-        .json(&json!({}))
-        .send()
-        .await
-        .unwrap()
-        .json()
-        .await
-        .unwrap();
-    let mut response = client
-        .get(format!(
-            "{base}/v1/sessions/{}/events",
-            created["id"].as_str().unwrap()
-        ))
+    let s = Server::at(&base);
+    let id = s.create(json!({})).await;
+    // Raw: the stream is read chunk by chunk as it comes.
+    let mut response = s
+        .client
+        .get(format!("{base}{}", route(&id, "/events")))
         .send()
         .await
         .unwrap();
@@ -445,8 +434,7 @@ async fn the_servers_shutdown_ends_open_streams() {
 
 #[tokio::test]
 async fn a_dashboard_on_another_origin_may_resume_with_last_event_id() {
-    let server = Server::with(|c| c.cors_origins = vec!["https://dash.example".into()]).await;
-    let id = session(&server).await;
+    let (server, id) = served(|c| c.cors_origins = vec!["https://dash.example".into()]).await;
     let res = server
         .client
         .request(

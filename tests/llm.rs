@@ -14,7 +14,7 @@ use std::collections::BTreeMap;
 use std::time::{Duration, Instant};
 
 use common::fake_model::{FakeModel, Step};
-use common::{OBSERVATIONS, OBSTACLES, PROMPTS, Server, code, fixture, route};
+use common::{OBSERVATIONS, OBSTACLES, PROMPTS, Server, assert_problem, code, fixture, route};
 use reqwest::StatusCode;
 use serde_json::{Value, json};
 use twinpath::config::ServeConfig;
@@ -573,10 +573,7 @@ async fn a_prompt_retried_with_its_key_while_running_waits_and_calls_the_model_o
     let (s, id) = twinpath(&model, 0, 5.0).await;
     let path = route(&id, "/prompts");
     let (status, _, p) = s.post_keyed(PROMPTS, &path, "k", body.clone()).await;
-    assert_eq!(
-        (status, code(&p)),
-        (StatusCode::BAD_GATEWAY, "sensor_unavailable")
-    );
+    assert_problem(status, &p, 502, "sensor_unavailable");
     let (status, _, _) = s.post_keyed(PROMPTS, &path, "k", body).await;
     assert_eq!(status, StatusCode::CREATED);
     assert_eq!(model.seen().len(), 2);
@@ -767,10 +764,7 @@ async fn an_embedded_answer_is_flagged_as_a_disagreement() {
             json!({"settings": {"disagreements": "average"}}),
         )
         .await;
-    assert_eq!(
-        (status, code(&problem)),
-        (StatusCode::BAD_REQUEST, "malformed_json")
-    );
+    assert_problem(status, &problem, 400, "malformed_json");
     assert_eq!(problem["pointer"], "/settings/disagreements");
 }
 

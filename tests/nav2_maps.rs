@@ -228,8 +228,7 @@ fn nav2_zip(map: &MovingAi, resolution: f64, origin: [f64; 2], extra: &[(&str, &
 
 /// A new session holding the zipped map `zip`, uploaded with `query`.
 async fn uploaded(s: &Server, zip: Vec<u8>, query: &str) -> String {
-    let (_, created) = s.post("/v1/sessions", "/v1/sessions", json!({})).await;
-    let id = created["id"].as_str().unwrap().to_string();
+    let id = s.create(json!({})).await;
     let path = format!("{}{query}", route(&id, "/site"));
     let (status, body) = s.put_raw(SITE, &path, "application/zip", zip).await;
     assert_eq!(status, StatusCode::OK, "{body}");

@@ -5,7 +5,7 @@
 mod common;
 
 use common::{
-    OBSERVATION, OBSERVATIONS, PLANS, PROMPTS, Server, code, fixture, obstacle, route,
+    OBSERVATION, OBSERVATIONS, PLANS, PROMPTS, Server, assert_problem, fixture, obstacle, route,
     work_zone_plan,
 };
 use reqwest::StatusCode;
@@ -51,8 +51,7 @@ async fn concurrent_observations_all_count_exactly_once() {
 
 #[tokio::test]
 async fn the_paper_scenario_through_prompts_and_the_embedded_sensor() {
-    let s = Server::start().await;
-    let id = s.session_with(fixture("work-zone.site.json")).await;
+    let (s, id) = Server::with_session_on("work-zone.site.json").await;
     let say = |text: &str| json!({"text": text, "source": "foreman"});
     let (status, empty) = s
         .post(
@@ -112,10 +111,7 @@ async fn the_paper_scenario_through_prompts_and_the_embedded_sensor() {
             json!({"text": "busy", "sensor": "llm"}),
         )
         .await;
-    assert_eq!(
-        (status, code(&problem)),
-        (StatusCode::UNPROCESSABLE_ENTITY, "sensor_not_configured")
-    );
+    assert_problem(status, &problem, 422, "sensor_not_configured");
     assert_eq!(obstacle(&s, &id, "ws-1").await, before);
 }
 
@@ -127,8 +123,7 @@ async fn beliefs(s: &Server, id: &str) -> Value {
 
 #[tokio::test]
 async fn prompts_in_spanish_and_german_read_in_their_language() {
-    let s = Server::start().await;
-    let id = s.session_with(fixture("work-zone.site.json")).await;
+    let (s, id) = Server::with_session_on("work-zone.site.json").await;
     for (text, language) in [
         (
             "La estación de trabajo está ocupada hoy, ve a tu destino.",
@@ -152,8 +147,7 @@ async fn prompts_in_spanish_and_german_read_in_their_language() {
 
 #[tokio::test]
 async fn a_prompt_in_another_language_moves_no_belief() {
-    let s = Server::start().await;
-    let id = s.session_with(fixture("work-zone.site.json")).await;
+    let (s, id) = Server::with_session_on("work-zone.site.json").await;
     let before = beliefs(&s, &id).await;
     let every: Vec<Value> = before["obstacles"]
         .as_array()
@@ -190,8 +184,7 @@ async fn a_prompt_in_another_language_moves_no_belief() {
 
 #[tokio::test]
 async fn a_language_the_lexicon_does_not_read_cannot_be_asked_for() {
-    let s = Server::start().await;
-    let id = s.session_with(fixture("work-zone.site.json")).await;
+    let (s, id) = Server::with_session_on("work-zone.site.json").await;
     let (status, problem) = s
         .post(
             PROMPTS,
@@ -199,9 +192,6 @@ async fn a_language_the_lexicon_does_not_read_cannot_be_asked_for() {
             json!({"text": "Le chantier est vide.", "language": "fr"}),
         )
         .await;
-    assert_eq!(
-        (status, code(&problem)),
-        (StatusCode::BAD_REQUEST, "malformed_json")
-    );
+    assert_problem(status, &problem, 400, "malformed_json");
     assert_eq!(problem["pointer"], "/language", "{problem}");
 }

@@ -5,8 +5,8 @@
 mod common;
 
 use common::{
-    COSTMAP, OBSERVATION, OBSERVATIONS, PLANS, PROMPTS, SESSION, Server, code, fixture, merged,
-    obstacle, route, work_zone_plan,
+    COSTMAP, OBSERVATION, OBSERVATIONS, PLANS, PROMPTS, SESSION, Server, assert_problem, code,
+    fixture, merged, obstacle, route, work_zone_plan,
 };
 use reqwest::{Method, StatusCode};
 use serde_json::{Value, json};
@@ -42,8 +42,7 @@ async fn operations_routes_answer() {
 
 #[tokio::test]
 async fn bad_input_gets_the_documented_problem_and_changes_nothing() {
-    let s = Server::start().await;
-    let id = s.session_with(fixture("work-zone.site.json")).await;
+    let (s, id) = Server::with_session_on("work-zone.site.json").await;
     let obs = route(&id, "/observations");
     let cases = [
         (
@@ -104,10 +103,7 @@ async fn bad_input_gets_the_documented_problem_and_changes_nothing() {
         .await
         .unwrap();
     let (status, _, problem) = s.judge(Method::POST, OBSERVATIONS, res).await;
-    assert_eq!(
-        (status, code(&problem)),
-        (StatusCode::BAD_REQUEST, "malformed_json")
-    );
+    assert_problem(status, &problem, 400, "malformed_json");
 
     let plans = route(&id, "/plans");
     let plan_cases = [
@@ -157,37 +153,18 @@ async fn bad_input_gets_the_documented_problem_and_changes_nothing() {
         );
     }
 
-    let res = s
-        .client
-        .get(format!("{}{}", s.base, route(&id, "/observations/99")))
-        .send()
-        .await
-        .unwrap();
+    let res = s.raw(Method::GET, &route(&id, "/observations/99")).await;
     assert_eq!(res.status(), StatusCode::METHOD_NOT_ALLOWED);
     assert_eq!(res.headers()["content-type"], "application/problem+json");
-    let res = s
-        .client
-        .get(format!("{}/v2/nothing", s.base))
-        .send()
-        .await
-        .unwrap();
+    let res = s.raw(Method::GET, "/v2/nothing").await;
     assert_eq!(res.status(), StatusCode::NOT_FOUND);
     assert_eq!(code(&res.json::<Value>().await.unwrap()), "not_found");
     let (status, problem) = s.delete(OBSERVATION, &route(&id, "/observations/99")).await;
-    assert_eq!(
-        (status, code(&problem)),
-        (StatusCode::NOT_FOUND, "unknown_observation")
-    );
+    assert_problem(status, &problem, 404, "unknown_observation");
     let (status, problem) = s.get(COSTMAP, &route(&id, "/costmap.png?layer=heat")).await;
-    assert_eq!(
-        (status, code(&problem)),
-        (StatusCode::BAD_REQUEST, "malformed_query")
-    );
+    assert_problem(status, &problem, 400, "malformed_query");
     let (status, problem) = s.get(COSTMAP, &route(&id, "/costmap.png?start=1,1")).await;
-    assert_eq!(
-        (status, code(&problem)),
-        (StatusCode::UNPROCESSABLE_ENTITY, "invalid_value")
-    );
+    assert_problem(status, &problem, 422, "invalid_value");
 }
 
 /// Problem bodies as RFC 9457 reads them: `pointer` an RFC 6901 pointer
@@ -196,8 +173,7 @@ async fn bad_input_gets_the_documented_problem_and_changes_nothing() {
 /// documented namespace, `instance` the path of the request.
 #[tokio::test]
 async fn problems_point_into_the_body_and_name_their_instance() {
-    let s = Server::start().await;
-    let id = s.session_with(fixture("work-zone.site.json")).await;
+    let (s, id) = Server::with_session_on("work-zone.site.json").await;
     let plans = route(&id, "/plans");
     let cases = [
         (
@@ -243,12 +219,7 @@ async fn problems_point_into_the_body_and_name_their_instance() {
     assert_eq!(problem["pointer"], "/scores/a~1b~0c");
     // Problems no handler made (no route, a bare status from a layer) name
     // their instance too.
-    let res = s
-        .client
-        .get(format!("{}/v2/nothing", s.base))
-        .send()
-        .await
-        .unwrap();
+    let res = s.raw(Method::GET, "/v2/nothing").await;
     assert_eq!(
         res.json::<Value>().await.unwrap()["instance"],
         "/v2/nothing"
@@ -268,10 +239,7 @@ async fn limits_are_enforced() {
     .await;
     let big = json!({"name": "x".repeat(4096)});
     let (status, problem) = s.post("/v1/sessions", "/v1/sessions", big).await;
-    assert_eq!(
-        (status, code(&problem)),
-        (StatusCode::PAYLOAD_TOO_LARGE, "payload_too_large")
-    );
+    assert_problem(status, &problem, 413, "payload_too_large");
     let site =
         json!({"resolution": 0.1, "bounds": {"min": [0, 0], "max": [2, 2]}, "obstacles": []});
     let id = s.session_with(site.clone()).await;
@@ -284,10 +252,7 @@ async fn limits_are_enforced() {
             Some(json!({})),
         )
         .await;
-    assert_eq!(
-        (status, code(&problem)),
-        (StatusCode::TOO_MANY_REQUESTS, "session_limit")
-    );
+    assert_problem(status, &problem, 429, "session_limit");
     assert_eq!(
         headers["retry-after"], "60",
         "a full server says when to retry"
@@ -299,17 +264,11 @@ async fn limits_are_enforced() {
             json!({"text": "the site is very busy today, keep away from everything"}),
         )
         .await;
-    assert_eq!(
-        (status, code(&problem)),
-        (StatusCode::PAYLOAD_TOO_LARGE, "prompt_too_long")
-    );
+    assert_problem(status, &problem, 413, "prompt_too_long");
     let (status, problem) = s
         .post(PROMPTS, &route(&id, "/prompts"), json!({"text": "   "}))
         .await;
-    assert_eq!(
-        (status, code(&problem)),
-        (StatusCode::UNPROCESSABLE_ENTITY, "empty_prompt")
-    );
+    assert_problem(status, &problem, 422, "empty_prompt");
     let (status, problem) = s
         .post(
             PROMPTS,
@@ -317,10 +276,7 @@ async fn limits_are_enforced() {
             json!({"text": "busy", "samples": 0}),
         )
         .await;
-    assert_eq!(
-        (status, code(&problem)),
-        (StatusCode::UNPROCESSABLE_ENTITY, "invalid_value")
-    );
+    assert_problem(status, &problem, 422, "invalid_value");
 }
 
 #[tokio::test]

@@ -3,7 +3,7 @@
 
 mod common;
 
-use common::{OBSERVATIONS, PLANS, Server, code, fixture, route};
+use common::{OBSERVATIONS, PLANS, Server, assert_problem, route};
 use reqwest::{Method, StatusCode};
 use serde_json::{Value, json};
 
@@ -20,16 +20,12 @@ async fn a_site_cut_in_two_has_no_path() {
             json!({"start": [0.5, 1.5], "goal": [3.5, 1.5]}),
         )
         .await;
-    assert_eq!(
-        (status, code(&problem)),
-        (StatusCode::UNPROCESSABLE_ENTITY, "no_path")
-    );
+    assert_problem(status, &problem, 422, "no_path");
 }
 
 #[tokio::test]
 async fn nav2_maps_show_the_grid_top_row_first() {
-    let s = Server::start().await;
-    let id = s.session_with(fixture("work-zone.site.json")).await;
+    let (s, id) = Server::with_session_on("work-zone.site.json").await;
     let (status, headers, _) = s
         .send(
             Method::GET,

@@ -7,15 +7,18 @@
 //! Scores are in eighths and trust is 4, so every count is a multiple of 0.5
 //! and every sum exact in floating point: α, β are compared with `==`.
 
-#[path = "common/cluster.rs"]
-mod cluster;
+mod common;
 
 use std::collections::BTreeMap;
 use std::sync::{Arc, Mutex};
 use std::time::Duration;
 
-use cluster::{NatsServer, Replica, site};
-use reqwest::StatusCode;
+use common::cluster::{NatsServer, Replica, site};
+use common::{
+    OBSERVATION, OBSERVATIONS, OBSTACLES, SESSION, SESSIONS, Server, route, try_post_keyed,
+};
+use reqwest::header::HeaderMap;
+use reqwest::{Method, StatusCode};
 use serde_json::{Value, json};
 
 const TRUST: f64 = 4.0;
@@ -26,6 +29,11 @@ fn client() -> reqwest::Client {
         .timeout(Duration::from_secs(15))
         .build()
         .unwrap()
+}
+
+/// A client for the replica at `base` that judges its answers by the contract.
+fn judged(client: &reqwest::Client, base: &str) -> Server {
+    Server::at(base).with_client(client.clone())
 }
 
 /// Starts `n` replicas on `nats` with `args`, healthy.
@@ -66,17 +74,12 @@ async fn beliefs(
     id: &str,
     min_seq: u64,
 ) -> (BTreeMap<String, (f64, f64)>, u64) {
-    let r = client
-        .get(format!(
-            "{}/v1/sessions/{id}/obstacles?min_seq={min_seq}",
-            replica.base
-        ))
-        .send()
-        .await
-        .unwrap();
-    assert_eq!(r.status(), StatusCode::OK, "replica {}", replica.port);
-    let seq = seq_of(&r);
-    let v: Value = r.json().await.unwrap();
+    let path = format!("{}?min_seq={min_seq}", route(id, "/obstacles"));
+    let (status, headers, v) = judged(client, &replica.base)
+        .send(Method::GET, OBSTACLES, &path, None)
+        .await;
+    assert_eq!(status, StatusCode::OK, "replica {}", replica.port);
+    let seq = seq_of(&headers);
     let got = v["obstacles"]
         .as_array()
         .unwrap()
@@ -93,8 +96,8 @@ async fn beliefs(
     (got, seq)
 }
 
-fn seq_of(r: &reqwest::Response) -> u64 {
-    r.headers()
+fn seq_of(headers: &HeaderMap) -> u64 {
+    headers
         .get("x-twinpath-seq")
         .expect("a session's answer names its sequence")
         .to_str()
@@ -105,21 +108,18 @@ fn seq_of(r: &reqwest::Response) -> u64 {
 
 /// Creates a session holding the cement bay on `replica`; its id and sequence.
 async fn create(client: &reqwest::Client, replica: &Replica) -> (String, u64) {
-    let r = client
-        .post(format!("{}/v1/sessions", replica.base))
-        .json(&json!({"site": site("cement.site.json")}))
-        .send()
-        .await
-        .unwrap();
-    assert_eq!(r.status(), StatusCode::CREATED);
-    let seq = seq_of(&r);
-    let v: Value = r.json().await.unwrap();
-    (v["id"].as_str().unwrap().to_string(), seq)
+    let body = json!({"site": site("cement.site.json")});
+    let (status, headers, v) = judged(client, &replica.base)
+        .send(Method::POST, SESSIONS, SESSIONS, Some(body))
+        .await;
+    assert_eq!(status, StatusCode::CREATED);
+    (v["id"].as_str().unwrap().to_string(), seq_of(&headers))
 }
 
 /// POSTs an observation with `key` to `replica`: status, sequence, body.
 /// `None` when no answer came (the replica is gone). `id` may carry a
-/// `?min_seq=` (a session created on another replica).
+/// `?min_seq=` (a session created on another replica). Not judged: a
+/// replica may be killed with the request in flight.
 async fn post(
     client: &reqwest::Client,
     replica: &str,
@@ -131,20 +131,12 @@ async fn post(
         Some((id, query)) => format!("{replica}/v1/sessions/{id}/observations?{query}"),
         None => format!("{replica}/v1/sessions/{id}/observations"),
     };
-    let r = client
-        .post(url)
-        .header("idempotency-key", key)
-        .json(body)
-        .send()
-        .await
-        .ok()?;
-    let status = r.status();
-    let seq = r
-        .headers()
+    let (status, headers, body) = try_post_keyed(client, &url, key, body).await?;
+    let seq = headers
         .get("x-twinpath-seq")
         .and_then(|v| v.to_str().ok()?.parse().ok())
         .unwrap_or(0);
-    Some((status, seq, r.json().await.ok()?))
+    Some((status, seq, body))
 }
 
 /// A small deterministic generator (xorshift), for the retractions.
@@ -190,27 +182,20 @@ async fn fusion_is_exact_across_three_replicas_with_retractions() {
                 kept.push((o["id"].as_u64().unwrap(), b));
                 if rng.below(5) == 0 {
                     let (oid, _) = kept.swap_remove(rng.below(kept.len() as u64) as usize);
-                    let next = &rs[(c + 1) % 3].base;
-                    let url = format!("{next}/v1/sessions/{id}/observations/{oid}");
+                    let path = route(&id, &format!("/observations/{oid}?min_seq={max_seq}"));
                     // The write was acknowledged elsewhere: wait for it here.
-                    let r = client
-                        .delete(format!("{url}?min_seq={max_seq}"))
-                        .send()
-                        .await
-                        .unwrap();
-                    assert_eq!(r.status(), StatusCode::NO_CONTENT);
-                    max_seq = max_seq.max(seq_of(&r));
+                    let (status, headers, _) = judged(&client, &rs[(c + 1) % 3].base)
+                        .send(Method::DELETE, OBSERVATION, &path, None)
+                        .await;
+                    assert_eq!(status, StatusCode::NO_CONTENT);
+                    max_seq = max_seq.max(seq_of(&headers));
                     retracted += 1;
                     if retracted % 10 == 1 {
-                        let third = &rs[(c + 2) % 3].base;
-                        let again = client
-                            .delete(format!(
-                                "{third}/v1/sessions/{id}/observations/{oid}?min_seq={max_seq}"
-                            ))
-                            .send()
-                            .await
-                            .unwrap();
-                        assert_eq!(again.status(), StatusCode::NOT_FOUND, "retracted twice");
+                        let path = route(&id, &format!("/observations/{oid}?min_seq={max_seq}"));
+                        let (again, _) = judged(&client, &rs[(c + 2) % 3].base)
+                            .delete(OBSERVATION, &path)
+                            .await;
+                        assert_eq!(again, StatusCode::NOT_FOUND, "retracted twice");
                     }
                 }
             }
@@ -229,14 +214,9 @@ async fn fusion_is_exact_across_three_replicas_with_retractions() {
     for r in rs.iter() {
         let (got, _) = beliefs(&client, r, &id, max_seq).await;
         assert_eq!(got, expect, "replica {}", r.port);
-        let v: Value = client
-            .get(format!("{}/v1/sessions/{id}", r.base))
-            .send()
-            .await
-            .unwrap()
-            .json()
-            .await
-            .unwrap();
+        let v = judged(&client, &r.base)
+            .expect(StatusCode::OK, Method::GET, SESSION, &route(&id, ""), None)
+            .await;
         assert_eq!(v["observations"].as_u64().unwrap() as usize, kept.len());
     }
     assert_eq!(kept.len() + retracted, CLIENTS * PER_CLIENT);
@@ -275,20 +255,19 @@ async fn a_replica_killed_mid_burst_loses_nothing_acknowledged_and_catches_up() 
     const PER_CLIENT: usize = 150;
     const KILL_AFTER: usize = 250;
     let nats = NatsServer::start("kill");
-    let Burst {
-        rs,
-        bases,
-        client,
-        id,
-        at,
-    } = burst(&nats, 3).await;
+    let mut burst = burst(&nats, 3).await;
 
     // Each client writes to its replica; when that replica stops answering
     // it retries the same key on the next one, and stays there.
     let acked = Arc::new(Mutex::new(0usize));
     let mut tasks = Vec::new();
     for c in 0..CLIENTS {
-        let (client, bases, at, acked) = (client.clone(), bases.clone(), at.clone(), acked.clone());
+        let (client, bases, at, acked) = (
+            burst.client.clone(),
+            burst.bases.clone(),
+            burst.at.clone(),
+            acked.clone(),
+        );
         tasks.push(tokio::spawn(async move {
             let mut home = c % 3;
             let mut max_seq = 0;
@@ -316,8 +295,7 @@ async fn a_replica_killed_mid_burst_loses_nothing_acknowledged_and_catches_up() 
     while *acked.lock().unwrap() < KILL_AFTER {
         tokio::time::sleep(Duration::from_millis(2)).await;
     }
-    let mut rs = rs;
-    rs[2].kill();
+    burst.rs[2].kill();
     let before = *acked.lock().unwrap();
     assert!(before < CLIENTS * PER_CLIENT, "killed mid-burst");
     let (mut max_seq, mut failovers) = (0, 0);
@@ -335,17 +313,19 @@ async fn a_replica_killed_mid_burst_loses_nothing_acknowledged_and_catches_up() 
         .flat_map(|c| (0..PER_CLIENT).map(move |k| body(c, k)))
         .collect();
     let expect = sums(&all);
-    for r in &rs[..2] {
+    for r in &burst.rs[..2] {
         assert_eq!(
-            beliefs(&client, r, &id, max_seq).await.0,
+            beliefs(&burst.client, r, &burst.id, max_seq).await.0,
             expect,
             "replica {}",
             r.port
         );
     }
-    rs[2].restart();
-    rs[2].healthy(&client, Duration::from_secs(20)).await;
-    let (got, seq) = beliefs(&client, &rs[2], &id, max_seq).await;
+    burst.rs[2].restart();
+    burst.rs[2]
+        .healthy(&burst.client, Duration::from_secs(20))
+        .await;
+    let (got, seq) = beliefs(&burst.client, &burst.rs[2], &burst.id, max_seq).await;
     assert_eq!(got, expect, "the restarted replica caught up");
     assert!(seq >= max_seq);
 }
@@ -355,19 +335,13 @@ async fn a_nats_restart_under_load_answers_503_and_applies_nothing_half() {
     const CLIENTS: usize = 4;
     const PER_CLIENT: usize = 120;
     let mut nats = NatsServer::start("restart");
-    let Burst {
-        rs,
-        bases,
-        client,
-        id,
-        at,
-    } = burst(&nats, 2).await;
+    let burst = burst(&nats, 2).await;
 
     let acked = Arc::new(Mutex::new(0usize));
     let refused = Arc::new(Mutex::new(0usize));
     let mut tasks = Vec::new();
     for c in 0..CLIENTS {
-        let (client, bases, at) = (client.clone(), bases.clone(), at.clone());
+        let (client, bases, at) = (burst.client.clone(), burst.bases.clone(), burst.at.clone());
         let (acked, refused) = (acked.clone(), refused.clone());
         tasks.push(tokio::spawn(async move {
             let mut max_seq = 0;
@@ -406,17 +380,26 @@ async fn a_nats_restart_under_load_answers_503_and_applies_nothing_half() {
     // While it is down: reads are served, saying how stale they may be; a
     // write is refused and never made (this one is never retried).
     let probe = json!({"scores": {"cement-1": 1.0}, "trust": TRUST});
-    for r in &rs {
-        let read = client
-            .get(format!("{}/v1/sessions/{id}/obstacles", r.base))
-            .send()
-            .await
-            .unwrap();
-        assert_eq!(read.status(), StatusCode::OK);
-        assert!(read.headers().contains_key("x-twinpath-stale-seconds"));
-        let (status, _, o) = post(&client, &r.base, &id, &format!("probe-{}", r.port), &probe)
-            .await
-            .unwrap();
+    for r in &burst.rs {
+        let (status, headers, _) = judged(&burst.client, &r.base)
+            .send(
+                Method::GET,
+                OBSTACLES,
+                &route(&burst.id, "/obstacles"),
+                None,
+            )
+            .await;
+        assert_eq!(status, StatusCode::OK);
+        assert!(headers.contains_key("x-twinpath-stale-seconds"));
+        let (status, _, o) = post(
+            &burst.client,
+            &r.base,
+            &burst.id,
+            &format!("probe-{}", r.port),
+            &probe,
+        )
+        .await
+        .unwrap();
         assert_eq!(status, StatusCode::SERVICE_UNAVAILABLE, "{o}");
         assert_eq!(o["code"], "storage_unavailable");
     }
@@ -431,20 +414,17 @@ async fn a_nats_restart_under_load_answers_503_and_applies_nothing_half() {
         .flat_map(|c| (0..PER_CLIENT).map(move |k| body(c, k)))
         .collect();
     let expect = sums(&all);
-    for r in &rs {
-        let (got, _) = beliefs(&client, r, &id, max_seq).await;
+    for r in &burst.rs {
+        let (got, _) = beliefs(&burst.client, r, &burst.id, max_seq).await;
         assert_eq!(
             got, expect,
             "replica {}: every request once, the probes never",
             r.port
         );
-        let fresh = client
-            .get(format!("{}/v1/sessions/{id}", r.base))
-            .send()
-            .await
-            .unwrap();
-        assert!(!fresh.headers().contains_key("x-twinpath-stale-seconds"));
-        let v: Value = fresh.json().await.unwrap();
+        let (_, headers, v) = judged(&burst.client, &r.base)
+            .send(Method::GET, SESSION, &route(&burst.id, ""), None)
+            .await;
+        assert!(!headers.contains_key("x-twinpath-stale-seconds"));
         assert_eq!(v["observations"].as_u64().unwrap() as usize, all.len());
     }
 }
@@ -456,20 +436,15 @@ async fn a_key_retried_on_another_replica_replays_the_first_answer() {
     let client = client();
     let (a, b) = (&rs[0].base, &rs[1].base);
     // A creation retried elsewhere at once is the same session.
-    let create = |base: &str| {
-        client
-            .post(format!("{base}/v1/sessions"))
-            .header("idempotency-key", "create-1")
-            .json(&json!({"site": site("cement.site.json"), "name": "bay"}))
-            .send()
-    };
-    let first = create(a).await.unwrap();
-    assert_eq!(first.status(), StatusCode::CREATED);
-    let first: Value = first.json().await.unwrap();
-    let again = create(b).await.unwrap();
-    assert_eq!(again.status(), StatusCode::CREATED);
-    assert_eq!(again.headers()["idempotent-replayed"], "true");
-    assert_eq!(again.json::<Value>().await.unwrap(), first);
+    let bay = json!({"site": site("cement.site.json"), "name": "bay"});
+    let create =
+        |base: &str| judged(&client, base).post_keyed(SESSIONS, SESSIONS, "create-1", bay.clone());
+    let (status, _, first) = create(a).await;
+    assert_eq!(status, StatusCode::CREATED);
+    let (status, headers, again) = create(b).await;
+    assert_eq!(status, StatusCode::CREATED);
+    assert_eq!(headers["idempotent-replayed"], "true");
+    assert_eq!(again, first);
     let id = first["id"].as_str().unwrap();
 
     // An observation retried elsewhere at once: the first answer, and one
@@ -477,16 +452,13 @@ async fn a_key_retried_on_another_replica_replays_the_first_answer() {
     let b0 = body(0, 1);
     let (s1, seq, o1) = post(&client, a, id, "obs-1", &b0).await.unwrap();
     assert_eq!(s1, StatusCode::CREATED);
-    let r = client
-        .post(format!("{b}/v1/sessions/{id}/observations?min_seq={seq}"))
-        .header("idempotency-key", "obs-1")
-        .json(&b0)
-        .send()
-        .await
-        .unwrap();
-    assert_eq!(r.status(), StatusCode::CREATED);
-    assert_eq!(r.headers()["idempotent-replayed"], "true");
-    assert_eq!(r.json::<Value>().await.unwrap(), o1);
+    let path = format!("{}?min_seq={seq}", route(id, "/observations"));
+    let (status, headers, o) = judged(&client, b)
+        .post_keyed(OBSERVATIONS, &path, "obs-1", b0.clone())
+        .await;
+    assert_eq!(status, StatusCode::CREATED);
+    assert_eq!(headers["idempotent-replayed"], "true");
+    assert_eq!(o, o1);
     // The same key for another request, on either replica, is refused.
     for base in [a, b] {
         let (status, _, o) = post(&client, base, id, "obs-1", &body(0, 2)).await.unwrap();
@@ -494,26 +466,17 @@ async fn a_key_retried_on_another_replica_replays_the_first_answer() {
         assert_eq!(o["code"], "idempotency_key_reused");
     }
     for r in &rs {
-        let v: Value = client
-            .get(format!("{}/v1/sessions/{id}?min_seq={seq}", r.base))
-            .send()
-            .await
-            .unwrap()
-            .json()
-            .await
-            .unwrap();
+        let path = format!("{}?min_seq={seq}", route(id, ""));
+        let (_, v) = judged(&client, &r.base).get(SESSION, &path).await;
         assert_eq!(v["observations"], 1);
         assert_eq!(beliefs(&client, r, id, seq).await.0, sums([&b0]));
     }
     // A sequence past any the session has is answered, after the bounded
     // wait, with the code that says so.
-    let far = client
-        .get(format!("{a}/v1/sessions/{id}?min_seq={}", seq + 1_000_000))
-        .send()
-        .await
-        .unwrap();
-    assert_eq!(far.status(), StatusCode::CONFLICT);
-    assert_eq!(far.json::<Value>().await.unwrap()["code"], "not_caught_up");
+    let path = format!("{}?min_seq={}", route(id, ""), seq + 1_000_000);
+    let (status, far) = judged(&client, a).get(SESSION, &path).await;
+    assert_eq!(status, StatusCode::CONFLICT);
+    assert_eq!(far["code"], "not_caught_up");
 }
 
 #[tokio::test(flavor = "multi_thread", worker_threads = 4)]
@@ -544,13 +507,16 @@ async fn a_new_replica_catches_up_from_snapshots_and_the_log() {
                     max_seq = max_seq.max(seq);
                 }
                 // One retraction each, so the snapshots hold a gap in the ids.
-                let r = client
-                    .delete(format!("{base}/v1/sessions/{id}/observations/1"))
-                    .send()
-                    .await
-                    .unwrap();
-                assert_eq!(r.status(), StatusCode::NO_CONTENT);
-                max_seq.max(seq_of(&r))
+                let (status, headers, _) = judged(&client, &base)
+                    .send(
+                        Method::DELETE,
+                        OBSERVATION,
+                        &route(&id, "/observations/1"),
+                        None,
+                    )
+                    .await;
+                assert_eq!(status, StatusCode::NO_CONTENT);
+                max_seq.max(seq_of(&headers))
             })
         })
         .collect();
@@ -587,17 +553,10 @@ async fn a_new_replica_catches_up_from_snapshots_and_the_log() {
         let (got, seq) = beliefs(&client, &late[0], id, 0).await;
         assert_eq!(got, expect, "session {s} on the new replica");
         assert_eq!(seq, seqs[s], "at the sequence its last write answered");
-        let v: Value = client
-            .get(format!(
-                "{}/v1/sessions/{id}/observations?limit=1",
-                late[0].base
-            ))
-            .send()
-            .await
-            .unwrap()
-            .json()
-            .await
-            .unwrap();
+        let path = format!("{}?limit=1", route(id, "/observations"));
+        let (_, v) = judged(&client, &late[0].base)
+            .get(OBSERVATIONS, &path)
+            .await;
         assert_eq!(
             v["observations"][0]["id"], 2,
             "observation 1 stays retracted"
@@ -639,7 +598,8 @@ async fn events_until(mut response: reqwest::Response, want: &[&str]) -> Vec<(St
 }
 
 /// The event stream of session `id` on the replica at `base`, opened once
-/// that replica has applied the session's change `min_seq`.
+/// that replica has applied the session's change `min_seq`. Raw: it is read
+/// as it comes, not whole as `Server::send` reads an answer.
 async fn events(client: &reqwest::Client, base: &str, id: &str, min_seq: u64) -> reqwest::Response {
     client
         .get(format!("{base}/v1/sessions/{id}/events?min_seq={min_seq}"))
@@ -658,30 +618,23 @@ async fn another_replica_streams_the_changes_and_a_deletion_ends_them() {
     assert_eq!(stream.status(), StatusCode::OK);
     let b = body(1, 1);
     let (_, _, o) = post(&client, &rs[0].base, &id, "e-1", &b).await.unwrap();
-    let r = client
-        .delete(format!("{}/v1/sessions/{id}/observations/1", rs[0].base))
-        .send()
-        .await
-        .unwrap();
-    assert_eq!(r.status(), StatusCode::NO_CONTENT);
-    let r = client
-        .delete(format!("{}/v1/sessions/{id}", rs[0].base))
-        .send()
-        .await
-        .unwrap();
-    assert_eq!(r.status(), StatusCode::NO_CONTENT);
+    let first = judged(&client, &rs[0].base);
+    let (status, _) = first
+        .delete(OBSERVATION, &route(&id, "/observations/1"))
+        .await;
+    assert_eq!(status, StatusCode::NO_CONTENT);
+    let (status, _) = first.delete(SESSION, &route(&id, "")).await;
+    assert_eq!(status, StatusCode::NO_CONTENT);
     let got = events_until(stream, &["observation", "retraction", "deleted"]).await;
     assert_eq!(
         got[0].1, o,
         "the observation as the writing replica answered it"
     );
     assert_eq!(got[1].1, json!({"id": 1}));
-    let gone = client
-        .get(format!("{}/v1/sessions/{id}", rs[1].base))
-        .send()
-        .await
-        .unwrap();
-    assert_eq!(gone.status(), StatusCode::NOT_FOUND);
+    let (status, _) = judged(&client, &rs[1].base)
+        .get(SESSION, &route(&id, ""))
+        .await;
+    assert_eq!(status, StatusCode::NOT_FOUND);
 }
 
 #[tokio::test(flavor = "multi_thread", worker_threads = 2)]
@@ -694,30 +647,24 @@ async fn idle_expiry_counts_a_use_on_any_replica_and_is_decided_once() {
     let stream = events(&client, &rs[1].base, &id, created).await;
     tokio::time::sleep(Duration::from_secs(5)).await;
     for r in &rs {
-        let there = client
-            .get(format!("{}/v1/sessions/{id}", r.base))
-            .send()
-            .await
-            .unwrap();
-        assert_eq!(there.status(), StatusCode::OK, "replica {}", r.port);
+        let (there, _) = judged(&client, &r.base).get(SESSION, &route(&id, "")).await;
+        assert_eq!(there, StatusCode::OK, "replica {}", r.port);
     }
     // Unwatched and unused, it expires: once, and on both.
     drop(stream);
     let (gone, _) = create(&client, &rs[0]).await;
+    // A watcher that goes away at once: raw, its stream is never read.
     let watch = client
-        .get(format!("{}/v1/sessions/{gone}/events", rs[0].base))
+        .get(format!("{}{}", rs[0].base, route(&gone, "/events")))
         .send()
         .await
         .unwrap();
     drop(watch);
     tokio::time::sleep(Duration::from_secs(5)).await;
     for r in &rs {
-        let status = client
-            .get(format!("{}/v1/sessions/{gone}", r.base))
-            .send()
-            .await
-            .unwrap()
-            .status();
+        let (status, _) = judged(&client, &r.base)
+            .get(SESSION, &route(&gone, ""))
+            .await;
         assert_eq!(status, StatusCode::NOT_FOUND, "replica {}", r.port);
     }
 }

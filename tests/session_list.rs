@@ -4,7 +4,7 @@
 
 mod common;
 
-use common::{SESSION, SESSIONS, Server, code, fixture, route};
+use common::{SESSION, SESSIONS, Server, assert_problem, code, fixture, route};
 use reqwest::{Method, StatusCode};
 use serde_json::{Value, json};
 
@@ -119,17 +119,10 @@ async fn a_cursor_whose_session_is_gone_still_leads_on() {
 #[tokio::test]
 async fn the_list_needs_a_key() {
     let server = Server::with(|c| c.api_keys = vec!["k".into()]).await;
-    let res = server
-        .client
-        .get(format!("{}/v1/sessions", server.base))
-        .send()
-        .await
-        .unwrap();
+    // Without the key (`raw` sends none), judged all the same.
+    let res = server.raw(Method::GET, SESSIONS).await;
     let (status, _, body) = server.judge(Method::GET, SESSIONS, res).await;
-    assert_eq!(
-        (status, code(&body)),
-        (StatusCode::UNAUTHORIZED, "unauthorized")
-    );
+    assert_problem(status, &body, 401, "unauthorized");
     let (status, body) = server.get(SESSIONS, SESSIONS).await;
     assert_eq!(
         (status, body["sessions"].as_array().unwrap().len()),

@@ -4,8 +4,8 @@
 mod common;
 
 use common::{
-    COSTMAP, OBSERVATION, OBSERVATIONS, PLANS, SESSION, SITE, Server, code, fixture, merged,
-    obstacle, route, work_zone_plan,
+    COSTMAP, OBSERVATION, OBSERVATIONS, PLANS, SESSION, SITE, Server, assert_problem, fixture,
+    merged, obstacle, route, work_zone_plan,
 };
 use reqwest::{Method, StatusCode};
 use serde_json::{Value, json};
@@ -140,19 +140,7 @@ async fn the_busy_scenario_end_to_end() {
         .await;
     assert_eq!(status, StatusCode::OK);
     assert_eq!(headers["content-type"], "image/png");
-    let png = s
-        .client
-        .get(format!(
-            "{}{}",
-            s.base,
-            route(&id, "/costmap.png?layer=occupancy")
-        ))
-        .send()
-        .await
-        .unwrap()
-        .bytes()
-        .await
-        .unwrap();
+    let png = s.bytes(&route(&id, "/costmap.png?layer=occupancy")).await;
     let info = png::Decoder::new(std::io::Cursor::new(png))
         .read_info()
         .unwrap()
@@ -177,10 +165,7 @@ async fn the_busy_scenario_end_to_end() {
     let (status, _) = s.delete(SESSION, &route(&id, "")).await;
     assert_eq!(status, StatusCode::NO_CONTENT);
     let (status, body) = s.get(SESSION, &route(&id, "")).await;
-    assert_eq!(
-        (status, code(&body)),
-        (StatusCode::NOT_FOUND, "unknown_session")
-    );
+    assert_problem(status, &body, 404, "unknown_session");
 }
 
 #[tokio::test]

@@ -4,7 +4,8 @@
 mod common;
 
 use common::{
-    OBSERVATION, OBSERVATIONS, OBSTACLES, SESSION, SITE, Server, code, fixture, obstacle, route,
+    OBSERVATION, OBSERVATIONS, OBSTACLES, SESSION, SITE, Server, assert_problem, fixture, obstacle,
+    route,
 };
 use reqwest::{Method, StatusCode};
 use serde_json::{Value, json};
@@ -12,34 +13,21 @@ use serde_json::{Value, json};
 #[tokio::test]
 async fn invalid_sites_are_refused_naming_the_fault() {
     let s = Server::with(|c| c.max_cells = 100_000).await;
-    let (_, created) = s.post("/v1/sessions", "/v1/sessions", json!({})).await;
-    let id = created["id"].as_str().unwrap().to_string();
+    let id = s.create(json!({})).await;
     let put = |body: Value| {
         let (s, path) = (&s, route(&id, "/site"));
         async move { s.send(Method::PUT, SITE, &path, Some(body)).await }
     };
     let rect = |id: &str| json!({"id": id, "family": "F", "footprint": {"type": "Rectangle", "center": [1, 1], "size": [1, 1]}});
     let (status, _, problem) = put(json!({"obstacles": [rect("a"), rect("a")]})).await;
-    assert_eq!(
-        (status, code(&problem)),
-        (StatusCode::UNPROCESSABLE_ENTITY, "invalid_site")
-    );
+    assert_problem(status, &problem, 422, "invalid_site");
     assert!(problem["detail"].as_str().unwrap().contains("`a`"));
     let (status, _, problem) = put(json!({"resolution": 0, "obstacles": [rect("a")]})).await;
-    assert_eq!(
-        (status, code(&problem)),
-        (StatusCode::UNPROCESSABLE_ENTITY, "invalid_site")
-    );
+    assert_problem(status, &problem, 422, "invalid_site");
     let (status, _, problem) = put(json!({"resolution": 0.001, "obstacles": [rect("a")]})).await;
-    assert_eq!(
-        (status, code(&problem)),
-        (StatusCode::UNPROCESSABLE_ENTITY, "grid_too_large")
-    );
+    assert_problem(status, &problem, 422, "grid_too_large");
     let (status, _, problem) = put(json!({"obstacles": [{"id": "b", "family": "F", "footprint": {"type": "Polygon", "coordinates": [[[0,0],[1,1],[1,0],[0,1]]]}}]})).await;
-    assert_eq!(
-        (status, code(&problem)),
-        (StatusCode::UNPROCESSABLE_ENTITY, "invalid_site")
-    );
+    assert_problem(status, &problem, 422, "invalid_site");
     assert!(
         problem["detail"]
             .as_str()
@@ -49,18 +37,12 @@ async fn invalid_sites_are_refused_naming_the_fault() {
     let (status, _, problem) =
         put(json!({"obstacles": [{"id": "c", "family": "F", "footprint": {"type": "Hexagon"}}]}))
             .await;
-    assert_eq!(
-        (status, code(&problem)),
-        (StatusCode::BAD_REQUEST, "malformed_json")
-    );
+    assert_problem(status, &problem, 400, "malformed_json");
     assert_eq!(problem["pointer"], "/obstacles/0/footprint/type");
     let (status, problem) = s
         .put_raw(SITE, &route(&id, "/site"), "model/ifc", "ISO-10303-21;")
         .await;
-    assert_eq!(
-        (status, code(&problem)),
-        (StatusCode::UNPROCESSABLE_ENTITY, "invalid_ifc")
-    );
+    assert_problem(status, &problem, 422, "invalid_ifc");
     // A nested site on create names its path under `site`.
     let (status, problem) = s
         .post(
@@ -69,10 +51,7 @@ async fn invalid_sites_are_refused_naming_the_fault() {
             json!({"site": {"obstacles": [{"id": 3}]}}),
         )
         .await;
-    assert_eq!(
-        (status, code(&problem)),
-        (StatusCode::BAD_REQUEST, "malformed_json")
-    );
+    assert_problem(status, &problem, 400, "malformed_json");
     assert!(
         problem["pointer"]
             .as_str()
@@ -87,21 +66,17 @@ async fn invalid_sites_are_refused_naming_the_fault() {
             json!({"settings": {"w1": 0.2}}),
         )
         .await;
-    assert_eq!(
-        (status, code(&problem)),
-        (StatusCode::UNPROCESSABLE_ENTITY, "invalid_value")
-    );
+    assert_problem(status, &problem, 422, "invalid_value");
     // Nothing above touched the session.
     let (_, session) = s.get(SESSION, &route(&id, "")).await;
     assert!(session["site"].is_null());
     let (status, problem) = s.get(OBSTACLES, &route(&id, "/obstacles")).await;
-    assert_eq!((status, code(&problem)), (StatusCode::CONFLICT, "no_site"));
+    assert_problem(status, &problem, 409, "no_site");
 }
 
 #[tokio::test]
 async fn a_new_site_keeps_the_history_by_obstacle_id() {
-    let s = Server::start().await;
-    let id = s.session_with(fixture("work-zone.site.json")).await;
+    let (s, id) = Server::with_session_on("work-zone.site.json").await;
     s.post(
         OBSERVATIONS,
         &route(&id, "/observations"),
@@ -130,14 +105,9 @@ async fn a_new_site_keeps_the_history_by_obstacle_id() {
 #[tokio::test]
 async fn a_site_upload_that_times_out_changes_nothing() {
     let s = Server::with(|c| c.request_timeout_secs = 1).await;
-    let (_, created) = s
-        .post(
-            "/v1/sessions",
-            "/v1/sessions",
-            json!({"settings": {"influence_radius": 10}}),
-        )
+    let id = s
+        .create(json!({"settings": {"influence_radius": 10}}))
         .await;
-    let id = created["id"].as_str().unwrap().to_string();
     // 6,000 obstacles, each touching a 20 m wide square of 0.05 m cells: seconds of work.
     let obstacles: Vec<Value> = (0..6000)
         .map(|i| {
@@ -149,10 +119,7 @@ async fn a_site_upload_that_times_out_changes_nothing() {
     let (status, _, problem) = s
         .send(Method::PUT, SITE, &route(&id, "/site"), Some(site))
         .await;
-    assert_eq!(
-        (status, code(&problem)),
-        (StatusCode::SERVICE_UNAVAILABLE, "timeout")
-    );
+    assert_problem(status, &problem, 503, "timeout");
     // Long after the build would have finished, the session still has no site.
     tokio::time::sleep(std::time::Duration::from_secs(4)).await;
     let (_, session) = s.get(SESSION, &route(&id, "")).await;
@@ -164,16 +131,17 @@ async fn a_site_upload_that_times_out_changes_nothing() {
 #[tokio::test]
 async fn an_ifc_house_becomes_a_site_of_its_ground_floor() {
     let s = Server::start().await;
-    let (_, created) = s.post("/v1/sessions", "/v1/sessions", json!({})).await;
-    let id = created["id"].as_str().unwrap().to_string();
+    let id = s.create(json!({})).await;
     let path = format!(
         "{}/../shared/ifc/AC20-FZK-Haus.ifc",
         env!("CARGO_MANIFEST_DIR")
     );
     let ifc = std::fs::read(path).unwrap();
-    let (status, uploaded) = s
-        .put_raw(SITE, &route(&id, "/site"), "model/ifc", ifc.clone())
-        .await;
+    let put = |query: &str, media: &'static str, ifc: Vec<u8>| {
+        let (s, path) = (&s, format!("{}{query}", route(&id, "/site")));
+        async move { s.put_raw(SITE, &path, media, ifc).await }
+    };
+    let (status, uploaded) = put("", "model/ifc", ifc.clone()).await;
     assert_eq!(status, StatusCode::OK, "{uploaded}");
     assert_eq!(uploaded["ifc"]["storey"]["name"], "Erdgeschoss");
     assert!(uploaded["ifc"]["storeys"].as_array().unwrap().len() >= 2);
@@ -187,56 +155,19 @@ async fn an_ifc_house_becomes_a_site_of_its_ground_floor() {
         .count();
     assert_eq!(walls, 9);
     // Another storey by name; one that is not there is a 422.
-    let (status, upper) = s
-        .put_raw(
-            SITE,
-            &format!("{}?storey=Dachgeschoss", route(&id, "/site")),
-            "application/x-step",
-            ifc.clone(),
-        )
-        .await;
+    let (status, upper) = put("?storey=Dachgeschoss", "application/x-step", ifc.clone()).await;
     assert_eq!(status, StatusCode::OK, "{upper}");
     assert_eq!(upper["ifc"]["storey"]["name"], "Dachgeschoss");
-    let (status, problem) = s
-        .put_raw(
-            SITE,
-            &format!("{}?storey=Keller", route(&id, "/site")),
-            "model/ifc",
-            ifc.clone(),
-        )
-        .await;
-    assert_eq!(
-        (status, code(&problem)),
-        (StatusCode::UNPROCESSABLE_ENTITY, "invalid_ifc")
-    );
+    let (status, problem) = put("?storey=Keller", "model/ifc", ifc.clone()).await;
+    assert_problem(status, &problem, 422, "invalid_ifc");
     // A band upside down is out of range, and the site stays as it was.
-    let (status, problem) = s
-        .put_raw(
-            SITE,
-            &format!("{}?band_low=1.8&band_high=0.05", route(&id, "/site")),
-            "model/ifc",
-            ifc.clone(),
-        )
-        .await;
-    assert_eq!(
-        (status, code(&problem)),
-        (StatusCode::UNPROCESSABLE_ENTITY, "invalid_value")
-    );
+    let (status, problem) = put("?band_low=1.8&band_high=0.05", "model/ifc", ifc.clone()).await;
+    assert_problem(status, &problem, 422, "invalid_value");
     let (_, session) = s.get(SESSION, &route(&id, "")).await;
     assert_eq!(session["site"]["obstacles"], upper["obstacles"]);
     // A truncated file is refused by line, and the site stays as it was.
-    let (status, problem) = s
-        .put_raw(
-            SITE,
-            &route(&id, "/site"),
-            "model/ifc",
-            ifc[..ifc.len() / 2].to_vec(),
-        )
-        .await;
-    assert_eq!(
-        (status, code(&problem)),
-        (StatusCode::UNPROCESSABLE_ENTITY, "invalid_ifc")
-    );
+    let (status, problem) = put("", "model/ifc", ifc[..ifc.len() / 2].to_vec()).await;
+    assert_problem(status, &problem, 422, "invalid_ifc");
     assert!(
         problem["detail"].as_str().unwrap().contains("line "),
         "{problem}"
@@ -248,8 +179,7 @@ async fn an_ifc_house_becomes_a_site_of_its_ground_floor() {
 #[tokio::test]
 async fn ifc_files_are_read_leniently_and_refused_with_reasons() {
     let s = Server::start().await;
-    let (_, created) = s.post("/v1/sessions", "/v1/sessions", json!({})).await;
-    let id = created["id"].as_str().unwrap().to_string();
+    let id = s.create(json!({})).await;
     let shared = |stem: &str| {
         let path = format!("{}/../shared/ifc/{stem}.ifc", env!("CARGO_MANIFEST_DIR"));
         std::fs::read_to_string(path).unwrap()
@@ -274,10 +204,7 @@ async fn ifc_files_are_read_leniently_and_refused_with_reasons() {
     let (status, problem) = s
         .put_raw(SITE, &route(&id, "/site"), "model/ifc", faces)
         .await;
-    assert_eq!(
-        (status, code(&problem)),
-        (StatusCode::UNPROCESSABLE_ENTITY, "invalid_ifc")
-    );
+    assert_problem(status, &problem, 422, "invalid_ifc");
     assert!(
         problem["detail"]
             .as_str()
@@ -294,10 +221,7 @@ async fn ifc_files_are_read_leniently_and_refused_with_reasons() {
             shared("bsi-wall-standard-case"),
         )
         .await;
-    assert_eq!(
-        (status, code(&problem)),
-        (StatusCode::UNPROCESSABLE_ENTITY, "invalid_ifc")
-    );
+    assert_problem(status, &problem, 422, "invalid_ifc");
     assert!(
         problem["detail"]
             .as_str()

@@ -5,7 +5,8 @@
 mod common;
 
 use common::{
-    OBSERVATIONS, OBSTACLES, PLANS, SITE, Server, code, fixture, route, work_zone_plan, zipped,
+    OBSERVATIONS, OBSTACLES, PLANS, SITE, Server, assert_problem, code, fixture, route,
+    work_zone_plan, zipped,
 };
 use reqwest::{Method, StatusCode};
 use serde_json::{Value, json};
@@ -14,8 +15,7 @@ use serde_json::{Value, json};
 /// site: the same summary (grid, blocked cells) and obstacles.
 #[tokio::test]
 async fn the_native_site_out_and_in_is_the_same_site() {
-    let s = Server::start().await;
-    let a = s.session_with(fixture("cement.site.json")).await;
+    let (s, a) = Server::with_session_on("cement.site.json").await;
     let (status, site) = s.get(SITE, &route(&a, "/site")).await;
     assert_eq!(status, StatusCode::OK);
     let given = fixture("cement.site.json")["obstacles"]
@@ -23,17 +23,9 @@ async fn the_native_site_out_and_in_is_the_same_site() {
         .unwrap()
         .len();
     assert_eq!(site["obstacles"].as_array().unwrap().len(), given);
-    let (_, created) = s.post("/v1/sessions", "/v1/sessions", json!({})).await;
-    let b = created["id"].as_str().unwrap().to_string();
-    let (status, uploaded) = s
-        .put_raw(
-            SITE,
-            &route(&b, "/site"),
-            "application/json",
-            site.to_string(),
-        )
+    let (b, uploaded) = s
+        .create_uploading(json!({}), "application/json", site.to_string())
         .await;
-    assert_eq!(status, StatusCode::OK, "{uploaded}");
     let (_, first) = s.get("/v1/sessions/{id}", &route(&a, "")).await;
     let (_, second) = s.get("/v1/sessions/{id}", &route(&b, "")).await;
     assert_eq!(first["site"], second["site"]);
@@ -43,16 +35,14 @@ async fn the_native_site_out_and_in_is_the_same_site() {
         "and out again alike"
     );
     // A session with no site yet has none to give.
-    let (_, created) = s.post("/v1/sessions", "/v1/sessions", json!({})).await;
-    let empty = created["id"].as_str().unwrap();
+    let empty = s.create(json!({})).await;
     let (status, problem) = s.get(SITE, &route(empty, "/site")).await;
-    assert_eq!((status, code(&problem)), (StatusCode::CONFLICT, "no_site"));
+    assert_problem(status, &problem, 409, "no_site");
 }
 
 #[tokio::test]
 async fn geojson_out_and_in_is_the_same_site_and_plans_draw_as_linestrings() {
-    let s = Server::start().await;
-    let a = s.session_with(fixture("work-zone.site.json")).await;
+    let (s, a) = Server::with_session_on("work-zone.site.json").await;
     let (status, headers, doc) = s
         .send(
             Method::GET,
@@ -74,8 +64,7 @@ async fn geojson_out_and_in_is_the_same_site_and_plans_draw_as_linestrings() {
         ("text/plain", "?format=geojson"),
         ("application/octet-stream", ""),
     ] {
-        let (_, created) = s.post("/v1/sessions", "/v1/sessions", json!({})).await;
-        let b = created["id"].as_str().unwrap().to_string();
+        let b = s.create(json!({})).await;
         let path = format!("{}{query}", route(&b, "/site"));
         let (status, uploaded) = s.put_raw(SITE, &path, media, doc.to_string()).await;
         assert_eq!(status, StatusCode::OK, "{uploaded}");
@@ -142,34 +131,24 @@ async fn geojson_out_and_in_is_the_same_site_and_plans_draw_as_linestrings() {
             bad.to_string(),
         )
         .await;
-    assert_eq!(
-        (status, code(&problem)),
-        (StatusCode::BAD_REQUEST, "malformed_json")
-    );
+    assert_problem(status, &problem, 400, "malformed_json");
     assert_eq!(problem["pointer"], "/features/3/geometry");
     let (status, problem) = s
         .put_raw(SITE, &route(&a, "/site"), "text/csv", "x,y")
         .await;
-    assert_eq!(
-        (status, code(&problem)),
-        (StatusCode::UNSUPPORTED_MEDIA_TYPE, "unsupported_media_type")
-    );
+    assert_problem(status, &problem, 415, "unsupported_media_type");
 }
 
 #[tokio::test]
 async fn a_nav2_map_out_and_in_is_the_same_map_alone_or_under_obstacles() {
-    let s = Server::start().await;
-    let a = s.session_with(fixture("work-zone.site.json")).await;
+    let (s, a) = Server::with_session_on("work-zone.site.json").await;
     let yaml = s.bytes(&route(&a, "/nav2/map.yaml")).await;
     let pgm = s.bytes(&route(&a, "/nav2/map.pgm")).await;
     let put = |id: String, media: String, body: Vec<u8>| {
         let (s, path) = (&s, route(&id, "/site"));
         async move { s.put_raw(SITE, &path, &media, body).await }
     };
-    let new_session = || async {
-        let (_, created) = s.post("/v1/sessions", "/v1/sessions", json!({})).await;
-        created["id"].as_str().unwrap().to_string()
-    };
+    let new_session = || async { s.create(json!({})).await };
 
     // Alone, zipped: the same map comes back out, and the robot plans on it.
     let b = new_session().await;
@@ -185,10 +164,7 @@ async fn a_nav2_map_out_and_in_is_the_same_map_alone_or_under_obstacles() {
     assert_eq!(status, StatusCode::OK, "{plan}");
     // Native JSON has no base map: such a site is not exported as it.
     let (status, _, problem) = s.send(Method::GET, SITE, &route(&b, "/site"), None).await;
-    assert_eq!(
-        (status, code(&problem)),
-        (StatusCode::CONFLICT, "not_exportable")
-    );
+    assert_problem(status, &problem, 409, "not_exportable");
     let (status, problem) = s
         .post(
             PLANS,
@@ -289,10 +265,7 @@ async fn a_nav2_map_out_and_in_is_the_same_map_alone_or_under_obstacles() {
     ] {
         let files: Vec<(&str, &[u8])> = files.iter().map(|(n, b)| (*n, b.as_slice())).collect();
         let (status, problem) = put(c.clone(), "application/zip".into(), zipped(&files)).await;
-        assert_eq!(
-            (status, code(&problem)),
-            (StatusCode::UNPROCESSABLE_ENTITY, "invalid_map")
-        );
+        assert_problem(status, &problem, 422, "invalid_map");
         assert!(
             problem["detail"].as_str().unwrap().contains(expected),
             "{problem}"
@@ -301,18 +274,12 @@ async fn a_nav2_map_out_and_in_is_the_same_map_alone_or_under_obstacles() {
     // A multipart body that is not one, and a part the upload does not know.
     let media = format!("multipart/form-data; boundary={boundary}");
     let (status, problem) = put(c.clone(), media.clone(), b"garbage".to_vec()).await;
-    assert_eq!(
-        (status, code(&problem)),
-        (StatusCode::BAD_REQUEST, "malformed_multipart")
-    );
+    assert_problem(status, &problem, 400, "malformed_multipart");
     let odd = format!(
         "--{boundary}\r\nContent-Disposition: form-data; name=\"extra\"\r\n\r\nx\r\n--{boundary}--\r\n"
     );
     let (status, problem) = put(c.clone(), media, odd.into_bytes()).await;
-    assert_eq!(
-        (status, code(&problem)),
-        (StatusCode::UNPROCESSABLE_ENTITY, "invalid_map")
-    );
+    assert_problem(status, &problem, 422, "invalid_map");
     assert!(problem["detail"].as_str().unwrap().contains("extra"));
     assert_eq!(
         s.bytes(&route(&c, "/nav2/map.pgm")).await,
@@ -323,8 +290,7 @@ async fn a_nav2_map_out_and_in_is_the_same_map_alone_or_under_obstacles() {
 
 #[tokio::test]
 async fn a_site_exported_as_native_json_uploads_again_as_it_was() {
-    let s = Server::start().await;
-    let a = s.session_with(fixture("work-zone.site.json")).await;
+    let (s, a) = Server::with_session_on("work-zone.site.json").await;
     // Beliefs moved away from the prior, unevenly.
     let (status, _) = s
         .post(
@@ -338,23 +304,10 @@ async fn a_site_exported_as_native_json_uploads_again_as_it_was() {
     assert_eq!(status, StatusCode::OK, "{doc}");
     assert_eq!(headers["content-type"], "application/json");
     // Uploaded to a session whose own prior differs: the document's priors win.
-    let (_, created) = s
-        .post(
-            "/v1/sessions",
-            "/v1/sessions",
-            json!({"settings": {"prior": {"alpha": 4, "beta": 1}}}),
-        )
+    let prior = json!({"settings": {"prior": {"alpha": 4, "beta": 1}}});
+    let (b, _) = s
+        .create_uploading(prior, "application/json", doc.to_string())
         .await;
-    let b = created["id"].as_str().unwrap().to_string();
-    let (status, uploaded) = s
-        .put_raw(
-            SITE,
-            &route(&b, "/site"),
-            "application/json",
-            doc.to_string(),
-        )
-        .await;
-    assert_eq!(status, StatusCode::OK, "{uploaded}");
     let (_, before) = s.get(OBSTACLES, &route(&a, "/obstacles")).await;
     let (_, after) = s.get(OBSTACLES, &route(&b, "/obstacles")).await;
     assert_eq!(after, before, "the same obstacles with the same beliefs");
@@ -383,8 +336,7 @@ async fn a_site_exported_as_native_json_uploads_again_as_it_was() {
 #[tokio::test]
 async fn a_georeferenced_ifc_exports_longitude_and_latitude() {
     let s = Server::start().await;
-    let (_, created) = s.post("/v1/sessions", "/v1/sessions", json!({})).await;
-    let id = created["id"].as_str().unwrap().to_string();
+    let id = s.create(json!({})).await;
     let shared = |stem: &str| {
         let path = format!("{}/../shared/ifc/{stem}.ifc", env!("CARGO_MANIFEST_DIR"));
         std::fs::read_to_string(path).unwrap()
@@ -490,8 +442,5 @@ async fn a_georeferenced_ifc_exports_longitude_and_latitude() {
             None,
         )
         .await;
-    assert_eq!(
-        (status, code(&problem)),
-        (StatusCode::CONFLICT, "not_exportable")
-    );
+    assert_problem(status, &problem, 409, "not_exportable");
 }

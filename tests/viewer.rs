@@ -9,12 +9,7 @@ use common::Server;
 use reqwest::{Method, StatusCode};
 
 async fn fetch(server: &Server, path: &str) -> reqwest::Response {
-    server
-        .client
-        .get(format!("{}{path}", server.base))
-        .send()
-        .await
-        .unwrap()
+    server.raw(Method::GET, path).await
 }
 
 fn header(res: &reqwest::Response, name: &str) -> String {

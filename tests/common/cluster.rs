@@ -185,21 +185,12 @@ impl Replica {
     /// Waits (up to `within`) until it answers `/healthz`: it has caught up
     /// with the log by then.
     pub async fn healthy(&self, client: &reqwest::Client, within: Duration) {
-        let started = Instant::now();
-        loop {
-            if let Ok(r) = client.get(format!("{}/healthz", self.base)).send().await
-                && r.status().is_success()
-            {
-                return;
-            }
-            assert!(
-                started.elapsed() < within,
-                "replica {} never became healthy:\n{}",
-                self.port,
-                self.log()
-            );
-            tokio::time::sleep(Duration::from_millis(25)).await;
-        }
+        assert!(
+            until_healthy(client, &self.base, within).await,
+            "replica {} never became healthy:\n{}",
+            self.port,
+            self.log()
+        );
     }
 }
 
@@ -207,6 +198,26 @@ impl Drop for Replica {
     fn drop(&mut self) {
         self.kill();
         let _ = std::fs::remove_file(&self.log);
+    }
+}
+
+/// Asks the server at `base` for `/healthz` every 25 ms until it answers
+/// with success (`true`) or `within` has passed (`false`).
+pub async fn until_healthy(client: &reqwest::Client, base: &str, within: Duration) -> bool {
+    let started = Instant::now();
+    loop {
+        let up = client
+            .get(format!("{base}/healthz"))
+            .send()
+            .await
+            .is_ok_and(|r| r.status().is_success());
+        if up {
+            return true;
+        }
+        if started.elapsed() >= within {
+            return false;
+        }
+        tokio::time::sleep(Duration::from_millis(25)).await;
     }
 }
 

@@ -5,16 +5,19 @@
 #![allow(dead_code)]
 
 use std::collections::HashMap;
-use std::sync::Arc;
+use std::sync::{Arc, OnceLock};
 
 use reqwest::{Method, StatusCode};
 use serde_json::Value;
 
+pub mod cluster;
 pub mod fake_model;
+pub use cluster::free_port;
 use twinpath::api::AppState;
 use twinpath::config::ServeConfig;
 
 /// A running server and a client for it.
+#[derive(Clone)]
 pub struct Server {
     pub base: String,
     pub client: reqwest::Client,
@@ -56,11 +59,26 @@ impl Server {
             std::future::pending(),
         ));
         Server {
-            base,
-            client: reqwest::Client::new(),
             key,
-            contract: Arc::new(Contract::load()),
+            ..Server::at(base)
         }
+    }
+
+    /// A client for a server already running at `base` (the real binary),
+    /// judged against the same contract; no key.
+    pub fn at(base: impl Into<String>) -> Server {
+        static CONTRACT: OnceLock<Arc<Contract>> = OnceLock::new();
+        Server {
+            base: base.into(),
+            client: reqwest::Client::new(),
+            key: None,
+            contract: CONTRACT.get_or_init(|| Arc::new(Contract::load())).clone(),
+        }
+    }
+
+    /// The same, sending through `client` (one with a timeout, say).
+    pub fn with_client(self, client: reqwest::Client) -> Server {
+        Server { client, ..self }
     }
 
     /// Sends a request and checks the answer against the contract for
@@ -111,14 +129,19 @@ impl Server {
         (status, headers, body)
     }
 
-    /// The body of a GET as bytes (images, maps), unjudged.
-    pub async fn bytes(&self, path: &str) -> Vec<u8> {
-        let res = self
-            .client
-            .get(format!("{}{path}", self.base))
+    /// Sends `method` to `path` with no key and no body, unjudged: for what
+    /// the contract does not document (unknown paths, a missing key).
+    pub async fn raw(&self, method: Method, path: &str) -> reqwest::Response {
+        self.client
+            .request(method, format!("{}{path}", self.base))
             .send()
             .await
-            .unwrap();
+            .unwrap()
+    }
+
+    /// The body of a GET as bytes (images, maps), unjudged.
+    pub async fn bytes(&self, path: &str) -> Vec<u8> {
+        let res = self.raw(Method::GET, path).await;
         res.bytes().await.unwrap().to_vec()
     }
 
@@ -161,6 +184,21 @@ impl Server {
         self.judge(Method::POST, template, res).await
     }
 
+    /// Sends a request, checks the answer against the contract and that its
+    /// status is `want`; returns the body.
+    pub async fn expect(
+        &self,
+        want: StatusCode,
+        method: Method,
+        template: &str,
+        path: &str,
+        body: Option<Value>,
+    ) -> Value {
+        let (status, _, body) = self.send(method.clone(), template, path, body).await;
+        assert_eq!(status, want, "{method} {path}: {body}");
+        body
+    }
+
     pub async fn get(&self, template: &str, path: &str) -> (StatusCode, Value) {
         let (s, _, b) = self.send(Method::GET, template, path, None).await;
         (s, b)
@@ -181,41 +219,73 @@ impl Server {
         (s, b)
     }
 
-    /// Creates a session holding `site`; returns its id.
-    pub async fn session_with(&self, site: Value) -> String {
-        let (status, body) = self
-            .post(
-                "/v1/sessions",
-                "/v1/sessions",
-                serde_json::json!({"site": site}),
+    /// Starts the app with default settings and a session holding the
+    /// fixture site `name`; the server and the session's id.
+    pub async fn with_session_on(name: &str) -> (Server, String) {
+        let s = Server::start().await;
+        let id = s.session_with(fixture(name)).await;
+        (s, id)
+    }
+
+    /// Creates a session from `body` (201 or panics); returns its id.
+    pub async fn create(&self, body: Value) -> String {
+        let created = self
+            .expect(
+                StatusCode::CREATED,
+                Method::POST,
+                SESSIONS,
+                SESSIONS,
+                Some(body),
             )
             .await;
-        assert_eq!(status, StatusCode::CREATED, "{body}");
-        body["id"].as_str().unwrap().to_string()
+        created["id"].as_str().unwrap().to_string()
+    }
+
+    /// Creates a session holding `site`; returns its id.
+    pub async fn session_with(&self, site: Value) -> String {
+        self.create(serde_json::json!({"site": site})).await
+    }
+
+    /// Creates a session from `body`, then PUTs `site` as `media` to it
+    /// (200 or panics); returns its id and the upload's answer.
+    pub async fn create_uploading(
+        &self,
+        body: Value,
+        media: &str,
+        site: impl Into<reqwest::Body>,
+    ) -> (String, Value) {
+        let id = self.create(body).await;
+        let (status, uploaded) = self.put_raw(SITE, &route(&id, "/site"), media, site).await;
+        assert_eq!(status, StatusCode::OK, "{uploaded}");
+        (id, uploaded)
     }
 }
 
-/// A free loopback port, for the real binary to bind.
-pub fn free_port() -> u16 {
-    std::net::TcpListener::bind("127.0.0.1:0")
-        .unwrap()
-        .local_addr()
-        .unwrap()
-        .port()
+/// POSTs `body` to `url` with an `Idempotency-Key`, unjudged: status,
+/// headers and JSON body, or `None` when no whole answer came (the server
+/// went away with the request in flight, which the crash and replica tests
+/// provoke and [`Server::send`] would panic on).
+pub async fn try_post_keyed(
+    client: &reqwest::Client,
+    url: &str,
+    key: &str,
+    body: &Value,
+) -> Option<(StatusCode, reqwest::header::HeaderMap, Value)> {
+    let r = client
+        .post(url)
+        .header("idempotency-key", key)
+        .json(body)
+        .send()
+        .await
+        .ok()?;
+    let (status, headers) = (r.status(), r.headers().clone());
+    Some((status, headers, r.json().await.ok()?))
 }
 
-/// Waits (bounded: 200 tries 25 ms apart) until the real binary at `base`
-/// answers `/healthz`.
+/// Waits (bounded: 5 s) until the real binary at `base` answers `/healthz`.
 pub async fn healthy(client: &reqwest::Client, base: &str) {
-    for _ in 0..200 {
-        if let Ok(r) = client.get(format!("{base}/healthz")).send().await
-            && r.status().is_success()
-        {
-            return;
-        }
-        tokio::time::sleep(std::time::Duration::from_millis(25)).await;
-    }
-    panic!("the server never became healthy");
+    let up = cluster::until_healthy(client, base, std::time::Duration::from_secs(5)).await;
+    assert!(up, "the server never became healthy");
 }
 
 // The OpenAPI path templates that answers are judged against.
@@ -237,6 +307,14 @@ pub fn route(id: &str, tail: &str) -> String {
 /// The stable `code` of a problem body, or "" when there is none.
 pub fn code(body: &Value) -> &str {
     body["code"].as_str().unwrap_or("")
+}
+
+/// Asserts that an answer of `status` and `body` is the problem of status
+/// `want` (a number, so that a call fits one line) with the stable code `code`.
+#[track_caller]
+pub fn assert_problem(status: StatusCode, body: &Value, want: u16, code: &str) {
+    let want = StatusCode::from_u16(want).expect("an HTTP status");
+    assert_eq!((status, self::code(body)), (want, code), "{body}");
 }
 
 /// Obstacle `obstacle` of session `id` as `/obstacles` lists it.
