@@ -66,6 +66,7 @@ async fn closed_silently(stream: &mut TcpStream) -> bool {
     }
 }
 
+/// Raw, through a client of its own: a connection of its own.
 async fn healthy(s: &Server) {
     let res = reqwest::Client::new()
         .get(format!("{}/healthz", s.base))

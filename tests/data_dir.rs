@@ -10,8 +10,8 @@ use std::time::Duration;
 
 mod common;
 
-use common::{free_port, healthy};
-use reqwest::StatusCode;
+use common::{SESSION, SESSIONS, SITE, Server, free_port, healthy, route};
+use reqwest::{Method, StatusCode};
 use serde_json::{Value, json};
 
 /// `twinpath serve` on `dir` under umask 022 (through the shell, so the
@@ -66,14 +66,17 @@ fn site() -> Value {
     json!({"resolution": 0.1, "bounds": {"min": [0, 0], "max": [2, 2]}, "obstacles": []})
 }
 
-async fn create(client: &reqwest::Client, base: &str) -> (StatusCode, Value) {
-    let res = client
-        .post(format!("{base}/v1/sessions"))
-        .json(&json!({"site": site()}))
-        .send()
-        .await
-        .unwrap();
-    (res.status(), res.json().await.unwrap())
+async fn create(s: &Server) -> (StatusCode, Value) {
+    s.post(SESSIONS, SESSIONS, json!({"site": site()})).await
+}
+
+/// The real binary on `dir` (see [`start`]) once healthy, and a client for it.
+async fn started(dir: &Path, extra: &str) -> (Child, Server) {
+    let port = free_port();
+    let s = Server::at(format!("http://127.0.0.1:{port}"));
+    let child = start(dir, port, extra);
+    healthy(&s.client, &s.base).await;
+    (child, s)
 }
 
 fn mode(path: &Path) -> u32 {
@@ -83,22 +86,15 @@ fn mode(path: &Path) -> u32 {
 #[tokio::test]
 async fn under_umask_022_the_data_directory_is_0700_and_its_files_0600() {
     let dir = scratch("modes");
-    let client = reqwest::Client::new();
-    let port = free_port();
-    let base = format!("http://127.0.0.1:{port}");
     // A snapshot after every record, so snapshots are written too.
-    let server = start(&dir, port, "--snapshot-every 1");
-    healthy(&client, &base).await;
-    let (status, session) = create(&client, &base).await;
+    let (server, s) = started(&dir, "--snapshot-every 1").await;
+    let (status, session) = create(&s).await;
     assert_eq!(status, StatusCode::CREATED);
     let id = session["id"].as_str().unwrap();
-    let res = client
-        .put(format!("{base}/v1/sessions/{id}/site"))
-        .json(&site())
-        .send()
-        .await
-        .unwrap();
-    assert!(res.status().is_success(), "{}", res.status());
+    let (status, _, _) = s
+        .send(Method::PUT, SITE, &route(id, "/site"), Some(site()))
+        .await;
+    assert!(status.is_success(), "{status}");
     stop(server);
 
     let mut seen = (0, 0);
@@ -126,46 +122,28 @@ async fn under_umask_022_the_data_directory_is_0700_and_its_files_0600() {
 #[tokio::test]
 async fn a_restart_under_fewer_max_sessions_warns_and_serves_them_all() {
     let dir = scratch("over-limit");
-    let client = reqwest::Client::new();
-    let port = free_port();
-    let base = format!("http://127.0.0.1:{port}");
-    let server = start(&dir, port, "--max-sessions 3");
-    healthy(&client, &base).await;
+    let (server, s) = started(&dir, "--max-sessions 3").await;
     let mut ids = Vec::new();
     for _ in 0..3 {
-        let (status, session) = create(&client, &base).await;
+        let (status, session) = create(&s).await;
         assert_eq!(status, StatusCode::CREATED);
         ids.push(session["id"].as_str().unwrap().to_string());
     }
     let log = stop(server);
     assert!(!log.contains("more than --max-sessions"), "{log}");
 
-    let port = free_port();
-    let base = format!("http://127.0.0.1:{port}");
-    let server = start(&dir, port, "--max-sessions 2");
-    healthy(&client, &base).await;
+    let (server, s) = started(&dir, "--max-sessions 2").await;
     for id in &ids {
-        let res = client
-            .get(format!("{base}/v1/sessions/{id}"))
-            .send()
-            .await
-            .unwrap();
-        assert_eq!(res.status(), StatusCode::OK, "stored sessions are served");
+        let (status, _) = s.get(SESSION, &route(id, "")).await;
+        assert_eq!(status, StatusCode::OK, "stored sessions are served");
     }
-    let (status, problem) = create(&client, &base).await;
+    let (status, problem) = create(&s).await;
     assert_eq!(status, StatusCode::TOO_MANY_REQUESTS);
     assert_eq!(problem["code"], "session_limit");
-    let res = client
-        .delete(format!("{base}/v1/sessions/{}", ids[0]))
-        .send()
-        .await
-        .unwrap();
-    assert!(res.status().is_success());
+    let (status, _) = s.delete(SESSION, &route(&ids[0], "")).await;
+    assert!(status.is_success());
     // Two left, still at the limit of two.
-    assert_eq!(
-        create(&client, &base).await.0,
-        StatusCode::TOO_MANY_REQUESTS
-    );
+    assert_eq!(create(&s).await.0, StatusCode::TOO_MANY_REQUESTS);
     let log = stop(server);
     assert!(
         log.contains("holds 3 sessions, more than --max-sessions 2"),

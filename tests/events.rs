@@ -315,11 +315,8 @@ async fn subscribers_are_bounded_per_session_and_a_closed_stream_frees_its_place
 async fn the_stream_needs_a_key_as_all_of_v1_does() {
     let (server, id) = served(|c| c.api_keys = vec!["k-1".into()]).await;
     let none = server
-        .client
-        .get(format!("{}{}", server.base, route(&id, "/events")))
-        .send()
-        .await
-        .unwrap();
+        .raw(reqwest::Method::GET, &route(&id, "/events"))
+        .await;
     let (status, _, body) = server.judge(reqwest::Method::GET, EVENTS, none).await;
     assert_problem(status, &body, 401, "unauthorized");
     let wrong = server

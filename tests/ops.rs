@@ -341,11 +341,11 @@ async fn api_keys_guard_v1_only() {
         assert_eq!(res.status(), expected, "{method} {path}");
     }
     // Outside /v1, unknown routes need no key.
-    let res = s.client.get(url("/v2/nothing")).send().await.unwrap();
+    let res = s.raw(Method::GET, "/v2/nothing").await;
     assert_eq!(res.status(), StatusCode::NOT_FOUND);
     for open in ["/healthz", "/openapi.yaml", "/metrics"] {
         assert_eq!(
-            s.client.get(url(open)).send().await.unwrap().status(),
+            s.raw(Method::GET, open).await.status(),
             StatusCode::OK,
             "{open}"
         );

@@ -99,14 +99,10 @@ async fn geojson_out_and_in_is_the_same_site_and_plans_draw_as_linestrings() {
     }
 
     // A plan as GeoJSON: the plan, then the baseline, with their metrics.
-    let res = s
-        .client
-        .post(format!("{}{}?format=geojson", s.base, route(&a, "/plans")))
-        .json(&work_zone_plan())
-        .send()
-        .await
-        .unwrap();
-    let (status, headers, lines) = s.judge(Method::POST, PLANS, res).await;
+    let geojson = format!("{}?format=geojson", route(&a, "/plans"));
+    let (status, headers, lines) = s
+        .send(Method::POST, PLANS, &geojson, Some(work_zone_plan()))
+        .await;
     assert_eq!(status, StatusCode::OK);
     assert_eq!(headers["content-type"], "application/geo+json");
     let (_, plain) = s.post(PLANS, &route(&a, "/plans"), work_zone_plan()).await;
