@@ -7,7 +7,7 @@
 
 mod common;
 
-use common::{SITE, Server, code, route};
+use common::{SITE, Server, assert_detail, code, route};
 use reqwest::StatusCode;
 use serde_json::{Value, json};
 
@@ -102,7 +102,7 @@ async fn a_zip_inflates_at_most_its_cap_in_all_and_unused_entries_not_at_all() {
         (StatusCode::PAYLOAD_TOO_LARGE, "payload_too_large"),
         "one byte past it: {problem}"
     );
-    assert!(problem["detail"].as_str().unwrap().contains("in all"));
+    assert_detail(&problem, "in all");
 }
 
 #[tokio::test]
@@ -140,13 +140,7 @@ async fn map_images_are_held_to_the_site_cells_from_their_headers() {
             (StatusCode::UNPROCESSABLE_ENTITY, "grid_too_large"),
             "{name}: {problem}"
         );
-        assert!(
-            problem["detail"]
-                .as_str()
-                .unwrap()
-                .contains("100000 x 100000"),
-            "{problem}"
-        );
+        assert_detail(&problem, "100000 x 100000");
     }
 }
 
@@ -167,13 +161,7 @@ async fn a_map_yaml_nested_100000_deep_is_refused_before_parsing() {
         (StatusCode::UNPROCESSABLE_ENTITY, "invalid_map"),
         "{problem}"
     );
-    assert!(
-        problem["detail"]
-            .as_str()
-            .unwrap()
-            .contains("100000 levels deep"),
-        "{problem}"
-    );
+    assert_detail(&problem, "100000 levels deep");
     // At the limit of 16 levels a map YAML still reads; at 17 it does not.
     for (levels, expected) in [(16, StatusCode::OK), (17, StatusCode::UNPROCESSABLE_ENTITY)] {
         let nested = format!(

@@ -132,6 +132,13 @@ async fn served(f: impl FnOnce(&mut twinpath::config::ServeConfig)) -> (Server, 
     (server, id)
 }
 
+/// [`served`], and the session's stream opened.
+async fn watched(f: impl FnOnce(&mut twinpath::config::ServeConfig)) -> (Server, String, Stream) {
+    let (server, id) = served(f).await;
+    let stream = Stream::open(&server, &id, None).await;
+    (server, id, stream)
+}
+
 /// Fuses a direct score into `id`; the observation as answered.
 async fn observe(server: &Server, id: &str, score: f64) -> Value {
     let (status, body) = server
@@ -147,8 +154,7 @@ async fn observe(server: &Server, id: &str, score: f64) -> Value {
 
 #[tokio::test]
 async fn events_come_in_the_order_of_the_changes_with_what_changed() {
-    let (server, id) = served(|_| {}).await;
-    let mut stream = Stream::open(&server, &id, None).await;
+    let (server, id, mut stream) = watched(|_| {}).await;
 
     let (status, _) = server
         .put_raw(
@@ -193,8 +199,7 @@ async fn events_come_in_the_order_of_the_changes_with_what_changed() {
 
 #[tokio::test]
 async fn a_resume_with_last_event_id_misses_nothing_and_repeats_nothing() {
-    let (server, id) = served(|_| {}).await;
-    let mut first = Stream::open(&server, &id, None).await;
+    let (server, id, mut first) = watched(|_| {}).await;
     let mut fused = vec![observe(&server, &id, 0.1).await["id"].clone()];
     let seen = first.event().await;
     assert_eq!(seen.json()["id"], fused[0]);
@@ -206,18 +211,9 @@ async fn a_resume_with_last_event_id_misses_nothing_and_repeats_nothing() {
     let mut again = Stream::open(&server, &id, Some(&seen.id)).await;
     // And one after the resume, live.
     let live = tokio::spawn({
-        let (base, id) = (server.base.clone(), id.clone());
-        async move {
-            reqwest::Client::new()
-                .post(format!("{base}/v1/sessions/{id}/observations"))
-                .json(&json!({"scores": {"ws-1": 0.5}}))
-                .send()
-                .await
-                .unwrap()
-                .json::<Value>()
-                .await
-                .unwrap()
-        }
+        // A client of its own (`Server::at`), on a connection of its own.
+        let (fresh, id) = (Server::at(&server.base), id.clone());
+        async move { observe(&fresh, &id, 0.5).await }
     });
     let mut resumed = Vec::new();
     for _ in 0..4 {
@@ -231,8 +227,7 @@ async fn a_resume_with_last_event_id_misses_nothing_and_repeats_nothing() {
 
 #[tokio::test]
 async fn a_resume_older_than_the_ring_is_reset_and_one_inside_it_is_not() {
-    let (server, id) = served(|c| c.events_replay = 2).await;
-    let mut watch = Stream::open(&server, &id, None).await;
+    let (server, id, mut watch) = watched(|c| c.events_replay = 2).await;
     let mut ids = Vec::new();
     for s in [0.1, 0.2, 0.3, 0.4] {
         observe(&server, &id, s).await;
@@ -260,12 +255,11 @@ async fn a_resume_older_than_the_ring_is_reset_and_one_inside_it_is_not() {
 #[tokio::test]
 async fn a_quiet_stream_sends_heartbeats_and_outlives_the_keep_alive() {
     // Heartbeats at most half the keep-alive: 0.3 s asked, 0.25 s sent.
-    let (server, id) = served(|c| {
+    let (server, id, mut stream) = watched(|c| {
         c.keep_alive_secs = 0.5;
         c.events_heartbeat_secs = 0.3;
     })
     .await;
-    let mut stream = Stream::open(&server, &id, None).await;
     // Eight heartbeats span four keep-alive periods with nothing else said.
     for _ in 0..8 {
         let item = stream.item().await.expect("the stream stays open");
@@ -332,8 +326,7 @@ async fn the_stream_needs_a_key_as_all_of_v1_does() {
 
 #[tokio::test]
 async fn deleting_the_session_ends_its_stream_and_a_new_one_is_404() {
-    let (server, id) = served(|_| {}).await;
-    let mut stream = Stream::open(&server, &id, None).await;
+    let (server, id, mut stream) = watched(|_| {}).await;
     let (status, _) = server.delete(SESSION, &route(&id, "")).await;
     assert_eq!(status, StatusCode::NO_CONTENT);
     let gone = stream.event().await;
@@ -347,8 +340,7 @@ async fn deleting_the_session_ends_its_stream_and_a_new_one_is_404() {
 
 #[tokio::test]
 async fn at_the_connection_cap_the_idle_connection_goes_not_the_stream() {
-    let (server, id) = served(|c| c.max_connections = Some(2)).await;
-    let mut stream = Stream::open(&server, &id, None).await;
+    let (server, id, mut stream) = watched(|c| c.max_connections = Some(2)).await;
     // The second connection: one answered request, then idle.
     let mut idle = tokio::net::TcpStream::connect(server.base.trim_start_matches("http://"))
         .await
@@ -363,18 +355,7 @@ async fn at_the_connection_cap_the_idle_connection_goes_not_the_stream() {
         .unwrap();
     assert!(String::from_utf8_lossy(&buf[..n]).starts_with("HTTP/1.1 200"));
     // A third connection (a fresh client) evicts the idle one.
-    let fused = {
-        let client = reqwest::Client::new();
-        client
-            .post(format!("{}{}", server.base, route(&id, "/observations")))
-            .json(&json!({"scores": {"ws-1": 0.9}}))
-            .send()
-            .await
-            .unwrap()
-            .json::<Value>()
-            .await
-            .unwrap()
-    };
+    let fused = observe(&Server::at(&server.base), &id, 0.9).await;
     assert_eq!(stream.event().await.json(), fused);
     let closed = tokio::time::timeout(BOUND, idle.read(&mut buf))
         .await

@@ -5,7 +5,7 @@ mod common;
 
 use std::collections::BTreeSet;
 
-use common::{OBSERVATION, OBSERVATIONS, Server, code, fixture, route};
+use common::{OBSERVATION, OBSERVATIONS, Server, assert_detail, code, fixture, route};
 use reqwest::{Method, StatusCode};
 use serde_json::{Value, json};
 
@@ -146,7 +146,7 @@ async fn bad_page_parameters_are_refused_clearly() {
             "{query}: {body}"
         );
         if want == "invalid_value" {
-            assert!(body["detail"].as_str().unwrap().contains("limit"), "{body}");
+            assert_detail(&body, "limit");
         }
     }
     let (ids, next, _) = page(&s, &format!("{base}?after=1")).await;

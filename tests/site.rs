@@ -4,8 +4,8 @@
 mod common;
 
 use common::{
-    OBSERVATION, OBSERVATIONS, OBSTACLES, SESSION, SITE, Server, assert_problem, fixture, obstacle,
-    route,
+    OBSERVATION, OBSERVATIONS, OBSTACLES, SESSION, SITE, Server, assert_detail, assert_problem,
+    fixture, obstacle, route,
 };
 use reqwest::{Method, StatusCode};
 use serde_json::{Value, json};
@@ -21,19 +21,14 @@ async fn invalid_sites_are_refused_naming_the_fault() {
     let rect = |id: &str| json!({"id": id, "family": "F", "footprint": {"type": "Rectangle", "center": [1, 1], "size": [1, 1]}});
     let (status, _, problem) = put(json!({"obstacles": [rect("a"), rect("a")]})).await;
     assert_problem(status, &problem, 422, "invalid_site");
-    assert!(problem["detail"].as_str().unwrap().contains("`a`"));
+    assert_detail(&problem, "`a`");
     let (status, _, problem) = put(json!({"resolution": 0, "obstacles": [rect("a")]})).await;
     assert_problem(status, &problem, 422, "invalid_site");
     let (status, _, problem) = put(json!({"resolution": 0.001, "obstacles": [rect("a")]})).await;
     assert_problem(status, &problem, 422, "grid_too_large");
     let (status, _, problem) = put(json!({"obstacles": [{"id": "b", "family": "F", "footprint": {"type": "Polygon", "coordinates": [[[0,0],[1,1],[1,0],[0,1]]]}}]})).await;
     assert_problem(status, &problem, 422, "invalid_site");
-    assert!(
-        problem["detail"]
-            .as_str()
-            .unwrap()
-            .contains("crosses itself")
-    );
+    assert_detail(&problem, "crosses itself");
     let (status, _, problem) =
         put(json!({"obstacles": [{"id": "c", "family": "F", "footprint": {"type": "Hexagon"}}]}))
             .await;
@@ -168,10 +163,7 @@ async fn an_ifc_house_becomes_a_site_of_its_ground_floor() {
     // A truncated file is refused by line, and the site stays as it was.
     let (status, problem) = put("", "model/ifc", ifc[..ifc.len() / 2].to_vec()).await;
     assert_problem(status, &problem, 422, "invalid_ifc");
-    assert!(
-        problem["detail"].as_str().unwrap().contains("line "),
-        "{problem}"
-    );
+    assert_detail(&problem, "line ");
     let (_, session) = s.get(SESSION, &route(&id, "")).await;
     assert_eq!(session["site"]["obstacles"], upper["obstacles"]);
 }
@@ -205,13 +197,7 @@ async fn ifc_files_are_read_leniently_and_refused_with_reasons() {
         .put_raw(SITE, &route(&id, "/site"), "model/ifc", faces)
         .await;
     assert_problem(status, &problem, 422, "invalid_ifc");
-    assert!(
-        problem["detail"]
-            .as_str()
-            .unwrap()
-            .contains("no building elements on any storey"),
-        "{problem}"
-    );
+    assert_detail(&problem, "no building elements on any storey");
     // A storey asked of a file that has none.
     let (status, problem) = s
         .put_raw(
@@ -222,13 +208,7 @@ async fn ifc_files_are_read_leniently_and_refused_with_reasons() {
         )
         .await;
     assert_problem(status, &problem, 422, "invalid_ifc");
-    assert!(
-        problem["detail"]
-            .as_str()
-            .unwrap()
-            .contains("the file has none"),
-        "{problem}"
-    );
+    assert_detail(&problem, "the file has none");
     // Neither failure changed the site.
     let (_, session) = s.get(SESSION, &route(&id, "")).await;
     assert_eq!(session["site"]["obstacles"], uploaded["obstacles"]);

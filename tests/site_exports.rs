@@ -5,8 +5,8 @@
 mod common;
 
 use common::{
-    OBSERVATIONS, OBSTACLES, PLANS, SITE, Server, assert_problem, code, fixture, route,
-    work_zone_plan, zipped,
+    OBSERVATIONS, OBSTACLES, PLANS, SITE, Server, assert_detail, assert_problem, code, fixture,
+    route, work_zone_plan, zipped,
 };
 use reqwest::{Method, StatusCode};
 use serde_json::{Value, json};
@@ -276,7 +276,7 @@ async fn a_nav2_map_out_and_in_is_the_same_map_alone_or_under_obstacles() {
     );
     let (status, problem) = put(c.clone(), media, odd.into_bytes()).await;
     assert_problem(status, &problem, 422, "invalid_map");
-    assert!(problem["detail"].as_str().unwrap().contains("extra"));
+    assert_detail(&problem, "extra");
     assert_eq!(
         s.bytes(&route(&c, "/nav2/map.pgm")).await,
         pgm,

@@ -309,6 +309,15 @@ pub fn code(body: &Value) -> &str {
     body["code"].as_str().unwrap_or("")
 }
 
+/// Asserts that the `detail` of the problem `body` says `part`.
+#[track_caller]
+pub fn assert_detail(body: &Value, part: &str) {
+    let detail = body["detail"]
+        .as_str()
+        .unwrap_or_else(|| panic!("no detail: {body}"));
+    assert!(detail.contains(part), "{body}");
+}
+
 /// Asserts that an answer of `status` and `body` is the problem of status
 /// `want` (a number, so that a call fits one line) with the stable code `code`.
 #[track_caller]
