@@ -437,8 +437,10 @@ async fn a_key_retried_on_another_replica_replays_the_first_answer() {
     let (a, b) = (&rs[0].base, &rs[1].base);
     // A creation retried elsewhere at once is the same session.
     let bay = json!({"site": site("cement.site.json"), "name": "bay"});
-    let create =
-        |base: &str| judged(&client, base).post_keyed(SESSIONS, SESSIONS, "create-1", bay.clone());
+    let create = |base: &str| {
+        let (s, bay) = (judged(&client, base), bay.clone());
+        async move { s.post_keyed(SESSIONS, SESSIONS, "create-1", bay).await }
+    };
     let (status, _, first) = create(a).await;
     assert_eq!(status, StatusCode::CREATED);
     let (status, headers, again) = create(b).await;

@@ -23,7 +23,7 @@ async fn the_native_site_out_and_in_is_the_same_site() {
         .unwrap()
         .len();
     assert_eq!(site["obstacles"].as_array().unwrap().len(), given);
-    let (b, uploaded) = s
+    let (b, _) = s
         .create_uploading(json!({}), "application/json", site.to_string())
         .await;
     let (_, first) = s.get("/v1/sessions/{id}", &route(&a, "")).await;
@@ -36,7 +36,7 @@ async fn the_native_site_out_and_in_is_the_same_site() {
     );
     // A session with no site yet has none to give.
     let empty = s.create(json!({})).await;
-    let (status, problem) = s.get(SITE, &route(empty, "/site")).await;
+    let (status, problem) = s.get(SITE, &route(&empty, "/site")).await;
     assert_problem(status, &problem, 409, "no_site");
 }
 

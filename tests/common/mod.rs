@@ -12,7 +12,6 @@ use serde_json::Value;
 
 pub mod cluster;
 pub mod fake_model;
-pub use cluster::free_port;
 use twinpath::api::AppState;
 use twinpath::config::ServeConfig;
 
@@ -280,6 +279,11 @@ pub async fn try_post_keyed(
         .ok()?;
     let (status, headers) = (r.status(), r.headers().clone());
     Some((status, headers, r.json().await.ok()?))
+}
+
+/// A free loopback port, for the real binary to bind.
+pub fn free_port() -> u16 {
+    cluster::free_port()
 }
 
 /// Waits (bounded: 5 s) until the real binary at `base` answers `/healthz`.
