@@ -271,7 +271,7 @@ paths:
                   }
                 ],
                 "next": "/v1/sessions?after=2026-12-15T20:07:01.189Z,4829713b-60e5-4ff8-8d34-daa13bd236b3&limit=1"
-              }
+                }
         "400": {$ref: "#/components/responses/Malformed"}
         "401": {$ref: "#/components/responses/Unauthorized"}
         "422": {$ref: "#/components/responses/Invalid"}
@@ -325,7 +325,7 @@ paths:
                       }
                     ]
                   }
-                }
+                  }
       responses:
         "201":
           description: Created (or, for a repeated Idempotency-Key, the first answer again).
@@ -363,7 +363,7 @@ paths:
                 },
                 "site": null,
                 "observations": 0
-              }
+                }
         "400": {$ref: "#/components/responses/Malformed"}
         "401": {$ref: "#/components/responses/Unauthorized"}
         "413": {$ref: "#/components/responses/TooLarge"}
@@ -429,7 +429,7 @@ paths:
                   "blocked_cells": 7058
                 },
                 "observations": 2
-              }
+                }
         "400": {$ref: "#/components/responses/Malformed"}
         "401": {$ref: "#/components/responses/Unauthorized"}
         "404": {$ref: "#/components/responses/NotFound"}
@@ -517,7 +517,7 @@ paths:
                 ],
                 "resolution": 0.05,
                 "robot_radius": 0.1
-              }
+                }
         "304": {$ref: "#/components/responses/NotModified"}
         "400": {$ref: "#/components/responses/Malformed"}
         "401": {$ref: "#/components/responses/Unauthorized"}
@@ -605,7 +605,7 @@ paths:
                       "footprint": {"type": "Polygon", "coordinates": [[[1, 1], [3, 1], [3, 2], [1, 2], [1, 1]]]}
                     }
                   ]
-                }
+                  }
           application/geo+json:
             schema: {$ref: "#/components/schemas/SiteGeoJson"}
             examples:
@@ -623,7 +623,7 @@ paths:
                       "geometry": {"type": "Polygon", "coordinates": [[[1, 1], [3, 1], [3, 2], [1, 2], [1, 1]]]}
                     }
                   ]
-                }
+                  }
           model/ifc:
             schema:
               type: string
@@ -663,7 +663,7 @@ paths:
                     "blocked_cells": 7058,
                     "replayed": 0,
                     "dropped": []
-                  }
+                    }
                 map_over_obstacles:
                   summary: "A Nav2 map alone over a site of obstacles: what it dropped."
                   value: {
@@ -679,7 +679,7 @@ paths:
                     "warnings": [
                       "3 obstacle(s) of the previous site are not in this one and were dropped with their beliefs: ws-1, wall-2, wall-3 (the upload has no obstacles: to keep them over a Nav2 map, send the site with the map, e.g. site.geojson in the zip or a `site` part)"
                     ]
-                  }
+                    }
         "400": {$ref: "#/components/responses/Malformed"}
         "401": {$ref: "#/components/responses/Unauthorized"}
         "404": {$ref: "#/components/responses/NotFound"}
@@ -767,7 +767,7 @@ paths:
                 "resolution": 0.05,
                 "robot_radius": 0.1,
                 "type": "FeatureCollection"
-              }
+                }
         "304": {$ref: "#/components/responses/NotModified"}
         "400": {$ref: "#/components/responses/Malformed"}
         "401": {$ref: "#/components/responses/Unauthorized"}
@@ -931,7 +931,7 @@ paths:
                     "gain": 0.5
                   }
                 ]
-              }
+                }
         "304": {$ref: "#/components/responses/NotModified"}
         "400": {$ref: "#/components/responses/Malformed"}
         "401": {$ref: "#/components/responses/Unauthorized"}
@@ -990,7 +990,7 @@ paths:
                 "ignored": [],
                 "missing": ["wall-2", "wall-3", "wall-4"],
                 "created_at": "2026-12-15T18:21:12.679Z"
-              }
+                }
         "400": {$ref: "#/components/responses/Malformed"}
         "401": {$ref: "#/components/responses/Unauthorized"}
         "404": {$ref: "#/components/responses/NotFound"}
@@ -1068,7 +1068,7 @@ paths:
                   }
                 ],
                 "next": "/v1/sessions/82295fd0-f1bd-48dc-ab76-e01081d998a3/observations?after=1&limit=1"
-              }
+                }
         "400": {$ref: "#/components/responses/Malformed"}
         "401": {$ref: "#/components/responses/Unauthorized"}
         "404": {$ref: "#/components/responses/NotFound"}
@@ -1126,7 +1126,7 @@ paths:
                 value: {
                   "text": "The work zone is busy today; proceed to your destination.",
                   "source": "foreman"
-                }
+                  }
       responses:
         "201":
           description: Read and fused (or, for a repeated Idempotency-Key, the first answer again).
@@ -1168,7 +1168,7 @@ paths:
                   "wall-2": "\"busy\" +1.3 (site-wide) (base 0.41, wall)"
                 },
                 "created_at": "2026-12-15T18:21:12.686Z"
-              }
+                }
         "400": {$ref: "#/components/responses/Malformed"}
         "401": {$ref: "#/components/responses/Unauthorized"}
         "404": {$ref: "#/components/responses/NotFound"}
@@ -1277,7 +1277,7 @@ paths:
                   "exposure": [],
                   "risk": 0.0
                 }
-              }
+                }
             application/geo+json:
               schema: {$ref: "#/components/schemas/PlanGeoJson"}
               example: {
@@ -1344,7 +1344,7 @@ paths:
                   }
                 ],
                 "type": "FeatureCollection"
-              }
+                }
         "400": {$ref: "#/components/responses/Malformed"}
         "401": {$ref: "#/components/responses/Unauthorized"}
         "404": {$ref: "#/components/responses/NotFound"}
@@ -1622,7 +1622,7 @@ components:
             "instance": "/v1/sessions/82295fd0-f1bd-48dc-ab76-e01081d998a3/plans",
             "code": "malformed_json",
             "pointer": "/start/1"
-          }
+            }
     Unauthorized:
       description: "`unauthorized`: missing or wrong API key."
       headers:
@@ -1637,7 +1637,7 @@ components:
             "detail": "this server needs `Authorization: Bearer <key>`",
             "instance": "/v1/sessions/82295fd0-f1bd-48dc-ab76-e01081d998a3",
             "code": "unauthorized"
-          }
+            }
     NotFound:
       description: "`unknown_session`, `unknown_observation` or `not_found`."
       headers:
@@ -1652,7 +1652,7 @@ components:
             "detail": "no session has id `nope`",
             "instance": "/v1/sessions/nope",
             "code": "unknown_session"
-          }
+            }
     NoSite:
       description: "`no_site`: the session has no site yet. Or `not_caught_up`: the request asked for `min_seq`, and this replica had not applied that change of the session within `TWINPATH_MIN_SEQ_WAIT_MS` (at once without `--store`); nothing was done, `Retry-After: 1`."
       headers:
@@ -1667,7 +1667,7 @@ components:
             "detail": "the session has no site yet",
             "instance": "/v1/sessions/82295fd0-f1bd-48dc-ab76-e01081d998a3/obstacles",
             "code": "no_site"
-          }
+            }
     TooLarge:
       description: "`payload_too_large` (body over `TWINPATH_MAX_BODY_BYTES`) or `prompt_too_long` (over `TWINPATH_MAX_PROMPT_BYTES`)."
       headers:
@@ -1682,7 +1682,7 @@ components:
             "detail": "the request body is larger than the server accepts",
             "instance": "/v1/sessions/82295fd0-f1bd-48dc-ab76-e01081d998a3/site",
             "code": "payload_too_large"
-          }
+            }
     Invalid:
       headers:
         X-Request-Id: {$ref: "#/components/headers/XRequestId"}
@@ -1707,7 +1707,7 @@ components:
             "detail": "start (9.8, 11.23) is inside an obstacle or within the robot radius of one",
             "instance": "/v1/sessions/82295fd0-f1bd-48dc-ab76-e01081d998a3/plans",
             "code": "start_blocked"
-          }
+            }
     Timeout:
       description: "`timeout` (the request took longer than `TWINPATH_REQUEST_TIMEOUT_SECS`; its work was cancelled), `overloaded` (the work queue, the session's half of it, or the render memory budget is full; nothing was done: retry after `Retry-After` seconds) or `storage_unavailable` (with a data directory, the change could not be written to disk and was not made)."
       headers:
@@ -1725,7 +1725,7 @@ components:
             "detail": "the work queue is full; nothing was done: retry after 1 s",
             "instance": "/v1/sessions/82295fd0-f1bd-48dc-ab76-e01081d998a3/plans",
             "code": "overloaded"
-          }
+            }
 
   schemas:
     Problem:
