@@ -23,12 +23,19 @@ security:
   - bearer: []
 tags:
   - name: operations
+    description: Liveness, metrics and this contract, open without a key.
   - name: sessions
+    description: Sessions and their sites (native JSON, GeoJSON, IFC, Nav2 maps).
   - name: evidence
+    description: Obstacles' beliefs, and the danger scores and prompts fused into them.
   - name: planning
+    description: Paths with the A* baseline beside them, and cost-map pictures.
   - name: maps
+    description: The grid for Nav2, as a map server's YAML and PGM images.
   - name: live
+    description: A session's changes as server-sent events.
   - name: viewer
+    description: The embedded browser client.
 
 paths:
   /:
