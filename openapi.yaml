@@ -143,9 +143,9 @@ paths:
           content:
             application/yaml:
               schema:
-                type: object
-                description: This OpenAPI 3.1 document, as YAML.
-                required: [openapi, info, paths]
+                type: string
+                contentMediaType: application/yaml
+                description: This OpenAPI 3.1 document, as YAML text.
               example: |
                 openapi: 3.1.0
                 info:
@@ -635,11 +635,13 @@ paths:
             schema:
               type: string
               format: binary
+              contentMediaType: model/ifc
               description: "An IFC2X3 or IFC4 STEP file (also as application/x-step)."
           application/zip:
             schema:
               type: string
               format: binary
+              contentMediaType: application/zip
               description: "A Nav2 map: its YAML (map.yaml, or the only .yaml), the image it names (PGM or PNG), and optionally a site of semantic obstacles over it (a .json or .geojson)."
           multipart/form-data:
             schema:
@@ -806,7 +808,11 @@ paths:
             Cache-Control: {$ref: "#/components/headers/CacheControl"}
           content:
             application/yaml:
-              schema: {$ref: "#/components/schemas/Nav2MapYaml"}
+              schema:
+                type: string
+                contentMediaType: application/yaml
+                contentSchema: {$ref: "#/components/schemas/Nav2MapYaml"}
+                description: "The YAML text; parsed, a `Nav2MapYaml`."
               example: |
                 image: map.pgm
                 mode: trinary
@@ -842,7 +848,7 @@ paths:
             Cache-Control: {$ref: "#/components/headers/CacheControl"}
           content:
             image/x-portable-graymap:
-              schema: {type: string, format: binary}
+              schema: {type: string, format: binary, contentMediaType: image/x-portable-graymap}
         "304": {$ref: "#/components/responses/NotModified"}
         "400": {$ref: "#/components/responses/Malformed"}
         "401": {$ref: "#/components/responses/Unauthorized"}
@@ -870,7 +876,7 @@ paths:
             Cache-Control: {$ref: "#/components/headers/CacheControl"}
           content:
             image/x-portable-graymap:
-              schema: {type: string, format: binary}
+              schema: {type: string, format: binary, contentMediaType: image/x-portable-graymap}
         "304": {$ref: "#/components/responses/NotModified"}
         "400": {$ref: "#/components/responses/Malformed"}
         "401": {$ref: "#/components/responses/Unauthorized"}
@@ -1417,7 +1423,7 @@ paths:
             Cache-Control: {$ref: "#/components/headers/CacheControl"}
           content:
             image/png:
-              schema: {type: string, contentEncoding: binary}
+              schema: {type: string, format: binary, contentMediaType: image/png}
         "304": {$ref: "#/components/responses/NotModified"}
         "400": {$ref: "#/components/responses/Malformed"}
         "401": {$ref: "#/components/responses/Unauthorized"}
