@@ -1889,8 +1889,7 @@ components:
       type: number
       minimum: 1
       maximum: 100
-      default: 3
-      description: "The longest detour the risk budget may ask for, as a multiple of the shortest path's length."
+      description: "The longest detour the risk budget may ask for, as a multiple of the shortest path's length. Default: 3."
     Keepout:
       type: object
       required: [above, distance]
@@ -2028,7 +2027,7 @@ components:
             type: {const: Rectangle}
             center: {$ref: "#/components/schemas/Position"}
             size: {$ref: "#/components/schemas/Position"}
-            angle_deg: {type: number, default: 0}
+            angle_deg: {type: number, description: "Rotation about the centre, degrees counter-clockwise. Default: 0."}
         - type: object
           required: [type, center, radius]
           additionalProperties: false
@@ -2068,8 +2067,8 @@ components:
         name: {type: string}
         description: {type: string}
         ifc_class: {type: string, description: "The IFC class it was imported as, e.g. IfcWallStandardCase."}
-        kind: {type: string, enum: [solid, zone], default: solid}
-        gain: {type: number, minimum: 0, default: 1}
+        kind: {type: string, enum: [solid, zone], description: "`solid` blocks, `zone` only repels. Default: solid."}
+        gain: {type: number, minimum: 0, description: "The base gain λ⁰. Default: 1."}
         prior: {$ref: "#/components/schemas/Prior"}
         footprint: {$ref: "#/components/schemas/Footprint"}
 
@@ -2080,8 +2079,8 @@ components:
       additionalProperties: false
       properties:
         name: {type: string}
-        resolution: {type: number, exclusiveMinimum: 0, default: 0.05}
-        robot_radius: {type: number, minimum: 0, default: 0.15}
+        resolution: {type: number, exclusiveMinimum: 0, description: "Cell side, metres. Default: 0.05."}
+        robot_radius: {type: number, minimum: 0, description: "Solids and base-map cells are inflated by it, metres. Default: 0.15."}
         bounds:
           type: object
           required: [min, max]
@@ -2446,8 +2445,7 @@ components:
         connectivity: {$ref: "#/components/schemas/Connectivity"}
         baseline:
           type: boolean
-          default: false
-          description: Also plan the A* baseline (γ = 0, w1 = w2 = 1), within the same keep-out zones.
+          description: "Also plan the A* baseline (γ = 0, w1 = w2 = 1), within the same keep-out zones. Default: false."
         max_risk: {$ref: "#/components/schemas/MaxRisk"}
         max_detour: {$ref: "#/components/schemas/MaxDetour"}
         keepout: {$ref: "#/components/schemas/Keepout"}
