@@ -1492,30 +1492,10 @@ paths:
             text/event-stream:
               example: "id: 3f2a9c0b17de-5\nevent: retraction\ndata: {\"id\":4}\n\n: heartbeat\n\n"
               schema:
-                description: 'One event of the stream (comment lines, the heartbeats, are not events), e.g. `id: 3f2a9c0b17de-4`, `event: observation`, `data: {...}`, then a blank line. `data` is JSON, by `event`.'
-                type: object
-                required: [event, id, data]
-                properties:
-                  id: {type: string, description: "Send the last one seen back as `Last-Event-ID`."}
-                  retry: {type: integer, minimum: 0}
-                  event: {type: string, enum: [observation, retraction, site, deleted, reset]}
-                  data: {type: string, contentMediaType: application/json}
-                oneOf:
-                  - properties:
-                      event: {const: observation}
-                      data: {contentSchema: {$ref: "#/components/schemas/Observation"}}
-                  - properties:
-                      event: {const: retraction}
-                      data: {contentSchema: {$ref: "#/components/schemas/RetractionEvent"}}
-                  - properties:
-                      event: {const: site}
-                      data: {contentSchema: {$ref: "#/components/schemas/SiteEvent"}}
-                  - properties:
-                      event: {const: deleted}
-                      data: {contentSchema: {$ref: "#/components/schemas/DeletedEvent"}}
-                  - properties:
-                      event: {const: reset}
-                      data: {contentSchema: {$ref: "#/components/schemas/ResetEvent"}}
+                type: string
+                contentMediaType: text/event-stream
+                contentSchema: {$ref: "#/components/schemas/SessionEvent"}
+                description: "The stream's text: events, each parsed a `SessionEvent`, and comment lines (the heartbeats)."
         "400": {$ref: "#/components/responses/Malformed"}
         "401": {$ref: "#/components/responses/Unauthorized"}
         "404": {$ref: "#/components/responses/NotFound"}
@@ -1928,7 +1908,7 @@ components:
         max_detour: {type: number, minimum: 1, maximum: 100}
         keepout:
           oneOf:
-            - type: "null"
+            - {type: "null", title: NoKeepout}
             - $ref: "#/components/schemas/Keepout"
 
     SettingsPatch:
@@ -1970,13 +1950,48 @@ components:
         settings: {$ref: "#/components/schemas/Settings"}
         site:
           oneOf:
-            - type: "null"
+            - {type: "null", title: NoSite}
             - $ref: "#/components/schemas/SiteSummary"
         observations:
           type: integer
           minimum: 0
           description: Observations in the history.
 
+    SessionEvent:
+      type: object
+      description: 'One event of a session''s stream (comment lines, the heartbeats, are not events), e.g. `id: 3f2a9c0b17de-4`, `event: observation`, `data: {...}`, then a blank line. `data` is JSON, by `event`.'
+      required: [event, id, data]
+      properties:
+        id: {type: string, description: "Send the last one seen back as `Last-Event-ID`."}
+        retry: {type: integer, minimum: 0}
+        event: {type: string, enum: [observation, retraction, site, deleted, reset]}
+        data: {type: string, contentMediaType: application/json}
+      oneOf:
+        - title: SessionEventObservation
+          required: [event]
+          properties:
+            event: {const: observation}
+            data: {contentSchema: {$ref: "#/components/schemas/Observation"}}
+        - title: SessionEventRetraction
+          required: [event]
+          properties:
+            event: {const: retraction}
+            data: {contentSchema: {$ref: "#/components/schemas/RetractionEvent"}}
+        - title: SessionEventSite
+          required: [event]
+          properties:
+            event: {const: site}
+            data: {contentSchema: {$ref: "#/components/schemas/SiteEvent"}}
+        - title: SessionEventDeleted
+          required: [event]
+          properties:
+            event: {const: deleted}
+            data: {contentSchema: {$ref: "#/components/schemas/DeletedEvent"}}
+        - title: SessionEventReset
+          required: [event]
+          properties:
+            event: {const: reset}
+            data: {contentSchema: {$ref: "#/components/schemas/ResetEvent"}}
     SiteEvent:
       type: object
       description: "`data` of a `site` event."
@@ -2020,7 +2035,8 @@ components:
     Footprint:
       description: GeoJSON Polygon/MultiPolygon in site metres, or a Rectangle or Circle shorthand.
       oneOf:
-        - type: object
+        - title: FootprintRectangle
+          type: object
           required: [type, center, size]
           additionalProperties: false
           properties:
@@ -2028,14 +2044,16 @@ components:
             center: {$ref: "#/components/schemas/Position"}
             size: {$ref: "#/components/schemas/Position"}
             angle_deg: {type: number, description: "Rotation about the centre, degrees counter-clockwise. Default: 0."}
-        - type: object
+        - title: FootprintCircle
+          type: object
           required: [type, center, radius]
           additionalProperties: false
           properties:
             type: {const: Circle}
             center: {$ref: "#/components/schemas/Position"}
             radius: {type: number, exclusiveMinimum: 0}
-        - type: object
+        - title: FootprintPolygon
+          type: object
           required: [type, coordinates]
           additionalProperties: false
           properties:
@@ -2044,7 +2062,8 @@ components:
               type: array
               minItems: 1
               items: {$ref: "#/components/schemas/Ring"}
-        - type: object
+        - title: FootprintMultiPolygon
+          type: object
           required: [type, coordinates]
           additionalProperties: false
           properties:
@@ -2096,7 +2115,8 @@ components:
     Georeference:
       description: "Where the site's metres lie on the Earth (from an IFC model): a map conversion to a projected CRS, or a reference point with true north."
       oneOf:
-        - type: object
+        - title: GeoreferenceMapConversion
+          type: object
           required: [type, epsg, eastings, northings, x_axis, scale]
           additionalProperties: false
           properties:
@@ -2106,7 +2126,8 @@ components:
             northings: {type: number}
             x_axis: {$ref: "#/components/schemas/Position"}
             scale: {type: number, exclusiveMinimum: 0, description: Map metres per site metre.}
-        - type: object
+        - title: GeoreferenceReferencePoint
+          type: object
           required: [type, latitude, longitude, true_north]
           additionalProperties: false
           properties:
@@ -2161,7 +2182,7 @@ components:
               description: "An IFC upload's storeys, the one cut, elements whose geometry could not be cut (by GlobalId), and how many had no part in the band."
               required: [storey, storeys, warnings, outside_band]
               properties:
-                storey: {oneOf: [{type: "null"}, {$ref: "#/components/schemas/IfcStorey"}]}
+                storey: {oneOf: [{type: "null", title: NoStorey}, {$ref: "#/components/schemas/IfcStorey"}]}
                 storeys:
                   type: array
                   items: {$ref: "#/components/schemas/IfcStorey"}
@@ -2359,7 +2380,8 @@ components:
               id: {type: [string, number]}
               geometry:
                 oneOf:
-                  - type: object
+                  - title: GeoJsonPolygon
+                    type: object
                     required: [type, coordinates]
                     properties:
                       type: {const: Polygon}
@@ -2368,7 +2390,8 @@ components:
                         description: The exterior ring, then any holes.
                         minItems: 1
                         items: {$ref: "#/components/schemas/Ring"}
-                  - type: object
+                  - title: GeoJsonMultiPolygon
+                    type: object
                     required: [type, coordinates]
                     properties:
                       type: {const: MultiPolygon}
