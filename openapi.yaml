@@ -1490,12 +1490,43 @@ paths:
             X-Request-Id: {$ref: "#/components/headers/XRequestId"}
           content:
             text/event-stream:
-              example: "id: 3f2a9c0b17de-5\nevent: retraction\ndata: {\"id\":4}\n\n: heartbeat\n\n"
+              # One event, as Schemathesis reads a stream: the schema is each event's.
+              example: {"id": "3f2a9c0b17de-5", "event": "retraction", "data": "{\"id\":4}"}
               schema:
-                type: string
-                contentMediaType: text/event-stream
-                contentSchema: {$ref: "#/components/schemas/SessionEvent"}
-                description: "The stream's text: events, each parsed a `SessionEvent`, and comment lines (the heartbeats)."
+                description: 'One event of the stream (comment lines, the heartbeats, are not events): on the wire `id: 3f2a9c0b17de-5`, `event: retraction`, `data: {"id":4}`, then a blank line. `data` is JSON, by `event`.'
+                type: object
+                required: [event, id, data]
+                properties:
+                  id: {type: string, description: "Send the last one seen back as `Last-Event-ID`."}
+                  retry: {type: integer, minimum: 0}
+                  event: {type: string, enum: [observation, retraction, site, deleted, reset]}
+                  data: {type: string, contentMediaType: application/json}
+                oneOf:
+                  - title: ObservationStreamEvent
+                    required: [event]
+                    properties:
+                      event: {const: observation}
+                      data: {contentSchema: {$ref: "#/components/schemas/Observation"}}
+                  - title: RetractionStreamEvent
+                    required: [event]
+                    properties:
+                      event: {const: retraction}
+                      data: {contentSchema: {$ref: "#/components/schemas/RetractionEvent"}}
+                  - title: SiteStreamEvent
+                    required: [event]
+                    properties:
+                      event: {const: site}
+                      data: {contentSchema: {$ref: "#/components/schemas/SiteEvent"}}
+                  - title: DeletedStreamEvent
+                    required: [event]
+                    properties:
+                      event: {const: deleted}
+                      data: {contentSchema: {$ref: "#/components/schemas/DeletedEvent"}}
+                  - title: ResetStreamEvent
+                    required: [event]
+                    properties:
+                      event: {const: reset}
+                      data: {contentSchema: {$ref: "#/components/schemas/ResetEvent"}}
         "400": {$ref: "#/components/responses/Malformed"}
         "401": {$ref: "#/components/responses/Unauthorized"}
         "404": {$ref: "#/components/responses/NotFound"}
@@ -1957,41 +1988,6 @@ components:
           minimum: 0
           description: Observations in the history.
 
-    SessionEvent:
-      type: object
-      description: 'One event of a session''s stream (comment lines, the heartbeats, are not events), e.g. `id: 3f2a9c0b17de-4`, `event: observation`, `data: {...}`, then a blank line. `data` is JSON, by `event`.'
-      required: [event, id, data]
-      properties:
-        id: {type: string, description: "Send the last one seen back as `Last-Event-ID`."}
-        retry: {type: integer, minimum: 0}
-        event: {type: string, enum: [observation, retraction, site, deleted, reset]}
-        data: {type: string, contentMediaType: application/json}
-      oneOf:
-        - title: SessionEventObservation
-          required: [event]
-          properties:
-            event: {const: observation}
-            data: {contentSchema: {$ref: "#/components/schemas/Observation"}}
-        - title: SessionEventRetraction
-          required: [event]
-          properties:
-            event: {const: retraction}
-            data: {contentSchema: {$ref: "#/components/schemas/RetractionEvent"}}
-        - title: SessionEventSite
-          required: [event]
-          properties:
-            event: {const: site}
-            data: {contentSchema: {$ref: "#/components/schemas/SiteEvent"}}
-        - title: SessionEventDeleted
-          required: [event]
-          properties:
-            event: {const: deleted}
-            data: {contentSchema: {$ref: "#/components/schemas/DeletedEvent"}}
-        - title: SessionEventReset
-          required: [event]
-          properties:
-            event: {const: reset}
-            data: {contentSchema: {$ref: "#/components/schemas/ResetEvent"}}
     SiteEvent:
       type: object
       description: "`data` of a `site` event."
