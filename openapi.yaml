@@ -1495,38 +1495,45 @@ paths:
               schema:
                 description: 'One event of the stream (comment lines, the heartbeats, are not events): on the wire `id: 3f2a9c0b17de-5`, `event: retraction`, `data: {"id":4}`, then a blank line. `data` is JSON, by `event`.'
                 type: object
-                required: [event, id, data]
-                properties:
-                  id: {type: string, description: "Send the last one seen back as `Last-Event-ID`."}
-                  retry: {type: integer, minimum: 0}
-                  event: {type: string, enum: [observation, retraction, site, deleted, reset]}
-                  data: {type: string, contentMediaType: application/json}
+                # Each variant names every member, so that validators which close
+                # each subschema to its own members (Redocly's older core, in
+                # openapi-typescript) read the example as it is.
                 oneOf:
                   - title: ObservationStreamEvent
-                    required: [event]
+                    required: [event, id, data]
                     properties:
+                      id: {type: string, description: "Send the last one seen back as `Last-Event-ID`."}
+                      retry: {type: integer, minimum: 0}
                       event: {const: observation}
-                      data: {contentSchema: {$ref: "#/components/schemas/Observation"}}
+                      data: {type: string, contentMediaType: application/json, contentSchema: {$ref: "#/components/schemas/Observation"}}
                   - title: RetractionStreamEvent
-                    required: [event]
+                    required: [event, id, data]
                     properties:
+                      id: {type: string, description: "Send the last one seen back as `Last-Event-ID`."}
+                      retry: {type: integer, minimum: 0}
                       event: {const: retraction}
-                      data: {contentSchema: {$ref: "#/components/schemas/RetractionEvent"}}
+                      data: {type: string, contentMediaType: application/json, contentSchema: {$ref: "#/components/schemas/RetractionEvent"}}
                   - title: SiteStreamEvent
-                    required: [event]
+                    required: [event, id, data]
                     properties:
+                      id: {type: string, description: "Send the last one seen back as `Last-Event-ID`."}
+                      retry: {type: integer, minimum: 0}
                       event: {const: site}
-                      data: {contentSchema: {$ref: "#/components/schemas/SiteEvent"}}
+                      data: {type: string, contentMediaType: application/json, contentSchema: {$ref: "#/components/schemas/SiteEvent"}}
                   - title: DeletedStreamEvent
-                    required: [event]
+                    required: [event, id, data]
                     properties:
+                      id: {type: string, description: "Send the last one seen back as `Last-Event-ID`."}
+                      retry: {type: integer, minimum: 0}
                       event: {const: deleted}
-                      data: {contentSchema: {$ref: "#/components/schemas/DeletedEvent"}}
+                      data: {type: string, contentMediaType: application/json, contentSchema: {$ref: "#/components/schemas/DeletedEvent"}}
                   - title: ResetStreamEvent
-                    required: [event]
+                    required: [event, id, data]
                     properties:
+                      id: {type: string, description: "Send the last one seen back as `Last-Event-ID`."}
+                      retry: {type: integer, minimum: 0}
                       event: {const: reset}
-                      data: {contentSchema: {$ref: "#/components/schemas/ResetEvent"}}
+                      data: {type: string, contentMediaType: application/json, contentSchema: {$ref: "#/components/schemas/ResetEvent"}}
         "400": {$ref: "#/components/responses/Malformed"}
         "401": {$ref: "#/components/responses/Unauthorized"}
         "404": {$ref: "#/components/responses/NotFound"}
