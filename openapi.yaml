@@ -23,12 +23,19 @@ security:
   - bearer: []
 tags:
   - name: operations
+    description: Liveness, metrics and this contract, open without a key.
   - name: sessions
+    description: Sessions and their sites (native JSON, GeoJSON, IFC, Nav2 maps).
   - name: evidence
+    description: Obstacles' beliefs, and the danger scores and prompts fused into them.
   - name: planning
+    description: Paths with the A* baseline beside them, and cost-map pictures.
   - name: maps
+    description: The grid for Nav2, as a map server's YAML and PGM images.
   - name: live
+    description: A session's changes as server-sent events.
   - name: viewer
+    description: The embedded browser client.
 
 paths:
   /:
@@ -136,9 +143,9 @@ paths:
           content:
             application/yaml:
               schema:
-                type: object
-                description: This OpenAPI 3.1 document, as YAML.
-                required: [openapi, info, paths]
+                type: string
+                contentMediaType: application/yaml
+                description: This OpenAPI 3.1 document, as YAML text.
               example: |
                 openapi: 3.1.0
                 info:
@@ -271,7 +278,7 @@ paths:
                   }
                 ],
                 "next": "/v1/sessions?after=2026-12-15T20:07:01.189Z,4829713b-60e5-4ff8-8d34-daa13bd236b3&limit=1"
-              }
+                }
         "400": {$ref: "#/components/responses/Malformed"}
         "401": {$ref: "#/components/responses/Unauthorized"}
         "422": {$ref: "#/components/responses/Invalid"}
@@ -325,7 +332,7 @@ paths:
                       }
                     ]
                   }
-                }
+                  }
       responses:
         "201":
           description: Created (or, for a repeated Idempotency-Key, the first answer again).
@@ -363,7 +370,7 @@ paths:
                 },
                 "site": null,
                 "observations": 0
-              }
+                }
         "400": {$ref: "#/components/responses/Malformed"}
         "401": {$ref: "#/components/responses/Unauthorized"}
         "413": {$ref: "#/components/responses/TooLarge"}
@@ -429,7 +436,7 @@ paths:
                   "blocked_cells": 7058
                 },
                 "observations": 2
-              }
+                }
         "400": {$ref: "#/components/responses/Malformed"}
         "401": {$ref: "#/components/responses/Unauthorized"}
         "404": {$ref: "#/components/responses/NotFound"}
@@ -517,7 +524,7 @@ paths:
                 ],
                 "resolution": 0.05,
                 "robot_radius": 0.1
-              }
+                }
         "304": {$ref: "#/components/responses/NotModified"}
         "400": {$ref: "#/components/responses/Malformed"}
         "401": {$ref: "#/components/responses/Unauthorized"}
@@ -605,7 +612,7 @@ paths:
                       "footprint": {"type": "Polygon", "coordinates": [[[1, 1], [3, 1], [3, 2], [1, 2], [1, 1]]]}
                     }
                   ]
-                }
+                  }
           application/geo+json:
             schema: {$ref: "#/components/schemas/SiteGeoJson"}
             examples:
@@ -623,16 +630,18 @@ paths:
                       "geometry": {"type": "Polygon", "coordinates": [[[1, 1], [3, 1], [3, 2], [1, 2], [1, 1]]]}
                     }
                   ]
-                }
+                  }
           model/ifc:
             schema:
               type: string
               format: binary
+              contentMediaType: model/ifc
               description: "An IFC2X3 or IFC4 STEP file (also as application/x-step)."
           application/zip:
             schema:
               type: string
               format: binary
+              contentMediaType: application/zip
               description: "A Nav2 map: its YAML (map.yaml, or the only .yaml), the image it names (PGM or PNG), and optionally a site of semantic obstacles over it (a .json or .geojson)."
           multipart/form-data:
             schema:
@@ -663,7 +672,7 @@ paths:
                     "blocked_cells": 7058,
                     "replayed": 0,
                     "dropped": []
-                  }
+                    }
                 map_over_obstacles:
                   summary: "A Nav2 map alone over a site of obstacles: what it dropped."
                   value: {
@@ -679,7 +688,7 @@ paths:
                     "warnings": [
                       "3 obstacle(s) of the previous site are not in this one and were dropped with their beliefs: ws-1, wall-2, wall-3 (the upload has no obstacles: to keep them over a Nav2 map, send the site with the map, e.g. site.geojson in the zip or a `site` part)"
                     ]
-                  }
+                    }
         "400": {$ref: "#/components/responses/Malformed"}
         "401": {$ref: "#/components/responses/Unauthorized"}
         "404": {$ref: "#/components/responses/NotFound"}
@@ -767,7 +776,7 @@ paths:
                 "resolution": 0.05,
                 "robot_radius": 0.1,
                 "type": "FeatureCollection"
-              }
+                }
         "304": {$ref: "#/components/responses/NotModified"}
         "400": {$ref: "#/components/responses/Malformed"}
         "401": {$ref: "#/components/responses/Unauthorized"}
@@ -799,7 +808,11 @@ paths:
             Cache-Control: {$ref: "#/components/headers/CacheControl"}
           content:
             application/yaml:
-              schema: {$ref: "#/components/schemas/Nav2MapYaml"}
+              schema:
+                type: string
+                contentMediaType: application/yaml
+                contentSchema: {$ref: "#/components/schemas/Nav2MapYaml"}
+                description: "The YAML text; parsed, a `Nav2MapYaml`."
               example: |
                 image: map.pgm
                 mode: trinary
@@ -835,7 +848,7 @@ paths:
             Cache-Control: {$ref: "#/components/headers/CacheControl"}
           content:
             image/x-portable-graymap:
-              schema: {type: string, format: binary}
+              schema: {type: string, format: binary, contentMediaType: image/x-portable-graymap}
         "304": {$ref: "#/components/responses/NotModified"}
         "400": {$ref: "#/components/responses/Malformed"}
         "401": {$ref: "#/components/responses/Unauthorized"}
@@ -863,7 +876,7 @@ paths:
             Cache-Control: {$ref: "#/components/headers/CacheControl"}
           content:
             image/x-portable-graymap:
-              schema: {type: string, format: binary}
+              schema: {type: string, format: binary, contentMediaType: image/x-portable-graymap}
         "304": {$ref: "#/components/responses/NotModified"}
         "400": {$ref: "#/components/responses/Malformed"}
         "401": {$ref: "#/components/responses/Unauthorized"}
@@ -931,7 +944,7 @@ paths:
                     "gain": 0.5
                   }
                 ]
-              }
+                }
         "304": {$ref: "#/components/responses/NotModified"}
         "400": {$ref: "#/components/responses/Malformed"}
         "401": {$ref: "#/components/responses/Unauthorized"}
@@ -990,7 +1003,7 @@ paths:
                 "ignored": [],
                 "missing": ["wall-2", "wall-3", "wall-4"],
                 "created_at": "2026-12-15T18:21:12.679Z"
-              }
+                }
         "400": {$ref: "#/components/responses/Malformed"}
         "401": {$ref: "#/components/responses/Unauthorized"}
         "404": {$ref: "#/components/responses/NotFound"}
@@ -1068,7 +1081,7 @@ paths:
                   }
                 ],
                 "next": "/v1/sessions/82295fd0-f1bd-48dc-ab76-e01081d998a3/observations?after=1&limit=1"
-              }
+                }
         "400": {$ref: "#/components/responses/Malformed"}
         "401": {$ref: "#/components/responses/Unauthorized"}
         "404": {$ref: "#/components/responses/NotFound"}
@@ -1126,7 +1139,7 @@ paths:
                 value: {
                   "text": "The work zone is busy today; proceed to your destination.",
                   "source": "foreman"
-                }
+                  }
       responses:
         "201":
           description: Read and fused (or, for a repeated Idempotency-Key, the first answer again).
@@ -1168,7 +1181,7 @@ paths:
                   "wall-2": "\"busy\" +1.3 (site-wide) (base 0.41, wall)"
                 },
                 "created_at": "2026-12-15T18:21:12.686Z"
-              }
+                }
         "400": {$ref: "#/components/responses/Malformed"}
         "401": {$ref: "#/components/responses/Unauthorized"}
         "404": {$ref: "#/components/responses/NotFound"}
@@ -1277,7 +1290,7 @@ paths:
                   "exposure": [],
                   "risk": 0.0
                 }
-              }
+                }
             application/geo+json:
               schema: {$ref: "#/components/schemas/PlanGeoJson"}
               example: {
@@ -1344,7 +1357,7 @@ paths:
                   }
                 ],
                 "type": "FeatureCollection"
-              }
+                }
         "400": {$ref: "#/components/responses/Malformed"}
         "401": {$ref: "#/components/responses/Unauthorized"}
         "404": {$ref: "#/components/responses/NotFound"}
@@ -1410,7 +1423,7 @@ paths:
             Cache-Control: {$ref: "#/components/headers/CacheControl"}
           content:
             image/png:
-              schema: {type: string, contentEncoding: binary}
+              schema: {type: string, format: binary, contentMediaType: image/png}
         "304": {$ref: "#/components/responses/NotModified"}
         "400": {$ref: "#/components/responses/Malformed"}
         "401": {$ref: "#/components/responses/Unauthorized"}
@@ -1477,32 +1490,50 @@ paths:
             X-Request-Id: {$ref: "#/components/headers/XRequestId"}
           content:
             text/event-stream:
-              example: "id: 3f2a9c0b17de-5\nevent: retraction\ndata: {\"id\":4}\n\n: heartbeat\n\n"
+              # One event, as Schemathesis reads a stream: the schema is each event's.
+              example: {"id": "3f2a9c0b17de-5", "event": "retraction", "data": "{\"id\":4}"}
               schema:
-                description: 'One event of the stream (comment lines, the heartbeats, are not events), e.g. `id: 3f2a9c0b17de-4`, `event: observation`, `data: {...}`, then a blank line. `data` is JSON, by `event`.'
+                description: 'One event of the stream (comment lines, the heartbeats, are not events): on the wire `id: 3f2a9c0b17de-5`, `event: retraction`, `data: {"id":4}`, then a blank line. `data` is JSON, by `event`.'
                 type: object
-                required: [event, id, data]
-                properties:
-                  id: {type: string, description: "Send the last one seen back as `Last-Event-ID`."}
-                  retry: {type: integer, minimum: 0}
-                  event: {type: string, enum: [observation, retraction, site, deleted, reset]}
-                  data: {type: string, contentMediaType: application/json}
+                # Each variant names every member, so that validators which close
+                # each subschema to its own members (Redocly's older core, in
+                # openapi-typescript) read the example as it is.
                 oneOf:
-                  - properties:
+                  - title: ObservationStreamEvent
+                    required: [event, id, data]
+                    properties:
+                      id: {type: string, description: "Send the last one seen back as `Last-Event-ID`."}
+                      retry: {type: integer, minimum: 0}
                       event: {const: observation}
-                      data: {contentSchema: {$ref: "#/components/schemas/Observation"}}
-                  - properties:
+                      data: {type: string, contentMediaType: application/json, contentSchema: {$ref: "#/components/schemas/Observation"}}
+                  - title: RetractionStreamEvent
+                    required: [event, id, data]
+                    properties:
+                      id: {type: string, description: "Send the last one seen back as `Last-Event-ID`."}
+                      retry: {type: integer, minimum: 0}
                       event: {const: retraction}
-                      data: {contentSchema: {$ref: "#/components/schemas/RetractionEvent"}}
-                  - properties:
+                      data: {type: string, contentMediaType: application/json, contentSchema: {$ref: "#/components/schemas/RetractionEvent"}}
+                  - title: SiteStreamEvent
+                    required: [event, id, data]
+                    properties:
+                      id: {type: string, description: "Send the last one seen back as `Last-Event-ID`."}
+                      retry: {type: integer, minimum: 0}
                       event: {const: site}
-                      data: {contentSchema: {$ref: "#/components/schemas/SiteEvent"}}
-                  - properties:
+                      data: {type: string, contentMediaType: application/json, contentSchema: {$ref: "#/components/schemas/SiteEvent"}}
+                  - title: DeletedStreamEvent
+                    required: [event, id, data]
+                    properties:
+                      id: {type: string, description: "Send the last one seen back as `Last-Event-ID`."}
+                      retry: {type: integer, minimum: 0}
                       event: {const: deleted}
-                      data: {contentSchema: {$ref: "#/components/schemas/DeletedEvent"}}
-                  - properties:
+                      data: {type: string, contentMediaType: application/json, contentSchema: {$ref: "#/components/schemas/DeletedEvent"}}
+                  - title: ResetStreamEvent
+                    required: [event, id, data]
+                    properties:
+                      id: {type: string, description: "Send the last one seen back as `Last-Event-ID`."}
+                      retry: {type: integer, minimum: 0}
                       event: {const: reset}
-                      data: {contentSchema: {$ref: "#/components/schemas/ResetEvent"}}
+                      data: {type: string, contentMediaType: application/json, contentSchema: {$ref: "#/components/schemas/ResetEvent"}}
         "400": {$ref: "#/components/responses/Malformed"}
         "401": {$ref: "#/components/responses/Unauthorized"}
         "404": {$ref: "#/components/responses/NotFound"}
@@ -1622,7 +1653,7 @@ components:
             "instance": "/v1/sessions/82295fd0-f1bd-48dc-ab76-e01081d998a3/plans",
             "code": "malformed_json",
             "pointer": "/start/1"
-          }
+            }
     Unauthorized:
       description: "`unauthorized`: missing or wrong API key."
       headers:
@@ -1637,7 +1668,7 @@ components:
             "detail": "this server needs `Authorization: Bearer <key>`",
             "instance": "/v1/sessions/82295fd0-f1bd-48dc-ab76-e01081d998a3",
             "code": "unauthorized"
-          }
+            }
     NotFound:
       description: "`unknown_session`, `unknown_observation` or `not_found`."
       headers:
@@ -1652,7 +1683,7 @@ components:
             "detail": "no session has id `nope`",
             "instance": "/v1/sessions/nope",
             "code": "unknown_session"
-          }
+            }
     NoSite:
       description: "`no_site`: the session has no site yet. Or `not_caught_up`: the request asked for `min_seq`, and this replica had not applied that change of the session within `TWINPATH_MIN_SEQ_WAIT_MS` (at once without `--store`); nothing was done, `Retry-After: 1`."
       headers:
@@ -1667,7 +1698,7 @@ components:
             "detail": "the session has no site yet",
             "instance": "/v1/sessions/82295fd0-f1bd-48dc-ab76-e01081d998a3/obstacles",
             "code": "no_site"
-          }
+            }
     TooLarge:
       description: "`payload_too_large` (body over `TWINPATH_MAX_BODY_BYTES`) or `prompt_too_long` (over `TWINPATH_MAX_PROMPT_BYTES`)."
       headers:
@@ -1682,7 +1713,7 @@ components:
             "detail": "the request body is larger than the server accepts",
             "instance": "/v1/sessions/82295fd0-f1bd-48dc-ab76-e01081d998a3/site",
             "code": "payload_too_large"
-          }
+            }
     Invalid:
       headers:
         X-Request-Id: {$ref: "#/components/headers/XRequestId"}
@@ -1707,7 +1738,7 @@ components:
             "detail": "start (9.8, 11.23) is inside an obstacle or within the robot radius of one",
             "instance": "/v1/sessions/82295fd0-f1bd-48dc-ab76-e01081d998a3/plans",
             "code": "start_blocked"
-          }
+            }
     Timeout:
       description: "`timeout` (the request took longer than `TWINPATH_REQUEST_TIMEOUT_SECS`; its work was cancelled), `overloaded` (the work queue, the session's half of it, or the render memory budget is full; nothing was done: retry after `Retry-After` seconds) or `storage_unavailable` (with a data directory, the change could not be written to disk and was not made)."
       headers:
@@ -1725,7 +1756,7 @@ components:
             "detail": "the work queue is full; nothing was done: retry after 1 s",
             "instance": "/v1/sessions/82295fd0-f1bd-48dc-ab76-e01081d998a3/plans",
             "code": "overloaded"
-          }
+            }
 
   schemas:
     Problem:
@@ -1876,8 +1907,7 @@ components:
       type: number
       minimum: 1
       maximum: 100
-      default: 3
-      description: "The longest detour the risk budget may ask for, as a multiple of the shortest path's length."
+      description: "The longest detour the risk budget may ask for, as a multiple of the shortest path's length. Default: 3."
     Keepout:
       type: object
       required: [above, distance]
@@ -1916,7 +1946,7 @@ components:
         max_detour: {type: number, minimum: 1, maximum: 100}
         keepout:
           oneOf:
-            - type: "null"
+            - {type: "null", title: NoKeepout}
             - $ref: "#/components/schemas/Keepout"
 
     SettingsPatch:
@@ -1958,7 +1988,7 @@ components:
         settings: {$ref: "#/components/schemas/Settings"}
         site:
           oneOf:
-            - type: "null"
+            - {type: "null", title: NoSite}
             - $ref: "#/components/schemas/SiteSummary"
         observations:
           type: integer
@@ -2008,22 +2038,25 @@ components:
     Footprint:
       description: GeoJSON Polygon/MultiPolygon in site metres, or a Rectangle or Circle shorthand.
       oneOf:
-        - type: object
+        - title: FootprintRectangle
+          type: object
           required: [type, center, size]
           additionalProperties: false
           properties:
             type: {const: Rectangle}
             center: {$ref: "#/components/schemas/Position"}
             size: {$ref: "#/components/schemas/Position"}
-            angle_deg: {type: number, default: 0}
-        - type: object
+            angle_deg: {type: number, description: "Rotation about the centre, degrees counter-clockwise. Default: 0."}
+        - title: FootprintCircle
+          type: object
           required: [type, center, radius]
           additionalProperties: false
           properties:
             type: {const: Circle}
             center: {$ref: "#/components/schemas/Position"}
             radius: {type: number, exclusiveMinimum: 0}
-        - type: object
+        - title: FootprintPolygon
+          type: object
           required: [type, coordinates]
           additionalProperties: false
           properties:
@@ -2032,7 +2065,8 @@ components:
               type: array
               minItems: 1
               items: {$ref: "#/components/schemas/Ring"}
-        - type: object
+        - title: FootprintMultiPolygon
+          type: object
           required: [type, coordinates]
           additionalProperties: false
           properties:
@@ -2055,8 +2089,8 @@ components:
         name: {type: string}
         description: {type: string}
         ifc_class: {type: string, description: "The IFC class it was imported as, e.g. IfcWallStandardCase."}
-        kind: {type: string, enum: [solid, zone], default: solid}
-        gain: {type: number, minimum: 0, default: 1}
+        kind: {type: string, enum: [solid, zone], description: "`solid` blocks, `zone` only repels. Default: solid."}
+        gain: {type: number, minimum: 0, description: "The base gain λ⁰. Default: 1."}
         prior: {$ref: "#/components/schemas/Prior"}
         footprint: {$ref: "#/components/schemas/Footprint"}
 
@@ -2067,8 +2101,8 @@ components:
       additionalProperties: false
       properties:
         name: {type: string}
-        resolution: {type: number, exclusiveMinimum: 0, default: 0.05}
-        robot_radius: {type: number, minimum: 0, default: 0.15}
+        resolution: {type: number, exclusiveMinimum: 0, description: "Cell side, metres. Default: 0.05."}
+        robot_radius: {type: number, minimum: 0, description: "Solids and base-map cells are inflated by it, metres. Default: 0.15."}
         bounds:
           type: object
           required: [min, max]
@@ -2084,7 +2118,8 @@ components:
     Georeference:
       description: "Where the site's metres lie on the Earth (from an IFC model): a map conversion to a projected CRS, or a reference point with true north."
       oneOf:
-        - type: object
+        - title: GeoreferenceMapConversion
+          type: object
           required: [type, epsg, eastings, northings, x_axis, scale]
           additionalProperties: false
           properties:
@@ -2094,7 +2129,8 @@ components:
             northings: {type: number}
             x_axis: {$ref: "#/components/schemas/Position"}
             scale: {type: number, exclusiveMinimum: 0, description: Map metres per site metre.}
-        - type: object
+        - title: GeoreferenceReferencePoint
+          type: object
           required: [type, latitude, longitude, true_north]
           additionalProperties: false
           properties:
@@ -2149,7 +2185,7 @@ components:
               description: "An IFC upload's storeys, the one cut, elements whose geometry could not be cut (by GlobalId), and how many had no part in the band."
               required: [storey, storeys, warnings, outside_band]
               properties:
-                storey: {oneOf: [{type: "null"}, {$ref: "#/components/schemas/IfcStorey"}]}
+                storey: {oneOf: [{type: "null", title: NoStorey}, {$ref: "#/components/schemas/IfcStorey"}]}
                 storeys:
                   type: array
                   items: {$ref: "#/components/schemas/IfcStorey"}
@@ -2347,7 +2383,8 @@ components:
               id: {type: [string, number]}
               geometry:
                 oneOf:
-                  - type: object
+                  - title: GeoJsonPolygon
+                    type: object
                     required: [type, coordinates]
                     properties:
                       type: {const: Polygon}
@@ -2356,7 +2393,8 @@ components:
                         description: The exterior ring, then any holes.
                         minItems: 1
                         items: {$ref: "#/components/schemas/Ring"}
-                  - type: object
+                  - title: GeoJsonMultiPolygon
+                    type: object
                     required: [type, coordinates]
                     properties:
                       type: {const: MultiPolygon}
@@ -2433,8 +2471,7 @@ components:
         connectivity: {$ref: "#/components/schemas/Connectivity"}
         baseline:
           type: boolean
-          default: false
-          description: Also plan the A* baseline (γ = 0, w1 = w2 = 1), within the same keep-out zones.
+          description: "Also plan the A* baseline (γ = 0, w1 = w2 = 1), within the same keep-out zones. Default: false."
         max_risk: {$ref: "#/components/schemas/MaxRisk"}
         max_detour: {$ref: "#/components/schemas/MaxDetour"}
         keepout: {$ref: "#/components/schemas/Keepout"}
