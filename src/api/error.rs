@@ -45,15 +45,15 @@ pub struct ApiError {
     /// Where in the request body the fault is, when known.
     pub pointer: Option<JsonPointer>,
     /// Seconds after which a retry may succeed, sent as `Retry-After`.
-    pub retry_after: Option<u64>,
+    pub retry_after: Option<u32>,
     /// The raw text of a model's answer that could not be read (truncated).
-    pub answer: Option<String>,
+    pub answer: Option<Box<str>>,
     /// Extension members of the problem (RFC 9457 §3.2): the reasons of a
     /// refused plan (`blocked_by`, `risk`, `obstacles`, ...).
     pub extensions: serde_json::Map<String, serde_json::Value>,
     /// What the log says beyond the answer (an internal error's cause, the
     /// storage fault behind a 503); never sent to the client.
-    pub cause: Option<String>,
+    pub cause: Option<Box<str>>,
 }
 
 /// `Retry-After` of 429 `session_limit`: idle sessions are swept at least
@@ -105,7 +105,7 @@ impl ApiError {
     /// The same error with `cause` for the log line ([`ApiError::cause`]).
     pub fn caused_by(self, cause: impl std::fmt::Display) -> Self {
         ApiError {
-            cause: Some(cause.to_string()),
+            cause: Some(cause.to_string().into()),
             ..self
         }
     }
@@ -136,7 +136,7 @@ impl ApiError {
     /// The same error, telling the client to retry after `secs` seconds.
     pub fn retry_after(self, secs: u64) -> Self {
         ApiError {
-            retry_after: Some(secs),
+            retry_after: Some(u32::try_from(secs).unwrap_or(u32::MAX)),
             ..self
         }
     }
@@ -376,7 +376,7 @@ impl From<SensorError> for ApiError {
             }
             SensorError::Timeout { .. } => ApiError::new(Code::SensorTimeout, e.to_string()),
             SensorError::BadAnswer { .. } => ApiError {
-                answer: e.answer().map(String::from),
+                answer: e.answer().map(Box::from),
                 ..ApiError::new(Code::SensorBadAnswer, e.to_string())
             },
         }

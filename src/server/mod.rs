@@ -177,9 +177,18 @@ mod tests {
 
     #[test]
     fn the_logged_urls_are_ones_a_local_browser_opens() {
-        assert_eq!(base_url("127.0.0.1:8080".parse().unwrap()), "http://127.0.0.1:8080");
-        assert_eq!(base_url("0.0.0.0:8080".parse().unwrap()), "http://localhost:8080");
-        assert_eq!(base_url("[::]:9000".parse().unwrap()), "http://localhost:9000");
+        assert_eq!(
+            base_url("127.0.0.1:8080".parse().unwrap()),
+            "http://127.0.0.1:8080"
+        );
+        assert_eq!(
+            base_url("0.0.0.0:8080".parse().unwrap()),
+            "http://localhost:8080"
+        );
+        assert_eq!(
+            base_url("[::]:9000".parse().unwrap()),
+            "http://localhost:9000"
+        );
         assert_eq!(base_url("[::1]:9000".parse().unwrap()), "http://[::1]:9000");
     }
 }

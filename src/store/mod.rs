@@ -32,12 +32,12 @@ use std::time::Duration;
 pub use disk::{Change, Disk, SiteDoc};
 pub use events::{EventKind, EventLimits, Events, Item, SubscribeError, Subscription};
 pub use idempotency::{Begin, Claim, KeyPolicy, KeyTable, Remembered};
+pub use replicated::Replica;
 pub use session::{
     Applied, Checked, Observation, ObservationKind, ObstacleUpdate, Posterior, Reading, Session,
     SessionError, Stored, Write,
 };
 pub use settings::{SettingError, Settings, SettingsPatch};
-pub use replicated::Replica;
 pub use view::{SessionView, SiteSummary};
 
 /// A session's twin as of a moment, taken under its lock ([`Store::twin_now`]).

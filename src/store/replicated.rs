@@ -236,6 +236,7 @@ impl Replica<'_> {
                 tick.tick().await;
                 let now = self.store.now_ms();
                 let used: Vec<String> = self
+                    .store
                     .read_map()
                     .values()
                     .filter(|s| {
@@ -467,7 +468,8 @@ impl Replica<'_> {
                     r.create_answer.clone().into_iter().collect(),
                 );
                 let slot = Arc::new(entry_of(self.store, id.clone(), r, now));
-                self.store.sessions
+                self.store
+                    .sessions
                     .write()
                     .unwrap_or_else(|e| e.into_inner())
                     .entry(id)
@@ -487,7 +489,11 @@ impl Replica<'_> {
             .await
             .ok()?;
         let slot = Arc::new(entry_of(self.store, id.to_string(), restored, now));
-        let mut map = self.store.sessions.write().unwrap_or_else(|e| e.into_inner());
+        let mut map = self
+            .store
+            .sessions
+            .write()
+            .unwrap_or_else(|e| e.into_inner());
         Some(map.entry(id.to_string()).or_insert(slot).clone())
     }
 
@@ -607,6 +613,7 @@ impl Replica<'_> {
         slot.create_answer = remember;
         // The follower may have met the creation first.
         let slot = self
+            .store
             .sessions
             .write()
             .unwrap_or_else(|e| e.into_inner())
