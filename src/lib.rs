@@ -14,8 +14,9 @@
 //! Around it, the service: [`config`] (settings), [`server`] (the listener,
 //! its connections, timers and signals), [`api`] (the axum layer), [`store`]
 //! (sessions in memory, on disk or on NATS JetStream: the one place state
-//! changes), [`sensor`] (danger sensors) and [`work`] (CPU-heavy jobs off the
-//! executor, bounded in count and memory).
+//! changes), [`sensor`] (danger sensors), [`work`] (CPU-heavy jobs off the
+//! executor, bounded in count and memory) and [`metric`] (the registry of
+//! what `/metrics` exposes).
 #![deny(missing_docs)]
 
 pub use twinpath_core::{
@@ -25,6 +26,7 @@ pub use twinpath_core::{
 
 pub mod api;
 pub mod config;
+pub mod metric;
 pub mod sensor;
 pub mod server;
 pub mod store;

@@ -182,11 +182,5 @@ async fn healthz_answers_while_idle_sockets_fill_the_cap() {
         evicted += usize::from(closed_silently(c).await);
     }
     assert_eq!(evicted, 48, "the oldest idle sockets made room");
-    let metrics = reqwest::get(format!("{}/metrics", s.base))
-        .await
-        .unwrap()
-        .text()
-        .await
-        .unwrap();
-    assert!(metrics.contains("twinpath_connections_evicted_total"));
+    assert!(s.metric("twinpath_connections_evicted_total").await >= 48.0);
 }

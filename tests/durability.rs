@@ -257,12 +257,7 @@ async fn a_restarted_server_serves_every_session_as_it_was() {
         )
         .await;
     first.delete(SESSION, &route(&gone, "")).await;
-    assert!(
-        first
-            .text("/metrics")
-            .await
-            .contains("twinpath_journal_append_seconds")
-    );
+    assert!(first.metric("twinpath_journal_append_seconds_count").await > 0.0);
     clock.advance(Duration::from_secs(300));
     let (_, session) = first.get(SESSION, &route(&id, "")).await;
     let before = (

@@ -6,7 +6,7 @@ mod common;
 
 use common::{
     COSTMAP, OBSERVATION, OBSERVATIONS, PLANS, PROMPTS, SESSION, Server, code, fixture, merged,
-    obstacle, route, work_zone_plan,
+    metric_sum, obstacle, route, work_zone_plan,
 };
 use reqwest::{Method, StatusCode};
 use serde_json::{Value, json};
@@ -26,13 +26,14 @@ async fn operations_routes_answer() {
     let id = s.session_with(fixture("work-zone.site.json")).await;
     s.post(PLANS, &route(&id, "/plans"), work_zone_plan()).await;
     let text = s.text("/metrics").await;
+    // Counters are there at 0 from start-up: the plan must have moved them.
     for metric in [
         "twinpath_http_requests_total",
-        "twinpath_http_request_duration_seconds",
+        "twinpath_http_request_duration_seconds_count",
         "twinpath_plans_total",
-        "twinpath_plan_expansions",
+        "twinpath_plan_expansions_count",
     ] {
-        assert!(text.contains(metric), "{metric} missing from /metrics");
+        assert!(metric_sum(&text, metric) >= 1.0, "{metric} did not count");
     }
     assert!(
         text.contains(r#"route="/v1/sessions/{id}/plans""#),

@@ -392,7 +392,7 @@ impl From<crate::stop::Stopped> for ApiError {
     /// Work given up because nobody waits for it: what its request was
     /// answered already (503 `timeout`), and counted.
     fn from(_: crate::stop::Stopped) -> Self {
-        metrics::counter!("twinpath_work_stopped_total").increment(1);
+        crate::metric::WORK_STOPPED.get().increment(1);
         ApiError::for_status(StatusCode::SERVICE_UNAVAILABLE)
     }
 }
@@ -400,7 +400,7 @@ impl From<crate::stop::Stopped> for ApiError {
 impl From<crate::work::Overloaded> for ApiError {
     /// Nothing was done; the answer carries `Retry-After`.
     fn from(e: crate::work::Overloaded) -> Self {
-        metrics::counter!("twinpath_overloaded_total").increment(1);
+        crate::metric::OVERLOADED.get().increment(1);
         ApiError::new(
             Code::Overloaded,
             format!(

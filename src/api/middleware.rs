@@ -22,6 +22,7 @@ use super::error::{ApiError, Code, PROBLEM_JSON};
 use super::etag;
 use super::idempotency;
 use crate::config::ServeConfig;
+use crate::metric;
 
 /// `router` inside the whole stack, innermost first: session sequence
 /// (`?min_seq=`, `X-Twinpath-Seq`) → body limit → timeout of reads → panics
@@ -293,9 +294,11 @@ async fn record_metrics(req: Request, next: Next) -> Response {
     let start = Instant::now();
     let response = next.run(req).await;
     let status = response.status().as_u16().to_string();
-    let labels = [("method", method), ("route", route), ("status", status)];
-    metrics::counter!("twinpath_http_requests_total", &labels).increment(1);
-    metrics::histogram!("twinpath_http_request_duration_seconds", &labels[..2])
+    metric::HTTP_REQUEST_DURATION
+        .with([method.clone(), route.clone()])
         .record(start.elapsed().as_secs_f64());
+    metric::HTTP_REQUESTS
+        .with([method, route, status])
+        .increment(1);
     response
 }

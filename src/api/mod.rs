@@ -105,7 +105,7 @@ impl AppState {
             store,
             lexicon: Box::new(Lexicon),
             llm: crate::sensor::llm::sensor(config.llm()),
-            metrics: ops::metrics_handle(),
+            metrics: crate::metric::handle(),
             pool: Pool::new(config.pool_limits()),
             budget: Budget::new(config.render_memory_bytes),
             closing: events::Closing::new(),

@@ -17,6 +17,7 @@ use super::extract::{JsonBody, QueryParams, SessionSnapshot};
 use super::site::geo_json;
 use crate::formats::geojson;
 use crate::grid::Connectivity;
+use crate::metric;
 use crate::planner::{
     Algorithm, CostModel, Gamma, Heuristic, SearchParams, SearchParamsPatch, Weight,
 };
@@ -139,18 +140,19 @@ pub fn plan_on(
 fn count(algorithm: Algorithm, effort: &Effort, refusal: Option<&Refusal>) {
     match refusal {
         None => {
-            metrics::counter!("twinpath_plans_total", "algorithm" => algorithm.as_str())
-                .increment(1);
-            metrics::histogram!("twinpath_plan_expansions").record(effort.expansions as f64);
+            metric::PLANS.with([algorithm.as_str()]).increment(1);
+            metric::PLAN_EXPANSIONS
+                .get()
+                .record(effort.expansions as f64);
         }
         Some(Refusal::KeptOut(k))
             if matches!(k.error, crate::planner::PlanError::Cancelled { .. }) =>
         {
-            metrics::counter!("twinpath_search_cancelled_total").increment(1);
+            metric::SEARCH_CANCELLED.get().increment(1);
         }
         Some(_) => {}
     }
-    metrics::counter!("twinpath_search_expansions_total").increment(effort.expansions);
+    metric::SEARCH_EXPANSIONS.get().increment(effort.expansions);
 }
 
 /// A refusal as problem+json: the plan's own code, with `blocked_by` when

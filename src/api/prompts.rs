@@ -13,6 +13,7 @@ use super::error::{ApiError, Code};
 use super::extract::SessionPath;
 use super::idempotency::{Keyed, committed, once};
 use crate::belief::{HalfLife, Trust};
+use crate::metric;
 use crate::sensor::{Language, ObstacleBrief, SensorKind};
 use crate::store::Reading;
 
@@ -69,10 +70,9 @@ pub async fn create(
     once(begin, keyed.key, |claim| async {
         let briefs = ObstacleBrief::all(slot.site_twin().await?.site());
         let sensor = state.sensor(body.sensor);
-        metrics::counter!("twinpath_sensor_calls_total", "sensor" => sensor.name().to_string())
-            .increment(1);
+        metric::SENSOR_CALLS.with([sensor.name()]).increment(1);
         let read = sensor.read_in(&text, &briefs, samples, body.language).await.inspect_err(|e| {
-            metrics::counter!("twinpath_sensor_failures_total", "sensor" => sensor.name().to_string()).increment(1);
+            metric::SENSOR_FAILURES.with([sensor.name()]).increment(1);
             tracing::warn!(sensor = sensor.name(), error = %e, answer = e.answer(), "the sensor gave no reading");
         })?;
         let reading = Reading {

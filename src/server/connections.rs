@@ -42,6 +42,8 @@ use tokio::sync::{Notify, watch};
 use tokio::time::Instant;
 use tower::ServiceExt;
 
+use crate::metric;
+
 /// The time limits of one connection.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct Timeouts {
@@ -192,19 +194,19 @@ impl Open {
             if let Some(w) = watches.remove(&victim) {
                 w.evict();
             }
-            metrics::counter!("twinpath_connections_evicted_total").increment(1);
+            metric::CONNECTIONS_EVICTED.get().increment(1);
         }
         let id = self.next.fetch_add(1, Ordering::Relaxed);
         let watch = Arc::new(Watch::new());
         watches.insert(id, watch.clone());
-        metrics::gauge!("twinpath_connections_open").set(watches.len() as f64);
+        metric::CONNECTIONS_OPEN.get().set(watches.len() as f64);
         Some((id, watch))
     }
 
     fn leave(&self, id: u64) {
         let mut watches = self.watches.lock().unwrap_or_else(PoisonError::into_inner);
         watches.remove(&id);
-        metrics::gauge!("twinpath_connections_open").set(watches.len() as f64);
+        metric::CONNECTIONS_OPEN.get().set(watches.len() as f64);
     }
 }
 
@@ -239,7 +241,7 @@ pub async fn serve(
             }
         };
         let Some((id, watch)) = open.admit() else {
-            metrics::counter!("twinpath_connections_refused_total").increment(1);
+            metric::CONNECTIONS_REFUSED.get().increment(1);
             continue;
         };
         let _ = stream.set_nodelay(true);
@@ -268,7 +270,7 @@ impl Drop for Leave {
 /// An accept that failed is logged; out of file descriptors, the loop
 /// pauses briefly rather than spin (the cap's headroom should prevent it).
 async fn accept_failed(e: io::Error) {
-    metrics::counter!("twinpath_accept_errors_total").increment(1);
+    metric::ACCEPT_ERRORS.get().increment(1);
     let exhausted = matches!(e.raw_os_error(), Some(code) if code == EMFILE || code == ENFILE);
     tracing::warn!(error = %e, "accept failed");
     if exhausted {
@@ -321,7 +323,7 @@ async fn connection(
             _ = conn.as_mut() => break,
             () = sleep_until(due.map(|(at, _)| at)) => {
                 if let Some((at, phase)) = watch.deadline(&timeouts) && at <= Instant::now() {
-                    metrics::counter!("twinpath_connections_timed_out_total", "phase" => phase.label()).increment(1);
+                    metric::CONNECTIONS_TIMED_OUT.with([phase.label()]).increment(1);
                     break;
                 }
             }
@@ -470,5 +472,44 @@ impl<B: HttpBody<Data = Bytes> + Unpin> HttpBody for Reported<B> {
 impl<B> Drop for Reported<B> {
     fn drop(&mut self) {
         self.done();
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// `twinpath_connections_timed_out_total` is registered at start for
+    /// the labels of the phases that have a deadline, and no other.
+    #[test]
+    fn the_metric_table_names_every_phase_with_a_deadline() {
+        let second = Duration::from_secs(1);
+        let timeouts = Timeouts {
+            header: second,
+            body: second,
+            idle: second,
+        };
+        // A new phase fails to compile here until it is listed.
+        let every = |p: Phase| match p {
+            Phase::Idle | Phase::Head | Phase::Body | Phase::Handling | Phase::Answering => p,
+        };
+        let phases = [
+            Phase::Idle,
+            Phase::Head,
+            Phase::Body,
+            Phase::Handling,
+            Phase::Answering,
+        ];
+        let with_deadline: Vec<&str> = phases
+            .map(every)
+            .into_iter()
+            .filter(|&phase| {
+                let watch = Watch::new();
+                watch.clock().phase = phase;
+                watch.deadline(&timeouts).is_some()
+            })
+            .map(Phase::label)
+            .collect();
+        assert_eq!(with_deadline, metric::TIMEOUT_PHASES);
     }
 }

@@ -116,7 +116,9 @@ pub fn spawn_flusher(state: Arc<AppState>) {
             let failed = tokio::task::spawn_blocking(move || store.store.flush())
                 .await
                 .unwrap_or(0);
-            metrics::counter!("twinpath_journal_flush_failures_total").increment(failed as u64);
+            crate::metric::JOURNAL_FLUSH_FAILURES
+                .get()
+                .increment(failed as u64);
         }
     });
 }

@@ -208,7 +208,7 @@ impl Events {
             pending: VecDeque::new(),
             ended: false,
         };
-        metrics::gauge!("twinpath_event_subscribers").increment(1.0);
+        crate::metric::EVENT_SUBSCRIBERS.get().increment(1.0);
         let ring = self.ring();
         if ring.closed {
             return Err(SubscribeError::Gone);
@@ -310,7 +310,7 @@ impl Subscription {
 impl Drop for Subscription {
     fn drop(&mut self) {
         self.events.subscribers.fetch_sub(1, Ordering::SeqCst);
-        metrics::gauge!("twinpath_event_subscribers").decrement(1.0);
+        crate::metric::EVENT_SUBSCRIBERS.get().decrement(1.0);
     }
 }
 

@@ -860,7 +860,9 @@ fn persist(
     };
     let started = std::time::Instant::now();
     lock(files).append(vec![change], remember, disk.policy)?;
-    metrics::histogram!("twinpath_journal_append_seconds").record(started.elapsed().as_secs_f64());
+    crate::metric::JOURNAL_APPEND
+        .get()
+        .record(started.elapsed().as_secs_f64());
     Ok(())
 }
 

@@ -667,7 +667,7 @@ impl Store {
             }
             if attempt > 0 {
                 backoff(attempt).await;
-                metrics::counter!("twinpath_log_conflicts_total").increment(1);
+                crate::metric::LOG_CONFLICTS.get().increment(1);
             }
             self.give_way(slot).await;
             let now = self.now_ms();

@@ -173,6 +173,12 @@ impl Server {
         String::from_utf8(self.bytes(path).await).expect("a text body")
     }
 
+    /// The sum of the series of `name` in a scrape of `/metrics` (every
+    /// counter is there from start-up, at 0).
+    pub async fn metric(&self, name: &str) -> f64 {
+        metric_sum(&self.text("/metrics").await, name)
+    }
+
     pub async fn delete(&self, template: &str, path: &str) -> (StatusCode, Value) {
         let (s, _, b) = self.send(Method::DELETE, template, path, None).await;
         (s, b)
@@ -190,6 +196,17 @@ impl Server {
         assert_eq!(status, StatusCode::CREATED, "{body}");
         body["id"].as_str().unwrap().to_string()
     }
+}
+
+/// The sum of the series of `name` in the scrape `text`.
+pub fn metric_sum(text: &str, name: &str) -> f64 {
+    text.lines()
+        .filter(|l| {
+            l.strip_prefix(name)
+                .is_some_and(|r| r.starts_with([' ', '{']))
+        })
+        .filter_map(|l| l.rsplit(' ').next()?.parse::<f64>().ok())
+        .sum()
 }
 
 /// A free loopback port, for the real binary to bind.
