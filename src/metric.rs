@@ -176,6 +176,10 @@ const SECONDS: &[f64] = &[
     0.0005, 0.001, 0.0025, 0.005, 0.01, 0.025, 0.05, 0.1, 0.25, 0.5, 1.0, 2.5, 10.0,
 ];
 
+/// Cells expanded by a plan's searches, 100 to 10 million (a site holds at
+/// most `--max-cells`, 4,194,304 by default).
+const CELLS: &[f64] = &[100.0, 1e3, 1e4, 3e4, 1e5, 3e5, 1e6, 3e6, 1e7];
+
 /// Every value of `sensor`, as [`SensorKind::as_str`] spells it.
 const SENSORS: &[&str] = &[SensorKind::Lexicon.as_str(), SensorKind::Llm.as_str()];
 
@@ -201,7 +205,7 @@ metrics_table! {
         ["algorithm": Known(ALGORITHMS)],
         "Plans answered, by the search algorithm asked for";
     PLAN_EXPANSIONS: Histogram = "twinpath_plan_expansions", Count,
-        [], buckets SECONDS,
+        [], buckets CELLS,
         "Cells the searches of one answered plan expanded";
     SEARCH_EXPANSIONS: Counter = "twinpath_search_expansions_total", Count,
         [],
