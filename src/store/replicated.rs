@@ -654,7 +654,7 @@ impl Replica<'_> {
             }
             if attempt > 0 {
                 backoff(attempt).await;
-                metrics::counter!("twinpath_log_conflicts_total").increment(1);
+                crate::metric::LOG_CONFLICTS.get().increment(1);
             }
             self.give_way(slot).await;
             let now = self.store.now_ms();
