@@ -9,7 +9,7 @@ use std::hint::black_box;
 
 use criterion::{Criterion, criterion_group, criterion_main};
 use twinpath::api::etag::tag_of;
-use twinpath::render::{self, Annotations, Layer, Marker, MarkerKind, Overlay};
+use twinpath::render::{self, Annotations, Layer, Marker, Overlay};
 use twinpath::scenario;
 use twinpath::site::Point;
 use twinpath::twin::Twin;
@@ -46,16 +46,7 @@ fn work_zone(c: &mut Criterion) {
         .unwrap()
         .cells;
     let paths = [baseline, planned];
-    let ends = [
-        Marker {
-            at: start,
-            kind: MarkerKind::Start,
-        },
-        Marker {
-            at: goal,
-            kind: MarkerKind::Goal,
-        },
-    ];
+    let ends = Marker::ends(start, goal);
     let mut g = c.benchmark_group("render_work_zone_scale_2");
     g.bench_function("combined_bare", |b| {
         b.iter(|| black_box(draw(&twin, Layer::Combined, 2, &[], &[])))

@@ -9,8 +9,6 @@ mod common;
 use std::hint::black_box;
 
 use criterion::{Criterion, criterion_group, criterion_main};
-use twinpath::belief::ageing::Ageing;
-use twinpath::belief::{Evidence, HalfLife, Score, Trust};
 use twinpath::field::InfluenceRadius;
 use twinpath::planner::{Scratch, SearchParams, search};
 use twinpath::safety::{self, Fading, MaxRisk, Safety, Searcher};
@@ -81,10 +79,7 @@ fn too_dangerous_with_clears_at(c: &mut Criterion) {
         max_risk: Some(MaxRisk::new(2.0 * prior.exposure.risk).unwrap()),
         ..Safety::default()
     };
-    // Busy welding, read now with a ten-minute half-life, as the store holds it.
-    let mut ageing = Ageing::new();
-    let busy = Evidence::of(Score::new(1.0).unwrap(), Trust::new(100.0).unwrap());
-    ageing.add(HalfLife::new(600.0).unwrap(), NOW, &[(2, busy)]);
+    let ageing = twinpath::scenario::corridor_busy_welding(NOW);
     twin.set_aged(&ageing.at(NOW, 3).unwrap());
     let fading = Fading {
         ageing: &ageing,

@@ -15,7 +15,7 @@ use super::error::ApiError;
 use super::etag::Tagged;
 use super::extract::{QueryParams, SessionTwin};
 use super::plans::plan_on;
-use crate::render::{self, Annotations, Layer, Marker, MarkerKind, Overlay};
+use crate::render::{self, Annotations, Layer, Marker, Overlay};
 use crate::safety::Zones;
 use crate::site::Point;
 use crate::work::Work;
@@ -113,18 +113,7 @@ pub async fn render(
             .collect();
         let markers: Vec<Marker> = endpoints
             .iter()
-            .flat_map(|&(s, g)| {
-                [
-                    Marker {
-                        at: s,
-                        kind: MarkerKind::Start,
-                    },
-                    Marker {
-                        at: g,
-                        kind: MarkerKind::Goal,
-                    },
-                ]
-            })
+            .flat_map(|&(s, g)| Marker::ends(s, g))
             .collect();
         let notes = Annotations {
             paths: &overlays,

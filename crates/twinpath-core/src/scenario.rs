@@ -114,6 +114,17 @@ pub fn corridor() -> Twin {
     Twin::new(site, InfluenceRadius::default())
 }
 
+/// The corridor's welding station read busy at `now_ms` (score 1 at trust
+/// 100) with a ten-minute half-life, as the store holds such a reading:
+/// its danger fades, and a route refused now clears within the hour.
+pub fn corridor_busy_welding(now_ms: u64) -> crate::belief::ageing::Ageing {
+    use crate::belief::{Evidence, HalfLife};
+    let mut ageing = crate::belief::ageing::Ageing::new();
+    let busy = Evidence::of(Score::new(1.0).unwrap(), Trust::new(100.0).unwrap());
+    ageing.add(HalfLife::new(600.0).unwrap(), now_ms, &[(2, busy)]);
+    ageing
+}
+
 /// Plans every variant of `scenario` (each from the priors) and the A* baseline.
 pub fn run(
     scenario: &Scenario,

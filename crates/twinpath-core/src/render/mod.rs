@@ -93,6 +93,22 @@ pub struct Marker {
     pub kind: MarkerKind,
 }
 
+impl Marker {
+    /// The start and goal marks of a route from `start` to `goal`.
+    pub fn ends(start: Point, goal: Point) -> [Marker; 2] {
+        [
+            Marker {
+                at: start,
+                kind: MarkerKind::Start,
+            },
+            Marker {
+                at: goal,
+                kind: MarkerKind::Goal,
+            },
+        ]
+    }
+}
+
 /// What is drawn over a layer.
 #[derive(Debug, Clone, Copy, Default)]
 pub struct Annotations<'a> {
@@ -629,16 +645,7 @@ mod tests {
     fn the_start_and_goal_are_marked_where_they_are() {
         let twin = scenario::twin(&scenario::scenarios()[0], Default::default());
         let (start, goal) = (Point::new(7.8, 11.25), Point::new(11.86, 11.66));
-        let markers = [
-            Marker {
-                at: start,
-                kind: MarkerKind::Start,
-            },
-            Marker {
-                at: goal,
-                kind: MarkerKind::Goal,
-            },
-        ];
+        let markers = Marker::ends(start, goal);
         let notes = Annotations {
             markers: &markers,
             ..Annotations::default()

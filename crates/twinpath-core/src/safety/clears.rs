@@ -140,7 +140,6 @@ impl Probe<'_> {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::belief::{Evidence, HalfLife, Score, Trust};
     use crate::safety::{MaxRisk, assess};
     use crate::stop::Stop;
 
@@ -164,9 +163,7 @@ mod tests {
         let mut twin = crate::scenario::corridor();
         let mut scratch = crate::planner::Scratch::new();
         let calm = twin.plan(ends.0, ends.1, &params, &mut scratch).unwrap();
-        let mut ageing = Ageing::new();
-        let busy = Evidence::of(Score::new(1.0).unwrap(), Trust::new(100.0).unwrap());
-        ageing.add(HalfLife::new(600.0).unwrap(), NOW, &[(2, busy)]);
+        let ageing = crate::scenario::corridor_busy_welding(NOW);
         twin.set_aged(&ageing.at(NOW, 3).unwrap());
         let fading = Fading {
             ageing: &ageing,
