@@ -115,8 +115,7 @@ impl ApiError {
     /// client errors at `info`. The span around it names the request.
     pub fn log(&self) {
         let (status, code, detail) = (self.status.as_u16(), self.code.as_str(), &self.detail);
-        let cause = self.cause.as_deref().unwrap_or("");
-        let answer = self.answer.as_deref().unwrap_or("");
+        let (cause, answer) = (self.cause.as_deref(), self.answer.as_deref());
         if self.status == StatusCode::INTERNAL_SERVER_ERROR {
             tracing::error!(status, code, detail, cause, answer, "request failed");
         } else if self.status.is_server_error() {
