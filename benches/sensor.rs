@@ -80,6 +80,7 @@ fn twenty() -> Vec<ObstacleBrief> {
                 kind: ObstacleKind::Solid,
                 description: None,
                 ifc_class: None,
+                ..Default::default()
             }
         })
         .collect()

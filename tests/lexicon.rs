@@ -50,6 +50,7 @@ fn site() -> Vec<ObstacleBrief> {
             },
             description: None,
             ifc_class: None,
+            ..Default::default()
         })
         .collect()
 }

@@ -28,6 +28,9 @@ pub fn big_site(n: usize) -> Site {
             name: None,
             description: None,
             ifc_class: None,
+            material: None,
+            room: None,
+            gain_rule: Default::default(),
             kind: if i % 3 == 0 {
                 ObstacleKind::Zone
             } else {

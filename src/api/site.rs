@@ -307,7 +307,7 @@ fn obstacle_views(twin: &Twin) -> Obstacles {
                 mean: b.mean(),
                 variance: b.variance(),
                 credible_interval_90: [lo, hi],
-                gain: b.gain(o.base_gain),
+                gain: o.gain(b),
             }
         })
         .collect();

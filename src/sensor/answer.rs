@@ -240,6 +240,7 @@ mod tests {
             kind: ObstacleKind::Solid,
             description: None,
             ifc_class: None,
+            ..Default::default()
         })
         .collect()
     }

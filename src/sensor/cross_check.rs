@@ -109,6 +109,7 @@ mod tests {
             kind: ObstacleKind::Solid,
             description: None,
             ifc_class: None,
+            ..Default::default()
         }
     }
 

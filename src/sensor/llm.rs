@@ -741,6 +741,7 @@ mod tests {
                 kind: ObstacleKind::Solid,
                 description: None,
                 ifc_class: None,
+                ..Default::default()
             })
             .collect()
     }

@@ -64,7 +64,7 @@ impl From<SensorKind> for ReadBy {
 }
 
 /// What a sensor is told about one obstacle.
-#[derive(Debug, Clone, PartialEq, serde::Serialize)]
+#[derive(Debug, Clone, Default, PartialEq, serde::Serialize)]
 pub struct ObstacleBrief {
     /// The obstacle's id, unique in its site: the key its score is returned
     /// under, and a name a prompt may call it by.
@@ -83,6 +83,12 @@ pub struct ObstacleBrief {
     /// IFC class, if imported from IFC: a model reads `IfcRailing` well.
     #[serde(skip_serializing_if = "Option::is_none")]
     pub ifc_class: Option<String>,
+    /// Its material's name, when the site gives one.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub material: Option<String>,
+    /// The room it stands in, when the site places it in one.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub room: Option<String>,
 }
 
 impl ObstacleBrief {
@@ -95,6 +101,8 @@ impl ObstacleBrief {
             kind: o.kind,
             description: o.description.clone(),
             ifc_class: o.ifc_class.clone(),
+            material: o.material.clone(),
+            room: o.room.clone(),
         }
     }
 

@@ -104,7 +104,7 @@ impl Twin {
         let gains: Vec<f64> = beliefs
             .iter()
             .zip(site.obstacles())
-            .map(|(b, o)| b.gain(o.base_gain))
+            .map(|(b, o)| o.gain(b))
             .collect();
         let field = PotentialField::build_until(&grid, &site, &gains, radius, stop)?;
         // The raster's blocking rule reads the field's own distances to it.
@@ -155,7 +155,7 @@ impl Twin {
             alpha: b.alpha(),
             beta: b.beta(),
             mean: b.mean(),
-            gain: b.gain(self.site.obstacles()[i].base_gain),
+            gain: self.site.obstacles()[i].gain(b),
         }
     }
 
@@ -228,7 +228,7 @@ impl Twin {
 
     fn refresh_gains(&mut self, touched: impl Iterator<Item = usize>) {
         for i in touched {
-            let gain = self.beliefs[i].gain(self.site.obstacles()[i].base_gain);
+            let gain = self.site.obstacles()[i].gain(&self.beliefs[i]);
             self.field.set_gain(&self.grid, &self.site, i, gain);
         }
     }

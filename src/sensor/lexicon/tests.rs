@@ -32,6 +32,7 @@ fn site() -> Vec<ObstacleBrief> {
         kind: *kind,
         description: None,
         ifc_class: None,
+        ..Default::default()
     })
     .collect()
 }
@@ -171,6 +172,7 @@ fn unknown_families_read_by_their_own_words() {
         kind: ObstacleKind::Solid,
         description: None,
         ifc_class: None,
+        ..Default::default()
     }];
     let quiet = Lexicon.assess("Go.", &tank)[0].score;
     let busy = Lexicon.assess("The tanks are leaking", &tank)[0].score;
@@ -343,6 +345,7 @@ fn german_compounds_read_as_their_known_parts() {
         kind: ObstacleKind::Solid,
         description: None,
         ifc_class: None,
+        ..Default::default()
     })
     .collect();
     let scores =

@@ -20,7 +20,7 @@ use serde::{Deserialize, Serialize};
 use statrs::distribution::{Beta, ContinuousCDF};
 use thiserror::Error;
 
-use crate::site::Prior;
+use crate::site::{GainRule, Prior};
 
 pub mod ageing;
 
@@ -302,9 +302,17 @@ impl Belief {
         }
     }
 
-    /// Repulsive gain `λ = E[p] · λ⁰`.
-    pub fn gain(&self, base_gain: f64) -> f64 {
-        self.mean() * base_gain
+    /// Repulsive gain under `rule`: `λ = E[p] · λ⁰`, or for
+    /// [`GainRule::AbovePrior`] `λ⁰ · max(0, E[p] − m₀) / (1 − m₀)` with
+    /// `m₀` the prior's mean, 0 until evidence raises the belief above it.
+    pub fn gain(&self, base_gain: f64, rule: GainRule) -> f64 {
+        match rule {
+            GainRule::Mean => self.mean() * base_gain,
+            GainRule::AbovePrior => {
+                let m0 = self.prior.alpha / (self.prior.alpha + self.prior.beta);
+                base_gain * ((self.mean() - m0) / (1.0 - m0)).max(0.0)
+            }
+        }
     }
 }
 
@@ -337,7 +345,7 @@ mod tests {
             assert!((fused(s).mean() - mean).abs() < 0.005, "s = {s}");
             assert!((fused(s).mean() - (1.0 + 5.0 * s) / 7.0).abs() < 1e-15);
         }
-        assert!((fused(1.0).gain(0.2) - 0.2 * 6.0 / 7.0).abs() < 1e-15);
+        assert!((fused(1.0).gain(0.2, GainRule::Mean) - 0.2 * 6.0 / 7.0).abs() < 1e-15);
     }
 
     #[test]

@@ -1,6 +1,7 @@
 //! GeoJSON (RFC 7946) in and out, in site metres: a FeatureCollection of
 //! Polygon and MultiPolygon features whose `properties` carry the obstacle
-//! (`id`, `family`, `name`, `description`, `ifc_class`, `kind`, `gain`, `prior`).
+//! (`id`, `family`, `name`, `description`, `ifc_class`, `material`, `room`,
+//! `kind`, `gain`, `gain_rule`, `prior`).
 //!
 //! The collection's foreign members `name`, `resolution` and `robot_radius`, and
 //! its standard `bbox`, give the site's settings; the caller may override them
@@ -20,7 +21,8 @@ use super::options::Overrides;
 use super::shape::{RawFootprint, geometry};
 use crate::pointer::JsonPointer;
 use crate::site::{
-    MAX_SITE_VERTICES, ObstacleDraft, ObstacleKind, Prior, Site, SiteDraft, SiteError, SiteLimits,
+    GainRule, MAX_SITE_VERTICES, ObstacleDraft, ObstacleKind, Prior, Site, SiteDraft, SiteError,
+    SiteLimits,
 };
 
 pub use super::shape::CIRCLE_VERTICES;
@@ -81,8 +83,11 @@ struct Properties {
     name: Option<String>,
     description: Option<String>,
     ifc_class: Option<String>,
+    material: Option<String>,
+    room: Option<String>,
     kind: Option<ObstacleKind>,
     gain: Option<f64>,
+    gain_rule: Option<GainRule>,
     prior: Option<Prior>,
 }
 
@@ -177,6 +182,9 @@ fn obstacle(
         name: p.name,
         description: p.description,
         ifc_class: p.ifc_class,
+        material: p.material,
+        room: p.room,
+        gain_rule: p.gain_rule.unwrap_or_default(),
         kind: p.kind.unwrap_or_default(),
         gain: p.gain,
         prior: p.prior,
@@ -201,6 +209,15 @@ pub fn write(site: &Site, extra: impl Fn(usize) -> Map<String, Value>) -> Value 
             }
             if let Some(c) = &o.ifc_class {
                 properties.insert("ifc_class".into(), json!(c));
+            }
+            if let Some(m) = &o.material {
+                properties.insert("material".into(), json!(m));
+            }
+            if let Some(r) = &o.room {
+                properties.insert("room".into(), json!(r));
+            }
+            if o.gain_rule != GainRule::Mean {
+                properties.insert("gain_rule".into(), json!(o.gain_rule));
             }
             properties.insert("kind".into(), json!(o.kind));
             properties.insert("gain".into(), json!(o.base_gain));

@@ -15,7 +15,8 @@ use super::shape::{RawFootprint, geometry};
 use crate::site::footprint::Footprint;
 use crate::site::georef::Georeference;
 use crate::site::{
-    MAX_SITE_VERTICES, ObstacleDraft, ObstacleKind, Prior, Site, SiteDraft, SiteError, SiteLimits,
+    GainRule, MAX_SITE_VERTICES, ObstacleDraft, ObstacleKind, Prior, Site, SiteDraft, SiteError,
+    SiteLimits,
 };
 
 #[derive(Deserialize)]
@@ -44,9 +45,13 @@ struct RawObstacle {
     name: Option<String>,
     description: Option<String>,
     ifc_class: Option<String>,
+    material: Option<String>,
+    room: Option<String>,
     #[serde(default)]
     kind: ObstacleKind,
     gain: Option<f64>,
+    #[serde(default)]
+    gain_rule: GainRule,
     prior: Option<Prior>,
     footprint: RawFootprint,
 }
@@ -103,6 +108,9 @@ impl RawSite {
                     name: o.name,
                     description: o.description,
                     ifc_class: o.ifc_class,
+                    material: o.material,
+                    room: o.room,
+                    gain_rule: o.gain_rule,
                     kind: o.kind,
                     gain: o.gain,
                     prior: o.prior,
@@ -142,6 +150,15 @@ pub fn write_with(site: &Site, prior: impl Fn(usize) -> Option<Prior>) -> Value 
             }
             if let Some(c) = &o.ifc_class {
                 v["ifc_class"] = json!(c);
+            }
+            if let Some(m) = &o.material {
+                v["material"] = json!(m);
+            }
+            if let Some(r) = &o.room {
+                v["room"] = json!(r);
+            }
+            if o.gain_rule != GainRule::Mean {
+                v["gain_rule"] = json!(o.gain_rule);
             }
             if let Some(p) = prior(i) {
                 v["prior"] = json!(p);

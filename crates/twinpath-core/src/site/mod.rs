@@ -47,6 +47,20 @@ pub enum ObstacleKind {
     Zone,
 }
 
+/// How an obstacle's belief scales its repulsive gain (`docs/method.md`,
+/// "Rooms as zones").
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize, Default)]
+#[serde(rename_all = "snake_case")]
+pub enum GainRule {
+    /// `λ = E[p] · λ⁰`: the paper's rule; an obstacle repels from the start.
+    #[default]
+    Mean,
+    /// `λ = λ⁰ · max(0, E[p] − m₀) / (1 − m₀)`, `m₀` its prior's mean: no
+    /// cost until evidence raises it above its prior (a room, which must not
+    /// push the robot out of rooms by being there).
+    AbovePrior,
+}
+
 /// A Beta(α, β) prior over "this obstacle is dangerous now"; both positive.
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
 pub struct Prior {
@@ -134,15 +148,28 @@ pub struct Obstacle {
     pub description: Option<String>,
     /// The IFC class it was imported as (`IfcWallStandardCase`), if any.
     pub ifc_class: Option<String>,
+    /// Its material's name, when the source gives one ("Leichtbeton").
+    pub material: Option<String>,
+    /// The name of the room it stands in, when the source places it in one.
+    pub room: Option<String>,
     /// Whether it blocks.
     pub kind: ObstacleKind,
     /// Design-time base gain λ⁰ ≥ 0.
     pub base_gain: f64,
+    /// How its belief scales that gain.
+    pub gain_rule: GainRule,
     /// Prior belief about its danger, when the site gives one; otherwise the
     /// session's default prior applies.
     pub prior: Option<Prior>,
     /// Plan-view region.
     pub footprint: Footprint,
+}
+
+impl Obstacle {
+    /// Its repulsive gain under belief `b`, by its [`GainRule`].
+    pub fn gain(&self, b: &crate::belief::Belief) -> f64 {
+        b.gain(self.base_gain, self.gain_rule)
+    }
 }
 
 /// An obstacle as an importer read it, before the site's rules are checked.
@@ -158,10 +185,16 @@ pub struct ObstacleDraft {
     pub description: Option<String>,
     /// IFC class, if given.
     pub ifc_class: Option<String>,
+    /// Material name, if given.
+    pub material: Option<String>,
+    /// Room name, if given.
+    pub room: Option<String>,
     /// Kind; solid when not given.
     pub kind: ObstacleKind,
     /// Base gain, if given.
     pub gain: Option<f64>,
+    /// Gain rule; [`GainRule::Mean`] when not given.
+    pub gain_rule: GainRule,
     /// Prior, if given.
     pub prior: Option<Prior>,
     /// The footprint, or why it could not be built.
@@ -505,8 +538,11 @@ fn build_obstacles(drafts: Vec<ObstacleDraft>) -> Result<Vec<Obstacle>, SiteErro
             family: d.family,
             description: d.description,
             ifc_class: d.ifc_class,
+            material: d.material,
+            room: d.room,
             kind: d.kind,
             base_gain,
+            gain_rule: d.gain_rule,
             prior,
             footprint,
         });

@@ -233,7 +233,7 @@ impl IfcImport {
 /// What one element of the storey gave.
 enum Cut {
     /// An obstacle, and warnings of what is known to be missing from it.
-    Obstacle(ObstacleDraft, Vec<Warning>),
+    Obstacle(Box<ObstacleDraft>, Vec<Warning>),
     /// Its geometry could not be read, or depends on a broken record.
     Warning(Warning),
     /// Nothing of it is inside the band.
@@ -307,7 +307,7 @@ pub fn read_until(text: &str, options: &IfcOptions, stop: &Stop) -> Result<IfcIm
         match cut {
             Cut::Obstacle(o, incomplete) => {
                 warnings.extend(incomplete);
-                obstacles.push(o);
+                obstacles.push(*o);
             }
             Cut::Warning(w) => warnings.push(w),
             Cut::OutsideBand => outside_band += 1,
@@ -680,13 +680,16 @@ impl Model {
             description: None,
             name: entity.get_string(2).map(str::to_string),
             ifc_class: Some(ifc_class.clone()),
+            material: None,
+            room: None,
+            gain_rule: Default::default(),
             id: global_id.to_string(),
             kind: ObstacleKind::Solid,
             gain: None,
             prior: None,
             footprint: Ok(footprint),
         };
-        Cut::Obstacle(obstacle, incomplete)
+        Cut::Obstacle(Box::new(obstacle), incomplete)
     }
 
     /// Why an element cannot be cut as the file means it: its placement
