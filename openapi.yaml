@@ -269,6 +269,7 @@ paths:
                       "influence_radius": 0.6,
                       "half_life_s": null,
                       "disagreements": "flag",
+                      "unmentioned": "skip",
                       "max_risk": null,
                       "max_detour": 3.0,
                       "keepout": null
@@ -364,6 +365,7 @@ paths:
                   "influence_radius": 0.6,
                   "half_life_s": null,
                   "disagreements": "flag",
+                  "unmentioned": "skip",
                   "max_risk": null,
                   "max_detour": 3.0,
                   "keepout": null
@@ -422,6 +424,7 @@ paths:
                   "influence_radius": 0.6,
                   "half_life_s": null,
                   "disagreements": "flag",
+                  "unmentioned": "skip",
                   "max_risk": null,
                   "max_detour": 3.0,
                   "keepout": null
@@ -1899,6 +1902,11 @@ components:
       enum: [flag, lexicon, skip]
       description: "What a prompt read by the `llm` sensor fuses for an obstacle where the lexicon's score differs from the model's by more than the margin (0.5): `flag` the model's score, listing both (the default); `lexicon` the lexicon's score and reason; `skip` nothing (the obstacle is left as it was, in `missing`)."
 
+    Unmentioned:
+      type: string
+      enum: [skip, base_rate]
+      description: "What a prompt fuses for the obstacles it does not concern (names none of their words and says nothing of the whole site): `skip` nothing, they are listed in `missing` and their beliefs do not move, since silence is not evidence (the default); `base_rate` each one's base rate, as the source paper scores every obstacle of every prompt. The `llm` sensor's omitted obstacles take the lexicon's base rate under `base_rate`."
+
     MaxRisk:
       type: number
       minimum: 0
@@ -1928,7 +1936,7 @@ components:
 
     Settings:
       type: object
-      required: [trust, prior, algorithm, gamma, w1, w2, heuristic, cost_model, connectivity, influence_radius, half_life_s, disagreements, max_risk, max_detour, keepout]
+      required: [trust, prior, algorithm, gamma, w1, w2, heuristic, cost_model, connectivity, influence_radius, half_life_s, disagreements, unmentioned, max_risk, max_detour, keepout]
       properties:
         trust: {type: number, exclusiveMinimum: 0, maximum: 1000000}
         prior: {$ref: "#/components/schemas/Prior"}
@@ -1942,6 +1950,7 @@ components:
         influence_radius: {type: number, exclusiveMinimum: 0}
         half_life_s: {type: [number, "null"], exclusiveMinimum: 0, description: "Half-life of readings that name none, seconds; null: evidence never ages."}
         disagreements: {$ref: "#/components/schemas/DisagreementAction"}
+        unmentioned: {$ref: "#/components/schemas/Unmentioned"}
         max_risk: {type: [number, "null"], minimum: 0, description: "Risk budget of plans; null: none."}
         max_detour: {type: number, minimum: 1, maximum: 100}
         keepout:
@@ -1952,7 +1961,7 @@ components:
     SettingsPatch:
       type: object
       additionalProperties: false
-      description: "Defaults: trust 5, prior Beta(1,1), algorithm mha, gamma 3, w1 1, w2 2, heuristic guided, cost_model per_metre, connectivity 8, influence_radius 0.6, no half_life_s (evidence never ages), disagreements flag, no max_risk, max_detour 3, no keepout."
+      description: "Defaults: trust 5, prior Beta(1,1), algorithm mha, gamma 3, w1 1, w2 2, heuristic guided, cost_model per_metre, connectivity 8, influence_radius 0.6, no half_life_s (evidence never ages), disagreements flag, unmentioned skip, no max_risk, max_detour 3, no keepout."
       properties:
         trust: {type: number, exclusiveMinimum: 0, maximum: 1000000}
         prior: {$ref: "#/components/schemas/Prior"}
@@ -1966,6 +1975,7 @@ components:
         influence_radius: {type: number, exclusiveMinimum: 0}
         half_life_s: {type: number, exclusiveMinimum: 0, maximum: 3200000000, description: "Readings that name no half-life weigh N·2^(−age/half_life_s)."}
         disagreements: {$ref: "#/components/schemas/DisagreementAction"}
+        unmentioned: {$ref: "#/components/schemas/Unmentioned"}
         max_risk: {$ref: "#/components/schemas/MaxRisk"}
         max_detour: {$ref: "#/components/schemas/MaxDetour"}
         keepout: {$ref: "#/components/schemas/Keepout"}

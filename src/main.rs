@@ -19,7 +19,7 @@ use twinpath::planner::{Algorithm, CostModel, Gamma, Heuristic, Scratch, SearchP
 use twinpath::safety::keepout::{Above, KeepoutDistance};
 use twinpath::safety::{self, Keepout, MaxDetour, MaxRisk, Refusal, Searcher};
 use twinpath::scenario;
-use twinpath::sensor::{Lexicon, ObstacleBrief};
+use twinpath::sensor::{Lexicon, ObstacleBrief, Unmentioned};
 use twinpath::site::Point;
 use twinpath::store::{Settings, SettingsPatch};
 use twinpath::twin::{BeliefState, Plan, Twin};
@@ -139,6 +139,11 @@ struct PlanArgs {
     /// any --scores).
     #[arg(long)]
     prompt: Option<String>,
+    /// What --prompt fuses for the obstacles it does not concern: skip
+    /// (nothing: silence is not evidence) or base-rate (their base rate, as
+    /// the paper scores every obstacle) [default: skip].
+    #[arg(long, value_parser = named::<Unmentioned>)]
+    unmentioned: Option<Unmentioned>,
     /// Trust N of those scores [default: 5].
     #[arg(long, value_parser = number(Trust::new))]
     trust: Option<Trust>,
@@ -206,6 +211,7 @@ impl PlanArgs {
             max_risk: self.max_risk,
             max_detour: self.max_detour,
             keepout: self.keepout,
+            unmentioned: self.unmentioned,
             ..SettingsPatch::default()
         };
         Ok(patch.apply(Settings::default())?)
@@ -441,10 +447,12 @@ fn plan(args: PlanArgs) -> Result<()> {
     let trust = settings.trust;
     if let Some(text) = args.prompt.as_deref().filter(|t| !t.trim().is_empty()) {
         let briefs = ObstacleBrief::all(twin.site());
+        let every = settings.unmentioned == Unmentioned::BaseRate;
         let read: Vec<(usize, Score)> = Lexicon
             .assess(text, &briefs)
             .iter()
             .enumerate()
+            .filter(|(_, a)| a.concerned || every)
             .map(|(i, a)| Score::new(a.score).map(|s| (i, s)))
             .collect::<Result<_, _>>()?;
         twin.fuse(&read, trust);

@@ -41,6 +41,19 @@ impl SensorKind {
     }
 }
 
+/// What a session fuses for the obstacles a prompt does not concern.
+#[derive(Debug, Clone, Copy, Default, PartialEq, Eq, serde::Serialize, serde::Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum Unmentioned {
+    /// Nothing: they are `missing`, and their beliefs do not move. Silence
+    /// is not evidence.
+    #[default]
+    Skip,
+    /// Their base rate, at the reading's trust, as the source paper scores
+    /// every obstacle of every prompt.
+    BaseRate,
+}
+
 /// Who gave an observation's scores: a client posting them directly, or a
 /// sensor reading a prompt.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, serde::Serialize, serde::Deserialize)]
@@ -115,8 +128,13 @@ impl ObstacleBrief {
 /// A sensor's answer.
 #[derive(Debug, Clone, Default, PartialEq)]
 pub struct SensorReading {
-    /// Score in [0, 1] per obstacle id.
+    /// Score in [0, 1] per obstacle id, for the obstacles the prompt
+    /// concerns.
     pub scores: BTreeMap<String, f64>,
+    /// The base-rate score of each obstacle the prompt does not concern:
+    /// silence, fused only under [`Unmentioned::BaseRate`] (the paper's
+    /// reading, where every obstacle is scored).
+    pub unmentioned: BTreeMap<String, f64>,
     /// Names the sensor scored that match no obstacle.
     pub ignored: Vec<String>,
     /// Standard deviation per id over repeated samples, when sampled.

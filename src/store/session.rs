@@ -16,7 +16,9 @@ use serde::{Deserialize, Serialize};
 use super::settings::Settings;
 use crate::belief::ageing::{self, Ageing};
 use crate::belief::{Evidence, HalfLife, Score, Trust};
-use crate::sensor::{Clamped, DisagreementAction, Disagreements, FailedSample, ReadBy, SensorKind};
+use crate::sensor::{
+    Clamped, DisagreementAction, Disagreements, FailedSample, ReadBy, SensorKind, Unmentioned,
+};
 use crate::site::Site;
 use crate::twin::Twin;
 
@@ -160,6 +162,9 @@ pub struct Reading {
     pub half_life: Option<HalfLife>,
     /// Score per obstacle id; every id must exist in the site.
     pub scores: BTreeMap<String, Score>,
+    /// Base-rate scores of the obstacles a prompt does not concern, fused
+    /// only when the session's `unmentioned` setting is `base_rate`.
+    pub unmentioned: BTreeMap<String, Score>,
     /// Per-obstacle standard deviation, when sampled.
     pub score_sd: Option<BTreeMap<String, f64>>,
     /// Ids named that the site does not have (already filtered out of `scores`).
@@ -201,6 +206,13 @@ impl Reading {
                 _ => ignored.push(name),
             }
         }
+        // Base rates are the sensor's own, for obstacles it was shown.
+        let unmentioned = read
+            .unmentioned
+            .into_iter()
+            .filter(|(id, _)| known.contains(id.as_str()) && !scores.contains_key(id))
+            .filter_map(|(id, v)| Score::new(v).ok().map(|s| (id, s)))
+            .collect();
         Reading {
             kind: ObservationKind::Prompt,
             text: Some(text),
@@ -209,6 +221,7 @@ impl Reading {
             trust,
             half_life: None,
             scores,
+            unmentioned,
             score_sd: read.score_sd,
             ignored,
             note: read.note,
@@ -217,6 +230,17 @@ impl Reading {
             clamped: read.clamped,
             disagreements: read.disagreements,
             failed_samples: read.failed_samples,
+        }
+    }
+
+    /// Adds the base rates of the obstacles the prompt does not concern to
+    /// what is fused, when `unmentioned` asks for every obstacle scored.
+    fn admit_unmentioned(&mut self, unmentioned: Unmentioned) {
+        let silence = std::mem::take(&mut self.unmentioned);
+        if unmentioned == Unmentioned::BaseRate {
+            for (id, score) in silence {
+                self.scores.entry(id).or_insert(score);
+            }
         }
     }
 
@@ -264,6 +288,7 @@ impl Reading {
             trust,
             half_life: None,
             scores,
+            unmentioned: BTreeMap::new(),
             score_sd: None,
             ignored: Vec::new(),
             note: None,
@@ -506,6 +531,7 @@ impl Session {
         now_ms: u64,
     ) -> Result<Observation, SessionError> {
         reading.settle(self.settings.disagreements);
+        reading.admit_unmentioned(self.settings.unmentioned);
         self.age(now_ms);
         let twin = self.twin.as_ref().ok_or(SessionError::NoSite)?;
         let mut indexed = Vec::with_capacity(reading.scores.len());

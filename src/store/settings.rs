@@ -10,7 +10,7 @@ use crate::planner::{
     Algorithm, CostModel, Gamma, Heuristic, SearchParams, SearchParamsPatch, Weight,
 };
 use crate::safety::{Keepout, MaxDetour, MaxRisk, Safety};
-use crate::sensor::DisagreementAction;
+use crate::sensor::{DisagreementAction, Unmentioned};
 use crate::site::{Prior, Site};
 use crate::stop::{Stop, Stopped};
 use crate::twin::Twin;
@@ -31,6 +31,8 @@ pub struct Settings {
     pub half_life_s: Option<HalfLife>,
     /// What is fused where the `llm` sensor and the lexicon disagree.
     pub disagreements: DisagreementAction,
+    /// What is fused for the obstacles a prompt does not concern.
+    pub unmentioned: Unmentioned,
     /// Plan rules: risk budget, longest detour, keep-out zones.
     #[serde(flatten)]
     pub safety: Safety,
@@ -78,6 +80,8 @@ pub struct SettingsPatch {
     pub half_life_s: Option<HalfLife>,
     /// What is fused where the `llm` sensor and the lexicon disagree.
     pub disagreements: Option<DisagreementAction>,
+    /// What is fused for the obstacles a prompt does not concern.
+    pub unmentioned: Option<Unmentioned>,
     /// Risk budget of plans.
     pub max_risk: Option<MaxRisk>,
     /// Longest detour, as a multiple of the shortest path.
@@ -114,6 +118,7 @@ impl SettingsPatch {
             influence_radius: self.influence_radius.unwrap_or(base.influence_radius),
             half_life_s: self.half_life_s.or(base.half_life_s),
             disagreements: self.disagreements.unwrap_or(base.disagreements),
+            unmentioned: self.unmentioned.unwrap_or(base.unmentioned),
             safety: Safety {
                 max_risk: self.max_risk.or(base.safety.max_risk),
                 max_detour: self.max_detour.unwrap_or(base.safety.max_detour),
@@ -152,6 +157,7 @@ impl SettingsPatch {
             heuristic: search.heuristic,
             half_life_s: s.half_life_s,
             disagreements: Some(s.disagreements),
+            unmentioned: Some(s.unmentioned),
             max_risk: s.safety.max_risk,
             max_detour: Some(s.safety.max_detour),
             keepout: s.safety.keepout,

@@ -172,15 +172,15 @@ static ENTRIES: &[(&str, &[Meaning])] = &[
         CROWDED,
     ),
     (
-        "ongoing|underway|under way|in progress|in use|in operation|going on|taking place|happening|active|operating|operational|running|working|occupied|undergoing|underwent|under construction|started|starting|begun|began|commenced|resumed|at work|on shift|staffed|manned|used|using",
+        "ongoing|underway|under way|in progress|in use|in operation|going on|taking place|happening|active|operating|operational|running|working|occupied|undergoing|underwent|under construction|started|starting|begun|began|commenced|resumed|at work|on shift|staffed|manned|used|using|being renovated|being refurbished|being painted|being remodelled|being remodeled|renovating|renovation|refurbishing|refurbishment|remodelling|remodeling",
         ONGOING,
     ),
     (
-        "being installed|being built|being poured|being moved|being welded|being done|being carried out|being used|being worked on|being assembled|being delivered|being loaded|being unloaded|being cut",
+        "being installed|being built|being poured|being moved|being welded|being done|being carried out|being used|being worked on|being assembled|being delivered|being loaded|being unloaded|being cut|being cleaned|being repaired|being replaced|being fixed|being serviced|being inspected|being tiled|being plastered|being removed|being dismantled|being glazed|being fitted",
         ONGOING,
     ),
     (
-        "installing|building up|constructing|assembling|moving|lifting|loading|unloading|hauling|hammering|drilling|cutting|sawing|digging|excavating|demolishing|demolition|operate|operates|operated|delivering|delivery|deliveries|carrying|setting up|set up|sets up|work on|works on|working on|shift|traffic",
+        "installing|building up|constructing|assembling|moving|lifting|loading|unloading|hauling|hammering|drilling|cutting|sawing|digging|excavating|demolishing|demolition|operate|operates|operated|delivering|delivery|deliveries|carrying|setting up|set up|sets up|work on|works on|working on|shift|traffic|cleaning|repairing|repair|repairs|replacing|fixing|servicing|maintenance|mopping|tiling|plastering|glazing work|fitting out",
         WORKING,
     ),
     (
@@ -198,7 +198,7 @@ static ENTRIES: &[(&str, &[Meaning])] = &[
         FIRE,
     ),
     (
-        "dangerous|danger|hazard|hazards|hazardous|unsafe|risky|risk|unstable|collapsed|collapsing|falling|debris|slippery|slip|spill|spills|spilled|spilt|leak|leaks|leaking|leaked|flooded|flooding|puddle|puddles|oil|overhead work|suspended load|suspended loads|heavy lifting|heavy machinery|obstructed|cluttered|mess|messy|hot",
+        "dangerous|danger|hazard|hazards|hazardous|unsafe|risky|risk|unstable|collapsed|collapsing|falling|debris|slippery|slip|spill|spills|spilled|spilt|leak|leaks|leaking|leaked|flooded|flooding|puddle|puddles|oil|overhead work|suspended load|suspended loads|heavy lifting|heavy machinery|obstructed|cluttered|mess|messy|hot|full of|filled with|packed with|stacked with|piled with|crammed with|blocked|loose|wobbly|shaky",
         HAZARD,
     ),
     (
@@ -282,7 +282,7 @@ static ENTRIES: &[(&str, &[Meaning])] = &[
     ),
     // Things: families, names and their usual synonyms.
     (
-        "wall|walls|partition|partitions|drywall|masonry|brick|bricks|brickwork|blockwork|column|columns|pillar|pillars|facade|curtain wall|formwork|mason|masons|bricklayer|bricklayers",
+        "wall|walls|partition|partitions|drywall|masonry|brick|bricks|brickwork|blockwork|facade|formwork|mason|masons|bricklayer|bricklayers",
         WALL,
     ),
     (
@@ -294,7 +294,7 @@ static ENTRIES: &[(&str, &[Meaning])] = &[
         WELDING,
     ),
     (
-        "concrete|cement|slab|slabs|screed|mortar|grout|plaster|cement floor|concrete floor|floor|floors|floor slab|pour site|concreting",
+        "concrete|cement|screed|mortar|grout|plaster|cement floor|concrete floor|floor|floors|floor slab|pour site|concreting",
         CEMENT,
     ),
     (
@@ -302,11 +302,11 @@ static ENTRIES: &[(&str, &[Meaning])] = &[
         STORAGE,
     ),
     (
-        "electrical|electric|electricity|conduit|conduits|cable|cables|cabling|wiring|wire|wires|electrician|electricians|switchboard|panel|panels|pipe|pipes|piping|plumbing|plumber|plumbers|duct|ducts|ductwork|hvac|mep|sprinkler|sprinklers|services",
+        "electrical|electric|electricity|conduit|conduits|cable|cables|cabling|wiring|wire|wires|electrician|electricians|switchboard|pipe|pipes|piping|plumbing|plumber|plumbers|duct|ducts|ductwork|hvac|mep|sprinkler|sprinklers|services|electrical panel|electrical panels|electric panel",
         SERVICES,
     ),
     (
-        "chair|chairs|seat|seats|seating|furniture|sofa|stool|stools|couch",
+        "chair|chairs|seat|seats|seating|furniture|furnishing|furnishings|sofa|sofas|stool|stools|couch|couches|armchair|armchairs|cabinet|cabinets|cupboard|cupboards|wardrobe|wardrobes|bed|beds|bookcase|bookcases|dresser|counter|counters|countertop|countertops|worktop|worktops",
         FURNITURE,
     ),
     ("grinder|grinders|grinding|angle grinder", GRINDER),
@@ -327,13 +327,101 @@ static ENTRIES: &[(&str, &[Meaning])] = &[
         EXCAVATION,
     ),
     (
-        "paint|paints|painting|epoxy|varnish|sealant|coating|coatings|lacquer|adhesive|glue|painter|painters",
+        "paint|paints|epoxy|varnish|sealant|coating|coatings|lacquer|adhesive|glue|painter|painters",
         PAINT,
     ),
+    ("painting|repainting", PAINTING),
+    ("door|doors|doorway|doorways|gate|gates", DOOR),
     (
-        "door|doors|doorway|doorways|window|windows|stair|stairs|staircase|stairway|ramp|ramps|gate|gates",
-        OPENING,
+        "window|windows|windowsill|windowsills|window frame|window frames",
+        WINDOW,
     ),
+    (
+        "stair|stairs|staircase|staircases|stairway|stairways|stairwell|stairwells|steps|flight of stairs|stair flight|landing|landings",
+        STAIR,
+    ),
+    ("ramp|ramps", RAMP),
+    (
+        "railing|railings|handrail|handrails|hand rail|hand rails|guardrail|guardrails|guard rail|guard rails|balustrade|balustrades|banister|banisters|rail|rails",
+        RAILING,
+    ),
+    (
+        "column|columns|pillar|pillars|post|posts|pier|piers",
+        COLUMN,
+    ),
+    (
+        "beam|beams|girder|girders|joist|joists|lintel|lintels|purlin|purlins",
+        BEAM,
+    ),
+    ("slab|slabs|deck|decks|decking", SLAB),
+    ("roof|roofs|roofing", ROOF),
+    (
+        "ceiling|ceilings|suspended ceiling|covering|coverings|cladding|flooring|floor finish|tile|tiles|carpet|carpets|parquet",
+        COVERING,
+    ),
+    (
+        "glass|glazing|pane|panes|glass panel|glass panels|panel|panels|plate|plates",
+        GLAZING,
+    ),
+    ("curtain wall|curtain walls", CURTAIN_WALL),
+    (
+        "mullion|mullions|transom|transoms|stringer|stringers|brace|braces|bracing|strut|struts|frame|frames|framing",
+        MEMBER,
+    ),
+    (
+        "fixture|fixtures|fitting|fittings|terminal|terminals|appliance|appliances|outlet|outlets|socket|sockets",
+        FIXTURE,
+    ),
+    (
+        "sink|sinks|basin|basins|washbasin|washbasins|wash basin|urinal|urinals|shower|showers|bathtub|bathtubs|bath tub|tub|tubs|bidet|bidets|tap|taps|faucet|faucets|sanitary|sanitary ware",
+        SANITARY,
+    ),
+    ("toilet|toilets|wc|wcs|lavatory|lavatories", TOILET),
+    (
+        "light|lights|lamp|lamps|luminaire|luminaires|lighting|light fixture|light fixtures|light fitting|light fittings",
+        LIGHTING,
+    ),
+    (
+        "diffuser|diffusers|grille|grilles|vent|vents|air terminal|air terminals|air outlet|air outlets|air vent|air vents",
+        AIR_TERMINAL,
+    ),
+    (
+        "lift|lifts|elevator|elevators|escalator|escalators|lift shaft",
+        LIFT,
+    ),
+    // Rooms, as IFC spaces are named.
+    ("kitchen|kitchens|kitchenette|kitchenettes|pantry", KITCHEN),
+    (
+        "bathroom|bathrooms|washroom|washrooms|restroom|restrooms|shower room|shower rooms",
+        BATHROOM,
+    ),
+    (
+        "corridor|corridors|hallway|hallways|hall|halls|passage|passages|passageway|passageways|aisle|aisles",
+        CORRIDOR,
+    ),
+    ("office|offices|open office|study", OFFICE),
+    ("bedroom|bedrooms|guest room|nursery", BEDROOM),
+    (
+        "living room|living rooms|lounge|lounges|sitting room|family room|living area|living",
+        LIVING_ROOM,
+    ),
+    (
+        "dining room|dining rooms|dining|dining area|canteen|canteens|cafeteria",
+        DINING,
+    ),
+    (
+        "lobby|lobbies|foyer|foyers|entrance hall|reception|vestibule|vestibules",
+        LOBBY,
+    ),
+    (
+        "plant room|plant rooms|mechanical room|mechanical rooms|boiler room|utility room|utility|utilities|server room|electrical room|technical room|laundry",
+        PLANT_ROOM,
+    ),
+    (
+        "meeting room|meeting rooms|conference room|conference rooms|boardroom",
+        MEETING_ROOM,
+    ),
+    ("garage|garages|car park|parking", GARAGE),
 ];
 
 /// Words with no meaning here, known so that typo correction leaves them be.

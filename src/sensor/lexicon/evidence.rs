@@ -5,7 +5,7 @@
 use std::borrow::Cow;
 
 use super::languages::Language;
-use super::profile::{Profile, shift};
+use super::profile::{Field, Profile, shift};
 
 /// Share of a site-wide remark that still reaches an obstacle the prompt also
 /// names on its own.
@@ -21,6 +21,12 @@ pub struct Assessment {
     /// Why, in a few words: what was said of it and its weight, or its base
     /// rate when nothing was, ending with the languages read.
     pub reason: String,
+    /// Whether the prompt concerns it at all: names it, or speaks of the
+    /// whole site. When it does not, `score` is its base rate, moved at most
+    /// by a weak remark about things the site does not have, and silence is
+    /// not evidence: the service fuses it only when a session asks for
+    /// every obstacle to be scored.
+    pub concerned: bool,
 }
 
 /// One piece of evidence, as the reason will tell it.
@@ -45,6 +51,11 @@ pub struct Evidence {
     pub site: f64,
     /// Whether any clause named it.
     pub named: bool,
+    /// Whether any clause concerned it: named it, or spoke of the whole
+    /// site. An obstacle no clause concerns has no evidence of its own.
+    pub concerned: bool,
+    /// The words that named it and the fields they matched, first first.
+    pub named_by: Vec<(Cow<'static, str>, Field)>,
     /// Everything said, in order.
     pub said: Vec<Said>,
 }
@@ -86,8 +97,19 @@ impl Evidence {
             reason.push_str(kind);
             reason.push(')');
         }
+        for (k, (word, field)) in self.named_by.iter().enumerate() {
+            reason.push_str(if k == 0 { "; named by \"" } else { ", \"" });
+            reason.push_str(word);
+            reason.push_str("\" (");
+            reason.push_str(field.name());
+            reason.push(')');
+        }
         push_languages(&mut reason, languages);
-        Assessment { score, reason }
+        Assessment {
+            score,
+            reason,
+            concerned: self.concerned,
+        }
     }
 }
 

@@ -201,7 +201,7 @@ static ENTRIES: &[(&str, &[Meaning])] = &[
         ONGOING,
     ),
     (
-        "installieren|verlegen|montieren|bauen|baut|aufbauen|zusammenbauen|bewegen|bewegt|heben|hebt|laden|lädt|beladen|entladen|abladen|ausladen|verladen|transportieren|hämmern|bohren|bohrt|schneiden|schneidet|sägen|sägt|gräbt|ausheben|abreißen|abriss|rückbau|liefern|liefert|lieferung|anlieferung|tragen|trägt|einrichten|aufstellen|rangieren|rangiert|verkehr|schicht|stapeln|stapelt",
+        "installieren|verlegen|montieren|bauen|baut|aufbauen|zusammenbauen|bewegen|bewegt|heben|hebt|laden|lädt|beladen|entladen|abladen|ausladen|verladen|transportieren|hämmern|bohren|bohrt|schneiden|schneidet|sägen|sägt|gräbt|ausheben|abreißen|abriss|rückbau|liefern|liefert|lieferung|anlieferung|tragen|trägt|einrichten|aufstellen|rangieren|rangiert|verkehr|schicht|stapeln|stapelt|reinigen|reinigt|putzen|putzt|reparieren|repariert gerade|austauschen|wartung|reparatur|reparaturen|reinigung|umräumen|räumt",
         WORKING,
     ),
     ("arbeiten|betrieb", WORK_DONE_OR_DOING),
@@ -216,7 +216,7 @@ static ENTRIES: &[(&str, &[Meaning])] = &[
     ("jeder|jede|jedermann", EVERYONE),
     // Work done, or going on after `wird`.
     (
-        "installiert|montiert|eingebaut|aufgebaut|gebaut|errichtet|abgeladen|aufgestellt|geliefert|gearbeitet|angeschlossen",
+        "installiert|montiert|eingebaut|aufgebaut|gebaut|errichtet|abgeladen|aufgestellt|geliefert|gearbeitet|angeschlossen|gefliest|verfliest|gestrichen|tapeziert|verputzt|repariert|gereinigt|geputzt|umgestellt|gerückt|gebohrt|renoviert|saniert|umgebaut",
         DONE,
     ),
     ("verlegt", LAID),
@@ -228,7 +228,7 @@ static ENTRIES: &[(&str, &[Meaning])] = &[
         FIRE,
     ),
     (
-        "gefährlich|gefahr|gefährdung|riskant|risiko|unsicher|instabil|wackelig|einsturzgefährdet|eingestürzt|einstürzen|einsturz|herabfallend|schutt|trümmer|rutschig|glatt|ausrutschen|verschüttet|ausgelaufen|auslaufen|leck|undicht|tropft|überflutet|überschwemmt|pfütze|öl|ölfleck|ölspur|schwebende last|schwebende lasten|schwere maschinen|versperrt|blockiert|unordentlich|chaos|heiß",
+        "gefährlich|gefahr|gefährdung|riskant|risiko|unsicher|instabil|wackelig|einsturzgefährdet|eingestürzt|einstürzen|einsturz|herabfallend|schutt|trümmer|rutschig|glatt|ausrutschen|verschüttet|ausgelaufen|auslaufen|leck|undicht|tropft|überflutet|überschwemmt|pfütze|öl|ölfleck|ölspur|schwebende last|schwebende lasten|schwere maschinen|versperrt|blockiert|unordentlich|chaos|heiß|locker|lose|gelockert|zugestellt|blockiert|versperrt",
         HAZARD,
     ),
     (
@@ -321,7 +321,7 @@ static ENTRIES: &[(&str, &[Meaning])] = &[
     ),
     // Things: families, names and their usual synonyms.
     (
-        "wand|mauer|trennwand|zwischenwand|innenwand|außenwand|trockenbau|trockenbauwand|mauerwerk|ziegel|backstein|säule|stütze|pfeiler|fassade|schalung|vorhangfassade|maurer|rigips",
+        "wand|mauer|trennwand|zwischenwand|innenwand|außenwand|trockenbau|trockenbauwand|mauerwerk|ziegel|backstein|fassade|schalung|maurer|rigips",
         WALL,
     ),
     (
@@ -345,7 +345,7 @@ static ENTRIES: &[(&str, &[Meaning])] = &[
         SERVICES,
     ),
     (
-        "stuhl|sitz|sitzplatz|möbel|sofa|hocker|couch|sessel",
+        "stuhl|sitz|sitzplatz|möbel|sofa|hocker|couch|sessel|schrank|schränke|oberschrank|unterschrank|bett|betten|bücherregal|kommode|arbeitsplatte|theke|tresen|einrichtung|mobiliar",
         FURNITURE,
     ),
     (
@@ -369,10 +369,95 @@ static ENTRIES: &[(&str, &[Meaning])] = &[
         "farbe|anstrich|lack|lackierung|epoxid|epoxidharz|versiegelung|beschichtung|kleber|klebstoff|maler",
         PAINT,
     ),
+    ("tür|türen|tor|tore|durchgang|eingang|ausgang|pforte", DOOR),
     (
-        "tür|tor|fenster|treppe|treppenhaus|rampe|durchgang|eingang|ausgang",
-        OPENING,
+        "streichen|streicht|lackieren|lackiert gerade|malern",
+        PAINTING,
     ),
+    ("fenster|fensterbank|fensterrahmen|fensterflügel", WINDOW),
+    (
+        "treppe|treppen|treppenhaus|treppenhäuser|stufe|stufen|treppenlauf|treppenstufe|treppenstufen|wendeltreppe|treppenabsatz",
+        STAIR,
+    ),
+    ("rampe|rampen", RAMP),
+    (
+        "geländer|handlauf|handläufe|brüstung|brüstungen|absturzsicherung|reling|treppengeländer",
+        RAILING,
+    ),
+    ("säule|säulen|stütze|stützen|pfeiler|pfosten", COLUMN),
+    (
+        "träger|balken|unterzug|unterzüge|sturz|stürze|pfette|pfetten",
+        BEAM,
+    ),
+    (
+        "decke|decken|geschossdecke|geschossdecken|deckenplatte|deckenplatten",
+        SLAB,
+    ),
+    ("dach|dächer|dachfläche|flachdach", ROOF),
+    (
+        "bodenbelag|belag|beläge|fliese|fliesen|fliesenboden|verkleidung|abgehängte decke|teppich|teppichboden|parkett|laminat",
+        COVERING,
+    ),
+    (
+        "glas|verglasung|scheibe|scheiben|glasscheibe|glasscheiben|paneel|paneele|platte|platten",
+        GLAZING,
+    ),
+    ("vorhangfassade|vorhangfassaden|glasfassade", CURTAIN_WALL),
+    (
+        "riegel|strebe|streben|wange|wangen|treppenwange|rahmen|sprosse|sprossen",
+        MEMBER,
+    ),
+    (
+        "armatur|armaturen|anschluss|anschlüsse|steckdose|steckdosen|endgerät",
+        FIXTURE,
+    ),
+    (
+        "waschbecken|waschtisch|spüle|spülbecken|becken|dusche|duschen|badewanne|wanne|urinal|urinale|wasserhahn|sanitärobjekt|sanitärobjekte",
+        SANITARY,
+    ),
+    ("toilette|toiletten|wc|klo", TOILET),
+    (
+        "licht|lichter|lampe|lampen|leuchte|leuchten|beleuchtung|deckenleuchte|deckenleuchten",
+        LIGHTING,
+    ),
+    (
+        "luftauslass|luftauslässe|lüftungsgitter|gitter|diffusor|diffusoren|drallauslass|zuluft|abluft",
+        AIR_TERMINAL,
+    ),
+    (
+        "aufzug|aufzüge|fahrstuhl|fahrstühle|lift|rolltreppe|rolltreppen",
+        LIFT,
+    ),
+    // Rooms, as IFC spaces are named.
+    ("küche|küchen|teeküche|speisekammer", KITCHEN),
+    (
+        "bad|bäder|badezimmer|waschraum|duschraum|sanitärraum|umkleide",
+        BATHROOM,
+    ),
+    (
+        "flur|flure|korridor|korridore|diele|gang|verkehrsfläche|galerie",
+        CORRIDOR,
+    ),
+    ("büro|büros|arbeitszimmer", OFFICE),
+    ("schlafzimmer|kinderzimmer|gästezimmer", BEDROOM),
+    (
+        "wohnzimmer|wohnen|wohnbereich|wohnraum|wohnküche",
+        LIVING_ROOM,
+    ),
+    ("esszimmer|essbereich|kantine|speisesaal", DINING),
+    (
+        "foyer|eingangshalle|empfang|eingangsbereich|windfang",
+        LOBBY,
+    ),
+    (
+        "technikraum|heizungsraum|heizraum|hausanschlussraum|maschinenraum|hauswirtschaftsraum|waschküche|serverraum|hausarbeitsraum",
+        PLANT_ROOM,
+    ),
+    (
+        "besprechungsraum|konferenzraum|sitzungszimmer|besprechungszimmer",
+        MEETING_ROOM,
+    ),
+    ("garage|garagen|tiefgarage|parkhaus|carport", GARAGE),
     // Wordings whose words mean something else alone.
     (
         "nicht nur|heute morgen|heute früh|vor kurzem|nach hause|fahr los|fahre los|fahrt los|wie geplant",

@@ -44,8 +44,64 @@ pub enum Concept {
     Excavation,
     /// Paint and coatings: cure.
     Paint,
-    /// Doors, windows, stairs.
-    Opening,
+    /// Doors and gates.
+    Door,
+    /// Windows.
+    Window,
+    /// Stairs, steps and stairwells.
+    Stair,
+    /// Ramps.
+    Ramp,
+    /// Railings, handrails, guardrails, balustrades.
+    Railing,
+    /// Columns, pillars, posts.
+    Column,
+    /// Beams, girders, joists.
+    Beam,
+    /// Slabs, floors and decks of concrete: cure.
+    Slab,
+    /// Roofs.
+    Roof,
+    /// Coverings: ceilings, floorings, claddings, tiles.
+    Covering,
+    /// Curtain walls, glazing, plates and panels.
+    Glazing,
+    /// Members: mullions, stringers, braces, struts.
+    Member,
+    /// Terminals and fixtures of building services, in general.
+    Fixture,
+    /// Sinks, toilets, basins, showers.
+    Sanitary,
+    /// Lights, lamps, luminaires.
+    Lighting,
+    /// Diffusers, grilles, vents.
+    AirTerminal,
+    /// Lifts, elevators, escalators.
+    Lift,
+    /// A room of any kind: what an IFC space is.
+    Room,
+    /// Kitchens.
+    Kitchen,
+    /// Bathrooms, toilets as rooms, washrooms.
+    Bathroom,
+    /// Corridors, hallways, passages.
+    Corridor,
+    /// Offices.
+    Office,
+    /// Bedrooms.
+    Bedroom,
+    /// Living rooms, lounges.
+    LivingRoom,
+    /// Dining rooms.
+    Dining,
+    /// Lobbies, foyers, entrance halls, receptions.
+    Lobby,
+    /// Plant, utility and mechanical rooms.
+    PlantRoom,
+    /// Meeting and conference rooms.
+    MeetingRoom,
+    /// Garages.
+    Garage,
 }
 
 impl Concept {
@@ -67,7 +123,14 @@ impl Concept {
             Concept::Scaffold => 0.55,
             Concept::Excavation => 0.7,
             Concept::Paint => 0.4,
-            Concept::Opening => 0.3,
+            Concept::Door | Concept::Window | Concept::Stair | Concept::Ramp => 0.3,
+            Concept::Railing | Concept::Glazing | Concept::Member | Concept::Covering => 0.3,
+            Concept::Column | Concept::Beam | Concept::Roof => 0.41,
+            Concept::Slab => 0.42,
+            Concept::Fixture | Concept::Sanitary | Concept::Lighting | Concept::AirTerminal => 0.3,
+            Concept::Lift => 0.5,
+            c if c.is_room() => 0.3,
+            _ => 0.3,
         }
     }
 
@@ -75,15 +138,77 @@ impl Concept {
     /// hardly changes a wall, and a slab's danger is mostly its cure.
     pub fn reach(self) -> f64 {
         match self {
-            Concept::Wall | Concept::Opening => 0.3,
-            Concept::Storage | Concept::Furniture | Concept::Cement | Concept::Paint => 0.6,
+            Concept::Wall
+            | Concept::Door
+            | Concept::Window
+            | Concept::Stair
+            | Concept::Ramp
+            | Concept::Railing
+            | Concept::Column
+            | Concept::Beam
+            | Concept::Roof
+            | Concept::Covering
+            | Concept::Glazing
+            | Concept::Member => 0.3,
+            Concept::Storage
+            | Concept::Furniture
+            | Concept::Cement
+            | Concept::Slab
+            | Concept::Paint
+            | Concept::Fixture
+            | Concept::Sanitary
+            | Concept::Lighting
+            | Concept::AirTerminal => 0.6,
+            c if c.is_room() => 0.6,
             _ => 1.0,
         }
     }
 
     /// Whether an age reads as curing time.
     pub fn cures(self) -> bool {
-        matches!(self, Concept::Cement | Concept::Paint)
+        matches!(self, Concept::Cement | Concept::Slab | Concept::Paint)
+    }
+
+    /// Whether it is a part of a building's fabric (walls, openings, stairs,
+    /// structure): in the name of a thing that is not ("Upper Cabinet-Double
+    /// Door-Wall"), such a word says how it is mounted, not what it is.
+    pub fn is_fabric(self) -> bool {
+        matches!(
+            self,
+            Concept::Wall
+                | Concept::Door
+                | Concept::Window
+                | Concept::Stair
+                | Concept::Ramp
+                | Concept::Railing
+                | Concept::Column
+                | Concept::Beam
+                | Concept::Slab
+                | Concept::Roof
+                | Concept::Covering
+                | Concept::Glazing
+                | Concept::Member
+        )
+    }
+
+    /// Whether it is a kind of room: what a prompt names when it says where
+    /// (in the kitchen), which reaches the room's zone and what stands in it.
+    pub fn is_room(self) -> bool {
+        matches!(
+            self,
+            Concept::Room
+                | Concept::Kitchen
+                | Concept::Bathroom
+                | Concept::Corridor
+                | Concept::Office
+                | Concept::Bedroom
+                | Concept::LivingRoom
+                | Concept::Dining
+                | Concept::Lobby
+                | Concept::PlantRoom
+                | Concept::MeetingRoom
+                | Concept::Garage
+        )
     }
 
     /// Lower-case name, for reasons.
@@ -103,7 +228,35 @@ impl Concept {
             Concept::Scaffold => "scaffold",
             Concept::Excavation => "excavation",
             Concept::Paint => "paint",
-            Concept::Opening => "opening",
+            Concept::Door => "door",
+            Concept::Window => "window",
+            Concept::Stair => "stair",
+            Concept::Ramp => "ramp",
+            Concept::Railing => "railing",
+            Concept::Column => "column",
+            Concept::Beam => "beam",
+            Concept::Slab => "slab",
+            Concept::Roof => "roof",
+            Concept::Covering => "covering",
+            Concept::Glazing => "glazing",
+            Concept::Member => "member",
+            Concept::Fixture => "fixture",
+            Concept::Sanitary => "sanitary fixture",
+            Concept::Lighting => "light",
+            Concept::AirTerminal => "air terminal",
+            Concept::Lift => "lift",
+            Concept::Room => "room",
+            Concept::Kitchen => "kitchen",
+            Concept::Bathroom => "bathroom",
+            Concept::Corridor => "corridor",
+            Concept::Office => "office",
+            Concept::Bedroom => "bedroom",
+            Concept::LivingRoom => "living room",
+            Concept::Dining => "dining room",
+            Concept::Lobby => "lobby",
+            Concept::PlantRoom => "plant room",
+            Concept::MeetingRoom => "meeting room",
+            Concept::Garage => "garage",
         }
     }
 }
@@ -265,8 +418,68 @@ pub mod shared {
     pub const EXCAVATION: &[Meaning] = &[Target(Concept::Excavation)];
     /// Paint and coatings, and painting.
     pub const PAINT: &[Meaning] = &[Working(Concept::Paint)];
-    /// Doors, windows, stairs.
-    pub const OPENING: &[Meaning] = &[Target(Concept::Opening)];
+    /// Painting as work being done: paint, and a sign of that work.
+    pub const PAINTING: &[Meaning] = &[Working(Concept::Paint), cue(1.0, Activity)];
+    /// Doors and gates.
+    pub const DOOR: &[Meaning] = &[Target(Concept::Door)];
+    /// Windows.
+    pub const WINDOW: &[Meaning] = &[Target(Concept::Window)];
+    /// Stairs, steps, stairwells.
+    pub const STAIR: &[Meaning] = &[Target(Concept::Stair)];
+    /// Ramps.
+    pub const RAMP: &[Meaning] = &[Target(Concept::Ramp)];
+    /// Railings, handrails, guardrails.
+    pub const RAILING: &[Meaning] = &[Target(Concept::Railing)];
+    /// Columns, pillars.
+    pub const COLUMN: &[Meaning] = &[Target(Concept::Column)];
+    /// Beams, girders, joists.
+    pub const BEAM: &[Meaning] = &[Target(Concept::Beam)];
+    /// Slabs and decks: concrete that cures.
+    pub const SLAB: &[Meaning] = &[Target(Concept::Slab), Target(Concept::Cement)];
+    /// Roofs.
+    pub const ROOF: &[Meaning] = &[Target(Concept::Roof)];
+    /// Ceilings, floorings, claddings, tiles.
+    pub const COVERING: &[Meaning] = &[Target(Concept::Covering)];
+    /// Glazing, glass, plates.
+    pub const GLAZING: &[Meaning] = &[Target(Concept::Glazing)];
+    /// A curtain wall: glazing, and a wall.
+    pub const CURTAIN_WALL: &[Meaning] = &[Target(Concept::Glazing), Target(Concept::Wall)];
+    /// Mullions, stringers, braces.
+    pub const MEMBER: &[Meaning] = &[Target(Concept::Member)];
+    /// Fixtures and fittings of building services in general.
+    pub const FIXTURE: &[Meaning] = &[Target(Concept::Fixture)];
+    /// Sinks, toilets, basins.
+    pub const SANITARY: &[Meaning] = &[Target(Concept::Sanitary)];
+    /// A toilet: a sanitary fixture, and the room it is in.
+    pub const TOILET: &[Meaning] = &[Target(Concept::Sanitary), Target(Concept::Bathroom)];
+    /// Lights, lamps.
+    pub const LIGHTING: &[Meaning] = &[Target(Concept::Lighting)];
+    /// Diffusers, grilles, vents.
+    pub const AIR_TERMINAL: &[Meaning] = &[Target(Concept::AirTerminal)];
+    /// Lifts, elevators.
+    pub const LIFT: &[Meaning] = &[Target(Concept::Lift)];
+    /// Kitchens.
+    pub const KITCHEN: &[Meaning] = &[Target(Concept::Kitchen)];
+    /// Bathrooms, washrooms.
+    pub const BATHROOM: &[Meaning] = &[Target(Concept::Bathroom)];
+    /// Corridors, hallways.
+    pub const CORRIDOR: &[Meaning] = &[Target(Concept::Corridor)];
+    /// Offices.
+    pub const OFFICE: &[Meaning] = &[Target(Concept::Office)];
+    /// Bedrooms.
+    pub const BEDROOM: &[Meaning] = &[Target(Concept::Bedroom)];
+    /// Living rooms.
+    pub const LIVING_ROOM: &[Meaning] = &[Target(Concept::LivingRoom)];
+    /// Dining rooms.
+    pub const DINING: &[Meaning] = &[Target(Concept::Dining)];
+    /// Lobbies, foyers.
+    pub const LOBBY: &[Meaning] = &[Target(Concept::Lobby)];
+    /// Plant, utility, mechanical rooms.
+    pub const PLANT_ROOM: &[Meaning] = &[Target(Concept::PlantRoom)];
+    /// Meeting rooms.
+    pub const MEETING_ROOM: &[Meaning] = &[Target(Concept::MeetingRoom)];
+    /// Garages.
+    pub const GARAGE: &[Meaning] = &[Target(Concept::Garage)];
     /// A wording whose words mean something else alone ("esta mañana" is
     /// this morning, "mañana" tomorrow): known, with nothing to say.
     pub const IDIOM: &[Meaning] = &[Neutral];

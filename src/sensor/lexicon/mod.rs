@@ -28,6 +28,7 @@
 //! 1. `meaning.rs`: what a wording means ([`Concept`](meaning::Concept),
 //!    [`Meaning`](meaning::Meaning), the meanings every language shares).
 //!    Imports nothing of the lexicon.
+//! 1. `classes.rs`: what an IFC class says an element is. Imports `meaning`.
 //! 2. `table.rs`: the shape of one language's tables
 //!    ([`LanguageTable`](table::LanguageTable)) and the time units they use.
 //!    Imports `meaning`.
@@ -50,8 +51,9 @@
 //! 10. `detect.rs`: the language of a prompt and of each clause. Imports
 //!     `clauses`, `forms`, `languages`, `text`, `vocabulary`.
 //! 11. `profile.rs`: what the lexicon knows of an obstacle and a site, and
-//!     how a score moves ([`shift`](profile::shift)). Imports `clauses`,
-//!     `detect`, `forms`, `languages`, `meaning`, `text`, `vocabulary`.
+//!     how a score moves ([`shift`](profile::shift)). Imports `classes`,
+//!     `clauses`, `detect`, `forms`, `languages`, `meaning`, `text`,
+//!     `vocabulary`.
 //! 12. `evidence.rs`: what was said of an obstacle, scored
 //!     ([`Assessment`]). Imports `languages`, `profile`.
 //! 13. `read.rs`: what one clause says. Imports `evidence`, `languages`,
@@ -62,6 +64,7 @@
 //! Unit tests follow the same order: a file's tests import only what the
 //! file may. `tests.rs` holds the tests of the whole sensor.
 
+mod classes;
 mod clauses;
 mod detect;
 mod english;
@@ -125,6 +128,16 @@ impl Lexicon {
             Understanding::Read { assessments, .. } => assessments,
             Understanding::Unreadable { .. } => Vec::new(),
         }
+    }
+
+    /// Each obstacle's base rate: the danger its kind has before anyone
+    /// speaks, in their order.
+    pub fn base_rates(&self, obstacles: &[ObstacleBrief]) -> Vec<f64> {
+        Site::of(obstacles)
+            .profiles
+            .iter()
+            .map(|p| p.base)
+            .collect()
     }
 
     /// Reads `prompt` about `obstacles`: in `language` when given (every
@@ -219,7 +232,9 @@ impl DangerSensor for Lexicon {
     }
 }
 
-/// The reading of a prompt read: a score and a reason per obstacle.
+/// The reading of a prompt read: a score for each obstacle it concerns, the
+/// base rate of each it does not (fused only when a session asks for every
+/// obstacle to be scored), and a reason for every one.
 fn read_reading(
     obstacles: &[ObstacleBrief],
     assessed: Vec<Assessment>,
@@ -228,7 +243,12 @@ fn read_reading(
 ) -> SensorReading {
     let mut reading = SensorReading::default();
     for (o, a) in obstacles.iter().zip(assessed) {
-        reading.scores.insert(o.id.clone(), a.score);
+        let scores = if a.concerned {
+            &mut reading.scores
+        } else {
+            &mut reading.unmentioned
+        };
+        scores.insert(o.id.clone(), a.score);
         reading.reasons.insert(o.id.clone(), a.reason);
     }
     let mut notes = Vec::new();

@@ -1,15 +1,23 @@
 //! What the lexicon knows of one obstacle before reading a prompt: the kinds
-//! of thing it is (from the words of its family and name, in any language
-//! read), its own words in each language, its id, its base rate and how far a
-//! site-wide remark reaches it; and how a prompt's words are read against a
-//! site's obstacles (typos, inflections, compounds of their words). A score
-//! starts from the base rate and is moved by [`shift`].
+//! of thing it is, its own words in each language, the kinds of room it
+//! stands in, its id, its base rate and how far a site-wide remark reaches
+//! it; and how a prompt's words are read against a site's obstacles (typos,
+//! inflections, compounds of their words). A score starts from the base rate
+//! and is moved by [`shift`].
+//!
+//! An obstacle's words come, in this order, from its IFC class
+//! (`classes.rs`), its type and family, its name, its material (in any
+//! language read), and the room it stands in. The class, when it says what
+//! a thing is, decides its kind (base rate, reach, whether it cures); the
+//! words of its names add the kinds they name (a counter top "w Sink Hole"
+//! answers to sinks too) and point at it by themselves ("Wendeltreppe").
 
 use std::borrow::Cow;
 use std::cell::RefCell;
 use std::collections::{BTreeSet, HashMap, HashSet};
 use std::rc::Rc;
 
+use super::classes;
 use super::clauses::{clauses, clauses_in};
 use super::languages::Language;
 use super::meaning::{Concept, Meaning};
@@ -21,14 +29,54 @@ use crate::sensor::ObstacleBrief;
 /// Base rate of an obstacle whose family and name match no known kind.
 const UNKNOWN_BASE_RATE: f64 = 0.4;
 
+/// Which of an obstacle's fields a word that names it comes from: the
+/// observation's reasons say it.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Field {
+    /// Its IFC class.
+    Class,
+    /// Its type or family.
+    Family,
+    /// Its name.
+    Name,
+    /// Its material.
+    Material,
+    /// The room it stands in.
+    Room,
+    /// Its id, written out.
+    Id,
+}
+
+impl Field {
+    /// The field, as reasons name it.
+    pub fn name(self) -> &'static str {
+        match self {
+            Field::Class => "class",
+            Field::Family => "type",
+            Field::Name => "name",
+            Field::Material => "material",
+            Field::Room => "room",
+            Field::Id => "id",
+        }
+    }
+}
+
 /// What the lexicon knows of one obstacle before reading the prompt.
 #[derive(Debug, Clone)]
 pub struct Profile {
-    /// The kinds of thing it is, in order.
+    /// The kinds of thing it is, its kind first: what a prompt's words for
+    /// a kind of thing reach.
     pub concepts: Vec<Concept>,
-    /// Per language (by [`Language::index`]), the singular words of its family
-    /// and name that point at it, folded.
+    /// The kinds of room it stands in, from its room's name: a prompt about
+    /// the kitchen reaches what stands in it.
+    pub rooms: Vec<Concept>,
+    /// Per language (by [`Language::index`]), the singular words of its family,
+    /// name and material that point at it, folded.
     pub words: [Vec<String>; Language::COUNT],
+    /// The field each of `words` comes from, in the same order.
+    word_fields: [Vec<Field>; Language::COUNT],
+    /// The field that first gave each of `concepts`.
+    sources: Vec<(Concept, Field)>,
     /// Its id as tokens, to find it named verbatim.
     pub id: Vec<Token>,
     /// Danger before anyone speaks.
@@ -40,13 +88,32 @@ pub struct Profile {
 }
 
 /// Profiles kept per thread: a session's obstacles are read again with every
-/// prompt, and a profile depends only on the obstacle's id, family and name.
+/// prompt, and a profile depends only on the obstacle's [`words_of`].
 /// Above the default obstacle limit (10,000), so that a whole site fits: a
 /// cache smaller than the site would be cleared in the middle of every read.
 const PROFILE_CACHE: usize = 16_384;
 
+/// The fields of an obstacle a profile is made from: id, family, name, IFC
+/// class, material and room, absent ones empty.
+type Words = [String; 6];
+
 /// A cached profile and the obstacle words it was made from.
-type CachedProfile = ([String; 3], Rc<Profile>);
+type CachedProfile = (Words, Rc<Profile>);
+
+/// What a profile of `o` is made from.
+fn words_of(o: &ObstacleBrief) -> [&str; 6] {
+    fn or_empty(s: &Option<String>) -> &str {
+        s.as_deref().unwrap_or("")
+    }
+    [
+        &o.id,
+        &o.family,
+        &o.name,
+        or_empty(&o.ifc_class),
+        or_empty(&o.material),
+        or_empty(&o.room),
+    ]
+}
 
 thread_local! {
     static PROFILES: RefCell<HashMap<u64, CachedProfile>> = RefCell::new(HashMap::new());
@@ -56,6 +123,9 @@ thread_local! {
 #[derive(Default)]
 struct Gathered {
     concepts: BTreeSet<Concept>,
+    /// The field being read, and the field each concept came from first.
+    field: Option<Field>,
+    sources: Vec<(Concept, Field)>,
     /// Cue weights the family gives itself ("dry", "live").
     own: f64,
 }
@@ -65,12 +135,13 @@ impl Profile {
     pub fn cached(o: &ObstacleBrief) -> Rc<Profile> {
         use std::hash::{Hash, Hasher};
         let mut h = std::collections::hash_map::DefaultHasher::new();
-        (&o.id, &o.family, &o.name).hash(&mut h);
+        let words = words_of(o);
+        words.hash(&mut h);
         let key = h.finish();
         PROFILES.with(|cache| {
             let mut cache = cache.borrow_mut();
-            if let Some(([id, family, name], p)) = cache.get(&key)
-                && (id, family, name) == (&o.id, &o.family, &o.name)
+            if let Some((kept, p)) = cache.get(&key)
+                && kept.iter().zip(words).all(|(k, w)| k == w)
             {
                 return p.clone();
             }
@@ -78,38 +149,75 @@ impl Profile {
                 cache.clear();
             }
             let p = Rc::new(Profile::of(o));
-            let words = [o.id.clone(), o.family.clone(), o.name.clone()];
-            cache.insert(key, (words, p.clone()));
+            cache.insert(key, (words.map(str::to_string), p.clone()));
             p
         })
     }
 
     fn of(o: &ObstacleBrief) -> Profile {
-        let text = format!("{}, {}", o.family, o.name);
+        let named = [
+            (Field::Family, Some(&o.family)),
+            (Field::Name, Some(&o.name)),
+            (Field::Material, o.material.as_ref()),
+        ];
         let mut gathered = Gathered::default();
-        let words = Language::ALL.map(|l| {
+        let read = Language::ALL.map(|l| {
             let mut words = Vec::new();
-            for clause in clauses_in(&text, l) {
-                gathered.read(&clause, l, &mut words);
+            for (field, text) in named {
+                gathered.field = Some(field);
+                for clause in clauses_in(text.map_or("", String::as_str), l) {
+                    gathered.read(&clause, l, &mut words);
+                }
             }
             words
         });
-        let concepts: Vec<Concept> = gathered.concepts.into_iter().collect();
-        let base = concepts
+        let word_fields = read
+            .each_ref()
+            .map(|ws| ws.iter().map(|(_, f)| *f).collect());
+        let words = read.map(|ws| ws.into_iter().map(|(w, _)| w).collect());
+        let mut room = Gathered::default();
+        for l in Language::ALL {
+            for clause in clauses_in(o.room.as_deref().unwrap_or(""), l) {
+                room.read(&clause, l, &mut Vec::new());
+            }
+        }
+        let class = o.ifc_class.as_deref().map_or(&[][..], classes::concepts);
+        let mut sources: Vec<(Concept, Field)> = class.iter().map(|c| (*c, Field::Class)).collect();
+        sources.extend(gathered.sources.iter().filter(|(c, _)| !class.contains(c)));
+        // Fabric words in the name of furniture or a fixture say how it is
+        // mounted ("Double Door-Wall" cabinet), not what it is; a room may
+        // be named by any ("Stair").
+        let keeps = |c: &Concept| {
+            class.is_empty() || class.iter().any(|k| k.is_fabric() || k.is_room()) || !c.is_fabric()
+        };
+        sources.retain(|(c, f)| *f == Field::Class || keeps(c));
+        let mut concepts: Vec<Concept> = class.to_vec();
+        concepts.extend(
+            gathered
+                .concepts
+                .iter()
+                .filter(|c| !class.contains(c) && keeps(c)),
+        );
+        // The class decides the kind; names decide it only without one.
+        let kind: &[Concept] = if class.is_empty() { &concepts } else { class };
+        let base = kind
             .iter()
             .map(|c| c.base_rate())
             .fold(None, |m: Option<f64>, b| Some(m.map_or(b, |m| m.max(b))))
             .unwrap_or(UNKNOWN_BASE_RATE);
         // A family that says "dry" or "live" of itself shifts its base rate a little.
         let base = shift(base, (0.3 * gathered.own).tanh());
-        let reach = if concepts.is_empty() {
+        let reach = if kind.is_empty() {
             1.0
         } else {
-            concepts.iter().map(|c| c.reach()).fold(0.0, f64::max)
+            kind.iter().map(|c| c.reach()).fold(0.0, f64::max)
         };
         Profile {
             reach,
-            cures: concepts.iter().any(|c| c.cures()),
+            cures: kind.iter().any(|c| c.cures()),
+            rooms: room.concepts.into_iter().filter(|c| c.is_room()).collect(),
+            sources,
+            word_fields,
             id: clauses(&o.id).into_iter().flat_map(|c| c.tokens).collect(),
             concepts,
             words,
@@ -118,13 +226,34 @@ impl Profile {
     }
 }
 
+impl Profile {
+    /// The field that gave concept `c` ([`Field::Room`] when only the room
+    /// it stands in does).
+    pub fn field_of(&self, c: Concept) -> Field {
+        self.sources
+            .iter()
+            .find(|(k, _)| *k == c)
+            .map_or(Field::Room, |(_, f)| *f)
+    }
+
+    /// The field own word `word` (singular, folded, in `language`) comes
+    /// from, if it is one.
+    pub fn field_of_word(&self, language: Language, word: &str) -> Option<Field> {
+        let l = language.index();
+        self.words[l]
+            .iter()
+            .position(|w| w == word)
+            .map(|i| self.word_fields[l][i])
+    }
+}
+
 /// A site's obstacles as the lexicon reads them: their profiles, in order,
 /// and, per language, an index of the words that point at them.
 pub struct Site {
     /// One profile per obstacle, in the site's order.
     pub profiles: Vec<Rc<Profile>>,
-    /// The id, family and name of each obstacle, to know the site again.
-    keys: Vec<[String; 3]>,
+    /// The words of each obstacle's profile, to know the site again.
+    keys: Vec<Words>,
     /// Per language: an obstacle's own word → the obstacles it points at.
     words: [HashMap<String, Vec<usize>>; Language::COUNT],
     /// The words of the obstacles' ids.
@@ -154,9 +283,7 @@ impl Site {
                     .keys
                     .iter()
                     .zip(obstacles)
-                    .all(|([id, family, name], o)| {
-                        (id, family, name) == (&o.id, &o.family, &o.name)
-                    })
+                    .all(|(kept, o)| kept.iter().zip(words_of(o)).all(|(k, w)| k == w))
             {
                 return site.clone();
             }
@@ -185,7 +312,7 @@ impl Site {
             profiles,
             keys: obstacles
                 .iter()
-                .map(|o| [o.id.clone(), o.family.clone(), o.name.clone()])
+                .map(|o| words_of(o).map(str::to_string))
                 .collect(),
             words,
             ids,
@@ -241,7 +368,8 @@ impl Gathered {
     /// adding the words that point at it to `words`. A word's meaning counts
     /// in the first language of [`Language::ALL`] that lists it, so a family
     /// in English reads as it always has.
-    fn read(&mut self, clause: &Clause, language: Language, words: &mut Vec<String>) {
+    fn read(&mut self, clause: &Clause, language: Language, words: &mut Vec<(String, Field)>) {
+        let field = self.field.unwrap_or(Field::Name);
         let table = language.table();
         let english = vocabulary(Language::English);
         let raw: Vec<&str> = clause.tokens.iter().filter_map(Token::word).collect();
@@ -254,7 +382,9 @@ impl Gathered {
             for m in meaning.iter().filter(|_| decides) {
                 match m {
                     Meaning::Target(c) | Meaning::Working(c) => {
-                        self.concepts.insert(*c);
+                        if self.concepts.insert(*c) {
+                            self.sources.push((*c, field));
+                        }
                     }
                     Meaning::Cue(w, _) => self.own += w,
                     _ => {}
@@ -266,7 +396,7 @@ impl Gathered {
                     .any(|m| matches!(m, Meaning::Target(_) | Meaning::Working(_)));
             for w in &ws[i..i + n] {
                 if pointing && w.len() >= 3 {
-                    words.push(table.singular(w).to_string());
+                    words.push((table.singular(w).to_string(), field));
                 }
             }
             i += n;

@@ -10,7 +10,7 @@ use std::rc::Rc;
 use super::evidence::{Evidence, Said};
 use super::languages::Language;
 use super::meaning::{Concept, CueClass, Meaning};
-use super::profile::{self, Profile, Site};
+use super::profile::{self, Field, Profile, Site};
 use super::text::{Clause, Token};
 use super::time::{Age, curing_weight};
 use super::vocabulary::vocabulary;
@@ -55,6 +55,12 @@ impl ClauseCue {
 pub struct ClauseReading {
     /// The obstacles it names, by their place in the site.
     pub targets: BTreeSet<usize>,
+    /// The rooms it names (their zones), and what stands in them: where
+    /// the clause says it happens.
+    rooms: BTreeSet<usize>,
+    within: BTreeSet<usize>,
+    /// The word that named each obstacle named, and the field it matched.
+    by: Vec<(usize, Cow<'static, str>, Field)>,
     /// Whether it speaks of the whole site.
     pub site: bool,
     /// Names things the site does not have ("the electricians are busy" on a
@@ -173,7 +179,8 @@ impl ClauseReading {
                     Meaning::Future => read.future = true,
                     Meaning::Site => read.site = true,
                     Meaning::Target(c) | Meaning::Working(c) => {
-                        let named = read.named_by_concept(c, profiles);
+                        let named =
+                            read.named_by_concept(c, wording, &words[i..i + n], site, language);
                         if let (Meaning::Working(_), false) = (m, named.is_empty()) {
                             read.fallback.extend(named.iter().map(|o| (*o, 0.8)));
                         }
@@ -187,6 +194,7 @@ impl ClauseReading {
         if let Some(p) = negation {
             read.absent(p, language);
         }
+        read.place();
         if read.progressive {
             // "wird verlegt": the participle is work going on, not work done.
             for &k in &read.done {
@@ -260,6 +268,7 @@ impl ClauseReading {
                     .is_some_and(|w| w.len() < 3 || vocab.knows(w));
             if n > 0 && !is_word && tokens.get(i..i + n) == Some(&p.id[..]) {
                 self.targets.insert(o);
+                self.by.push((o, Cow::Borrowed("its id"), Field::Id));
                 longest = longest.max(Some(n));
             }
         }
@@ -269,21 +278,86 @@ impl ClauseReading {
     fn named_by_word(&mut self, word: &str, site: &Site, language: Language) -> bool {
         let named = site.named(language, word);
         self.targets.extend(named.iter().copied());
+        let singular = language.table().singular(word);
+        for &o in named {
+            let field = site.profiles[o]
+                .field_of_word(language, singular)
+                .unwrap_or(Field::Name);
+            self.by.push((o, Cow::Owned(word.to_string()), field));
+        }
         !named.is_empty()
     }
 
-    fn named_by_concept(&mut self, c: Concept, profiles: &[Rc<Profile>]) -> Vec<usize> {
-        let named: Vec<usize> = profiles
+    /// Names the obstacles of kind `c`, which `wording` (the clause's
+    /// `words`, in `language`) points at; of them, those whose own names
+    /// hold the word itself when there are any ("sofas" are the sofas among
+    /// the furniture, "furniture" all of it).
+    fn named_by_concept(
+        &mut self,
+        c: Concept,
+        wording: &'static str,
+        words: &[&str],
+        site: &Site,
+        language: Language,
+    ) -> Vec<usize> {
+        let profiles = &site.profiles;
+        let mut named: Vec<usize> = profiles
             .iter()
             .enumerate()
             .filter(|(_, p)| p.concepts.contains(&c))
             .map(|(o, _)| o)
             .collect();
-        if named.is_empty() {
+        if let [word] = words {
+            let own = site.named(language, word);
+            let specific: Vec<usize> = named.iter().copied().filter(|o| own.contains(o)).collect();
+            if !specific.is_empty() {
+                named = specific;
+            }
+        }
+        let within: Vec<usize> = if c.is_room() {
+            profiles
+                .iter()
+                .enumerate()
+                .filter(|(_, p)| p.rooms.contains(&c))
+                .map(|(o, _)| o)
+                .collect()
+        } else {
+            Vec::new()
+        };
+        if named.is_empty() && within.is_empty() {
             self.foreign = true;
         }
-        self.targets.extend(named.iter().copied());
+        for &o in &named {
+            self.by
+                .push((o, Cow::Borrowed(wording), profiles[o].field_of(c)));
+        }
+        for &o in &within {
+            self.by.push((o, Cow::Borrowed(wording), Field::Room));
+        }
+        if c.is_room() {
+            self.rooms.extend(named.iter().copied());
+            self.within.extend(within.iter().copied());
+        } else {
+            self.targets.extend(named.iter().copied());
+        }
         named
+    }
+
+    /// Where the clause says it happens narrows what it names: "the chairs
+    /// in the kitchen" are the chairs standing in it. A room named alone
+    /// ("the kitchen is busy") is its zone and what stands in it; a room
+    /// and things none of which stand in it are both meant.
+    fn place(&mut self) {
+        if self.rooms.is_empty() && self.within.is_empty() {
+            return;
+        }
+        let inside: BTreeSet<usize> = self.targets.intersection(&self.within).copied().collect();
+        if inside.is_empty() {
+            self.targets.append(&mut self.rooms);
+            self.targets.append(&mut self.within);
+        } else {
+            self.targets = inside;
+        }
     }
 
     /// Adds the clause's evidence about obstacle `o` to `e`: `site` when it
@@ -355,14 +429,25 @@ impl ClauseReading {
     }
 
     /// Adds what the clause says to the evidence of each obstacle it reaches.
+    /// A clause concerns what it names and, said of the whole site, every
+    /// obstacle; one about things the site does not have concerns none,
+    /// though the paper's reading lets it reach them all weakly.
     pub fn record(&self, profiles: &[Rc<Profile>], evidence: &mut [Evidence]) {
         let named = !self.targets.is_empty();
         let scope = if named || self.site { 1.0 } else { 0.5 };
         for (o, p) in profiles.iter().enumerate() {
             if self.targets.contains(&o) {
                 self.add_about(o, p, &mut evidence[o], None);
+                let e = &mut evidence[o];
+                e.concerned = true;
+                if let Some((_, word, field)) = self.by.iter().find(|(x, ..)| *x == o)
+                    && !e.named_by.iter().any(|(w, f)| w == word && f == field)
+                {
+                    e.named_by.push((word.clone(), *field));
+                }
             } else if !named || self.site {
                 self.add_about(o, p, &mut evidence[o], Some(scope));
+                evidence[o].concerned |= self.site;
             }
         }
     }

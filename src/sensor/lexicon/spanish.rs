@@ -172,7 +172,7 @@ static ENTRIES: &[(&str, &[Meaning])] = &[
         ONGOING,
     ),
     (
-        "instalando|instalan|construyendo|montando|montan|ensamblando|armando|moviendo|mueven|mueve|levantando|cargando|descargando|descargan|transportando|acarreando|martillando|taladrando|perforando|cortando|serrando|excavando|cavando|demoliendo|demolición|entregando|entrega|entregas|trasladando|maniobrando|maniobras|tráfico|manipulando|preparando|operan|opera",
+        "instalando|instalan|construyendo|montando|montan|ensamblando|armando|moviendo|mueven|mueve|levantando|cargando|descargando|descargan|transportando|acarreando|martillando|taladrando|perforando|cortando|serrando|excavando|cavando|demoliendo|demolición|entregando|entrega|entregas|trasladando|maniobrando|maniobras|tráfico|manipulando|preparando|operan|opera|limpiando|limpian|reparando|reparan|arreglando|arreglan|cambiando|sustituyendo|reemplazando|revisando|alicatando|embaldosando|mantenimiento|reparación|reparaciones|limpieza|reformando|reforman|reforma|renovando|renuevan|rehabilitando",
         WORKING,
     ),
     (
@@ -190,11 +190,11 @@ static ENTRIES: &[(&str, &[Meaning])] = &[
         FIRE,
     ),
     (
-        "peligroso|peligro|riesgo|riesgoso|arriesgado|inseguro|inestable|derrumbado|derrumbarse|derrumbe|colapsado|colapsar|cayendo|caída|escombros|resbaladizo|resbaloso|derrame|derramado|fuga|gotea|goteando|inundado|inundación|charco|aceite|carga suspendida|cargas suspendidas|maquinaria pesada|obstruido|desordenado|caliente",
+        "peligroso|peligro|riesgo|riesgoso|arriesgado|inseguro|inestable|derrumbado|derrumbarse|derrumbe|colapsado|colapsar|cayendo|caída|escombros|resbaladizo|resbaloso|derrame|derramado|fuga|gotea|goteando|inundado|inundación|charco|aceite|carga suspendida|cargas suspendidas|maquinaria pesada|obstruido|desordenado|caliente|suelto|suelta|sueltos|sueltas|flojo|floja|flojos|flojas|bloqueado|bloqueada",
         HAZARD,
     ),
     (
-        "cuidado|precaución|atención|ojo|aviso|advertencia|evitar|evita|evítalo|evítala|evite|mantente alejado|mantenerse alejado|aléjate|no pases|no pasar|no pise|no pisar|no pises|no entrar|no entres|prohibido el paso|prohibido pasar|acceso restringido|restringido|acordonado|cercado|balizado|vallado|cerrado al paso|no pases por encima",
+        "cuidado|precaución|atención|ojo|aviso|advertencia|evitar|evita|evítalo|evítala|evite|mantente alejado|mantenerse alejado|aléjate|no pases|no pasar|no pise|no pisar|no pises|no entrar|no entres|prohibido el paso|prohibido pasar|acceso restringido|restringido|acordonado|cercado|balizado|vallado|cerrado al paso|no pases por encima|manténgase alejado|manténganse alejados|manténgase lejos",
         WARNING,
     ),
     (
@@ -292,7 +292,7 @@ static ENTRIES: &[(&str, &[Meaning])] = &[
     ),
     // Things: families, names and their usual synonyms.
     (
-        "muro|pared|tabique|tabiquería|mampostería|ladrillo|bloque|columna|pilar|fachada|encofrado|muro cortina|medianera|cerramiento|albañil|albañiles|albañilería",
+        "muro|pared|tabique|tabiquería|mampostería|ladrillo|bloque|fachada|encofrado|medianera|cerramiento|albañil|albañiles|albañilería",
         WALL,
     ),
     (
@@ -304,7 +304,7 @@ static ENTRIES: &[(&str, &[Meaning])] = &[
         WELDING,
     ),
     (
-        "hormigón|concreto|cemento|losa|solera|mortero|lechada|yeso|enlucido|piso|suelo|forjado|piso de cemento|piso de concreto|suelo de hormigón|radier|contrapiso",
+        "hormigón|concreto|cemento|solera|mortero|lechada|yeso|enlucido|piso|suelo|piso de cemento|piso de concreto|suelo de hormigón|radier|contrapiso",
         CEMENT,
     ),
     (
@@ -316,7 +316,7 @@ static ENTRIES: &[(&str, &[Meaning])] = &[
         SERVICES,
     ),
     (
-        "silla|asiento|mobiliario|mueble|muebles|sofá|taburete",
+        "silla|asiento|mobiliario|mueble|muebles|sofá|taburete|armario|armarios|gabinete|gabinetes|cama|camas|estante de libros|librero|encimera|encimeras|mostrador|mostradores|butaca|butacas|sillón",
         FURNITURE,
     ),
     (
@@ -334,10 +334,101 @@ static ENTRIES: &[(&str, &[Meaning])] = &[
         EXCAVATION,
     ),
     (
-        "pintura|pintando|pintar|epoxi|epóxico|barniz|sellador|sellante|recubrimiento|laca|adhesivo|pegamento|pintor|pintores",
+        "pintura|pintar|epoxi|epóxico|barniz|sellador|sellante|recubrimiento|laca|adhesivo|pegamento|pintor|pintores",
         PAINT,
     ),
-    ("puerta|ventana|escalera|escaleras|rampa|portón", OPENING),
+    ("pintando|pintan|pintándose|repintando", PAINTING),
+    ("puerta|puertas|portón|portones|portal", DOOR),
+    (
+        "ventana|ventanas|ventanal|ventanales|marco de ventana",
+        WINDOW,
+    ),
+    (
+        "escalera|escaleras|peldaño|peldaños|escalón|escalones|caja de escalera|tramo de escalera|rellano|descansillo",
+        STAIR,
+    ),
+    ("rampa|rampas", RAMP),
+    (
+        "barandilla|barandillas|baranda|barandas|barandal|barandales|pasamanos|antepecho|quitamiedos",
+        RAILING,
+    ),
+    ("columna|columnas|pilar|pilares", COLUMN),
+    (
+        "viga|vigas|jácena|jácenas|vigueta|viguetas|dintel|dinteles|correa|correas",
+        BEAM,
+    ),
+    ("losa|losas|forjado|forjados", SLAB),
+    ("tejado|tejados|cubierta|cubiertas|azotea", ROOF),
+    (
+        "techo|techos|falso techo|cielorraso|revestimiento|revestimientos|alicatado|baldosa|baldosas|azulejo|azulejos|pavimento|solado|moqueta|parqué",
+        COVERING,
+    ),
+    (
+        "vidrio|vidrios|cristal|cristales|acristalamiento|panel|paneles|placa|placas|luna|lunas",
+        GLAZING,
+    ),
+    ("muro cortina|muros cortina", CURTAIN_WALL),
+    (
+        "montante|montantes|travesaño|travesaños|zanca|zancas|riostra|riostras|perfil|perfiles|marco|marcos",
+        MEMBER,
+    ),
+    (
+        "aparato|aparatos|terminal|terminales|enchufe|enchufes|toma de corriente",
+        FIXTURE,
+    ),
+    (
+        "lavabo|lavabos|fregadero|fregaderos|pila|pilas|bañera|bañeras|ducha|duchas|grifo|grifos|urinario|urinarios|bidé|sanitario|sanitarios",
+        SANITARY,
+    ),
+    (
+        "inodoro|inodoros|retrete|retretes|váter|wc|servicios",
+        TOILET,
+    ),
+    (
+        "luz|luces|lámpara|lámparas|luminaria|luminarias|foco|focos|iluminación|aplique|apliques",
+        LIGHTING,
+    ),
+    (
+        "difusor|difusores|rejilla|rejillas|rejilla de ventilación|salida de aire|ventilación",
+        AIR_TERMINAL,
+    ),
+    (
+        "ascensor|ascensores|elevador|elevadores|montacargas|escalera mecánica|escaleras mecánicas",
+        LIFT,
+    ),
+    // Rooms, as IFC spaces are named.
+    ("cocina|cocinas|office de cocina|despensa", KITCHEN),
+    (
+        "baño|baños|aseo|aseos|cuarto de baño|cuartos de baño|vestuario|vestuarios",
+        BATHROOM,
+    ),
+    (
+        "pasillo|pasillos|corredor|corredores|distribuidor|galería",
+        CORRIDOR,
+    ),
+    ("oficina|oficinas|despacho|despachos|estudio", OFFICE),
+    (
+        "dormitorio|dormitorios|habitación|habitaciones|alcoba|alcobas",
+        BEDROOM,
+    ),
+    ("salón|salones|sala de estar|estar|living", LIVING_ROOM),
+    ("comedor|comedores|cantina", DINING),
+    (
+        "vestíbulo|vestíbulos|recibidor|recepción|hall|foyer|entrada",
+        LOBBY,
+    ),
+    (
+        "sala de máquinas|cuarto técnico|sala técnica|cuarto de instalaciones|cuarto de calderas|lavandería|cuarto de servicio",
+        PLANT_ROOM,
+    ),
+    (
+        "sala de reuniones|salas de reuniones|sala de juntas",
+        MEETING_ROOM,
+    ),
+    (
+        "garaje|garajes|aparcamiento|estacionamiento|cochera",
+        GARAGE,
+    ),
     // Wordings whose words mean something else alone.
     (
         "esta mañana|por la mañana|en la mañana|de la mañana|hace poco|menos de|al menos|por lo menos|acabamos de|acaban de|acaba de|acabo de|ahora mismo|en este momento|por favor|el resto|lo demás|de nuevo|a casa",
