@@ -30,7 +30,7 @@ pub struct BeliefState {
     pub beta: f64,
     /// Posterior mean E[p].
     pub mean: f64,
-    /// Repulsive gain λ = E[p]·λ⁰.
+    /// Repulsive gain λ = E[p]·λ⁰ (a room's: its danger above its prior · λ⁰).
     pub gain: f64,
 }
 
@@ -248,10 +248,21 @@ impl Twin {
         self.beliefs.iter().map(Belief::mean).collect()
     }
 
+    /// Each obstacle's danger ([`crate::site::Obstacle::danger`]), in site
+    /// order: its posterior mean, or a room's share of it above its prior.
+    pub fn dangers(&self) -> Vec<f64> {
+        self.beliefs
+            .iter()
+            .zip(self.site.obstacles())
+            .map(|(b, o)| o.danger(b))
+            .collect()
+    }
+
     /// The exposure of the polyline `path` to this twin's obstacles, under
-    /// the field's kernel weighted by the posterior means.
+    /// the field's kernel weighted by their dangers.
     pub fn exposure(&self, path: &[Point]) -> ExposureReport {
-        exposure::report(&self.site, &self.means(), self.field.radius(), path)
+        let radius = self.field.radius();
+        exposure::report(&self.site, &self.means(), &self.dangers(), radius, path)
     }
 
     /// Plans from `start` to `goal` (metres) with `params`.
@@ -309,5 +320,101 @@ impl Twin {
             metrics,
             cells: route.cells,
         })
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use serde_json::json;
+
+    use super::*;
+    use crate::belief::{Score, Trust};
+    use crate::formats::native;
+    use crate::safety::keepout::{Above, KeepoutDistance};
+    use crate::safety::{self, Keepout, MaxRisk, Refusal, Safety, Searcher};
+    use crate::site::SiteLimits;
+
+    /// A bay with a wall, and with `room` (a zone under `AbovePrior`
+    /// covering nearly all of it) after it when asked.
+    fn bay(room: bool) -> Twin {
+        let mut obstacles = vec![json!({"id": "wall", "family": "Walls",
+            "footprint": {"type": "Rectangle", "center": [4.1, 2.0], "size": [0.2, 4.0]}})];
+        if room {
+            obstacles.push(json!({"id": "room", "family": "IfcSpace", "kind": "zone",
+                "gain_rule": "above_prior",
+                "footprint": {"type": "Rectangle", "center": [5.0, 3.0], "size": [9.0, 5.0]}}));
+        }
+        let site = json!({"bounds": {"min": [0, 0], "max": [10, 6]}, "obstacles": obstacles});
+        let site = native::from_value(site, &SiteLimits::default()).unwrap();
+        Twin::new(site, InfluenceRadius::default())
+    }
+
+    /// What a plan answers but its timing.
+    fn answer(p: &Plan) -> impl PartialEq + std::fmt::Debug + use<> {
+        let m = &p.metrics;
+        let figures = (
+            m.length,
+            m.min_clearance,
+            m.mean_clearance,
+            m.cost,
+            m.expansions,
+        );
+        (p.path.clone(), figures, p.exposure.clone())
+    }
+
+    fn safety() -> Safety {
+        Safety {
+            max_risk: Some(MaxRisk::new(0.5).unwrap()),
+            keepout: Some(Keepout {
+                above: Above::new(0.5).unwrap(),
+                distance: KeepoutDistance::new(0.3).unwrap(),
+            }),
+            ..Safety::default()
+        }
+    }
+
+    #[test]
+    fn a_room_at_its_prior_changes_no_plan_and_raised_it_costs() {
+        let (without, with) = (bay(false), bay(true));
+        assert_eq!(with.field().potential(), without.field().potential());
+        let ends = (Point::new(1.0, 1.0), Point::new(8.0, 1.0));
+        let params = SearchParams::default();
+        let mut scratch = Scratch::default();
+        let plan = |t: &Twin, s: &mut Scratch| t.plan(ends.0, ends.1, &params, s).unwrap();
+        let before = plan(&without, &mut scratch);
+        assert_eq!(answer(&plan(&with, &mut scratch)), answer(&before));
+        assert!(
+            before.metrics.min_clearance.unwrap() > 0.1,
+            "the room is no clearance"
+        );
+        // Under a keep-out at a mean of 0.5 and a risk budget, the room at
+        // its prior (mean 0.5) neither keeps out nor adds risk.
+        let stop = Stop::never();
+        let assess = |t: &Twin, scratch: &mut Scratch| {
+            let mut searcher = Searcher::new(scratch, &stop);
+            safety::assess(t, ends, &params, &safety(), false, None, &mut searcher)
+        };
+        let judged = |t: &Twin, scratch: &mut Scratch| match assess(t, scratch) {
+            Ok(v) => (v.keepout, answer(&v.plan)),
+            Err(e) => panic!("{e:?}"),
+        };
+        assert_eq!(judged(&with, &mut scratch), judged(&without, &mut scratch));
+        // Raised, it costs inside and near it, is exposed to, and keeps out.
+        let mut raised = bay(true);
+        let room = raised.site().index_of("room").unwrap();
+        raised.fuse(&[(room, Score::new(1.0).unwrap())], Trust::default());
+        let inside = raised.grid().cell_at(Point::new(6.0, 4.0)).unwrap();
+        assert_eq!(without.field().potential()[inside], 0.0);
+        assert!(raised.field().potential()[inside] > 0.0);
+        let danger = raised.dangers()[room];
+        assert!((danger - (raised.beliefs()[room].mean() - 0.5) / 0.5).abs() < 1e-15);
+        let exposed = plan(&raised, &mut scratch).exposure;
+        let e = exposed.exposure.iter().find(|e| e.id == "room").unwrap();
+        assert_eq!(e.mean, raised.beliefs()[room].mean());
+        assert!(e.exposure > 0.0);
+        assert!(matches!(
+            assess(&raised, &mut scratch),
+            Err(Refusal::KeptOut(_))
+        ));
     }
 }

@@ -302,17 +302,25 @@ impl Belief {
         }
     }
 
-    /// Repulsive gain under `rule`: `λ = E[p] · λ⁰`, or for
-    /// [`GainRule::AbovePrior`] `λ⁰ · max(0, E[p] − m₀) / (1 − m₀)` with
-    /// `m₀` the prior's mean, 0 until evidence raises the belief above it.
-    pub fn gain(&self, base_gain: f64, rule: GainRule) -> f64 {
+    /// How much of the belief counts as danger under `rule`, in [0, 1]: its
+    /// mean `E[p]`, or for [`GainRule::AbovePrior`] `max(0, E[p] − m₀) / (1 − m₀)`
+    /// with `m₀` the prior's mean, 0 until evidence raises the belief above
+    /// it. The weight of the obstacle's kernel wherever it is read: its gain,
+    /// its exposure, its keep-out and the danger layer.
+    pub fn danger(&self, rule: GainRule) -> f64 {
         match rule {
-            GainRule::Mean => self.mean() * base_gain,
+            GainRule::Mean => self.mean(),
             GainRule::AbovePrior => {
                 let m0 = self.prior.alpha / (self.prior.alpha + self.prior.beta);
-                base_gain * ((self.mean() - m0) / (1.0 - m0)).max(0.0)
+                ((self.mean() - m0) / (1.0 - m0)).max(0.0)
             }
         }
+    }
+
+    /// Repulsive gain under `rule`: `λ = danger · λ⁰` ([`Belief::danger`]),
+    /// `E[p] · λ⁰` for [`GainRule::Mean`].
+    pub fn gain(&self, base_gain: f64, rule: GainRule) -> f64 {
+        self.danger(rule) * base_gain
     }
 }
 

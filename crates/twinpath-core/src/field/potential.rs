@@ -65,7 +65,8 @@ pub struct PotentialField {
     cutoff: f64,
     gains: Vec<f64>,
     potential: Vec<f64>,
-    /// Distance to the nearest footprint where it is below the radius.
+    /// Distance to the nearest footprint that counts in clearance where it
+    /// is below the radius.
     clearance: Vec<f32>,
     kernels: Kernels,
     /// Distances to the base map's own occupied cells; they never change
@@ -247,13 +248,12 @@ impl PotentialField {
                     };
                     for span in grid.spans_near(&o.footprint, r, rows.clone()) {
                         let cells = span.start - base..span.start - base + span.len;
-                        deposit(
-                            &kernel,
-                            &span,
-                            &mut pot[cells.clone()],
-                            Some(&mut clr[cells]),
-                            buf,
-                        );
+                        let near = if o.has_clearance() {
+                            Some(&mut clr[cells.clone()])
+                        } else {
+                            None
+                        };
+                        deposit(&kernel, &span, &mut pot[cells], near, buf);
                     }
                 }
             });
@@ -368,14 +368,16 @@ impl PotentialField {
     }
 
     /// Distance from cell `index`'s centre to the nearest footprint of any
-    /// obstacle, solid or zone, or to the centre of the nearest occupied
-    /// base-map cell that no solid covers, whichever is nearer; +∞ on a site
-    /// with neither.
+    /// obstacle, solid or zone, that counts in clearance (all but rooms,
+    /// [`crate::site::Obstacle::has_clearance`]), or to the centre of the
+    /// nearest occupied base-map cell that no solid covers, whichever is
+    /// nearer; +∞ on a site with neither.
     pub fn clearance(&self, grid: &Grid, site: &Site, index: usize) -> f64 {
         self.near_clearance(index).unwrap_or_else(|| {
             let p = grid.center(index);
             site.obstacles()
                 .iter()
+                .filter(|o| o.has_clearance())
                 .map(|o| o.footprint.distance(p))
                 .fold(self.raster_clearance(index), f64::min)
         })

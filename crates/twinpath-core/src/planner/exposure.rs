@@ -1,8 +1,9 @@
 //! What a path passes: for each obstacle whose influence it enters, how close it
 //! comes, how far it runs inside the influence radius, and its exposure
-//! `exposure_i = ∫ mean_i · τ_R(D_i(s)) ds` (`docs/method.md`, "Safety
+//! `exposure_i = ∫ danger_i · τ_R(D_i(s)) ds` (`docs/method.md`, "Safety
 //! verdicts"): the field's own kernel `τ_R(d) = e^(−d) − e^(−R)` for `d < R`
-//! (`src/field/potential.rs`), weighted by the posterior mean instead of the
+//! (`src/field/potential.rs`), weighted by the obstacle's danger (its
+//! posterior mean; a room's share of it above its prior) instead of the
 //! gain. A path's `risk` is the sum over obstacles.
 //!
 //! **Method.** The path is the polyline through its cells' centres; steps in
@@ -47,13 +48,14 @@ const MAX_DEPTH: u32 = 24;
 pub struct Exposure {
     /// The obstacle's id.
     pub id: String,
-    /// Its posterior mean E[p], the weight of its kernel.
+    /// Its posterior mean E[p], the weight of its kernel (a room's weight is
+    /// its share above its prior, [`crate::site::Obstacle::danger`]).
     pub mean: f64,
     /// Least distance from the path (the robot's centre) to the footprint, metres.
     pub closest: f64,
     /// Length of path inside the influence radius, metres.
     pub within: f64,
-    /// `∫ mean · τ_R(D(s)) ds` along the path, metres (weighted).
+    /// `∫ danger · τ_R(D(s)) ds` along the path, metres (weighted).
     pub exposure: f64,
     /// The obstacle's index in its site.
     #[serde(skip)]
@@ -63,17 +65,25 @@ pub struct Exposure {
 /// A path's exposures, most exposed first, and their sum.
 #[derive(Debug, Clone, PartialEq, Default, Serialize)]
 pub struct ExposureReport {
-    /// One entry per obstacle whose influence the path enters.
+    /// One entry per obstacle of some danger whose influence the path
+    /// enters (a room at its prior has none: it is passed, not feared).
     pub exposure: Vec<Exposure>,
     /// `Σ exposure`.
     pub risk: f64,
 }
 
 /// The exposure of the polyline `path` to `site`'s obstacles, whose posterior
-/// means are `means` (one per obstacle), under the kernel cut off at
-/// `radius` metres.
-pub fn report(site: &Site, means: &[f64], radius: f64, path: &[Point]) -> ExposureReport {
+/// means are `means` and dangers `dangers` (one of each per obstacle, the
+/// danger in [0, 1]), under the kernel cut off at `radius` metres.
+pub fn report(
+    site: &Site,
+    means: &[f64],
+    dangers: &[f64],
+    radius: f64,
+    path: &[Point],
+) -> ExposureReport {
     assert_eq!(means.len(), site.obstacles().len(), "one mean per obstacle");
+    assert_eq!(dangers.len(), means.len(), "one danger per obstacle");
     let runs = runs(path);
     let Some(path_box) = runs.iter().map(|r| r.bbox()).reduce(|a, b| a.union(&b)) else {
         return ExposureReport::default();
@@ -84,7 +94,7 @@ pub fn report(site: &Site, means: &[f64], radius: f64, path: &[Point]) -> Exposu
         .enumerate()
         .filter_map(|(i, o)| {
             let reach = o.footprint.bbox().inflate(radius);
-            if !reach.intersects(&path_box) {
+            if dangers[i] <= 0.0 || !reach.intersects(&path_box) {
                 return None;
             }
             let shape = Shape::of(&o.footprint);
@@ -98,7 +108,7 @@ pub fn report(site: &Site, means: &[f64], radius: f64, path: &[Point]) -> Exposu
                 mean: means[i],
                 closest: along.closest,
                 within: along.within,
-                exposure: means[i] * along.kernel,
+                exposure: dangers[i] * along.kernel,
                 obstacle: i,
             })
         })
@@ -496,7 +506,13 @@ mod tests {
         // 2 m along a wall edge at 0.3 m, well inside its length: D = 0.3 throughout.
         let s = site(json!([{"id": "w", "family": "Walls", "kind": "zone",
             "footprint": {"type": "Rectangle", "center": [5, 4], "size": [8, 0.2]}}]));
-        let r = report(&s, &[0.8], 0.6, &[p(4.0, 4.4), p(5.0, 4.4), p(6.0, 4.4)]);
+        let r = report(
+            &s,
+            &[0.8],
+            &[0.8],
+            0.6,
+            &[p(4.0, 4.4), p(5.0, 4.4), p(6.0, 4.4)],
+        );
         let e = &r.exposure[0];
         let want = 0.8 * 2.0 * ((-0.3f64).exp() - (-0.6f64).exp());
         assert!(
@@ -515,11 +531,17 @@ mod tests {
             {"id": "calm", "family": "F", "footprint": {"type": "Circle", "center": [3, 1.3], "radius": 0.2}},
             {"id": "busy", "family": "F", "footprint": {"type": "Circle", "center": [6, 1.3], "radius": 0.2}}
         ]));
-        let r = report(&s, &[0.9, 0.2, 0.9], 0.6, &[p(1.0, 1.0), p(8.0, 1.0)]);
+        let r = report(
+            &s,
+            &[0.9, 0.2, 0.9],
+            &[0.9, 0.2, 0.9],
+            0.6,
+            &[p(1.0, 1.0), p(8.0, 1.0)],
+        );
         let ids: Vec<&str> = r.exposure.iter().map(|e| e.id.as_str()).collect();
         assert_eq!(ids, ["busy", "calm"]);
         assert!((r.risk - r.exposure.iter().map(|e| e.exposure).sum::<f64>()).abs() < 1e-15);
-        let none = report(&s, &[0.5; 3], 0.6, &[p(1.0, 1.0)]);
+        let none = report(&s, &[0.5; 3], &[0.5; 3], 0.6, &[p(1.0, 1.0)]);
         assert_eq!(none, ExposureReport::default());
         // `-0.0 == 0.0`, but JSON would write the sign.
         assert!(none.risk.is_sign_positive(), "{}", none.risk);
@@ -592,7 +614,7 @@ mod tests {
         ) {
             let s = site(json!([{"id": "o", "family": "F", "kind": "zone", "footprint": shape(kind, cx, cy, a, b, angle)}]));
             let path: Vec<Point> = points.iter().map(|&(x, y)| p(x, y)).collect();
-            let r = report(&s, &[mean], radius, &path);
+            let r = report(&s, &[mean], &[mean], radius, &path);
             let n = 1e5;
             let (within, kernel, sampled) = brute(&s.obstacles()[0].footprint, &path, radius, n);
             let length: f64 = path.windows(2).map(|w| (w[1] - w[0]).norm()).sum();

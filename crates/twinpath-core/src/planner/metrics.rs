@@ -15,7 +15,7 @@ pub struct Metrics {
     /// Length of the polyline through the path's cell centres, metres.
     pub length: f64,
     /// Smallest distance from a path cell centre to any obstacle footprint
-    /// or base-map occupied cell ([`crate::field::PotentialField::clearance`]),
+    /// but a room's, or to a base-map occupied cell ([`crate::field::PotentialField::clearance`]),
     /// metres; `None` on a site with neither.
     pub min_clearance: Option<f64>,
     /// Mean of that distance over the path's cells, metres.

@@ -1,8 +1,8 @@
-//! The danger layer: each cell shows the posterior danger mean of the most
-//! dangerous obstacle near it, faded with distance by the field's own kernel,
+//! The danger layer: each cell shows the danger (the posterior mean; a room's
+//! share of it above its prior) of the most dangerous obstacle near it, faded with distance by the field's own kernel,
 //! on a fixed 0–1 scale.
 //!
-//! `danger(c) = max_i mean_i · τ_R(D_i(c)) / τ_R(0)`, with
+//! `danger(c) = max_i danger_i · τ_R(D_i(c)) / τ_R(0)`, with
 //! `τ_R(d) = e^(−d) − e^(−R)` the truncated term of the potential field
 //! (`docs/method.md`): 1 × the mean on an obstacle's footprint, 0 from the
 //! influence radius on. The potential `F` sums every term, so a wall of many
@@ -23,12 +23,16 @@ pub fn danger(twin: &Twin) -> Vec<Option<f64>> {
     let mut cells = vec![None::<f64>; grid.len()];
     let mut buf = Vec::new();
     for (o, belief) in twin.site().obstacles().iter().zip(twin.beliefs()) {
-        let mean = belief.mean();
+        let level = o.danger(belief);
+        // A room at its prior shows nothing, as if it were not there.
+        if level <= 0.0 {
+            continue;
+        }
         for span in grid.spans_near(&o.footprint, r, 0..grid.height()) {
             let ds = span.distances(&o.footprint, &mut buf);
             for (cell, &d) in cells[span.cells()].iter_mut().zip(ds.iter()) {
                 if d < r {
-                    let v = mean * ((exp_neg(d) - cutoff) / top).clamp(0.0, 1.0);
+                    let v = level * ((exp_neg(d) - cutoff) / top).clamp(0.0, 1.0);
                     *cell = Some(cell.map_or(v, |c| c.max(v)));
                 }
             }

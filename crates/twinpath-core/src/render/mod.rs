@@ -449,11 +449,13 @@ fn colour_cells(twin: &Twin, layer: Layer, gamma: f64) -> (Vec<[u8; 3]>, f64, f6
         Layer::Occupancy => {
             let mut cells = shade(&|_| [255, 255, 255]);
             let mut buf = Vec::new();
-            for o in twin
+            // A room at its prior is painted as nothing: it costs nothing.
+            for (o, _) in twin
                 .site()
                 .obstacles()
                 .iter()
-                .filter(|o| o.kind == ObstacleKind::Zone)
+                .zip(twin.beliefs())
+                .filter(|(o, b)| o.kind == ObstacleKind::Zone && o.danger(b) > 0.0)
             {
                 for span in grid.spans_near(&o.footprint, 0.0, 0..grid.height()) {
                     paint_inside(&span, &o.footprint, &mut buf, &mut cells, blocked);

@@ -5,7 +5,7 @@
 //! shortest path, NP-hard in general; this is its Lagrangian relaxation
 //! (Handler & Zang, "A dual algorithm for the constrained shortest path
 //! problem", Networks 1980). For a weight `μ`, A* finds the path minimising
-//! `length + μ·risk`, costing a step `d·(1 + μ·E(v))` with `E = Σ_i mean_i ·
+//! `length + μ·risk`, costing a step `d·(1 + μ·E(v))` with `E = Σ_i danger_i ·
 //! τ_R(D_i)` the exposure density (per metre: the cost `docs/method.md`'s
 //! `per_metre` model gives the field). As `μ` grows the optimum's risk can only
 //! fall and its length only grow, so the weights of [`WEIGHTS`] are tried in
@@ -67,7 +67,7 @@ impl<'a> Density<'a> {
         }
         let radius = InfluenceRadius::new(twin.field().radius())
             .expect("a field's radius was parsed as an influence radius");
-        let field = PotentialField::build(twin.grid(), twin.site(), &twin.means(), radius);
+        let field = PotentialField::build(twin.grid(), twin.site(), &twin.dangers(), radius);
         Density {
             potential: Cow::Owned(field.potential().to_vec()),
             per_weight: 1.0,

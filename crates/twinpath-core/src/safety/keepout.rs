@@ -2,8 +2,9 @@
 //! keep-out filter gives it (`nav2_costmap_2d`'s `KeepoutFilter`), made from
 //! beliefs instead of a drawn mask.
 //!
-//! Under a [`Keepout`] rule every obstacle whose posterior mean is at least
-//! `above` blocks, as lethal as a wall, every cell whose centre lies within
+//! Under a [`Keepout`] rule every obstacle whose danger (its posterior mean;
+//! a room's share of it above its prior, never a room at its prior) is at
+//! least `above` blocks, as lethal as a wall, every cell whose centre lies within
 //! `distance + robot_radius + resolution/2` of its footprint: the rule a
 //! solid blocks by (`src/grid.rs`), widened by `distance`, so the robot's body
 //! keeps `distance` from it along every step between cell centres.
@@ -21,7 +22,9 @@ use crate::twin::Twin;
 /// Largest keep-out distance, metres: as far as an influence radius reaches.
 pub const MAX_KEEPOUT_DISTANCE: f64 = crate::field::potential::MAX_INFLUENCE_RADIUS;
 
-/// The posterior mean at which an obstacle's keep-out starts; in [0, 1].
+/// The danger ([`crate::site::Obstacle::danger`]: the posterior mean, a
+/// room's share of it above its prior) at which an obstacle's keep-out
+/// starts; in [0, 1].
 #[derive(Debug, Clone, Copy, PartialEq, PartialOrd, Serialize)]
 pub struct Above(f64);
 
@@ -72,7 +75,7 @@ crate::param::range_checked!(KeepoutDistance, KeepoutDistance::new);
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct Keepout {
-    /// Obstacles whose posterior mean is at least this keep the robot out.
+    /// Obstacles whose danger is at least this (and above 0) keep the robot out.
     pub above: Above,
     /// How far from their footprints, metres (the robot radius is added).
     pub distance: KeepoutDistance,
@@ -100,11 +103,13 @@ impl Zones {
                 blocked: None,
             };
         };
+        // Danger is above 0 for every obstacle but a room at its prior, which
+        // must not keep the robot out of rooms by being there.
         let active: Vec<usize> = twin
-            .beliefs()
+            .dangers()
             .iter()
             .enumerate()
-            .filter(|(_, b)| b.mean() >= rule.above.get())
+            .filter(|(_, d)| **d > 0.0 && **d >= rule.above.get())
             .map(|(i, _)| i)
             .collect();
         let (grid, site) = (twin.grid(), twin.site());

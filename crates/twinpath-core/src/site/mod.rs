@@ -170,6 +170,19 @@ impl Obstacle {
     pub fn gain(&self, b: &crate::belief::Belief) -> f64 {
         b.gain(self.base_gain, self.gain_rule)
     }
+
+    /// Its danger under belief `b`, in [0, 1], by its [`GainRule`]
+    /// ([`crate::belief::Belief::danger`]).
+    pub fn danger(&self, b: &crate::belief::Belief) -> f64 {
+        b.danger(self.gain_rule)
+    }
+
+    /// Whether it counts in clearance: every obstacle but one that costs
+    /// nothing by being there ([`GainRule::AbovePrior`], a room), which is
+    /// where the robot drives, not a thing it passes.
+    pub fn has_clearance(&self) -> bool {
+        self.gain_rule == GainRule::Mean
+    }
 }
 
 /// An obstacle as an importer read it, before the site's rules are checked.
