@@ -583,6 +583,11 @@ paths:
           in: query
           description: "IFC: top of the band, metres (default 1.8)."
           schema: {type: number}
+        - name: spaces
+          in: query
+          description: "IFC: whether the storey's spaces (`IfcSpace`) become zones (`kind: zone`, `ifc_class: IfcSpace`, `gain_rule: above_prior`), which cost nothing until evidence raises a room's belief above its prior; `false` leaves them out. Either way each element's `room` names the space it stands in. Default: true."
+          schema: {type: boolean, default: true}
+          example: false
         - $ref: "#/components/parameters/XRequestId"
       requestBody:
         required: true

@@ -86,8 +86,9 @@ enum ConvertTo {
     Native,
 }
 
-/// Where an IFC model is cut, as the HTTP upload's `storey`, `band_low` and
-/// `band_high` queries; other formats ignore it.
+/// Where an IFC model is cut and whether its spaces are zones, as the HTTP
+/// upload's `storey`, `band_low`, `band_high` and `spaces` queries; other
+/// formats ignore it.
 #[derive(clap::Args)]
 #[command(allow_negative_numbers = true)]
 struct CutArgs {
@@ -99,6 +100,11 @@ struct CutArgs {
     /// [default: 0.05,1.8].
     #[arg(long, value_parser = parse_band, allow_hyphen_values = true)]
     band: Option<Band>,
+    /// IFC: whether the storey's spaces become zones, which cost nothing
+    /// until evidence raises them (they name each element's room either
+    /// way) [default: true].
+    #[arg(long, value_name = "true|false")]
+    spaces: Option<bool>,
 }
 
 impl CutArgs {
@@ -108,6 +114,7 @@ impl CutArgs {
             ifc: IfcOptions {
                 band: self.band.unwrap_or_default(),
                 storey: self.storey.clone(),
+                spaces: self.spaces.unwrap_or(IfcOptions::default().spaces),
             },
             ..ImportOptions::default()
         }

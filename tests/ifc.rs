@@ -75,8 +75,17 @@ fn text(stem: &str) -> String {
     std::fs::read_to_string(&path).unwrap_or_else(|e| panic!("{path}: {e}"))
 }
 
+/// The elements alone, as the golden files list them: spaces (zones of
+/// their own) are left out, and checked in the core's own tests.
+fn elements() -> IfcOptions {
+    IfcOptions {
+        spaces: false,
+        ..IfcOptions::default()
+    }
+}
+
 fn import(stem: &str) -> ifc::IfcImport {
-    ifc::read(&text(stem), &IfcOptions::default()).unwrap()
+    ifc::read(&text(stem), &elements()).unwrap()
 }
 
 /// Intersection over union of each golden element of `classes` with ours
@@ -292,7 +301,7 @@ fn a_broken_record_no_geometry_needs_is_a_warning() {
         (&syntax, style, "'?'"),
         (&cycle, 9999991, "#9999991 → #9999992 → #9999991"),
     ] {
-        let read = ifc::read(file, &IfcOptions::default()).unwrap();
+        let read = ifc::read(file, &elements()).unwrap();
         assert_eq!(areas(&read), whole, "every element is read as before");
         let w = read
             .warnings
@@ -314,7 +323,7 @@ fn an_element_on_a_broken_record_is_skipped_with_a_warning() {
     // The wall's body (#15037) refers to a representation that is not there.
     let wall = "2XPyKWY018sA1ygZKgQPtU";
     let broken = with_record(&fzk, 15037, " IFCPRODUCTDEFINITIONSHAPE($,$,(#9999990))");
-    let read = ifc::read(&broken, &IfcOptions::default()).unwrap();
+    let read = ifc::read(&broken, &elements()).unwrap();
     let mut expected = whole.clone();
     assert!(expected.remove(wall).is_some());
     assert_eq!(areas(&read), expected, "only the wall is left out");
@@ -333,7 +342,7 @@ fn an_element_on_a_broken_record_is_skipped_with_a_warning() {
     assert_eq!(record.line, Some(line_of(&broken, 15037)));
     // A placement broken by bad syntax skips the same way.
     let placement = with_record(&fzk, 14983, " IFCLOCALPLACEMENT(#38,#14982 .X.)");
-    let read = ifc::read(&placement, &IfcOptions::default()).unwrap();
+    let read = ifc::read(&placement, &elements()).unwrap();
     let skipped = read.warnings.iter().find(|w| w.global_id == wall).unwrap();
     assert!(skipped.reason.contains("placement"), "{skipped:?}");
     assert!(!areas(&read).contains_key(wall));
@@ -409,7 +418,7 @@ fn a_hairpin_sweep_is_warned_of() {
         "#114=IFCCARTESIANPOINT((5.3,0.,0.));",
         1,
     );
-    let read = ifc::read(&sharp, &IfcOptions::default()).unwrap();
+    let read = ifc::read(&sharp, &elements()).unwrap();
     let w = read
         .warnings
         .iter()
@@ -461,6 +470,9 @@ fn every_element_is_read_with_its_class() {
     ] {
         let import = import(stem);
         assert!(import.warnings.is_empty(), "{stem}: {:?}", import.warnings);
+        // Their spaces, as zones, are read without a warning too.
+        let zoned = ifc::read(&text(stem), &IfcOptions::default()).unwrap();
+        assert!(zoned.warnings.is_empty(), "{stem}: {:?}", zoned.warnings);
         let ours: std::collections::BTreeMap<&str, Option<&str>> = import
             .draft
             .obstacles

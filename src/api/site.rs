@@ -55,6 +55,8 @@ pub struct SiteQuery {
     band_low: Option<f64>,
     /// IFC: top of the band, metres.
     band_high: Option<f64>,
+    /// IFC: whether the storey's spaces become zones (default true).
+    spaces: Option<bool>,
 }
 
 /// The request's media type, lower case, without parameters; none without
@@ -87,6 +89,7 @@ fn options_of(
                 q.band_high.unwrap_or(default.high()),
             )?,
             storey: q.storey.clone(),
+            spaces: q.spaces.unwrap_or(IfcOptions::default().spaces),
         }
     } else {
         IfcOptions::default()

@@ -1,13 +1,19 @@
 //! IFC in (ISO 16739: IFC2X3 and IFC4, written as ISO 10303-21 STEP files):
 //! the elements of one storey become obstacles whose footprint is the plan
-//! of their part inside the robot's height band.
+//! of their part inside the robot's height band, and its spaces (`IfcSpace`)
+//! zones that cost nothing until evidence raises them (`docs/method.md`,
+//! "Rooms as zones"). Each element is named by the room it stands in and
+//! by its material (`IfcRelAssociatesMaterial`).
 //!
 //! Meshing is `ifc-lite` (pinned: it agrees with IfcOpenShell on the shared
 //! files, see `docs/formats.md`): world coordinates in metres, openings subtracted.
 //! This module checks the file ([`step`]), picks the storey and walks
 //! containment (IFC's `IfcRelContainedInSpatialStructure` and
 //! `IfcRelAggregates`); `section.rs` cuts each element's mesh at the band;
-//! `sweep.rs` meshes swept solids along their whole directrix.
+//! `sweep.rs` meshes swept solids along their whole directrix. Strings come
+//! decoded from the reader (ISO 10303-21 §7.3.3: `\X2\00FC\X0\` is ü, and
+//! the `\X4\`, `\X\`, `\S\` and `\P?\` directives), so they are never
+//! decoded again here: a second pass would corrupt a name holding a `\`.
 //!
 //! A file is read leniently, as IfcOpenShell reads it: a broken record
 //! (bad syntax inside it, a dangling reference, a cycle) is a warning
@@ -19,10 +25,12 @@ pub mod step;
 
 mod section;
 mod sweep;
+#[cfg(test)]
+mod tests;
 
 use std::collections::{HashMap, HashSet};
 
-use geo::Area;
+use geo::{Area, Centroid, Contains, InteriorPoint, MultiPolygon};
 use ifc_lite_core::{
     DecodedEntity, EntityDecoder, EntityScanner, IfcType, build_entity_index, has_geometry_by_name,
 };
@@ -30,15 +38,17 @@ use ifc_lite_geometry::{GeometryRouter, Mesh, void_index_from_content};
 use serde::Serialize;
 use thiserror::Error;
 
+use crate::site::footprint::{Aabb, Footprint};
 use crate::site::georef::Georeference;
-use crate::site::{ObstacleDraft, ObstacleKind, SiteDraft};
+use crate::site::{DEFAULT_MARGIN, GainRule, ObstacleDraft, ObstacleKind, SiteDraft};
 use crate::stop::{Stop, Stopped};
 pub use section::union_all;
 pub use step::BrokenRecord;
 use step::{Checked, StepError};
 pub use sweep::MITRE_LIMIT;
 
-/// Classes that are never obstacles: voids, spaces, passable doors, notes.
+/// Classes that are never solid obstacles: voids, spaces (zones of their
+/// own, [`IfcOptions::spaces`]), passable doors, notes.
 const SKIP: &[&str] = &[
     "IFCOPENINGELEMENT",
     "IFCOPENINGSTANDARDCASE",
@@ -102,14 +112,28 @@ impl Default for Band {
     }
 }
 
-/// Where and how high to cut.
-#[derive(Debug, Clone, Default, PartialEq)]
+/// Where and how high to cut, and whether rooms are zones.
+#[derive(Debug, Clone, PartialEq)]
 pub struct IfcOptions {
     /// The robot's height band above the storey's elevation.
     pub band: Band,
     /// The storey: its name, or an elevation in metres (the nearest); `None`
     /// for the ground floor.
     pub storey: Option<String>,
+    /// Whether the storey's spaces become zones ([`GainRule::AbovePrior`]).
+    /// Either way they name the room each element stands in.
+    pub spaces: bool,
+}
+
+impl Default for IfcOptions {
+    /// The default band, the ground floor, spaces as zones.
+    fn default() -> Self {
+        IfcOptions {
+            band: Band::default(),
+            storey: None,
+            spaces: true,
+        }
+    }
 }
 
 /// A storey of the file.
@@ -230,10 +254,31 @@ impl IfcImport {
     }
 }
 
+/// An element's section at the band, before it is an obstacle.
+struct Section {
+    entity: DecodedEntity,
+    /// IFC class, as the schema spells it.
+    ifc_class: String,
+    /// The plan inside the band, as cut.
+    plan: MultiPolygon<f64>,
+    /// The plan as the site's footprint rules accept it.
+    footprint: Footprint,
+    /// What is known to be missing from it.
+    incomplete: Vec<Warning>,
+}
+
+/// A space of the storey: its id, its obstacle name (the room's name), and
+/// its plan and area when it has a section in the band.
+struct Room {
+    id: u32,
+    name: String,
+    plan: Option<(MultiPolygon<f64>, f64)>,
+}
+
 /// What one element of the storey gave.
 enum Cut {
-    /// An obstacle, and warnings of what is known to be missing from it.
-    Obstacle(Box<ObstacleDraft>, Vec<Warning>),
+    /// Its section, and warnings of what is known to be missing from it.
+    Section(Box<Section>),
     /// Its geometry could not be read, or depends on a broken record.
     Warning(Warning),
     /// Nothing of it is inside the band.
@@ -293,9 +338,51 @@ pub fn read_until(text: &str, options: &IfcOptions, stop: &Stop) -> Result<IfcIm
         }
         mesh.map(|m| (m, incomplete))
     };
-    let (storey, members) = model.choose(options)?;
+    let (storey, members, spaces) = model.choose(options)?;
     let elevation = storey.as_ref().map_or(0.0, |s| s.elevation);
     let band = [elevation + options.band.low, elevation + options.band.high];
+    // Spaces first: the elements need their plans to know their rooms.
+    let mut rooms = Vec::new();
+    let mut zones = Vec::new();
+    let mut space_warnings = Vec::new();
+    for id in spaces {
+        stop.check()?;
+        let Ok(entity) = decoder.decode_by_id(id) else {
+            continue;
+        };
+        let global_id = entity.get_string(0).unwrap_or("").to_string();
+        let name = space_name(&entity);
+        let mut room = Room {
+            id,
+            name: name.clone().unwrap_or_else(|| global_id.clone()),
+            plan: None,
+        };
+        match model.section(id, &mut decoder, &checked, mesh, band) {
+            Cut::Section(s) => {
+                let area = s.plan.unsigned_area();
+                room.plan = Some((s.plan.clone(), area));
+                space_warnings.extend(s.incomplete.iter().cloned());
+                let zone = ObstacleDraft {
+                    family: model.family(id, &s.entity, &s.ifc_class),
+                    description: None,
+                    name,
+                    ifc_class: Some(s.ifc_class.clone()),
+                    material: model.material(id, &mut decoder),
+                    room: None,
+                    gain_rule: GainRule::AbovePrior,
+                    id: global_id,
+                    kind: ObstacleKind::Zone,
+                    gain: None,
+                    prior: None,
+                    footprint: Ok(s.footprint),
+                };
+                zones.push((id, zone));
+            }
+            Cut::Warning(w) => space_warnings.push(w),
+            Cut::OutsideBand | Cut::Skipped => {}
+        }
+        rooms.push(room);
+    }
     let mut obstacles = Vec::new();
     let mut warnings = Vec::new();
     let mut outside_band = 0;
@@ -305,9 +392,24 @@ pub fn read_until(text: &str, options: &IfcOptions, stop: &Stop) -> Result<IfcIm
         let cut = model.cut(id, &mut decoder, &checked, mesh, band);
         elements += usize::from(!matches!(cut, Cut::Skipped));
         match cut {
-            Cut::Obstacle(o, incomplete) => {
-                warnings.extend(incomplete);
-                obstacles.push(*o);
+            Cut::Section(s) => {
+                let room = model.room(id, &s.plan, &rooms);
+                let s = *s;
+                warnings.extend(s.incomplete);
+                obstacles.push(ObstacleDraft {
+                    family: model.family(id, &s.entity, &s.ifc_class),
+                    description: None,
+                    name: s.entity.get_string(2).map(str::to_string),
+                    ifc_class: Some(s.ifc_class),
+                    material: model.material(id, &mut decoder),
+                    room,
+                    gain_rule: GainRule::Mean,
+                    id: s.entity.get_string(0).unwrap_or("").to_string(),
+                    kind: ObstacleKind::Solid,
+                    gain: None,
+                    prior: None,
+                    footprint: Ok(s.footprint),
+                });
             }
             Cut::Warning(w) => warnings.push(w),
             Cut::OutsideBand => outside_band += 1,
@@ -322,11 +424,18 @@ pub fn read_until(text: &str, options: &IfcOptions, stop: &Stop) -> Result<IfcIm
     if elements == 0 {
         return Err(IfcError::NoElements(options.storey.clone()));
     }
+    let mut bounds = None;
+    if options.spaces {
+        warnings.extend(space_warnings);
+        bounds = zone_bounds(&obstacles, &mut zones, &mut warnings, &checked);
+        obstacles.extend(zones.into_iter().map(|(_, z)| z));
+    }
     warnings.extend(checked.broken.iter().map(Warning::broken));
     Ok(IfcImport {
         draft: SiteDraft {
             name: model.project.clone(),
             obstacles,
+            bounds,
             georeference: model.georeference(&mut decoder),
             ..Default::default()
         },
@@ -336,6 +445,65 @@ pub fn read_until(text: &str, options: &IfcOptions, stop: &Stop) -> Result<IfcIm
         warnings,
         outside_band,
     })
+}
+
+/// The bounds of a site of `elements` and `zones`: the elements' extent plus
+/// [`DEFAULT_MARGIN`], as the site would take from the elements alone, so
+/// that a space reaching past the walls (an exterior space, a terrace) neither
+/// widens nor moves the grid and every plan stays as it was without spaces.
+/// A zone wholly outside them is left out with a warning. `None` (the site's
+/// own rule) when either is empty.
+fn zone_bounds(
+    elements: &[ObstacleDraft],
+    zones: &mut Vec<(u32, ObstacleDraft)>,
+    warnings: &mut Vec<Warning>,
+    checked: &Checked,
+) -> Option<([f64; 2], [f64; 2])> {
+    let bbox = |o: &ObstacleDraft| o.footprint.as_ref().ok().map(Footprint::bbox);
+    let extent = elements
+        .iter()
+        .filter_map(bbox)
+        .reduce(|a, b| a.union(&b))?
+        .inflate(DEFAULT_MARGIN);
+    if zones.is_empty() {
+        return None;
+    }
+    zones.retain(|(entity, z)| {
+        let inside = bbox(z).is_some_and(|b: Aabb| b.intersects(&extent));
+        if !inside {
+            warnings.push(Warning {
+                global_id: z.id.clone(),
+                class: "IfcSpace".into(),
+                entity: Some(*entity),
+                line: checked.line_of(*entity),
+                reason: format!(
+                    "the space lies wholly outside the site's bounds (the storey's \
+                     elements' extent plus {DEFAULT_MARGIN} m), left out"
+                ),
+            });
+        }
+        inside
+    });
+    Some(([extent.min.x, extent.min.y], [extent.max.x, extent.max.y]))
+}
+
+/// A space's obstacle name: its LongName and Name (its number) joined with a
+/// space when both are given and differ (`Küche 6`, `Foyer A101`), else
+/// whichever is given; `None` when neither is.
+fn space_name(e: &DecodedEntity) -> Option<String> {
+    match (label(e, 7), label(e, 2)) {
+        (Some(long), Some(number)) if long != number => Some(format!("{long} {number}")),
+        (Some(one), _) | (None, Some(one)) => Some(one),
+        (None, None) => None,
+    }
+}
+
+/// String attribute `slot` of `e`, trimmed; `None` when absent or blank.
+fn label(e: &DecodedEntity, slot: usize) -> Option<String> {
+    e.get_string(slot)
+        .map(str::trim)
+        .filter(|s| !s.is_empty())
+        .map(str::to_string)
 }
 
 /// The mesh's vertices in world coordinates: its f32 positions about its
@@ -359,6 +527,8 @@ fn world_vertices(mesh: &Mesh) -> Vec<[f64; 3]> {
 struct Level {
     storey: Storey,
     members: Vec<u32>,
+    /// Its spaces (`IfcSpace`), aggregated under it or under its spaces.
+    spaces: Vec<u32>,
 }
 
 /// The relations of the file that choosing and naming need.
@@ -372,6 +542,15 @@ struct Model {
     parts: HashMap<u32, Vec<u32>>,
     /// Element → the name of its type.
     type_name: HashMap<u32, String>,
+    /// Element → its type object.
+    type_of: HashMap<u32, u32>,
+    /// Element or type → the material it is associated with, the first
+    /// `IfcRelAssociatesMaterial` naming it.
+    material: HashMap<u32, u32>,
+    /// Element → the spatial structure containing it.
+    container: HashMap<u32, u32>,
+    /// Part → its whole.
+    whole: HashMap<u32, u32>,
     /// Element → the openings voiding it.
     voids: HashMap<u32, Vec<u32>>,
     project: Option<String>,
@@ -394,6 +573,10 @@ impl Model {
             contained: HashMap::new(),
             parts: HashMap::new(),
             type_name: HashMap::new(),
+            type_of: HashMap::new(),
+            material: HashMap::new(),
+            container: HashMap::new(),
+            whole: HashMap::new(),
             voids: HashMap::new(),
             project: None,
             units: None,
@@ -412,6 +595,7 @@ impl Model {
                 "IFCRELCONTAINEDINSPATIALSTRUCTURE"
                 | "IFCRELAGGREGATES"
                 | "IFCRELDEFINESBYTYPE"
+                | "IFCRELASSOCIATESMATERIAL"
                 | "IFCRELVOIDSELEMENT" => relations.push((id, class.clone())),
                 "IFCPROJECT" => {
                     let project = decoder.decode_by_id(id).ok();
@@ -441,12 +625,25 @@ impl Model {
             match class.as_str() {
                 "IFCRELCONTAINEDINSPATIALSTRUCTURE" => {
                     if let (Some(elements), Some(structure)) = (e.get_refs(4), e.get_ref(5)) {
+                        for &element in &elements {
+                            m.container.entry(element).or_insert(structure);
+                        }
                         m.contained.entry(structure).or_default().extend(elements);
                     }
                 }
                 "IFCRELAGGREGATES" => {
                     if let (Some(whole), Some(parts)) = (e.get_ref(4), e.get_refs(5)) {
+                        for &part in &parts {
+                            m.whole.entry(part).or_insert(whole);
+                        }
                         m.parts.entry(whole).or_default().extend(parts);
+                    }
+                }
+                "IFCRELASSOCIATESMATERIAL" => {
+                    if let (Some(objects), Some(material)) = (e.get_refs(4), e.get_ref(5)) {
+                        for o in objects {
+                            m.material.entry(o).or_insert(material);
+                        }
                     }
                 }
                 "IFCRELVOIDSELEMENT" => {
@@ -455,12 +652,16 @@ impl Model {
                     }
                 }
                 _ => {
-                    let name = e
-                        .get_ref(5)
-                        .and_then(|t| decoder.decode_by_id(t).ok())
+                    let Some(t) = e.get_ref(5) else {
+                        continue;
+                    };
+                    let name = decoder
+                        .decode_by_id(t)
+                        .ok()
                         .and_then(|t| t.get_string(2).map(str::to_string));
-                    if let (Some(objects), Some(name)) = (e.get_refs(4), name) {
-                        for o in objects {
+                    for o in e.get_refs(4).into_iter().flatten() {
+                        m.type_of.insert(o, t);
+                        if let Some(name) = &name {
                             m.type_name.insert(o, name.clone());
                         }
                     }
@@ -471,13 +672,17 @@ impl Model {
             let Ok(e) = decoder.decode_by_id(id) else {
                 continue;
             };
-            let members = m.members(id);
+            let (members, spaces) = m.members(id);
             let storey = Storey {
                 name: e.get_string(2).unwrap_or("").to_string(),
                 elevation: e.get_float(9).unwrap_or(0.0) * scale,
                 elements: members.len(),
             };
-            m.levels.push(Level { storey, members });
+            m.levels.push(Level {
+                storey,
+                members,
+                spaces,
+            });
         }
         m
     }
@@ -542,14 +747,19 @@ impl Model {
     }
 
     /// Everything a structure holds: its contained elements, those of the
-    /// spatial elements aggregated under it (spaces), and their parts.
-    fn members(&self, structure: u32) -> Vec<u32> {
+    /// spatial elements aggregated under it (spaces), and their parts; and
+    /// apart, the spaces among them.
+    fn members(&self, structure: u32) -> (Vec<u32>, Vec<u32>) {
         let mut out = Vec::new();
+        let mut spaces = Vec::new();
         let mut seen = HashSet::new();
         let mut stack = vec![structure];
         while let Some(s) = stack.pop() {
             if !seen.insert(s) {
                 continue;
+            }
+            if s != structure && self.is_space(s) {
+                spaces.push(s);
             }
             for e in self.contained.get(&s).into_iter().flatten() {
                 stack.push(*e);
@@ -563,14 +773,15 @@ impl Model {
                     continue;
                 }
                 stack.push(*p);
-                if s != structure || self.class.get(p).is_some_and(|c| c != "IFCSPACE") {
+                if s != structure || !self.is_space(*p) {
                     out.push(*p);
                 }
             }
         }
         out.sort_unstable();
         out.dedup();
-        out
+        spaces.sort_unstable();
+        (out, spaces)
     }
 
     fn is_storey(&self, id: u32) -> bool {
@@ -579,8 +790,16 @@ impl Model {
             .is_some_and(|c| c == "IFCBUILDINGSTOREY")
     }
 
-    /// The storey to cut and its members.
-    fn choose(&self, options: &IfcOptions) -> Result<(Option<Storey>, Vec<u32>), IfcError> {
+    fn is_space(&self, id: u32) -> bool {
+        self.class.get(&id).is_some_and(|c| c == "IFCSPACE")
+    }
+
+    /// The storey to cut, its members and its spaces.
+    #[allow(clippy::type_complexity)]
+    fn choose(
+        &self,
+        options: &IfcOptions,
+    ) -> Result<(Option<Storey>, Vec<u32>, Vec<u32>), IfcError> {
         if self.levels.is_empty() {
             if let Some(want) = &options.storey {
                 return Err(IfcError::NoStorey {
@@ -592,7 +811,8 @@ impl Model {
             // order so that obstacles come out in the same order every time.
             let mut all: Vec<u32> = self.class.keys().copied().collect();
             all.sort_unstable();
-            return Ok((None, all));
+            let spaces = all.iter().copied().filter(|&i| self.is_space(i)).collect();
+            return Ok((None, all, spaces));
         }
         let pick = match &options.storey {
             Some(want) => {
@@ -614,12 +834,17 @@ impl Model {
             None => self.nearest(0.0, true),
         };
         let level = &self.levels[pick];
-        Ok((Some(level.storey.clone()), level.members.clone()))
+        Ok((
+            Some(level.storey.clone()),
+            level.members.clone(),
+            level.spaces.clone(),
+        ))
     }
 
     /// What element `id` gives when its mesh is cut at `band` (absolute
     /// elevations); `mesh` meshes a decoded element, openings subtracted,
-    /// and says what it knows to be missing from the mesh.
+    /// and says what it knows to be missing from the mesh. A class of
+    /// [`SKIP`] (a space among them) gives [`Cut::Skipped`].
     fn cut<E: std::fmt::Display>(
         &self,
         id: u32,
@@ -634,6 +859,22 @@ impl Model {
         if SKIP.contains(&class.as_str()) || !has_geometry_by_name(class) {
             return Cut::Skipped;
         }
+        self.section(id, decoder, checked, mesh, band)
+    }
+
+    /// [`Model::cut`] whatever the class: the section of product `id`'s
+    /// mesh at `band`.
+    fn section<E: std::fmt::Display>(
+        &self,
+        id: u32,
+        decoder: &mut EntityDecoder,
+        checked: &Checked,
+        mesh: impl Fn(&DecodedEntity, &mut EntityDecoder) -> Result<(Mesh, Vec<String>), E>,
+        band: [f64; 2],
+    ) -> Cut {
+        let Some(class) = self.class.get(&id) else {
+            return Cut::Skipped;
+        };
         let ifc_class = display_class(class);
         let warning = |global_id: &str, reason: String| Warning {
             global_id: global_id.to_string(),
@@ -675,21 +916,111 @@ impl Model {
             .into_iter()
             .map(|r| warning(global_id, r))
             .collect();
-        let obstacle = ObstacleDraft {
-            family: self.family(id, &entity, &ifc_class),
-            description: None,
-            name: entity.get_string(2).map(str::to_string),
-            ifc_class: Some(ifc_class.clone()),
-            material: None,
-            room: None,
-            gain_rule: Default::default(),
-            id: global_id.to_string(),
-            kind: ObstacleKind::Solid,
-            gain: None,
-            prior: None,
-            footprint: Ok(footprint),
+        Cut::Section(Box::new(Section {
+            entity,
+            ifc_class,
+            plan,
+            footprint,
+            incomplete,
+        }))
+    }
+
+    /// The room element `id` stands in, by name: the space containing it
+    /// (`IfcRelContainedInSpatialStructure`, directly or as a part of what
+    /// is), else the smallest of `rooms` whose plan holds a point of its
+    /// section `plan` (its centroid, or a point inside when that falls
+    /// outside); `None` for an element on the rooms' boundaries, as a wall
+    /// between two rooms is.
+    fn room(&self, id: u32, plan: &MultiPolygon<f64>, rooms: &[Room]) -> Option<String> {
+        if let Some(space) = self.container_space(id) {
+            return rooms.iter().find(|r| r.id == space).map(|r| r.name.clone());
+        }
+        let point = plan
+            .centroid()
+            .filter(|c| plan.contains(c))
+            .or_else(|| plan.interior_point())?;
+        rooms
+            .iter()
+            .filter_map(|r| r.plan.as_ref().map(|(p, area)| (r, p, *area)))
+            .filter(|(_, p, _)| p.contains(&point))
+            .min_by(|a, b| a.2.total_cmp(&b.2))
+            .map(|(r, _, _)| r.name.clone())
+    }
+
+    /// The space containing element `id`, or containing the whole it is a
+    /// part of; `None` when its container is another structure.
+    fn container_space(&self, id: u32) -> Option<u32> {
+        let mut at = id;
+        // Bounded: a broken file may aggregate in a cycle.
+        for _ in 0..32 {
+            if let Some(&structure) = self.container.get(&at) {
+                return self.is_space(structure).then_some(structure);
+            }
+            at = *self.whole.get(&at)?;
+        }
+        None
+    }
+
+    /// The name of element `id`'s material: of the material associated
+    /// with it, else with its type.
+    fn material(&self, id: u32, decoder: &mut EntityDecoder) -> Option<String> {
+        let own = self.material.get(&id).copied();
+        let typed = self
+            .type_of
+            .get(&id)
+            .and_then(|t| self.material.get(t))
+            .copied();
+        [own, typed]
+            .into_iter()
+            .flatten()
+            .find_map(|m| self.material_name(m, decoder, 0))
+    }
+
+    /// The name a material definition gives (`IfcMaterialSelect`): an
+    /// `IfcMaterial`'s own; a layer set's (or its usage's) thickest layer's,
+    /// the first of equals; a list's, constituent set's or profile set's (or
+    /// its usage's) first that has one.
+    fn material_name(&self, id: u32, decoder: &mut EntityDecoder, depth: u8) -> Option<String> {
+        // Bounded: a broken file may refer in a cycle.
+        if depth > 6 {
+            return None;
+        }
+        let e = decoder.decode_by_id(id).ok()?;
+        let first = |ids: Vec<u32>, decoder: &mut EntityDecoder| {
+            ids.into_iter()
+                .find_map(|m| self.material_name(m, decoder, depth + 1))
         };
-        Cut::Obstacle(Box::new(obstacle), incomplete)
+        match self.class.get(&id)?.as_str() {
+            "IFCMATERIAL" => label(&e, 0),
+            "IFCMATERIALLAYERSETUSAGE"
+            | "IFCMATERIALPROFILESETUSAGE"
+            | "IFCMATERIALPROFILESETUSAGETAPERING" => {
+                first(e.get_ref(0).into_iter().collect(), decoder)
+            }
+            "IFCMATERIALLAYER" => first(e.get_ref(0).into_iter().collect(), decoder),
+            "IFCMATERIALLAYERSET" => {
+                let mut layers: Vec<(f64, u32)> = Vec::new();
+                for layer in e.get_refs(0).unwrap_or_default() {
+                    let Ok(l) = decoder.decode_by_id(layer) else {
+                        continue;
+                    };
+                    if let Some(m) = l.get_ref(0) {
+                        layers.push((l.get_float(1).unwrap_or(0.0), m));
+                    }
+                }
+                // Stable: the first of equally thick layers stays first.
+                layers.sort_by(|a, b| b.0.total_cmp(&a.0));
+                first(layers.into_iter().map(|(_, m)| m).collect(), decoder)
+            }
+            "IFCMATERIALLIST" => first(e.get_refs(0).unwrap_or_default(), decoder),
+            "IFCMATERIALCONSTITUENTSET" | "IFCMATERIALPROFILESET" => {
+                first(e.get_refs(2).unwrap_or_default(), decoder)
+            }
+            "IFCMATERIALCONSTITUENT" | "IFCMATERIALPROFILE" => {
+                first(e.get_ref(2).into_iter().collect(), decoder)
+            }
+            _ => None,
+        }
     }
 
     /// Why an element cannot be cut as the file means it: its placement
