@@ -268,11 +268,11 @@ struct Section {
 }
 
 /// A space of the storey: its id, its obstacle name (the room's name), and
-/// its plan and area when it has a section in the band.
+/// its area and plan when it has a section in the band.
 struct Room {
     id: u32,
     name: String,
-    plan: Option<(MultiPolygon<f64>, f64)>,
+    plan: Option<(f64, MultiPolygon<f64>)>,
 }
 
 /// What one element of the storey gave.
@@ -359,14 +359,11 @@ pub fn read_until(text: &str, options: &IfcOptions, stop: &Stop) -> Result<IfcIm
         };
         match model.section(id, &mut decoder, &checked, mesh, band) {
             Cut::Section(s) => {
-                let area = s.plan.unsigned_area();
-                room.plan = Some((s.plan.clone(), area));
-                space_warnings.extend(s.incomplete.iter().cloned());
                 let zone = ObstacleDraft {
                     family: model.family(id, &s.entity, &s.ifc_class),
                     description: None,
                     name,
-                    ifc_class: Some(s.ifc_class.clone()),
+                    ifc_class: Some(s.ifc_class),
                     material: model.material(id, &mut decoder),
                     room: None,
                     gain_rule: GainRule::AbovePrior,
@@ -377,6 +374,8 @@ pub fn read_until(text: &str, options: &IfcOptions, stop: &Stop) -> Result<IfcIm
                     footprint: Ok(s.footprint),
                 };
                 zones.push((id, zone));
+                space_warnings.extend(s.incomplete);
+                room.plan = Some((s.plan.unsigned_area(), s.plan));
             }
             Cut::Warning(w) => space_warnings.push(w),
             Cut::OutsideBand | Cut::Skipped => {}
@@ -459,15 +458,17 @@ fn zone_bounds(
     warnings: &mut Vec<Warning>,
     checked: &Checked,
 ) -> Option<([f64; 2], [f64; 2])> {
+    if zones.is_empty() {
+        return None;
+    }
     let bbox = |o: &ObstacleDraft| o.footprint.as_ref().ok().map(Footprint::bbox);
+    // The same folds `Site::build` takes the extent by, so the bounds are
+    // bit for bit the ones the elements alone would give.
     let extent = elements
         .iter()
         .filter_map(bbox)
         .reduce(|a, b| a.union(&b))?
         .inflate(DEFAULT_MARGIN);
-    if zones.is_empty() {
-        return None;
-    }
     zones.retain(|(entity, z)| {
         let inside = bbox(z).is_some_and(|b: Aabb| b.intersects(&extent));
         if !inside {
@@ -941,9 +942,9 @@ impl Model {
             .or_else(|| plan.interior_point())?;
         rooms
             .iter()
-            .filter_map(|r| r.plan.as_ref().map(|(p, area)| (r, p, *area)))
-            .filter(|(_, p, _)| p.contains(&point))
-            .min_by(|a, b| a.2.total_cmp(&b.2))
+            .filter_map(|r| r.plan.as_ref().map(|(area, p)| (r, *area, p)))
+            .filter(|(_, _, p)| p.contains(&point))
+            .min_by(|a, b| a.1.total_cmp(&b.1))
             .map(|(r, _, _)| r.name.clone())
     }
 

@@ -5,11 +5,12 @@
 
 use ifc_lite_core::{EntityDecoder, build_entity_index};
 
-use super::{IfcImport, IfcOptions, read};
+use super::{IfcImport, IfcOptions, read, step, zone_bounds};
 use crate::belief::{Score, Trust};
 use crate::field::InfluenceRadius;
 use crate::planner::{Scratch, SearchParams};
-use crate::site::{GainRule, Obstacle, ObstacleKind, Point, Site, SiteLimits};
+use crate::site::footprint::{Footprint, OrientedBox};
+use crate::site::{GainRule, Obstacle, ObstacleDraft, ObstacleKind, Point, Site, SiteLimits};
 use crate::twin::Twin;
 
 fn text(stem: &str) -> String {
@@ -228,4 +229,48 @@ fn a_room_at_its_prior_leaves_every_plan_as_it_was() {
         assert_eq!(with.belief_state(room).gain, 0.0);
         assert_eq!(at(&with), at(&without));
     }
+}
+
+#[test]
+fn the_bounds_are_the_elements_and_a_space_beyond_them_is_left_out() {
+    let square = |id: &str, x: f64, y: f64| ObstacleDraft {
+        id: id.into(),
+        family: "F".into(),
+        name: None,
+        description: None,
+        ifc_class: None,
+        material: None,
+        room: None,
+        kind: ObstacleKind::Zone,
+        gain: None,
+        gain_rule: GainRule::AbovePrior,
+        prior: None,
+        footprint: Ok(Footprint::Rectangle(
+            OrientedBox::new(Point::new(x, y), [1.0, 1.0], 0.0).unwrap(),
+        )),
+    };
+    let checked = step::check(&text("bsi-wall-standard-case")).unwrap();
+    let wall = [square("wall", 0.5, 0.5)];
+    // A terrace reaching past the margin, and a garden wholly beyond it.
+    let mut zones = vec![
+        (1, square("terrace", 2.3, 0.5)),
+        (2, square("garden", 9.0, 9.0)),
+    ];
+    let mut warnings = Vec::new();
+    let bounds = zone_bounds(&wall, &mut zones, &mut warnings, &checked);
+    assert_eq!(bounds, Some(([-1.0, -1.0], [2.0, 2.0])));
+    assert_eq!(zones.len(), 1);
+    assert_eq!(zones[0].1.id, "terrace");
+    assert_eq!(warnings.len(), 1);
+    assert_eq!(warnings[0].global_id, "garden");
+    assert!(
+        warnings[0].reason.contains("outside the site's bounds"),
+        "{:?}",
+        warnings[0]
+    );
+    // No zones: the site's own rule.
+    assert_eq!(
+        zone_bounds(&wall, &mut Vec::new(), &mut warnings, &checked),
+        None
+    );
 }
