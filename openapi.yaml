@@ -924,8 +924,11 @@ paths:
                     "name": "Workstation cube",
                     "description": "Shared workstation in the middle of the work zone",
                     "ifc_class": null,
+                    "material": null,
+                    "room": null,
                     "kind": "solid",
                     "base_gain": 1.0,
+                    "gain_rule": "mean",
                     "alpha": 1.0,
                     "beta": 1.0,
                     "mean": 0.5,
@@ -939,8 +942,11 @@ paths:
                     "name": "Basic Wall 2",
                     "description": null,
                     "ifc_class": null,
+                    "material": null,
+                    "room": null,
                     "kind": "solid",
                     "base_gain": 1.0,
+                    "gain_rule": "mean",
                     "alpha": 1.0,
                     "beta": 1.0,
                     "mean": 0.5,
@@ -2094,8 +2100,11 @@ components:
         name: {type: string}
         description: {type: string}
         ifc_class: {type: string, description: "The IFC class it was imported as, e.g. IfcWallStandardCase."}
+        material: {type: string, description: "Its material's name, e.g. Leichtbeton."}
+        room: {type: string, description: "The name of the room it stands in, e.g. Küche 6."}
         kind: {type: string, enum: [solid, zone], description: "`solid` blocks, `zone` only repels. Default: solid."}
         gain: {type: number, minimum: 0, description: "The base gain λ⁰. Default: 1."}
+        gain_rule: {type: string, enum: [mean, above_prior], description: "How the belief scales the gain: `mean` (λ = mean · λ⁰) or `above_prior` (λ = λ⁰ · max(0, mean − m₀) / (1 − m₀), m₀ the prior's mean: a room, which costs nothing until raised). Default: mean."}
         prior: {$ref: "#/components/schemas/Prior"}
         footprint: {$ref: "#/components/schemas/Footprint"}
 
@@ -2218,15 +2227,18 @@ components:
 
     Obstacle:
       type: object
-      required: [id, family, name, description, ifc_class, kind, base_gain, alpha, beta, mean, variance, credible_interval_90, gain]
+      required: [id, family, name, description, ifc_class, material, room, kind, base_gain, gain_rule, alpha, beta, mean, variance, credible_interval_90, gain]
       properties:
         id: {type: string}
         family: {type: string}
         name: {type: string}
         description: {type: [string, "null"]}
-        ifc_class: {type: [string, "null"], description: "The IFC class it was imported as; null for other sources."}
+        ifc_class: {type: [string, "null"], description: "The IFC class it was imported as (`IfcSpace` for a room); null for other sources."}
+        material: {type: [string, "null"], description: "Its material's name (an IFC element's, else its type's); null when the source gives none."}
+        room: {type: [string, "null"], description: "The name of the room (an IFC space's obstacle name) it stands in; null when the source places it in none (a wall between two rooms)."}
         kind: {type: string, enum: [solid, zone]}
         base_gain: {type: number, minimum: 0}
+        gain_rule: {type: string, enum: [mean, above_prior], description: "`mean`: gain = mean · base_gain. `above_prior` (a room): gain = base_gain · max(0, mean − m₀) / (1 − m₀), m₀ the prior's mean: nothing until evidence raises the belief above its prior."}
         alpha: {type: number, exclusiveMinimum: 0}
         beta: {type: number, exclusiveMinimum: 0}
         mean: {type: number, minimum: 0, maximum: 1}
@@ -2236,7 +2248,7 @@ components:
           items: {type: number, minimum: 0, maximum: 1}
           minItems: 2
           maxItems: 2
-        gain: {type: number, minimum: 0, description: "λ = mean · base_gain"}
+        gain: {type: number, minimum: 0, description: "λ = mean · base_gain; under `above_prior`, base_gain · max(0, mean − m₀) / (1 − m₀)."}
 
     DirectScores:
       type: object
@@ -2418,8 +2430,11 @@ components:
                   name: {type: string}
                   description: {type: string}
                   ifc_class: {type: string}
+                  material: {type: string}
+                  room: {type: string}
                   kind: {type: string, enum: [solid, zone]}
                   gain: {type: number, minimum: 0}
+                  gain_rule: {type: string, enum: [mean, above_prior]}
                   prior: {$ref: "#/components/schemas/Prior"}
                   alpha: {type: number}
                   beta: {type: number}

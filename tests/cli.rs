@@ -418,6 +418,12 @@ fn convert_and_plan_cut_an_ifc_where_told() {
     // A band below the window sills leaves the windows out.
     let low = features(&["--band", "0.05,0.3"]);
     assert!(!low.is_empty() && low.len() < ground.len() && low.is_subset(&ground));
+    // Its six rooms are zones, unless left out.
+    let bare = features(&["--spaces", "false"]);
+    assert!(bare.len() + 6 == ground.len() && bare.is_subset(&ground));
+    let (code, _, err) = twinpath(&["convert", ifc, "--to", "geojson", "--spaces", "no"]);
+    assert_eq!(code, 2);
+    assert!(err.contains("--spaces"), "{err}");
     let (code, _, err) = twinpath(&["convert", ifc, "--to", "geojson", "--band", "1.8,0.05"]);
     assert_eq!(code, 2);
     assert!(err.contains("band"), "{err}");

@@ -503,7 +503,11 @@ fn an_imported_house_written_as_native_json_reads_back_equal() {
     use twinpath::formats::native;
     use twinpath::site::{Site, SiteLimits};
     let limits = SiteLimits::default();
-    let s = Site::build(import("AC20-FZK-Haus").draft, &limits).unwrap();
+    // With its rooms: their gain rule, and each element's room and material.
+    let house = ifc::read(&text("AC20-FZK-Haus"), &IfcOptions::default()).unwrap();
+    let s = Site::build(house.draft, &limits).unwrap();
+    assert!(s.obstacles().iter().any(|o| o.room.is_some()));
+    assert!(s.obstacles().iter().any(|o| o.material.is_some()));
     let back = native::from_value(native::write(&s), &limits).unwrap();
     assert_eq!(back, s, "{}", s.name());
 }

@@ -1,11 +1,12 @@
 //! Site uploads: invalid sites refused naming the fault, a new site replaying
-//! the history, a timed-out upload that changes nothing, and an IFC house.
+//! the history, a timed-out upload that changes nothing, and an IFC house
+//! with its rooms as zones or without them.
 
 mod common;
 
 use common::{
-    OBSERVATION, OBSERVATIONS, OBSTACLES, SESSION, SITE, Server, assert_detail, assert_problem,
-    fixture, obstacle, route,
+    OBSERVATION, OBSERVATIONS, OBSTACLES, PLANS, SESSION, SITE, Server, assert_detail,
+    assert_problem, fixture, obstacle, route,
 };
 use reqwest::{Method, StatusCode};
 use serde_json::{Value, json};
@@ -166,6 +167,91 @@ async fn an_ifc_house_becomes_a_site_of_its_ground_floor() {
     assert_detail(&problem, "line ");
     let (_, session) = s.get(SESSION, &route(&id, "")).await;
     assert_eq!(session["site"]["obstacles"], upper["obstacles"]);
+}
+
+#[tokio::test]
+async fn an_ifc_houses_rooms_are_zones_that_change_no_plan_unless_left_out() {
+    let s = Server::start().await;
+    let path = format!(
+        "{}/../shared/ifc/AC20-FZK-Haus.ifc",
+        env!("CARGO_MANIFEST_DIR")
+    );
+    let ifc = std::fs::read(path).unwrap();
+    let (zoned, bare) = (s.create(json!({})).await, s.create(json!({})).await);
+    let put = |id: &str, query: &str| {
+        let (s, path, ifc) = (&s, format!("{}{query}", route(id, "/site")), ifc.clone());
+        async move { s.put_raw(SITE, &path, "model/ifc", ifc).await }
+    };
+    let listed = |id: &str| {
+        let (s, path) = (&s, route(id, "/obstacles"));
+        async move {
+            s.get(OBSTACLES, &path).await.1["obstacles"]
+                .as_array()
+                .unwrap()
+                .clone()
+        }
+    };
+    let (status, uploaded) = put(&zoned, "").await;
+    assert_eq!(status, StatusCode::OK, "{uploaded}");
+    assert_eq!(uploaded["obstacles"], 19 + 6);
+    let obstacles = listed(&zoned).await;
+    let rooms: Vec<&Value> = obstacles
+        .iter()
+        .filter(|o| o["ifc_class"] == "IfcSpace")
+        .collect();
+    assert_eq!(rooms.len(), 6);
+    for r in &rooms {
+        assert_eq!(
+            (&r["kind"], &r["gain_rule"]),
+            (&json!("zone"), &json!("above_prior"))
+        );
+        assert_eq!(
+            (&r["mean"], &r["gain"], &r["room"]),
+            (&json!(0.5), &json!(0.0), &Value::Null)
+        );
+    }
+    assert!(rooms.iter().any(|r| r["name"] == "Küche 6"), "{rooms:?}");
+    // The stair stands in the living room; its material, like the windows', is wood.
+    let stair = obstacles
+        .iter()
+        .find(|o| o["ifc_class"] == "IfcStair")
+        .unwrap();
+    assert_eq!(
+        (&stair["room"], &stair["material"]),
+        (&json!("Wohnen 5"), &json!("Holz"))
+    );
+    assert_eq!(stair["gain_rule"], "mean");
+    // Left out, the rooms are gone and still name where things stand.
+    let (status, without) = put(&bare, "?spaces=false").await;
+    assert_eq!(status, StatusCode::OK, "{without}");
+    assert_eq!(without["obstacles"], 19);
+    let elements = listed(&bare).await;
+    assert!(elements.iter().all(|o| o["ifc_class"] != "IfcSpace"));
+    let elsewhere: Vec<&Value> = obstacles
+        .iter()
+        .filter(|o| o["ifc_class"] != "IfcSpace")
+        .collect();
+    assert_eq!(elements.iter().collect::<Vec<_>>(), elsewhere);
+    // From the kitchen to the bedroom: the same plan either way.
+    let plan = json!({"start": [2.5, 2.0], "goal": [9.7, 7.0]});
+    let (status, a) = s.post(PLANS, &route(&zoned, "/plans"), plan.clone()).await;
+    assert_eq!(status, StatusCode::OK, "{a}");
+    let (_, b) = s.post(PLANS, &route(&bare, "/plans"), plan).await;
+    for field in ["path", "exposure", "risk"] {
+        assert_eq!(a[field], b[field], "{field}");
+    }
+    for figure in [
+        "length",
+        "cost",
+        "min_clearance",
+        "mean_clearance",
+        "expansions",
+    ] {
+        assert_eq!(a["metrics"][figure], b["metrics"][figure], "{figure}");
+    }
+    // A value that is not a boolean is refused.
+    let (status, problem) = put(&bare, "?spaces=maybe").await;
+    assert_problem(status, &problem, 400, "malformed_query");
 }
 
 #[tokio::test]

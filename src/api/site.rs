@@ -17,7 +17,7 @@ use super::extract::{QueryParams, SessionPath, SessionTwin, body_bytes};
 use crate::formats::ifc::{Band, IfcOptions, IfcReport};
 use crate::formats::nav2::bundle::Parts;
 use crate::formats::{self, Format, ImportError, ImportOptions, Overrides, geojson, native};
-use crate::site::{ObstacleKind, Prior, SiteLimits};
+use crate::site::{GainRule, ObstacleKind, Prior, SiteLimits};
 use crate::store::SiteSummary;
 use crate::twin::Twin;
 
@@ -222,8 +222,11 @@ pub struct ObstacleView {
     name: String,
     description: Option<String>,
     ifc_class: Option<String>,
+    material: Option<String>,
+    room: Option<String>,
     kind: ObstacleKind,
     base_gain: f64,
+    gain_rule: GainRule,
     alpha: f64,
     beta: f64,
     mean: f64,
@@ -303,8 +306,11 @@ fn obstacle_views(twin: &Twin) -> Obstacles {
                 name: o.name.clone(),
                 description: o.description.clone(),
                 ifc_class: o.ifc_class.clone(),
+                material: o.material.clone(),
+                room: o.room.clone(),
                 kind: o.kind,
                 base_gain: o.base_gain,
+                gain_rule: o.gain_rule,
                 alpha: b.alpha(),
                 beta: b.beta(),
                 mean: b.mean(),
