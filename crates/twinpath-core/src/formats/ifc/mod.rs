@@ -338,7 +338,11 @@ pub fn read_until(text: &str, options: &IfcOptions, stop: &Stop) -> Result<IfcIm
         }
         mesh.map(|m| (m, incomplete))
     };
-    let (storey, members, spaces) = model.choose(options)?;
+    let Chosen {
+        storey,
+        members,
+        spaces,
+    } = model.choose(options)?;
     let elevation = storey.as_ref().map_or(0.0, |s| s.elevation);
     let band = [elevation + options.band.low, elevation + options.band.high];
     // Spaces first: the elements need their plans to know their rooms.
@@ -529,6 +533,14 @@ struct Level {
     storey: Storey,
     members: Vec<u32>,
     /// Its spaces (`IfcSpace`), aggregated under it or under its spaces.
+    spaces: Vec<u32>,
+}
+
+/// What [`Model::choose`] picks: the storey (none in a file without
+/// storeys), the elements to cut and the spaces to cut.
+struct Chosen {
+    storey: Option<Storey>,
+    members: Vec<u32>,
     spaces: Vec<u32>,
 }
 
@@ -796,11 +808,7 @@ impl Model {
     }
 
     /// The storey to cut, its members and its spaces.
-    #[allow(clippy::type_complexity)]
-    fn choose(
-        &self,
-        options: &IfcOptions,
-    ) -> Result<(Option<Storey>, Vec<u32>, Vec<u32>), IfcError> {
+    fn choose(&self, options: &IfcOptions) -> Result<Chosen, IfcError> {
         if self.levels.is_empty() {
             if let Some(want) = &options.storey {
                 return Err(IfcError::NoStorey {
@@ -813,7 +821,11 @@ impl Model {
             let mut all: Vec<u32> = self.class.keys().copied().collect();
             all.sort_unstable();
             let spaces = all.iter().copied().filter(|&i| self.is_space(i)).collect();
-            return Ok((None, all, spaces));
+            return Ok(Chosen {
+                storey: None,
+                members: all,
+                spaces,
+            });
         }
         let pick = match &options.storey {
             Some(want) => {
@@ -835,11 +847,11 @@ impl Model {
             None => self.nearest(0.0, true),
         };
         let level = &self.levels[pick];
-        Ok((
-            Some(level.storey.clone()),
-            level.members.clone(),
-            level.spaces.clone(),
-        ))
+        Ok(Chosen {
+            storey: Some(level.storey.clone()),
+            members: level.members.clone(),
+            spaces: level.spaces.clone(),
+        })
     }
 
     /// What element `id` gives when its mesh is cut at `band` (absolute
