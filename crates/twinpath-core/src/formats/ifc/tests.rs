@@ -1,7 +1,7 @@
-//! The importer on the shared real files (read in place from `../shared/ifc/`
-//! beside the checkout): spaces as zones, the room and material of each
-//! element, names as the file spells them, and plans a room at its prior
-//! leaves as they were.
+//! The importer on the public sample files the tests read in place beside
+//! the checkout (FZK-Haus, the Duplex, the BSI wall): spaces as zones, the
+//! room and material of each element, names as the file spells them, and
+//! plans a room at its prior leaves as they were.
 
 use ifc_lite_core::{EntityDecoder, build_entity_index};
 
