@@ -5,10 +5,12 @@
 //!
 //! Two sensors sit behind [`DangerSensor`]: the embedded [`Lexicon`], a
 //! deterministic reader that needs nothing, and [`llm::Llm`], any
-//! OpenAI-compatible Chat Completions endpoint.
+//! OpenAI-compatible Chat Completions endpoint, which lists the site as
+//! [`groups`] of alike obstacles and reads its answer with [`answer`].
 
 pub mod answer;
 pub mod cross_check;
+pub mod groups;
 mod lexicon;
 pub mod llm;
 

@@ -37,7 +37,7 @@ pub const MIN_PRIOR: f64 = 1e-3;
 pub const MAX_SITE_VERTICES: usize = 262_144;
 
 /// Whether the robot may drive over an obstacle.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize, Default)]
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, Serialize, Deserialize, Default)]
 #[serde(rename_all = "snake_case")]
 pub enum ObstacleKind {
     /// Blocks the cells it covers, inflated by the robot radius.
