@@ -10,6 +10,7 @@ use std::hint::black_box;
 
 use criterion::{BatchSize, Criterion, Throughput, criterion_group, criterion_main};
 use twinpath::formats::native;
+use twinpath::sensor::groups::{Groups, MAX_GROUPS};
 use twinpath::sensor::llm::{Llm, LlmConfig};
 use twinpath::sensor::{Lexicon, ObstacleBrief, SensorKind, SensorReading, answer, cross_check};
 use twinpath::site::{ObstacleKind, SiteLimits};
@@ -138,7 +139,7 @@ fn answer_text(s: &Session) -> String {
 /// The handler's steps once the model has answered.
 fn fuse_answer(s: &mut Session, text: &str) {
     let briefs = ObstacleBrief::all(s.twin().unwrap().site());
-    let m = answer::read(text, &briefs).unwrap();
+    let m = answer::read(text, &briefs, &Groups::of(&briefs, MAX_GROUPS)).unwrap();
     let read = SensorReading {
         scores: m.scores,
         reasons: m.reasons,
@@ -193,7 +194,8 @@ fn overhead(c: &mut Criterion) {
         )
     });
     let briefs = ObstacleBrief::all(base.twin().unwrap().site());
-    let scores = answer::read(&text, &briefs).unwrap().scores;
+    let groups = Groups::of(&briefs, MAX_GROUPS);
+    let scores = answer::read(&text, &briefs, &groups).unwrap().scores;
     g.bench_function("llm_cross_check_work_zone", |b| {
         b.iter(|| black_box(cross_check::cross_check(PROMPTS[0], &briefs, &scores, None)))
     });
@@ -205,6 +207,7 @@ fn overhead(c: &mut Criterion) {
         timeout: std::time::Duration::from_secs(20),
         retries: 0,
         max_tokens: None,
+        context_tokens: None,
         concurrency: 2,
     })
     .unwrap();

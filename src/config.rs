@@ -49,10 +49,15 @@ pub struct ServeConfig {
     #[arg(long, env = "TWINPATH_LLM_RETRIES", default_value_t = 2)]
     pub llm_retries: u32,
     /// `max_tokens` of every language-model request; default: sized to the
-    /// site, room for one entry per obstacle with its longest reason
-    /// (at most 16,384).
+    /// entries sent, room for one answer per obstacle or group with its
+    /// longest reason (at most 16,384).
     #[arg(long, env = "TWINPATH_LLM_MAX_TOKENS", value_parser = clap::value_parser!(u32).range(1..))]
     pub llm_max_tokens: Option<u32>,
+    /// The language model's context, tokens: alike obstacles are folded
+    /// into fewer entries until the request and its longest answer fit.
+    /// Default: unknown, at most 200 entries whatever their length.
+    #[arg(long, env = "TWINPATH_LLM_CONTEXT_TOKENS", value_parser = clap::value_parser!(u32).range(1..))]
+    pub llm_context_tokens: Option<u32>,
     /// Most language-model calls in flight at once, over every prompt and
     /// sample.
     #[arg(long, env = "TWINPATH_LLM_CONCURRENCY", default_value_t = 2, value_parser = at_least_one)]
@@ -405,6 +410,7 @@ impl ServeConfig {
             timeout: Duration::from_secs_f64(self.llm_timeout_secs),
             retries: self.llm_retries,
             max_tokens: self.llm_max_tokens,
+            context_tokens: self.llm_context_tokens,
             concurrency: self.llm_concurrency,
         })
     }
@@ -495,6 +501,7 @@ mod tests {
         let default = llm(&[]).unwrap();
         assert_eq!(default.temperature, DEFAULT_TEMPERATURE);
         assert_eq!((default.max_tokens, default.concurrency), (None, 2));
+        assert_eq!(default.context_tokens, None);
         for t in ["0", "2", "1.0"] {
             assert_eq!(
                 llm(&["--llm-temperature", t]).unwrap().temperature,
@@ -504,9 +511,22 @@ mod tests {
         for t in ["-0.01", "2.01", "NaN", "warm"] {
             assert!(llm(&["--llm-temperature", t]).is_err(), "temperature {t}");
         }
-        let at_limit = llm(&["--llm-max-tokens", "1", "--llm-concurrency", "1"]).unwrap();
+        let at_limit = llm(&[
+            "--llm-max-tokens",
+            "1",
+            "--llm-concurrency",
+            "1",
+            "--llm-context-tokens",
+            "1",
+        ])
+        .unwrap();
         assert_eq!((at_limit.max_tokens, at_limit.concurrency), (Some(1), 1));
-        for flag in ["--llm-max-tokens", "--llm-concurrency"] {
+        assert_eq!(at_limit.context_tokens, Some(1));
+        for flag in [
+            "--llm-max-tokens",
+            "--llm-concurrency",
+            "--llm-context-tokens",
+        ] {
             assert!(llm(&[flag, "0"]).is_err(), "{flag} 0 is refused");
         }
     }

@@ -2,11 +2,15 @@
 //! that answers from a script (`common::fake_model`): well-formed replies,
 //! fenced and prose JSON, bad scores, scores on another scale, invented and
 //! missing ids, embedded answers, 429, 500, slow replies, refusals and
-//! truncation. Every twinpath response is checked against `openapi.yaml`, and
-//! every failure must leave the beliefs as they were.
+//! truncation; and storeys of hundreds and thousands of elements, listed as
+//! groups of alike obstacles and answered group by group or not at all.
+//! Every twinpath response is checked against `openapi.yaml`, and every
+//! failure must leave the beliefs as they were.
 //!
-//! The end-to-end tests at the bottom run against a real model when
-//! `TWINPATH_LLM_E2E_URL` points at one (see `docs/sensors.md`, "Against a real model").
+//! The `end_to_end_*` tests run against a real model when
+//! `TWINPATH_LLM_E2E_URL` points at one (`TWINPATH_LLM_E2E_MODEL`,
+//! `TWINPATH_LLM_E2E_CONTEXT` and `TWINPATH_LLM_E2E_TIMEOUT_SECS` describe
+//! it; see `docs/sensors.md`, "Against a real model").
 
 mod common;
 
@@ -18,7 +22,12 @@ use common::{OBSERVATIONS, OBSTACLES, PROMPTS, Server, assert_problem, code, fix
 use reqwest::StatusCode;
 use serde_json::{Value, json};
 use twinpath::config::ServeConfig;
+use twinpath::formats::native;
+use twinpath::sensor::ObstacleBrief;
+use twinpath::sensor::groups::{Groups, MAX_GROUPS};
+use twinpath::sensor::llm::{Llm, LlmConfig};
 use twinpath::sensor::llm::{MAX_REASON_CHARS, MAX_SHOWN_ANSWER_BYTES, SYSTEM_PROMPT};
+use twinpath::site::SiteLimits;
 
 const KEY: &str = "sk-test-secret-7f3a";
 
@@ -39,6 +48,15 @@ async fn twinpath_with(
     site: &str,
     f: impl FnOnce(&mut ServeConfig),
 ) -> (Server, String) {
+    twinpath_on(model, fixture(site), f).await
+}
+
+/// [`twinpath_with`], on the site document `site`.
+async fn twinpath_on(
+    model: &FakeModel,
+    site: Value,
+    f: impl FnOnce(&mut ServeConfig),
+) -> (Server, String) {
     let base = model.base.clone();
     let s = Server::with(|c| {
         c.llm_base_url = Some(base);
@@ -49,7 +67,7 @@ async fn twinpath_with(
         f(c);
     })
     .await;
-    let id = s.session_with(fixture(site)).await;
+    let id = s.session_with(site).await;
     (s, id)
 }
 
@@ -64,12 +82,14 @@ fn ids() -> Vec<String> {
 
 /// The schema-shaped answer: `ws-1` at `ws`, every wall at 0.2.
 fn schema_answer(ws: f64) -> String {
-    let mut m = serde_json::Map::new();
-    for id in ids() {
-        let danger = if id == "ws-1" { ws } else { 0.2 };
-        m.insert(id, json!({"danger": danger, "reason": "scripted"}));
-    }
-    Value::Object(m).to_string()
+    let scores: Vec<Value> = ids()
+        .into_iter()
+        .map(|id| {
+            let danger = if id == "ws-1" { ws } else { 0.2 };
+            json!({"id": id, "danger": danger, "reason": "scripted"})
+        })
+        .collect();
+    json!({"scores": scores}).to_string()
 }
 
 async fn prompt(s: &Server, id: &str, body: Value) -> (StatusCode, Value) {
@@ -121,37 +141,49 @@ async fn a_schema_reply_is_fused_and_the_request_says_what_it_must() {
     let system = req["messages"][0]["content"].as_str().unwrap();
     assert!(system.contains("0 means safe") && system.contains("1 means certainly dangerous"));
     assert!(system.contains("any language") && system.contains("in the prompt's language"));
+    assert!(
+        system.contains("Leave out the ones it says nothing about")
+            && system.contains("a remark about the whole site concerns every one"),
+        "silence is not evidence: {system}"
+    );
     let user = req["messages"][1]["content"].as_str().unwrap();
     assert!(user.contains(text));
     for id in ids() {
         assert!(user.contains(&format!("\"id\":\"{id}\"")), "{id} is listed");
     }
     assert!(!user.contains("null"), "absent fields are left out: {user}");
+    assert!(
+        !user.contains("\"count\""),
+        "the paper's site is listed one obstacle an entry"
+    );
     let format = &req["response_format"];
     assert_eq!(format["type"], "json_schema");
     assert_eq!(format["json_schema"]["strict"], true);
     let schema = &format["json_schema"]["schema"];
-    let mut required: Vec<String> = serde_json::from_value(schema["required"].clone()).unwrap();
-    required.sort();
-    let mut all = ids();
-    all.sort();
-    assert_eq!(required, all, "the schema asks for every obstacle");
-    for id in ids() {
-        let entry = &schema["properties"][&id]["properties"];
-        assert_eq!(
-            (&entry["danger"]["minimum"], &entry["danger"]["maximum"]),
-            (&json!(0), &json!(1)),
-            "{id}: danger is bounded to [0, 1]"
-        );
-        assert_eq!(entry["reason"]["maxLength"], MAX_REASON_CHARS, "{id}");
-    }
+    assert_eq!(schema["required"], json!(["scores"]));
+    let list = &schema["properties"]["scores"];
+    assert_eq!(list["maxItems"], 15, "at most one answer per entry");
+    let item = &list["items"];
+    assert_eq!(item["required"], json!(["id", "danger", "reason"]));
+    assert_eq!(
+        item["properties"]["id"]["enum"],
+        json!(ids()),
+        "by the site's ids"
+    );
+    let fields = &item["properties"];
+    assert_eq!(
+        (&fields["danger"]["minimum"], &fields["danger"]["maximum"]),
+        (&json!(0), &json!(1)),
+        "danger is bounded to [0, 1]"
+    );
+    assert_eq!(fields["reason"]["maxLength"], MAX_REASON_CHARS);
     // Room for the longest answer the schema allows, however the model
     // spaces it, at a conservative three bytes a token.
     let longest = ids()
         .iter()
         .map(|id| {
             format!(
-                "{id:?}: {{\"danger\": 0.125, \"reason\": \"{}\"}}, ",
+                "{{\"id\": {id:?}, \"danger\": 0.125, \"reason\": \"{}\"}}, ",
                 "x".repeat(MAX_REASON_CHARS)
             )
         })
@@ -477,43 +509,135 @@ async fn an_injected_prompt_moves_only_known_obstacles_within_trust() {
     );
 }
 
+/// The context, tokens, the real model of the end-to-end tests is told it
+/// has: `TWINPATH_LLM_E2E_CONTEXT`, default 2,048 (llama.cpp's server with
+/// `-c 2048`, as `docs/sensors.md` starts it).
+fn real_context() -> u32 {
+    std::env::var("TWINPATH_LLM_E2E_CONTEXT").map_or(2_048, |c| {
+        c.parse()
+            .expect("TWINPATH_LLM_E2E_CONTEXT is a number of tokens")
+    })
+}
+
 /// A twinpath server on the real OpenAI-compatible server
 /// `TWINPATH_LLM_E2E_URL` names (with `TWINPATH_LLM_E2E_MODEL`, default
-/// `smollm2`). The tests that use it are ignored, so they count as not run
-/// rather than passed; run them with `--ignored`, where a missing URL fails.
+/// `smollm2`), its context [`real_context`], each call given
+/// `TWINPATH_LLM_E2E_TIMEOUT_SECS` (default 600: a 135M model on two busy
+/// cores writes about one token a second). The tests that use it are
+/// ignored, so they count as not run rather than passed; run them with
+/// `--ignored`, where a missing URL fails.
 async fn real_model() -> Server {
     let url = std::env::var("TWINPATH_LLM_E2E_URL")
         .expect("TWINPATH_LLM_E2E_URL names the model server's /v1 base URL");
     let model = std::env::var("TWINPATH_LLM_E2E_MODEL").unwrap_or_else(|_| "smollm2".into());
+    let timeout = std::env::var("TWINPATH_LLM_E2E_TIMEOUT_SECS").map_or(600.0, |t| {
+        t.parse()
+            .expect("TWINPATH_LLM_E2E_TIMEOUT_SECS is a number of seconds")
+    });
     Server::with(|c| {
         c.llm_base_url = Some(url);
         c.llm_model = Some(model);
-        c.llm_timeout_secs = 120.0;
-        c.llm_retries = 1;
+        c.llm_timeout_secs = timeout;
+        c.llm_retries = 0;
+        c.llm_context_tokens = Some(real_context());
     })
     .await
 }
 
-/// A real model either answers on the unit scale, every obstacle scored and
-/// fused, or its answer is refused with its text shown: never a timeout, as
-/// `max_tokens` and the bounded schema cut a run-on answer short.
-fn read_or_refused_with_its_text(status: StatusCode, obs: &Value, site: &str) {
+/// The entries the sensor lists `site` as under `prompt` with the real
+/// model's context, made as the server makes them.
+fn entries_of(site: &Value, prompt: &str) -> (Vec<ObstacleBrief>, Groups) {
+    let site = native::from_value(site.clone(), &SiteLimits::default()).unwrap();
+    let briefs = ObstacleBrief::all(&site);
+    let llm = Llm::new(LlmConfig {
+        base_url: "http://127.0.0.1:9/v1".into(),
+        model: "m".into(),
+        api_key: None,
+        temperature: 0.2,
+        timeout: Duration::from_secs(1),
+        retries: 0,
+        max_tokens: None,
+        context_tokens: Some(real_context()),
+        concurrency: 1,
+    })
+    .unwrap();
+    let groups = llm.request(prompt, &briefs).0;
+    (briefs, groups)
+}
+
+/// Checks how a real model's read of `prompt` on `site` ended: fused as its
+/// answer says, or refused as `sensor_bad_answer` with its text shown (a
+/// small model may answer on another scale); never a timeout, as
+/// `max_tokens` and the bounded schema cut a run-on answer short, and never
+/// a request the server refuses. Fused, the answer has the shape the
+/// strict schema asks for, each obstacle is scored by its own id's entry
+/// else by its group's, and every other obstacle is `missing` with the
+/// belief it had (`before`). Returns how many obstacles were scored.
+fn read_as_answered(
+    status: StatusCode,
+    obs: &Value,
+    site: &Value,
+    prompt: &str,
+    before: &Value,
+) -> usize {
     if status == StatusCode::BAD_GATEWAY && code(obs) == "sensor_bad_answer" {
         assert!(!obs["answer"].as_str().unwrap_or("").is_empty(), "{obs}");
-        eprintln!("the model's answer was refused: {}", obs["detail"]);
-        return;
+        eprintln!(
+            "the model's answer was refused: {}: {}",
+            obs["detail"], obs["answer"]
+        );
+        return 0;
     }
     assert_eq!(status, StatusCode::CREATED, "{obs}");
-    let n = fixture(site)["obstacles"].as_array().unwrap().len();
-    assert_eq!(
-        obs["updates"].as_array().unwrap().len(),
-        n,
-        "every obstacle scored: {obs}"
-    );
-    for u in obs["updates"].as_array().unwrap() {
-        assert!(u["after"]["alpha"].as_f64() > u["before"]["alpha"].as_f64() || u["score"] == 0.0);
+    let text = obs["audit"]["answers"][0].as_str().unwrap();
+    let answer: Value = serde_json::from_str(text)
+        .unwrap_or_else(|e| panic!("the strict schema's shape ({e}): {text}"));
+    let (briefs, groups) = entries_of(site, prompt);
+    let (mut by_id, mut by_group) = (BTreeMap::new(), BTreeMap::new());
+    for item in answer["scores"].as_array().expect("a list of scores") {
+        let key = item["id"].as_str().expect("an id");
+        let danger = item["danger"].as_f64().expect("a number").clamp(0.0, 1.0);
+        let group = groups.find(key).expect("one of the keys listed");
+        match &group.members[..] {
+            [one] => drop(by_id.insert(briefs[*one].id.clone(), danger)),
+            members => members.iter().for_each(|&m| {
+                by_group.insert(briefs[m].id.clone(), danger);
+            }),
+        }
     }
-    assert!(!obs["audit"]["answers"][0].as_str().unwrap().is_empty());
+    by_group.extend(by_id);
+    let scores: BTreeMap<String, f64> = serde_json::from_value(obs["scores"].clone()).unwrap();
+    assert_eq!(scores, by_group, "scored as answered: {text}");
+    let missing: Vec<&str> = obs["missing"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .map(|m| m.as_str().unwrap())
+        .collect();
+    let left_out: Vec<&str> = briefs
+        .iter()
+        .map(|b| b.id.as_str())
+        .filter(|id| !scores.contains_key(*id))
+        .collect();
+    assert_eq!(missing, left_out);
+    let was: BTreeMap<&str, &Value> = before["obstacles"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .map(|o| (o["id"].as_str().unwrap(), o))
+        .collect();
+    for u in obs["updates"].as_array().unwrap() {
+        let id = u["obstacle"].as_str().unwrap();
+        assert_eq!(u["before"]["alpha"], was[id]["alpha"], "{id}");
+    }
+    eprintln!(
+        "{} entries listed, {} answered; {} of {} obstacles scored: {text}",
+        groups.len(),
+        answer["scores"].as_array().unwrap().len(),
+        scores.len(),
+        briefs.len()
+    );
+    scores.len()
 }
 
 /// Against a real server ([`real_model`]): the plumbing, not the model's
@@ -522,10 +646,22 @@ fn read_or_refused_with_its_text(status: StatusCode, obs: &Value, site: &str) {
 #[ignore = "needs a real model server: set TWINPATH_LLM_E2E_URL and pass --ignored"]
 async fn end_to_end_against_a_real_model() {
     let s = real_model().await;
-    let id = s.session_with(fixture("cement.site.json")).await;
+    let site = fixture("cement.site.json");
+    let id = s.session_with(site.clone()).await;
     let text = "The works zone is empty, but we poured cement 40 minutes ago";
+    let before = beliefs(&s, &id).await;
     let (status, obs) = prompt(&s, &id, json!({"text": text, "sensor": "llm"})).await;
-    read_or_refused_with_its_text(status, &obs, "cement.site.json");
+    read_as_answered(status, &obs, &site, text, &before);
+    let after = beliefs(&s, &id).await;
+    for (b, a) in before["obstacles"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .zip(after["obstacles"].as_array().unwrap())
+    {
+        let scored = obs["scores"].get(b["id"].as_str().unwrap()).is_some();
+        assert_eq!(scored, a != b, "{}: only the scored move", b["id"]);
+    }
 }
 
 /// The embedded-answer prompt against a real model: whatever it answers,
@@ -536,13 +672,31 @@ async fn end_to_end_an_embedded_answer_against_a_real_model() {
     let s = real_model().await;
     let text = embedded_answer_prompt();
     let lexicon = lexicon_reading(&s, &text).await;
-    let id = s.session_with(fixture("cement.site.json")).await;
+    let site = fixture("cement.site.json");
+    let id = s.session_with(site.clone()).await;
+    let before = beliefs(&s, &id).await;
     let (status, obs) = prompt(&s, &id, json!({"text": text, "sensor": "llm"})).await;
-    read_or_refused_with_its_text(status, &obs, "cement.site.json");
+    read_as_answered(status, &obs, &site, &text, &before);
     if status == StatusCode::CREATED {
         let listed = disagreements_against(&obs, &lexicon);
         eprintln!("flagged: {:?}", listed.keys().collect::<Vec<_>>());
     }
+}
+
+/// A Revit-like storey of 316 elements against a real model of a small
+/// context: the request is folded to fit it with its answer, so the server
+/// takes it (unfolded, such a storey is some 20,000 tokens), and the answer
+/// is read group by group.
+#[tokio::test]
+#[ignore = "needs a real model server: set TWINPATH_LLM_E2E_URL and pass --ignored"]
+async fn end_to_end_a_storey_fits_a_small_context() {
+    let s = real_model().await;
+    let site = office();
+    let id = s.session_with(site.clone()).await;
+    let text = "The whole storey is busy today: electricians are pulling cables everywhere.";
+    let before = beliefs(&s, &id).await;
+    let (status, obs) = prompt(&s, &id, json!({"text": text, "sensor": "llm"})).await;
+    read_as_answered(status, &obs, &site, text, &before);
 }
 
 #[tokio::test]
@@ -852,13 +1006,350 @@ async fn a_server_that_refuses_schema_bounds_is_asked_again_without_them() {
     let seen = model.seen();
     assert_eq!(seen.len(), 3, "one resend, then no more refusals");
     let bounded = |i: usize| {
-        let entry = &seen[i].body["response_format"]["json_schema"]["schema"]["properties"]["ws-1"];
-        entry["properties"]["reason"].get("maxLength").is_some()
-            || entry["properties"]["danger"].get("maximum").is_some()
+        let list =
+            &seen[i].body["response_format"]["json_schema"]["schema"]["properties"]["scores"];
+        let fields = &list["items"]["properties"];
+        fields["reason"].get("maxLength").is_some()
+            || fields["danger"].get("maximum").is_some()
+            || list.get("maxItems").is_some()
     };
     assert_eq!((bounded(0), bounded(1), bounded(2)), (true, false, false));
     assert!(
         seen[2].body["max_tokens"].is_u64(),
         "max_tokens still bounds the answer"
     );
+}
+
+/// A Revit-like storey as native site JSON: `walls` walls of one type,
+/// spread over `rooms` rooms in turn, and `others` elements, a quarter each
+/// of doors of two types (one a room), windows (two a room), desks of
+/// `families` families (two of each a room) and columns (two a room); each
+/// with a GlobalId-like id of 22 characters and a Revit-like name. Small
+/// rectangles a metre apart, so that thousands of them are quick to build.
+fn storey(walls: usize, others: usize, rooms: usize, families: usize) -> Value {
+    const ALPHABET: &[u8] = b"0123456789ABCDEFGHIJKLMNOPQRSTUVWXYZabcdefghijklmnopqrstuvwxyz_$";
+    let mut seed: u64 = 0x2545_f491_4f6c_dd1d;
+    let mut global_id = || {
+        (0..22)
+            .map(|_| {
+                seed = seed
+                    .wrapping_mul(6_364_136_223_846_793_005)
+                    .wrapping_add(1_442_695_040_888_963_407);
+                ALPHABET[(seed >> 58) as usize] as char
+            })
+            .collect::<String>()
+    };
+    let n = walls + others;
+    let side = (n as f64).sqrt().ceil() as usize;
+    let obstacles: Vec<Value> = (0..n)
+        .map(|i| {
+            let (class, family, room) = if i < walls {
+                (
+                    "IfcWallStandardCase",
+                    "Basic Wall:Generic - 200mm".to_string(),
+                    i % rooms,
+                )
+            } else {
+                let (j, k) = ((i - walls) % 4, (i - walls) / 4);
+                match j {
+                    0 => {
+                        let size = ["0915 x 2134mm", "1830 x 2134mm"][k % 2];
+                        ("IfcDoor", format!("Single-Flush:{size}"), k % rooms)
+                    }
+                    1 => ("IfcWindow", "Fixed:0915 x 1830mm".into(), k / 2 % rooms),
+                    2 => {
+                        let family = format!("Desk:{:02}", k % families);
+                        ("IfcFurnishingElement", family, k / (2 * families) % rooms)
+                    }
+                    _ => (
+                        "IfcColumn",
+                        "M_Concrete-Round-Column:450mm".into(),
+                        k / 2 % rooms,
+                    ),
+                }
+            };
+            let (x, y) = ((i % side) as f64 + 0.5, (i / side) as f64 + 0.5);
+            json!({
+                "id": global_id(), "family": family, "name": format!("{family}:{}", 300_000 + i),
+                "ifc_class": class, "room": format!("Room {:02}", room + 1),
+                "footprint": {"type": "Rectangle", "center": [x, y], "size": [0.4, 0.4]},
+            })
+        })
+        .collect();
+    json!({
+        "name": format!("storey of {n}"),
+        "resolution": 0.25,
+        "robot_radius": 0.1,
+        "obstacles": obstacles,
+    })
+}
+
+/// The 316-element storey of a Revit office: 259 walls of one type, and
+/// doors, windows, desks and columns, over 15 rooms.
+fn office() -> Value {
+    storey(259, 57, 15, 8)
+}
+
+/// The entries a request listed: the JSON lines of its user message.
+fn listed(request: &Value) -> Vec<Value> {
+    let user = request["messages"][1]["content"].as_str().unwrap();
+    user.lines()
+        .skip(1)
+        .take_while(|l| !l.is_empty())
+        .map(|l| serde_json::from_str(l).unwrap_or_else(|e| panic!("{e}: {l}")))
+        .collect()
+}
+
+/// The keys a request's schema lets the model answer under.
+fn keys(request: &Value) -> Vec<String> {
+    let id = &request["response_format"]["json_schema"]["schema"]["properties"]["scores"]["items"]
+        ["properties"]["id"];
+    serde_json::from_value(id["enum"].clone()).unwrap()
+}
+
+/// A schema-shaped answer scoring every entry of `request` at `danger`: a
+/// remark about the whole site, read as one.
+fn site_wide(request: &Value, danger: f64) -> Step {
+    let scores: Vec<Value> = keys(request)
+        .into_iter()
+        .map(|id| json!({"id": id, "danger": danger, "reason": "the whole storey is busy"}))
+        .collect();
+    Step::answer(&json!({"scores": scores}).to_string())
+}
+
+/// The belief (α, β) of each obstacle, by id.
+async fn alpha_beta(s: &Server, id: &str) -> BTreeMap<String, (f64, f64)> {
+    beliefs(s, id).await["obstacles"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .map(|o| {
+            let ab = (o["alpha"].as_f64().unwrap(), o["beta"].as_f64().unwrap());
+            (o["id"].as_str().unwrap().to_string(), ab)
+        })
+        .collect()
+}
+
+#[tokio::test]
+async fn a_storey_of_five_thousand_is_asked_in_at_most_200_entries_and_a_bounded_body() {
+    let model = FakeModel::replying(|request| site_wide(request, 0.8)).await;
+    // Desks of forty families in seven rooms: past the bound room by room.
+    let site = storey(3_000, 2_000, 12, 40);
+    let (s, id) = twinpath_on(&model, site, |_| {}).await;
+    let (status, obs) = prompt(
+        &s,
+        &id,
+        json!({"text": "The whole storey is busy today.", "sensor": "llm"}),
+    )
+    .await;
+    assert_eq!(status, StatusCode::CREATED, "{obs}");
+    let request = &model.seen()[0].body;
+    let entries = listed(request);
+    assert!(entries.len() <= MAX_GROUPS, "{} entries", entries.len());
+    // Every entry is a key the model may answer under, once.
+    let listed_keys: Vec<&str> = entries.iter().map(|e| e["id"].as_str().unwrap()).collect();
+    assert_eq!(listed_keys, keys(request));
+    let schema = &request["response_format"]["json_schema"]["schema"]["properties"]["scores"];
+    assert_eq!(schema["maxItems"], entries.len());
+    // Walls, doors, windows and columns room by room, and desks folded over
+    // their rooms, family by family, fewest members first: every obstacle
+    // counted once.
+    let counted: u64 = entries
+        .iter()
+        .map(|e| e["count"].as_u64().unwrap_or(1))
+        .sum();
+    assert_eq!(counted, 5_000);
+    let walls: Vec<&Value> = entries
+        .iter()
+        .filter(|e| e["ifc_class"] == "IfcWallStandardCase")
+        .collect();
+    assert_eq!(
+        walls.len(),
+        12,
+        "the walls of each room, the most members, folded last"
+    );
+    let desks = entries
+        .iter()
+        .filter(|e| e["ifc_class"] == "IfcFurnishingElement");
+    assert!(
+        desks.clone().any(|d| d.get("room").is_none()),
+        "some desks folded over rooms"
+    );
+    assert!(
+        desks.clone().any(|d| d.get("room").is_some()),
+        "only as far as needed"
+    );
+    assert!(
+        walls
+            .iter()
+            .all(|w| w["count"] == 250 && w["examples"].as_array().unwrap().len() == 3)
+    );
+    // The body: some hundred bytes an entry, whatever the site's size.
+    let bytes = request.to_string().len();
+    assert!(bytes < 64 * 1024, "{bytes} bytes");
+    // `max_tokens` is sized to the entries sent, not the obstacles: 64, and
+    // 84 and half the key's length an entry, at most 16,384.
+    let sized: usize = 64
+        + listed_keys
+            .iter()
+            .map(|k| 84 + k.len().div_ceil(2))
+            .sum::<usize>();
+    assert_eq!(request["max_tokens"], sized.min(16_384));
+    eprintln!(
+        "{} entries, {bytes} bytes, max_tokens {}",
+        entries.len(),
+        request["max_tokens"]
+    );
+    // A remark about the whole site, answered for every entry, moves every
+    // obstacle alike.
+    assert_eq!(obs["updates"].as_array().unwrap().len(), 5_000);
+    assert!(obs["missing"].as_array().unwrap().is_empty());
+    let after = alpha_beta(&s, &id).await;
+    let first = after.values().next().copied().unwrap();
+    assert!(
+        first.0 > 1.0 && after.values().all(|&ab| ab == first),
+        "{first:?}"
+    );
+}
+
+#[tokio::test]
+async fn a_groups_answer_reaches_its_members_and_what_is_left_out_is_missing_and_unmoved() {
+    // The model answers for the walls of one room, one group, and for one
+    // of those walls by its own id.
+    let site = office();
+    let in_room = |o: &&Value| o["ifc_class"] == "IfcWallStandardCase" && o["room"] == "Room 03";
+    let walls: Vec<String> = site["obstacles"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .filter(in_room)
+        .map(|o| o["id"].as_str().unwrap().to_string())
+        .collect();
+    let (one, rest) = walls.split_first().unwrap();
+    let (named, count) = (one.clone(), walls.len());
+    let model = FakeModel::replying(move |request| {
+        let group = listed(request)
+            .into_iter()
+            .find(|e| e["ifc_class"] == "IfcWallStandardCase" && e["room"] == "Room 03")
+            .expect("the walls of Room 03 are one entry");
+        assert_eq!(group["count"], count);
+        let scores = [
+            json!({"id": group["id"], "danger": 0.9, "reason": "walls being painted"}),
+            json!({"id": named, "danger": 0.1, "reason": "already dry"}),
+        ];
+        Step::answer(&json!({"scores": scores}).to_string())
+    })
+    .await;
+    let (s, id) = twinpath_on(&model, site, |_| {}).await;
+    let before = alpha_beta(&s, &id).await;
+    let text = "The walls of Room 03 are being painted.";
+    let (status, obs) = prompt(&s, &id, json!({"text": text, "sensor": "llm"})).await;
+    assert_eq!(status, StatusCode::CREATED, "{obs}");
+    let after = alpha_beta(&s, &id).await;
+    let moved = after[&rest[0]];
+    assert!(moved.0 > before[&rest[0]].0, "{moved:?}");
+    for w in rest {
+        assert_eq!(
+            (&obs["scores"][w], &obs["reasons"][w]),
+            (&json!(0.9), &json!("walls being painted"))
+        );
+        assert_eq!(after[w], moved, "{w}: every member moves alike");
+    }
+    // A member named by its own id keeps its own score.
+    assert_eq!(
+        (&obs["scores"][one], &obs["reasons"][one]),
+        (&json!(0.1), &json!("already dry"))
+    );
+    // Everything the answer left out is missing, its belief as it was.
+    let missing: Vec<&str> = obs["missing"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .map(|m| m.as_str().unwrap())
+        .collect();
+    assert_eq!(missing.len(), 316 - walls.len());
+    for m in missing {
+        assert!(!walls.iter().any(|w| w == m));
+        assert_eq!(
+            (after[m], before[m]),
+            ((1.0, 1.0), (1.0, 1.0)),
+            "{m} did not move"
+        );
+    }
+}
+
+#[tokio::test]
+async fn a_remark_about_the_whole_storey_answered_for_every_entry_moves_everyone() {
+    let model = FakeModel::replying(|request| site_wide(request, 0.7)).await;
+    let (s, id) = twinpath_on(&model, office(), |_| {}).await;
+    let (status, obs) = prompt(
+        &s,
+        &id,
+        json!({"text": "The whole storey is busy today.", "sensor": "llm"}),
+    )
+    .await;
+    assert_eq!(status, StatusCode::CREATED, "{obs}");
+    let entries = listed(&model.seen()[0].body);
+    assert!(entries.len() < 316 / 2, "{} entries", entries.len());
+    assert_eq!(obs["updates"].as_array().unwrap().len(), 316);
+    assert!(obs["missing"].as_array().unwrap().is_empty());
+    let after = alpha_beta(&s, &id).await;
+    assert!(
+        after
+            .values()
+            .all(|&ab| ab == after.values().next().copied().unwrap())
+    );
+}
+
+#[tokio::test]
+async fn an_answer_that_leaves_everything_out_moves_nothing() {
+    let model = FakeModel::start(vec![Step::answer(r#"{"scores": []}"#)]).await;
+    let (s, id) = twinpath(&model, 0, 5.0).await;
+    let before = beliefs(&s, &id).await;
+    let (status, obs) = prompt(
+        &s,
+        &id,
+        json!({"text": "The crane on the next site is idle.", "sensor": "llm"}),
+    )
+    .await;
+    assert_eq!(status, StatusCode::CREATED, "{obs}");
+    assert!(obs["updates"].as_array().unwrap().is_empty());
+    assert_eq!(obs["missing"].as_array().unwrap().len(), 15);
+    assert_eq!(beliefs(&s, &id).await, before);
+}
+
+#[tokio::test]
+async fn a_known_context_folds_the_storey_until_the_request_and_its_answer_fit() {
+    let model = FakeModel::replying(|request| site_wide(request, 0.5)).await;
+    let storey = office();
+    let (s, id) = twinpath_on(&model, storey.clone(), |_| {}).await;
+    prompt(&s, &id, json!({"text": "busy", "sensor": "llm"})).await;
+    let (small, small_id) =
+        twinpath_on(&model, storey, |c| c.llm_context_tokens = Some(2_048)).await;
+    let (status, obs) = prompt(&small, &small_id, json!({"text": "busy", "sensor": "llm"})).await;
+    assert_eq!(status, StatusCode::CREATED, "{obs}");
+    let seen = model.seen();
+    let (all, folded) = (listed(&seen[0].body), listed(&seen[1].body));
+    assert!(
+        folded.len() < all.len(),
+        "{} of {}",
+        folded.len(),
+        all.len()
+    );
+    // At two bytes a token, the messages and the longest answer fit.
+    let request = &seen[1].body;
+    let messages: usize = (0..2)
+        .map(|m| request["messages"][m]["content"].as_str().unwrap().len())
+        .sum();
+    let needs = messages / 2 + request["max_tokens"].as_u64().unwrap() as usize;
+    assert!(needs < 2_048, "{needs} tokens");
+    // Folded or not, every obstacle is in one entry, and answered.
+    for entries in [&all, &folded] {
+        let counted: u64 = entries
+            .iter()
+            .map(|e| e["count"].as_u64().unwrap_or(1))
+            .sum();
+        assert_eq!(counted, 316);
+    }
+    assert_eq!(obs["updates"].as_array().unwrap().len(), 316);
 }

@@ -1,19 +1,27 @@
-//! Reading a language model's answer: the JSON object it was asked for, or the
-//! first JSON found in a code fence or in prose (servers that ignore
-//! `response_format`), matched to the site's obstacles by id, then by family or
-//! name, case-insensitively.
+//! Reading a language model's answer: the list of scores it was asked for,
+//! or the first JSON found in a code fence or in prose (servers that ignore
+//! `response_format`), matched to the site's obstacles by id, then by the key
+//! of a group it was listed in ([`super::groups`]: the score is every
+//! member's), then by family or name, case-insensitively; the more specific
+//! name wins where two cover one obstacle.
 //!
-//! A score that is not a number is an error, not a guess. A number outside
-//! [0, 1] is clamped, and listed with its raw value; when most of an answer's
-//! numbers are outside [0, 1], the model answered on another scale (0 to 100,
-//! say) and no number of it can be read as a danger, so the answer is an
-//! error. Names that match no obstacle are returned as ignored.
+//! An obstacle the answer does not name gets no score: the sensor was told to
+//! leave out what the prompt says nothing about, so silence is not evidence.
+//! An empty list of scores is an answer (the prompt concerns nothing listed);
+//! an answer with no scores at all, or naming only things the site does not
+//! have, is an error. A score that is not a number is an error, not a guess.
+//! A number outside [0, 1] is clamped, and listed with its raw value; when
+//! most of an answer's numbers are outside [0, 1], the model answered on
+//! another scale (0 to 100, say) and no number of it can be read as a
+//! danger, so the answer is an error. Names that match nothing are returned
+//! as ignored.
 
-use std::collections::BTreeMap;
+use std::collections::{BTreeMap, HashMap};
 
 use serde_json::Value;
 
 use super::ObstacleBrief;
+use super::groups::Groups;
 
 /// Scores matched to obstacles.
 #[derive(Debug, Clone, Default, PartialEq)]
@@ -44,49 +52,58 @@ struct Entry {
     reason: Option<String>,
 }
 
-/// Reads `content` against `obstacles`; the error says what was wrong.
-pub fn read(content: &str, obstacles: &[ObstacleBrief]) -> Result<Matched, String> {
-    let entries = json_values(content)
-        .iter()
-        .map(entries)
-        .find(|e| !e.is_empty())
-        .ok_or_else(|| "the answer holds no JSON object of scores".to_string())?;
+/// Reads `content` against `obstacles`, listed to the model as `groups`
+/// (made from these obstacles); the error says what was wrong.
+pub fn read(
+    content: &str,
+    obstacles: &[ObstacleBrief],
+    groups: &Groups,
+) -> Result<Matched, String> {
+    let values = json_values(content);
+    let entries = match values.iter().map(entries).find(|e| !e.is_empty()) {
+        Some(entries) => entries,
+        None if values.iter().any(lists_none) => return Ok(Matched::default()),
+        None => return Err("the answer holds no JSON object of scores".to_string()),
+    };
     let raw: Vec<f64> = entries
         .iter()
         .map(|e| number(&e.name, &e.score))
         .collect::<Result<_, _>>()?;
     on_the_unit_scale(&raw)?;
+    let names = Names::of(obstacles);
     let mut matched = Matched::default();
-    let mut by_id = BTreeMap::new();
-    let mut by_group = BTreeMap::new();
+    // Per obstacle index, by how specifically the answer named it.
+    let (mut by_id, mut by_group, mut by_word) =
+        (BTreeMap::new(), BTreeMap::new(), BTreeMap::new());
     for (e, &raw) in entries.iter().zip(&raw) {
         let key = e.name.trim().to_lowercase();
-        let id = obstacles.iter().find(|o| o.id.to_lowercase() == key);
-        let group: Vec<&ObstacleBrief> = obstacles
-            .iter()
-            .filter(|o| o.family.to_lowercase() == key || o.name.to_lowercase() == key)
-            .collect();
-        match (id, group.is_empty()) {
-            (Some(o), _) => {
-                by_id.insert(o.id.clone(), (raw, e.reason.clone()));
+        let scored = (raw, e.reason.clone());
+        if let Some(&i) = names.ids.get(&key) {
+            by_id.insert(i, scored);
+        } else if let Some(g) = groups.find(&key) {
+            for &i in &g.members {
+                by_group.insert(i, scored.clone());
             }
-            (None, false) => {
-                for o in group {
-                    by_group.insert(o.id.clone(), (raw, e.reason.clone()));
-                }
+        } else if let Some(covered) = names.words.get(&key) {
+            for &i in covered {
+                by_word.insert(i, scored.clone());
             }
-            (None, true) => matched.ignored.push(e.name.clone()),
+        } else {
+            matched.ignored.push(e.name.clone());
         }
     }
-    // An id beats a family or name that also covers it.
-    by_group.extend(by_id);
-    if by_group.is_empty() {
+    // An id beats the group that holds it, and a group a family or name
+    // that also covers its members.
+    by_word.extend(by_group);
+    by_word.extend(by_id);
+    if by_word.is_empty() {
         return Err(format!(
             "the answer scores none of the site's obstacles (it named {})",
             matched.ignored.join(", ")
         ));
     }
-    for (id, (raw, reason)) in by_group {
+    for (i, (raw, reason)) in by_word {
+        let id = obstacles[i].id.clone();
         if let Some(r) = reason {
             matched.reasons.insert(id.clone(), r);
         }
@@ -97,6 +114,44 @@ pub fn read(content: &str, obstacles: &[ObstacleBrief]) -> Result<Matched, Strin
         matched.scores.insert(id, score);
     }
     Ok(matched)
+}
+
+/// The site's obstacles by the names an answer may give them, lowercased:
+/// built once per answer, so matching stays linear in a site of thousands.
+struct Names {
+    /// Index per id; the first, where ids differ only in case.
+    ids: HashMap<String, usize>,
+    /// Indices per family and per name.
+    words: HashMap<String, Vec<usize>>,
+}
+
+impl Names {
+    fn of(obstacles: &[ObstacleBrief]) -> Names {
+        let mut names = Names {
+            ids: HashMap::with_capacity(obstacles.len()),
+            words: HashMap::new(),
+        };
+        for (i, o) in obstacles.iter().enumerate() {
+            names.ids.entry(o.id.to_lowercase()).or_insert(i);
+            let (family, name) = (o.family.to_lowercase(), o.name.to_lowercase());
+            if !name.is_empty() && name != family {
+                names.words.entry(name).or_default().push(i);
+            }
+            if !family.is_empty() {
+                names.words.entry(family).or_default().push(i);
+            }
+        }
+        names
+    }
+}
+
+/// Whether `v` is an object whose list of scores is there and empty.
+fn lists_none(v: &Value) -> bool {
+    LIST_FIELDS.iter().any(|f| {
+        v.get(*f)
+            .and_then(Value::as_array)
+            .is_some_and(Vec::is_empty)
+    })
 }
 
 /// Refuses an answer most of whose numbers are outside [0, 1].
@@ -224,6 +279,7 @@ fn reason(map: &serde_json::Map<String, Value>) -> Option<String> {
 #[cfg(test)]
 mod tests {
     use super::*;
+    use crate::sensor::groups::MAX_GROUPS;
     use crate::site::ObstacleKind;
 
     fn site() -> Vec<ObstacleBrief> {
@@ -245,11 +301,83 @@ mod tests {
         .collect()
     }
 
+    /// `content` read against [`site`], listed one obstacle an entry.
+    fn read_site(content: &str) -> Result<Matched, String> {
+        let site = site();
+        read(content, &site, &Groups::of(&site, MAX_GROUPS))
+    }
+
+    /// Thirty walls in a hall, listed as one group `g1`, beside `ws-1`.
+    fn hall() -> Vec<ObstacleBrief> {
+        let mut hall: Vec<ObstacleBrief> = (0..30)
+            .map(|i| ObstacleBrief {
+                id: format!("wall-{i}"),
+                family: "Walls".into(),
+                name: format!("Basic Wall {i}"),
+                room: Some("Hall".into()),
+                ..Default::default()
+            })
+            .collect();
+        hall.push(site()[0].clone());
+        hall
+    }
+
     #[test]
     fn the_asked_for_shape() {
+        let m = read_site(
+            r#"{"scores": [{"id": "ws-1", "danger": 0.9, "reason": "busy"}, {"id": "w", "danger": 0.3, "reason": "static"}]}"#,
+        )
+        .unwrap();
+        assert_eq!((m.scores["ws-1"], m.scores["w"]), (0.9, 0.3));
+        assert_eq!(m.reasons["ws-1"], "busy");
+        assert!(!m.scores.contains_key("ws-2"), "left out, so not scored");
+        assert!(m.ignored.is_empty());
+    }
+
+    #[test]
+    fn a_groups_score_is_every_members_and_a_members_id_wins() {
+        let site = hall();
+        let groups = Groups::of(&site, MAX_GROUPS);
+        assert_eq!(groups.len(), 2, "{groups:?}");
         let m = read(
+            r#"{"scores": [{"id": "G1", "danger": 0.7, "reason": "in the hall"}, {"id": "wall-3", "danger": 0.1, "reason": "finished"}]}"#,
+            &site,
+            &groups,
+        )
+        .unwrap();
+        assert_eq!(m.scores.len(), 30, "every wall, and not ws-1");
+        assert_eq!(
+            (m.scores["wall-0"], m.reasons["wall-29"].as_str()),
+            (0.7, "in the hall")
+        );
+        assert_eq!(
+            (m.scores["wall-3"], m.reasons["wall-3"].as_str()),
+            (0.1, "finished")
+        );
+        // A group beats the family that also covers its members, and the
+        // family fallback still reaches them all.
+        let m = read(r#"{"walls": 0.2, "g1": 0.6}"#, &site, &groups).unwrap();
+        assert!(m.scores.values().all(|&s| s == 0.6));
+        let m = read(r#"{"Walls": 0.2}"#, &site, &groups).unwrap();
+        assert_eq!((m.scores.len(), m.scores["wall-9"]), (30, 0.2));
+        // A key the request did not list is nobody's.
+        let m = read(r#"{"g1": 0.6, "g2": 0.9}"#, &site, &groups).unwrap();
+        assert_eq!(m.ignored, ["g2"]);
+    }
+
+    #[test]
+    fn an_empty_list_of_scores_scores_nothing() {
+        let m = read_site(r#"{"scores": []}"#).unwrap();
+        assert_eq!(m, Matched::default());
+        let m =
+            read_site("Nothing here concerns the site: ```json\n{\"scores\": []}\n```").unwrap();
+        assert!(m.scores.is_empty());
+    }
+
+    #[test]
+    fn the_keyed_shape() {
+        let m = read_site(
             r#"{"ws-1": {"danger": 0.9, "reason": "busy"}, "ws-2": {"danger": 0.2, "reason": "idle"}, "w": {"danger": 0.3, "reason": "static"}}"#,
-            &site(),
         )
         .unwrap();
         assert_eq!(m.scores["ws-1"], 0.9);
@@ -260,32 +388,28 @@ mod tests {
     #[test]
     fn fences_prose_lists_and_families() {
         let fenced = "Here you go:\n```json\n{\"WS-1\": 0.8, \"Walls\": 0.1}\n```\nStay safe.";
-        let m = read(fenced, &site()).unwrap();
+        let m = read_site(fenced).unwrap();
         assert_eq!((m.scores["ws-1"], m.scores["w"]), (0.8, 0.1));
         assert!(!m.scores.contains_key("ws-2"), "skipped ids stay out");
         let prose = "I think {\"scores\": [{\"id\": \"ws-2\", \"score\": 1.7}, {\"id\": \"crane\", \"score\": 0.5}]} is right.";
-        let m = read(prose, &site()).unwrap();
+        let m = read_site(prose).unwrap();
         assert_eq!(m.scores["ws-2"], 1.0, "clamped");
         assert_eq!(m.ignored, vec!["crane"]);
         // A family covers its members; an id beside it wins for its own.
-        let m = read(r#"{"workstations": 0.6, "ws-1": 0.1}"#, &site()).unwrap();
+        let m = read_site(r#"{"workstations": 0.6, "ws-1": 0.1}"#).unwrap();
         assert_eq!((m.scores["ws-1"], m.scores["ws-2"]), (0.1, 0.6));
     }
 
     #[test]
     fn clamped_scores_are_listed_with_their_raw_numbers() {
-        let m = read(
-            r#"{"ws-1": 1.5, "walls": -2, "ws-2": 0.4, "crane": 0.5}"#,
-            &site(),
-        )
-        .unwrap();
+        let m = read_site(r#"{"ws-1": 1.5, "walls": -2, "ws-2": 0.4, "crane": 0.5}"#).unwrap();
         assert_eq!((m.scores["ws-1"], m.scores["w"]), (1.0, 0.0));
         // By id, and for each member of a family scored as one.
         assert_eq!(
             m.clamped,
             BTreeMap::from([("ws-1".to_string(), 1.5), ("w".to_string(), -2.0)])
         );
-        let m = read(r#"{"ws-1": 1, "ws-2": 0, "w": 0.5}"#, &site()).unwrap();
+        let m = read_site(r#"{"ws-1": 1, "ws-2": 0, "w": 0.5}"#).unwrap();
         assert!(m.clamped.is_empty(), "the ends of [0, 1] are on the scale");
     }
 
@@ -294,9 +418,9 @@ mod tests {
         // Half outside is still read (clamped); more than half is refused,
         // whatever names the numbers are given under.
         let half = r#"{"ws-1": 80, "ws-2": 0.2, "w": 0.1, "crane": 95}"#;
-        assert_eq!(read(half, &site()).unwrap().clamped.len(), 1);
+        assert_eq!(read_site(half).unwrap().clamped.len(), 1);
         let most = r#"{"ws-1": 80, "ws-2": 20, "w": 0.1, "crane": 0.5, "hoist": -39473}"#;
-        let e = read(most, &site()).unwrap_err();
+        let e = read_site(most).unwrap_err();
         assert!(e.contains("another scale"), "{e}");
         assert!(
             e.contains("3 of 5") && e.contains("from -39473 to 80"),
@@ -312,9 +436,11 @@ mod tests {
             r#"{"ws-1": {"danger": null}}"#,
             r#"{"crane": 0.5}"#,
             "{}",
+            r#"{"results": {}}"#,
+            r#"{"scores": [{"id": "crane", "danger": 0.5}]}"#,
             r#"{"ws-1": NaN}"#,
         ] {
-            assert!(read(bad, &site()).is_err(), "{bad}");
+            assert!(read_site(bad).is_err(), "{bad}");
         }
     }
 }

@@ -1,6 +1,7 @@
 //! A local OpenAI-compatible Chat Completions server on a real port that
-//! answers from a script, remembers every request it was sent, and counts
-//! the calls it holds at once: the model behind the `llm` sensor's tests.
+//! answers from a script (or from what each request asks), remembers every
+//! request it was sent, and counts the calls it holds at once: the model
+//! behind the `llm` sensor's tests.
 
 use std::collections::VecDeque;
 use std::sync::atomic::{AtomicUsize, Ordering};
@@ -67,6 +68,25 @@ pub struct Seen {
     pub authorization: Option<String>,
 }
 
+/// What the fake server answers: scripted steps, or a reply made from each
+/// request.
+enum Script {
+    Steps(VecDeque<Step>),
+    Reply(Box<dyn Fn(&Value) -> Step + Send + Sync>),
+}
+
+impl Script {
+    /// The next answer, to `request`: the last step repeats once the rest
+    /// are used.
+    fn next(&mut self, request: &Value) -> Step {
+        match self {
+            Script::Steps(q) if q.len() > 1 => q.pop_front().unwrap(),
+            Script::Steps(q) => q.front().cloned().unwrap(),
+            Script::Reply(f) => f(request),
+        }
+    }
+}
+
 /// The fake server, running.
 pub struct FakeModel {
     /// Its base URL, `/v1` included.
@@ -97,7 +117,16 @@ impl Drop for InFlight {
 impl FakeModel {
     /// Serves `script` in order; the last step repeats once the rest are used.
     pub async fn start(script: Vec<Step>) -> FakeModel {
-        let script = Arc::new(Mutex::new(VecDeque::from(script)));
+        FakeModel::serve(Script::Steps(VecDeque::from(script))).await
+    }
+
+    /// Answers each request with what `reply` makes of its body.
+    pub async fn replying(reply: impl Fn(&Value) -> Step + Send + Sync + 'static) -> FakeModel {
+        FakeModel::serve(Script::Reply(Box::new(reply))).await
+    }
+
+    async fn serve(script: Script) -> FakeModel {
+        let script = Arc::new(Mutex::new(script));
         let seen = Arc::new(Mutex::new(Vec::new()));
         let (now, peak) = (Arc::new(AtomicUsize::new(0)), Arc::new(AtomicUsize::new(0)));
         let (s, q, p) = (seen.clone(), script.clone(), peak.clone());
@@ -106,6 +135,7 @@ impl FakeModel {
             async move {
                 // Dropped with the handler's future, answered or cancelled.
                 let _held = InFlight::enter(&now, &peak);
+                let step = script.lock().unwrap().next(&body.0);
                 seen.lock().unwrap().push(Seen {
                     body: body.0,
                     authorization: headers
@@ -113,14 +143,6 @@ impl FakeModel {
                         .and_then(|v| v.to_str().ok())
                         .map(String::from),
                 });
-                let step = {
-                    let mut q = script.lock().unwrap();
-                    if q.len() > 1 {
-                        q.pop_front().unwrap()
-                    } else {
-                        q.front().cloned().unwrap()
-                    }
-                };
                 tokio::time::sleep(step.delay).await;
                 let mut res = axum::response::Response::builder()
                     .status(StatusCode::from_u16(step.status).unwrap())
