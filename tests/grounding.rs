@@ -350,10 +350,12 @@ async fn rooms_change_no_plan_until_one_is_raised() {
             .values()
             .all(|o| o.class != "IfcSpace")
     );
+    // Kitchen to living room, office to bedroom through the hall, kitchen
+    // to hall.
     let pairs = [
-        ([1.0, 1.0], [11.0, 9.0]),
-        ([2.0, 8.5], [10.5, 1.5]),
-        ([0.5, 5.0], [11.5, 5.0]),
+        ([1.5, 1.5], [10.0, 2.0]),
+        ([2.0, 8.0], [10.0, 8.0]),
+        ([1.5, 2.5], [6.0, 5.0]),
     ];
     for (start, goal) in pairs {
         assert_eq!(

@@ -141,7 +141,13 @@ async fn prompts_in_spanish_and_german_read_in_their_language() {
         assert!(o["scores"]["ws-1"].as_f64().unwrap() > 0.6, "{text}: {o}");
         let reason = o["reasons"]["ws-1"].as_str().unwrap();
         assert!(reason.ends_with(&format!("read in {language}")), "{reason}");
-        assert!(o["missing"].as_array().unwrap().is_empty());
+        // Only the workstation is spoken of: the rest is silence, not fused.
+        let missing = o["missing"].as_array().unwrap();
+        let updates = o["updates"].as_array().unwrap();
+        assert_eq!(updates.len(), 1, "{o}");
+        assert_eq!(updates[0]["obstacle"], "ws-1", "{o}");
+        assert_eq!(missing.len(), 14, "every wall is missing: {o}");
+        assert!(missing.contains(&json!("wall-2")), "{o}");
     }
 }
 

@@ -753,6 +753,14 @@ impl DangerSensor for Llm {
             reading.failed_samples = failed;
             reading.disagreements =
                 cross_check::cross_check(prompt, obstacles, &reading.scores, language);
+            // What the model left out is silence: under `unmentioned:
+            // base_rate` it is fused at the lexicon's base rate of its kind.
+            let bases = super::Lexicon.base_rates(obstacles);
+            for (o, base) in obstacles.iter().zip(bases) {
+                if !reading.scores.contains_key(&o.id) {
+                    reading.unmentioned.insert(o.id.clone(), base);
+                }
+            }
             Ok(reading)
         })
     }

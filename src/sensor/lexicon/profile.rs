@@ -364,7 +364,14 @@ impl Site {
 }
 
 impl Gathered {
-    /// Reads one clause of an obstacle's family and name in `language`,
+    /// Adds kind `c`, read in `field`, keeping the first field that gave it.
+    fn kind(&mut self, c: Concept, field: Field) {
+        if self.concepts.insert(c) {
+            self.sources.push((c, field));
+        }
+    }
+
+    /// Reads one clause of an obstacle's family, name, material or room in `language`,
     /// adding the words that point at it to `words`. A word's meaning counts
     /// in the first language of [`Language::ALL`] that lists it, so a family
     /// in English reads as it always has.
@@ -381,11 +388,7 @@ impl Gathered {
             let decides = language == Language::English || english.lookup(&raw[i..]).is_none();
             for m in meaning.iter().filter(|_| decides) {
                 match m {
-                    Meaning::Target(c) | Meaning::Working(c) => {
-                        if self.concepts.insert(*c) {
-                            self.sources.push((*c, field));
-                        }
-                    }
+                    Meaning::Target(c) | Meaning::Working(c) => self.kind(*c, field),
                     Meaning::Cue(w, _) => self.own += w,
                     _ => {}
                 }
