@@ -199,18 +199,7 @@ fn overhead(c: &mut Criterion) {
     g.bench_function("llm_cross_check_work_zone", |b| {
         b.iter(|| black_box(cross_check::cross_check(PROMPTS[0], &briefs, &scores, None)))
     });
-    let llm = Llm::new(LlmConfig {
-        base_url: "http://127.0.0.1:9/v1".into(),
-        model: "bench".into(),
-        api_key: None,
-        temperature: 0.2,
-        timeout: std::time::Duration::from_secs(20),
-        retries: 0,
-        max_tokens: None,
-        context_tokens: None,
-        concurrency: 2,
-    })
-    .unwrap();
+    let llm = Llm::new(LlmConfig::new("http://127.0.0.1:9/v1", "bench")).unwrap();
     g.bench_function("llm_request_body_work_zone", |b| {
         b.iter(|| black_box(llm.request(PROMPTS[1], &briefs)))
     });

@@ -550,15 +550,8 @@ fn entries_of(site: &Value, prompt: &str) -> (Vec<ObstacleBrief>, Groups) {
     let site = native::from_value(site.clone(), &SiteLimits::default()).unwrap();
     let briefs = ObstacleBrief::all(&site);
     let llm = Llm::new(LlmConfig {
-        base_url: "http://127.0.0.1:9/v1".into(),
-        model: "m".into(),
-        api_key: None,
-        temperature: 0.2,
-        timeout: Duration::from_secs(1),
-        retries: 0,
-        max_tokens: None,
         context_tokens: Some(real_context()),
-        concurrency: 1,
+        ..LlmConfig::new("http://127.0.0.1:9/v1", "m")
     })
     .unwrap();
     let groups = llm.request(prompt, &briefs).0;

@@ -115,6 +115,25 @@ pub struct LlmConfig {
     pub concurrency: usize,
 }
 
+impl LlmConfig {
+    /// Settings for `model` at `base_url`: no key, the service's default
+    /// temperature, 20 s a call, no retries, `max_tokens` sized to the
+    /// entries, no known context, two calls at once.
+    pub fn new(base_url: impl Into<String>, model: impl Into<String>) -> LlmConfig {
+        LlmConfig {
+            base_url: base_url.into(),
+            model: model.into(),
+            api_key: None,
+            temperature: crate::config::DEFAULT_TEMPERATURE,
+            timeout: Duration::from_secs(20),
+            retries: 0,
+            max_tokens: None,
+            context_tokens: None,
+            concurrency: 2,
+        }
+    }
+}
+
 impl std::fmt::Debug for LlmConfig {
     fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
         f.debug_struct("LlmConfig")
@@ -860,15 +879,8 @@ mod tests {
 
     fn sensor(context_tokens: Option<u32>) -> Llm {
         Llm::new(LlmConfig {
-            base_url: "http://127.0.0.1:9/v1".into(),
-            model: "m".into(),
-            api_key: None,
-            temperature: 0.2,
-            timeout: Duration::from_secs(1),
-            retries: 0,
-            max_tokens: None,
             context_tokens,
-            concurrency: 1,
+            ..LlmConfig::new("http://127.0.0.1:9/v1", "m")
         })
         .unwrap()
     }
