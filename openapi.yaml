@@ -68,6 +68,7 @@ paths:
             text/html:
               schema: {type: string}
               example: "<!doctype html>\n<html lang=\"en\">\n<head>\n<meta charset=\"utf-8\">\n<title>twinpath</title>…"
+        "403": {$ref: "#/components/responses/Forbidden"}
   /viewer/{name}:
     get:
       tags: [viewer]
@@ -106,6 +107,7 @@ paths:
           content:
             application/problem+json:
               schema: {$ref: "#/components/schemas/Problem"}
+        "403": {$ref: "#/components/responses/Forbidden"}
   /healthz:
     get:
       tags: [operations]
@@ -151,6 +153,7 @@ paths:
                 info:
                   title: twinpath
                   version: 0.1.0
+        "403": {$ref: "#/components/responses/Forbidden"}
   /docs:
     get:
       tags: [operations]
@@ -175,6 +178,7 @@ paths:
               example: |
                 <!doctype html>
                 <html lang="en"><head><title>twinpath API</title>
+        "403": {$ref: "#/components/responses/Forbidden"}
   /metrics:
     get:
       tags: [operations]
@@ -282,6 +286,7 @@ paths:
                 }
         "400": {$ref: "#/components/responses/Malformed"}
         "401": {$ref: "#/components/responses/Unauthorized"}
+        "403": {$ref: "#/components/responses/Forbidden"}
         "422": {$ref: "#/components/responses/Invalid"}
         "503": {$ref: "#/components/responses/Timeout"}
     post:
@@ -375,6 +380,8 @@ paths:
                 }
         "400": {$ref: "#/components/responses/Malformed"}
         "401": {$ref: "#/components/responses/Unauthorized"}
+        "403": {$ref: "#/components/responses/Forbidden"}
+        "415": {$ref: "#/components/responses/NotJson"}
         "413": {$ref: "#/components/responses/TooLarge"}
         "422": {$ref: "#/components/responses/Invalid"}
         "503": {$ref: "#/components/responses/Timeout"}
@@ -442,6 +449,7 @@ paths:
                 }
         "400": {$ref: "#/components/responses/Malformed"}
         "401": {$ref: "#/components/responses/Unauthorized"}
+        "403": {$ref: "#/components/responses/Forbidden"}
         "404": {$ref: "#/components/responses/NotFound"}
         "503": {$ref: "#/components/responses/Timeout"}
         "409": {$ref: "#/components/responses/NotCaughtUp"}
@@ -458,6 +466,7 @@ paths:
             X-Request-Id: {$ref: "#/components/headers/XRequestId"}
         "400": {$ref: "#/components/responses/Malformed"}
         "401": {$ref: "#/components/responses/Unauthorized"}
+        "403": {$ref: "#/components/responses/Forbidden"}
         "404": {$ref: "#/components/responses/NotFound"}
         "503": {$ref: "#/components/responses/Timeout"}
         "409": {$ref: "#/components/responses/NotCaughtUp"}
@@ -531,6 +540,7 @@ paths:
         "304": {$ref: "#/components/responses/NotModified"}
         "400": {$ref: "#/components/responses/Malformed"}
         "401": {$ref: "#/components/responses/Unauthorized"}
+        "403": {$ref: "#/components/responses/Forbidden"}
         "404": {$ref: "#/components/responses/NotFound"}
         "409":
           description: "`no_site`; `not_exportable`: the site lies over a Nav2 map; or `not_caught_up` (see `min_seq`)."
@@ -699,6 +709,7 @@ paths:
                     }
         "400": {$ref: "#/components/responses/Malformed"}
         "401": {$ref: "#/components/responses/Unauthorized"}
+        "403": {$ref: "#/components/responses/Forbidden"}
         "404": {$ref: "#/components/responses/NotFound"}
         "413": {$ref: "#/components/responses/TooLarge"}
         "415":
@@ -788,6 +799,7 @@ paths:
         "304": {$ref: "#/components/responses/NotModified"}
         "400": {$ref: "#/components/responses/Malformed"}
         "401": {$ref: "#/components/responses/Unauthorized"}
+        "403": {$ref: "#/components/responses/Forbidden"}
         "404": {$ref: "#/components/responses/NotFound"}
         "409":
           description: "`no_site`; `not_exportable`: `crs=wgs84` of a site that is not georeferenced; or `not_caught_up` (see `min_seq`)."
@@ -832,6 +844,7 @@ paths:
         "304": {$ref: "#/components/responses/NotModified"}
         "400": {$ref: "#/components/responses/Malformed"}
         "401": {$ref: "#/components/responses/Unauthorized"}
+        "403": {$ref: "#/components/responses/Forbidden"}
         "404": {$ref: "#/components/responses/NotFound"}
         "409": {$ref: "#/components/responses/NoSite"}
         "503": {$ref: "#/components/responses/Timeout"}
@@ -860,6 +873,7 @@ paths:
         "304": {$ref: "#/components/responses/NotModified"}
         "400": {$ref: "#/components/responses/Malformed"}
         "401": {$ref: "#/components/responses/Unauthorized"}
+        "403": {$ref: "#/components/responses/Forbidden"}
         "404": {$ref: "#/components/responses/NotFound"}
         "409": {$ref: "#/components/responses/NoSite"}
         "503": {$ref: "#/components/responses/Timeout"}
@@ -888,6 +902,7 @@ paths:
         "304": {$ref: "#/components/responses/NotModified"}
         "400": {$ref: "#/components/responses/Malformed"}
         "401": {$ref: "#/components/responses/Unauthorized"}
+        "403": {$ref: "#/components/responses/Forbidden"}
         "404": {$ref: "#/components/responses/NotFound"}
         "409": {$ref: "#/components/responses/NoSite"}
         "503": {$ref: "#/components/responses/Timeout"}
@@ -962,6 +977,7 @@ paths:
         "304": {$ref: "#/components/responses/NotModified"}
         "400": {$ref: "#/components/responses/Malformed"}
         "401": {$ref: "#/components/responses/Unauthorized"}
+        "403": {$ref: "#/components/responses/Forbidden"}
         "404": {$ref: "#/components/responses/NotFound"}
         "409": {$ref: "#/components/responses/NoSite"}
         "503": {$ref: "#/components/responses/Timeout"}
@@ -1020,6 +1036,8 @@ paths:
                 }
         "400": {$ref: "#/components/responses/Malformed"}
         "401": {$ref: "#/components/responses/Unauthorized"}
+        "403": {$ref: "#/components/responses/Forbidden"}
+        "415": {$ref: "#/components/responses/NotJson"}
         "404": {$ref: "#/components/responses/NotFound"}
         "409": {$ref: "#/components/responses/NoSite"}
         "413": {$ref: "#/components/responses/TooLarge"}
@@ -1098,6 +1116,7 @@ paths:
                 }
         "400": {$ref: "#/components/responses/Malformed"}
         "401": {$ref: "#/components/responses/Unauthorized"}
+        "403": {$ref: "#/components/responses/Forbidden"}
         "404": {$ref: "#/components/responses/NotFound"}
         "422": {$ref: "#/components/responses/Invalid"}
         "503": {$ref: "#/components/responses/Timeout"}
@@ -1126,6 +1145,7 @@ paths:
             X-Request-Id: {$ref: "#/components/headers/XRequestId"}
         "400": {$ref: "#/components/responses/Malformed"}
         "401": {$ref: "#/components/responses/Unauthorized"}
+        "403": {$ref: "#/components/responses/Forbidden"}
         "404": {$ref: "#/components/responses/NotFound"}
         "503": {$ref: "#/components/responses/Timeout"}
         "409": {$ref: "#/components/responses/NotCaughtUp"}
@@ -1198,6 +1218,8 @@ paths:
                 }
         "400": {$ref: "#/components/responses/Malformed"}
         "401": {$ref: "#/components/responses/Unauthorized"}
+        "403": {$ref: "#/components/responses/Forbidden"}
+        "415": {$ref: "#/components/responses/NotJson"}
         "404": {$ref: "#/components/responses/NotFound"}
         "409": {$ref: "#/components/responses/NoSite"}
         "413": {$ref: "#/components/responses/TooLarge"}
@@ -1374,6 +1396,8 @@ paths:
                 }
         "400": {$ref: "#/components/responses/Malformed"}
         "401": {$ref: "#/components/responses/Unauthorized"}
+        "403": {$ref: "#/components/responses/Forbidden"}
+        "415": {$ref: "#/components/responses/NotJson"}
         "404": {$ref: "#/components/responses/NotFound"}
         "409": {$ref: "#/components/responses/NoSite"}
         "413": {$ref: "#/components/responses/TooLarge"}
@@ -1441,6 +1465,7 @@ paths:
         "304": {$ref: "#/components/responses/NotModified"}
         "400": {$ref: "#/components/responses/Malformed"}
         "401": {$ref: "#/components/responses/Unauthorized"}
+        "403": {$ref: "#/components/responses/Forbidden"}
         "404": {$ref: "#/components/responses/NotFound"}
         "409": {$ref: "#/components/responses/NoSite"}
         "422": {$ref: "#/components/responses/Invalid"}
@@ -1550,6 +1575,7 @@ paths:
                       data: {type: string, contentMediaType: application/json, contentSchema: {$ref: "#/components/schemas/ResetEvent"}}
         "400": {$ref: "#/components/responses/Malformed"}
         "401": {$ref: "#/components/responses/Unauthorized"}
+        "403": {$ref: "#/components/responses/Forbidden"}
         "404": {$ref: "#/components/responses/NotFound"}
         "503":
           description: "`too_many_subscribers`: the session has `TWINPATH_EVENTS_MAX_SUBSCRIBERS` streams open; a place frees when one closes (a client gone without closing is noticed at its next heartbeat). Or `timeout`, `overloaded`."
@@ -1683,6 +1709,36 @@ components:
             "instance": "/v1/sessions/82295fd0-f1bd-48dc-ab76-e01081d998a3",
             "code": "unauthorized"
             }
+    Forbidden:
+      description: "`host_not_allowed`: the `Host` is not one the server answers to (`--allowed-hosts`), as a page rebound by DNS sends; or `origin_not_allowed`: with no API keys set, a change asked by a page of another origin (`Origin` neither this server's nor one of `--cors-origins`)."
+      headers:
+        X-Request-Id: {$ref: "#/components/headers/XRequestId"}
+      content:
+        application/problem+json:
+          schema: {$ref: "#/components/schemas/Problem"}
+          example: {
+            "type": "https://twinpath.dev/problems/host_not_allowed",
+            "title": "The server does not answer to that Host",
+            "status": 403,
+            "detail": "this server answers to 127.0.0.1, ::1, localhost, not `evil.example:8080`: start it with `--allowed-hosts evil.example` (TWINPATH_ALLOWED_HOSTS) to reach it by that name",
+            "instance": "/v1/sessions",
+            "code": "host_not_allowed"
+            }
+    NotJson:
+      description: "`unsupported_media_type`: a body sent without a JSON media type (`application/json`, or `application/*+json`); an empty body needs none."
+      headers:
+        X-Request-Id: {$ref: "#/components/headers/XRequestId"}
+      content:
+        application/problem+json:
+          schema: {$ref: "#/components/schemas/Problem"}
+          example: {
+            "type": "https://twinpath.dev/problems/unsupported_media_type",
+            "title": "The body's media type is not one this endpoint reads",
+            "status": 415,
+            "detail": "the body is sent as `text/plain`; this endpoint reads JSON: send `Content-Type: application/json` (`curl --json`)",
+            "instance": "/v1/sessions",
+            "code": "unsupported_media_type"
+            }
     NotFound:
       description: "`unknown_session`, `unknown_observation` or `not_found`."
       headers:
@@ -1802,6 +1858,8 @@ components:
             - malformed_multipart
             - invalid_idempotency_key
             - unauthorized
+            - host_not_allowed
+            - origin_not_allowed
             - unknown_session
             - unknown_observation
             - not_found
@@ -1995,7 +2053,7 @@ components:
       type: object
       additionalProperties: false
       properties:
-        name: {type: string}
+        name: {type: string, maxLength: 1024}
         settings: {$ref: "#/components/schemas/SettingsPatch"}
         site: {$ref: "#/components/schemas/Site"}
 
@@ -2105,13 +2163,13 @@ components:
       required: [id, family, footprint]
       additionalProperties: false
       properties:
-        id: {type: string, minLength: 1}
-        family: {type: string}
-        name: {type: string}
-        description: {type: string}
-        ifc_class: {type: string, description: "The IFC class it was imported as, e.g. IfcWallStandardCase."}
-        material: {type: string, description: "Its material's name, e.g. Leichtbeton."}
-        room: {type: string, description: "The name of the room it stands in, e.g. Küche 6."}
+        id: {type: string, minLength: 1, maxLength: 256}
+        family: {type: string, maxLength: 1024}
+        name: {type: string, maxLength: 1024}
+        description: {type: string, maxLength: 4096}
+        ifc_class: {type: string, maxLength: 1024, description: "The IFC class it was imported as, e.g. IfcWallStandardCase."}
+        material: {type: string, maxLength: 1024, description: "Its material's name, e.g. Leichtbeton."}
+        room: {type: string, maxLength: 1024, description: "The name of the room it stands in, e.g. Küche 6."}
         kind: {type: string, enum: [solid, zone], description: "`solid` blocks, `zone` only repels. Default: solid."}
         gain: {type: number, minimum: 0, description: "The base gain λ⁰. Default: 1."}
         gain_rule: {type: string, enum: [mean, above_prior], description: "How the belief scales the gain: `mean` (λ = mean · λ⁰) or `above_prior` (λ = λ⁰ · max(0, mean − m₀) / (1 − m₀), m₀ the prior's mean: a room, which costs nothing until raised). Default: mean."}
@@ -2120,11 +2178,11 @@ components:
 
     Site:
       type: object
-      description: Native site JSON (design.md). `bounds` defaults to the obstacles' extent plus 1 m.
+      description: "Native site JSON. `bounds` defaults to the obstacles' extent plus 1 m. Every text is bounded (in characters, whatever the format it came in): an id 256, a name, family, IFC class, material or room 1,024, a description 4,096; longer is 422 `invalid_site` naming the obstacle and the field."
       required: [obstacles]
       additionalProperties: false
       properties:
-        name: {type: string}
+        name: {type: string, maxLength: 1024}
         resolution: {type: number, exclusiveMinimum: 0, description: "Cell side, metres. Default: 0.05."}
         robot_radius: {type: number, minimum: 0, description: "Solids and base-map cells are inflated by it, metres. Default: 0.15."}
         bounds:
@@ -2269,22 +2327,23 @@ components:
           type: object
           description: Danger score in [0, 1] per obstacle id.
           minProperties: 1
+          propertyNames: {maxLength: 256}
           additionalProperties: {type: number, minimum: 0, maximum: 1}
         trust: {type: number, exclusiveMinimum: 0, maximum: 1000000}
         half_life_s: {type: [number, "null"], exclusiveMinimum: 0, maximum: 3200000000, description: "This reading's half-life, seconds (else the session's)."}
-        source: {type: string}
+        source: {type: string, maxLength: 256}
 
     PromptRequest:
       type: object
       required: [text]
       additionalProperties: false
       properties:
-        text: {type: string, minLength: 1}
+        text: {type: string, minLength: 1, maxLength: 4096, description: "At most `TWINPATH_MAX_PROMPT_BYTES` bytes (default 4,096) once trimmed: longer is 413 `prompt_too_long`."}
         trust: {type: number, exclusiveMinimum: 0, maximum: 1000000}
         sensor: {type: string, enum: [lexicon, llm]}
         samples: {type: integer, minimum: 1, maximum: 16}
         half_life_s: {type: [number, "null"], exclusiveMinimum: 0, maximum: 3200000000, description: "This reading's half-life, seconds (else the session's)."}
-        source: {type: string}
+        source: {type: string, maxLength: 256}
         language:
           type: string
           enum: [en, es, de]
@@ -2435,13 +2494,13 @@ components:
               properties:
                 type: object
                 properties:
-                  id: {type: [string, number]}
-                  family: {type: string}
-                  name: {type: string}
-                  description: {type: string}
-                  ifc_class: {type: string}
-                  material: {type: string}
-                  room: {type: string}
+                  id: {type: [string, number], maxLength: 256}
+                  family: {type: string, maxLength: 1024}
+                  name: {type: string, maxLength: 1024}
+                  description: {type: string, maxLength: 4096}
+                  ifc_class: {type: string, maxLength: 1024}
+                  material: {type: string, maxLength: 1024}
+                  room: {type: string, maxLength: 1024}
                   kind: {type: string, enum: [solid, zone]}
                   gain: {type: number, minimum: 0}
                   gain_rule: {type: string, enum: [mean, above_prior]}

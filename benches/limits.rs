@@ -4,12 +4,16 @@
 //!   socket open (the peer), with 2,000 idle sockets open under the default
 //!   connection cap, and with 2,000 idle sockets against a cap of 1,000 (every
 //!   request evicts an idle socket to get in);
+//! - `/healthz` latency while 1,000 uploads trickle their bodies and 1,000
+//!   event streams are held open (each reopened whenever the server closes or
+//!   refuses it), at the cap of a 1,024-file limit (`--max-connections 960`);
 //! - the server's peak RSS (`VmHWM`) for the zip bomb: 10 × 256 MiB of zeros
 //!   in a ~2.6 MB zip, and for 8 concurrent uploads of a maximal PNG map
 //!   (2048 × 2048, the default `--max-cells`, 16-bit RGBA), against a small
 //!   map upload as the peer.
 //!
-//! `cargo bench --bench limits`. Prints lines; bounded in count.
+//! `cargo bench --bench limits` (`-- --only healthz` or `-- --only memory`
+//! for one half). Prints lines; bounded in count.
 
 use std::io::Write;
 use std::time::{Duration, Instant};
@@ -53,6 +57,105 @@ async fn idle_sockets(base: &str, n: usize) -> Vec<TcpStream> {
     open
 }
 
+/// One attacker: an upload that announces a megabyte and sends a byte every
+/// 100 ms, opened again whenever the server closes or refuses it, until
+/// `stop`.
+async fn trickle(addr: String, stop: tokio::sync::watch::Receiver<bool>) {
+    use tokio::io::AsyncWriteExt;
+    let head = "POST /v1/sessions HTTP/1.1\r\nhost: 127.0.0.1\r\ncontent-type: application/json\r\ncontent-length: 1000000\r\n\r\n{\"name\":\"";
+    while !*stop.borrow() {
+        let Ok(mut c) = TcpStream::connect(&addr).await else {
+            tokio::time::sleep(Duration::from_millis(100)).await;
+            continue;
+        };
+        if c.write_all(head.as_bytes()).await.is_ok() {
+            while !*stop.borrow() && c.write_all(b"x").await.is_ok() {
+                tokio::time::sleep(Duration::from_millis(100)).await;
+            }
+        }
+        tokio::time::sleep(Duration::from_millis(100)).await;
+    }
+}
+
+/// One attacker: an event stream of session `id`, read and held, opened
+/// again 200 ms after the server ends or refuses it, until `stop`.
+async fn listen(addr: String, id: String, mut stop: tokio::sync::watch::Receiver<bool>) {
+    use tokio::io::{AsyncReadExt, AsyncWriteExt};
+    let get = format!("GET /v1/sessions/{id}/events HTTP/1.1\r\nhost: 127.0.0.1\r\n\r\n");
+    let mut buf = vec![0u8; 4096];
+    while !*stop.borrow() {
+        if let Ok(mut c) = TcpStream::connect(&addr).await
+            && c.write_all(get.as_bytes()).await.is_ok()
+        {
+            loop {
+                tokio::select! {
+                    n = c.read(&mut buf) => if !matches!(n, Ok(n) if n > 0) { break },
+                    _ = stop.changed() => return,
+                }
+            }
+        }
+        tokio::time::sleep(Duration::from_millis(200)).await;
+    }
+}
+
+/// `/healthz` while `uploads` trickling uploads and `streams` event streams
+/// (over 64 sessions, so the server's cap binds before any session's)
+/// besiege a server started with `args`.
+async fn besieged(label: &str, args: &[&str], uploads: usize, streams: usize) {
+    let served = server::Served::start(args, &[]).await;
+    let client = reqwest::Client::new();
+    let mut ids = Vec::new();
+    for _ in 0..64 {
+        ids.push(served.session(&client, &serde_json::Value::Null).await);
+    }
+    let addr = served.base.trim_start_matches("http://").to_string();
+    let (stop, stopped) = tokio::sync::watch::channel(false);
+    let mut set = tokio::task::JoinSet::new();
+    for _ in 0..uploads {
+        set.spawn(trickle(addr.clone(), stopped.clone()));
+    }
+    for k in 0..streams {
+        set.spawn(listen(
+            addr.clone(),
+            ids[k % ids.len()].clone(),
+            stopped.clone(),
+        ));
+    }
+    // Let the siege settle: every attacker connected, refused or cut once.
+    tokio::time::sleep(Duration::from_secs(5)).await;
+    let started = Instant::now();
+    let lat = probe(&served.base).await;
+    let metrics = client
+        .get(format!("{}/metrics", served.base))
+        .send()
+        .await
+        .unwrap()
+        .text()
+        .await
+        .unwrap();
+    let read = |name: &str| -> f64 {
+        metrics
+            .lines()
+            .filter(|l| l.starts_with(name))
+            .filter_map(|l| l.rsplit(' ').next()?.parse::<f64>().ok())
+            .sum()
+    };
+    println!(
+        "healthz, {label}: p50 {:.2} ms, p99 {:.2} ms, max {:.2} ms ({PROBES} probes in {:.2} s); \
+         streams open {}, uploads refused {}, bodies cut {}, connections evicted {}",
+        server::pct(&lat, 0.5),
+        server::pct(&lat, 0.99),
+        server::pct(&lat, 1.0),
+        started.elapsed().as_secs_f64(),
+        read("twinpath_event_subscribers"),
+        read("twinpath_uploads_refused_total"),
+        read("twinpath_connections_timed_out_total{phase=\"body\"}"),
+        read("twinpath_connections_evicted_total"),
+    );
+    let _ = stop.send(true);
+    set.abort_all();
+}
+
 async fn healthz_rows() {
     for (label, idle, args) in [
         ("no idle socket (peer)", 0, &[][..]),
@@ -76,6 +179,15 @@ async fn healthz_rows() {
         );
         drop(held);
     }
+    let cap = ["--max-connections", "960"];
+    besieged("--max-connections 960, no siege (peer)", &cap, 0, 0).await;
+    besieged(
+        "--max-connections 960, 1,000 trickling uploads and 1,000 event streams",
+        &cap,
+        1_000,
+        1_000,
+    )
+    .await;
 }
 
 /// A zip of `files`, deflated.
@@ -181,6 +293,12 @@ async fn main() {
     // The idle sockets are this process's files too.
     let limit = twinpath::server::nofile::raise();
     println!("open-file limit of the bench: {limit:?}");
-    healthz_rows().await;
-    bomb_rows().await;
+    // `-- --only healthz` or `-- --only memory` runs one half.
+    let only = server::arg("--only", String::new());
+    if only.is_empty() || only == "healthz" {
+        healthz_rows().await;
+    }
+    if only.is_empty() || only == "memory" {
+        bomb_rows().await;
+    }
 }

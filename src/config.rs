@@ -70,6 +70,12 @@ pub struct ServeConfig {
         hide_env_values = true
     )]
     pub api_keys: Vec<String>,
+    /// Host names the server answers to, comma-separated (`*` for any). Default:
+    /// the bound address and `localhost` (bound to `0.0.0.0` or `::`, any IP
+    /// address and this machine's name too); any other `Host` is 403
+    /// `host_not_allowed`, which stops DNS rebinding.
+    #[arg(long, env = "TWINPATH_ALLOWED_HOSTS", value_delimiter = ',')]
+    pub allowed_hosts: Vec<String>,
     /// Browser origins allowed by CORS, comma-separated (`*` for any); none sends no CORS headers.
     #[arg(long, env = "TWINPATH_CORS_ORIGINS", value_delimiter = ',')]
     pub cors_origins: Vec<String>,
@@ -106,6 +112,16 @@ pub struct ServeConfig {
     /// else the connection is closed, seconds.
     #[arg(long, env = "TWINPATH_BODY_TIMEOUT_SECS", default_value_t = 30.0, value_parser = positive_secs)]
     pub body_timeout_secs: f64,
+    /// Slowest a request's body may arrive, bytes a second on average after
+    /// its first 2 s (0 for no minimum): a slower one is closed, so a trickle
+    /// cannot hold its place for the whole body timeout.
+    #[arg(long, env = "TWINPATH_MIN_UPLOAD_RATE", default_value_t = 1024.0, value_parser = rate)]
+    pub min_upload_rate: f64,
+    /// Most requests whose bodies are arriving at once; one more is 503
+    /// `overloaded` before its body is read. Default: a quarter of the
+    /// connection cap.
+    #[arg(long, env = "TWINPATH_MAX_UPLOADS", value_parser = at_least_one)]
+    pub max_uploads: Option<usize>,
     /// A kept-alive connection waiting this long for its next request is
     /// closed, seconds.
     #[arg(long, env = "TWINPATH_KEEP_ALIVE_SECS", default_value_t = 60.0, value_parser = positive_secs)]
@@ -205,6 +221,10 @@ pub struct ServeConfig {
     /// `too_many_subscribers`.
     #[arg(long, env = "TWINPATH_EVENTS_MAX_SUBSCRIBERS", default_value_t = crate::store::events::DEFAULT_MAX_SUBSCRIBERS, value_parser = at_least_one)]
     pub events_max_subscribers: usize,
+    /// Most event streams open at once over every session; one more is 503
+    /// `overloaded`. Default: a quarter of the connection cap.
+    #[arg(long, env = "TWINPATH_EVENTS_MAX_STREAMS", value_parser = at_least_one)]
+    pub events_max_streams: Option<usize>,
     /// An event stream with nothing to say sends a heartbeat (a comment
     /// line) this often, seconds; at most half the keep-alive, so a quiet
     /// stream is never closed as idle.
@@ -260,6 +280,16 @@ fn nats_url(s: &str) -> Result<String, String> {
     }
 }
 
+/// A rate in bytes a second: finite, zero or more.
+fn rate(s: &str) -> Result<f64, String> {
+    match s.parse::<f64>() {
+        Ok(v) if v.is_finite() && v >= 0.0 => Ok(v),
+        _ => Err(format!(
+            "`{s}` must be a number of bytes a second, 0 or more"
+        )),
+    }
+}
+
 /// A count of at least 1.
 fn at_least_one(s: &str) -> Result<usize, String> {
     match s.parse::<usize>() {
@@ -301,17 +331,28 @@ impl ServeConfig {
         } else {
             0
         };
+        use crate::server::connections::Limits;
         let derived = crate::server::nofile::connection_cap(nofile, reserved);
-        crate::server::connections::Limits {
+        let max_connections = self
+            .max_connections
+            .map_or(derived, |m| usize::try_from(m).unwrap_or(usize::MAX));
+        Limits {
             timeouts: crate::server::connections::Timeouts {
                 header: Duration::from_secs_f64(self.header_timeout_secs),
                 body: Duration::from_secs_f64(self.body_timeout_secs),
                 idle: Duration::from_secs_f64(self.keep_alive_secs),
+                min_body_rate: self.min_upload_rate,
             },
-            max_connections: self
-                .max_connections
-                .map_or(derived, |m| usize::try_from(m).unwrap_or(usize::MAX)),
+            max_connections,
+            max_uploads: self.max_uploads.unwrap_or(Limits::quarter(max_connections)),
         }
+    }
+
+    /// Most event streams open at once under a connection cap of
+    /// `max_connections`.
+    pub fn max_streams(&self, max_connections: usize) -> usize {
+        self.events_max_streams
+            .unwrap_or(crate::server::connections::Limits::quarter(max_connections))
     }
 
     /// The bounds of each session's events.
@@ -413,6 +454,36 @@ impl ServeConfig {
             context_tokens: self.llm_context_tokens,
             concurrency: self.llm_concurrency,
         })
+    }
+
+    /// What these settings cannot mean, said before the server starts: keys
+    /// given that are all empty (`TWINPATH_API_KEYS=","` would otherwise
+    /// leave the API open to everyone), and CORS for every origin without
+    /// keys (any web page in the world could then drive the server through
+    /// its visitors' browsers).
+    pub fn check(&self) -> Result<(), String> {
+        // An empty value (`TWINPATH_API_KEYS=`, as compose writes an unset
+        // variable) is no keys, deliberately; separators or blanks alone are
+        // a mistake.
+        let empty = matches!(self.api_keys.as_slice(), [] | [_])
+            && self.api_keys.iter().all(String::is_empty);
+        if !empty && self.keys().is_empty() {
+            return Err(
+                "--api-keys (TWINPATH_API_KEYS) is set but names no key: give at least one \
+                 non-empty key, or unset it to run without keys"
+                    .into(),
+            );
+        }
+        let every_origin = self.cors_origins.iter().any(|o| o.trim() == "*");
+        if every_origin && self.keys().is_empty() {
+            return Err(
+                "--cors-origins '*' without --api-keys lets any web page change this server \
+                 from its visitors' browsers: name the origins (--cors-origins \
+                 https://dashboard.example), or set --api-keys"
+                    .into(),
+            );
+        }
+        Ok(())
     }
 
     /// The API keys, empty entries dropped.
@@ -551,5 +622,50 @@ mod tests {
         for n in ["0", "6"] {
             assert!(parse(&["--nats-replicas", n]).is_err());
         }
+    }
+
+    #[test]
+    fn keys_that_name_no_key_and_cors_for_all_without_keys_refuse_to_start() {
+        for bad in [
+            &["--api-keys", ","][..],
+            &["--api-keys", " , "],
+            &["--cors-origins", "*"],
+        ] {
+            let c = parse(bad).unwrap();
+            assert!(c.check().is_err(), "{bad:?} starts");
+        }
+        for good in [
+            &[][..],
+            &["--api-keys", ""],
+            &["--api-keys", "k1,"],
+            &["--cors-origins", "https://dash.example"],
+            &["--cors-origins", "*", "--api-keys", "k1"],
+        ] {
+            let c = parse(good).unwrap();
+            assert_eq!(c.check(), Ok(()), "{good:?}");
+        }
+    }
+
+    #[test]
+    fn uploads_and_event_streams_take_a_quarter_of_the_connections_unless_told() {
+        let c = parse(&["--max-connections", "100"]).unwrap();
+        let limits = c.connection_limits(None);
+        assert_eq!((limits.max_uploads, c.max_streams(100)), (25, 25));
+        let c = parse(&[
+            "--max-connections",
+            "100",
+            "--max-uploads",
+            "7",
+            "--events-max-streams",
+            "9",
+        ])
+        .unwrap();
+        assert_eq!(
+            (c.connection_limits(None).max_uploads, c.max_streams(100)),
+            (7, 9)
+        );
+        assert_eq!(c.connection_limits(None).timeouts.min_body_rate, 1024.0);
+        assert!(parse(&["--min-upload-rate", "-1"]).is_err());
+        assert!(parse(&["--max-uploads", "0"]).is_err());
     }
 }

@@ -261,6 +261,9 @@ metrics_table! {
     CONNECTIONS_REFUSED: Counter = "twinpath_connections_refused_total", Count,
         [],
         "New connections closed at once at the connection cap, every open one being busy";
+    UPLOADS_REFUSED: Counter = "twinpath_uploads_refused_total", Count,
+        [],
+        "Requests answered 503 before their body was read, that many bodies arriving already (--max-uploads)";
     ACCEPT_ERRORS: Counter = "twinpath_accept_errors_total", Count,
         [],
         "Accepts that failed, running out of file descriptors among other causes";

@@ -16,7 +16,7 @@ use tokio::net::TcpStream;
 /// test instead of hanging it.
 const BOUND: Duration = Duration::from_secs(15);
 
-const HEALTHZ: &[u8] = b"GET /healthz HTTP/1.1\r\nhost: t\r\n\r\n";
+const HEALTHZ: &[u8] = b"GET /healthz HTTP/1.1\r\nhost: 127.0.0.1\r\n\r\n";
 
 async fn connect(s: &Server) -> TcpStream {
     TcpStream::connect(s.base.trim_start_matches("http://"))
@@ -103,7 +103,7 @@ async fn slow_headers_are_cut_off_without_an_answer() {
     let mut silent = connect(&s).await;
     let mut partial = connect(&s).await;
     partial
-        .write_all(b"GET /healthz HTTP/1.1\r\nhost: t\r\n")
+        .write_all(b"GET /healthz HTTP/1.1\r\nhost: 127.0.0.1\r\n")
         .await
         .unwrap();
     healthy(&s).await;
@@ -125,7 +125,7 @@ async fn a_slow_body_is_cut_off_while_others_are_served() {
     .await;
     let mut slow = connect(&s).await;
     slow.write_all(
-        b"POST /v1/sessions HTTP/1.1\r\nhost: t\r\ncontent-type: application/json\r\ncontent-length: 100\r\n\r\n{\"site\":",
+        b"POST /v1/sessions HTTP/1.1\r\nhost: 127.0.0.1\r\ncontent-type: application/json\r\ncontent-length: 100\r\n\r\n{\"site\":",
     )
     .await
     .unwrap();
@@ -184,4 +184,98 @@ async fn healthz_answers_while_idle_sockets_fill_the_cap() {
     }
     assert_eq!(evicted, 48, "the oldest idle sockets made room");
     assert!(s.metric("twinpath_connections_evicted_total").await >= 48.0);
+}
+
+/// Opens a request to create a session whose body (`length` bytes
+/// announced) has only begun: the connection is then uploading.
+async fn begin_upload(s: &Server, length: usize) -> TcpStream {
+    let mut c = connect(s).await;
+    let head = format!(
+        "POST /v1/sessions HTTP/1.1\r\nhost: 127.0.0.1\r\ncontent-type: application/json\r\ncontent-length: {length}\r\n\r\n{{\"name\":\""
+    );
+    c.write_all(head.as_bytes()).await.unwrap();
+    c
+}
+
+/// The status line the server sends on `stream` unasked, within the bound.
+async fn status_line(stream: &mut TcpStream) -> String {
+    let mut buf = [0u8; 4096];
+    let n = tokio::time::timeout(BOUND, stream.read(&mut buf))
+        .await
+        .expect("an answer within the bound")
+        .unwrap();
+    String::from_utf8_lossy(&buf[..n])
+        .lines()
+        .next()
+        .unwrap_or("")
+        .to_string()
+}
+
+#[tokio::test]
+async fn a_body_trickling_below_the_minimum_rate_is_closed_long_before_the_body_timeout() {
+    let s = Server::with(|c| {
+        c.body_timeout_secs = 120.0;
+        c.min_upload_rate = 1024.0;
+    })
+    .await;
+    let mut slow = begin_upload(&s, 100_000).await;
+    // One byte every 100 ms: 10 B/s, far under 1 KiB/s. Closed within the
+    // 15 s bound, which is an eighth of the body timeout.
+    let trickle = async {
+        loop {
+            tokio::time::sleep(Duration::from_millis(100)).await;
+            if slow.write_all(b"x").await.is_err() {
+                return;
+            }
+        }
+    };
+    tokio::time::timeout(BOUND, trickle)
+        .await
+        .expect("the trickle is cut off within the bound");
+    healthy(&s).await;
+    // A body sent at once is served as always.
+    let (status, _) = s
+        .post(
+            common::SESSIONS,
+            common::SESSIONS,
+            serde_json::json!({"name": "quick"}),
+        )
+        .await;
+    assert_eq!(status, StatusCode::CREATED);
+}
+
+#[tokio::test]
+async fn bodies_past_the_upload_cap_are_503_at_once_and_short_requests_still_get_in() {
+    let s = Server::with(|c| {
+        c.max_connections = Some(16);
+        c.max_uploads = Some(4);
+        c.min_upload_rate = 0.0;
+        c.body_timeout_secs = 120.0;
+    })
+    .await;
+    let mut held = Vec::new();
+    for _ in 0..4 {
+        held.push(begin_upload(&s, 1_000).await);
+    }
+    // Let the four reach their bodies before the fifth.
+    tokio::time::sleep(Duration::from_millis(300)).await;
+    let mut fifth = begin_upload(&s, 1_000).await;
+    assert_eq!(
+        status_line(&mut fifth).await,
+        "HTTP/1.1 503 Service Unavailable"
+    );
+    assert!(s.metric("twinpath_uploads_refused_total").await >= 1.0);
+    // Health, and requests with no body, are served beside the four.
+    for _ in 0..20 {
+        healthy(&s).await;
+    }
+    let (status, _) = s.get(common::SESSIONS, common::SESSIONS).await;
+    assert_eq!(status, StatusCode::OK);
+    // One upload finishing frees its place.
+    let rest = format!("{}\"}}", "a".repeat(1_000 - "{\"name\":\"".len() - 2));
+    held[0].write_all(rest.as_bytes()).await.unwrap();
+    assert_eq!(status_line(&mut held[0]).await, "HTTP/1.1 201 Created");
+    let mut sixth = begin_upload(&s, 13).await;
+    sixth.write_all(b"ok\"}").await.unwrap();
+    assert_eq!(status_line(&mut sixth).await, "HTTP/1.1 201 Created");
 }

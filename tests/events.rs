@@ -247,6 +247,23 @@ async fn a_resume_older_than_the_ring_is_reset_and_one_inside_it_is_not() {
     // An id of another session's stream (or of none) is reset too.
     let mut foreign = Stream::open(&server, &id, Some("0123456789ab-3")).await;
     assert_eq!(foreign.event().await.event, "reset");
+    // One that is not ASCII (as a proxy may pass through) is no id of ours.
+    let res = server
+        .client
+        .get(format!("{}{}", server.base, route(&id, "/events")))
+        .header(
+            "last-event-id",
+            reqwest::header::HeaderValue::from_bytes("é-3".as_bytes()).unwrap(),
+        )
+        .send()
+        .await
+        .unwrap();
+    let mut unreadable = Stream {
+        response: res,
+        buffer: String::new(),
+    };
+    assert_eq!(unreadable.item().await.unwrap().comment, "twinpath events");
+    assert_eq!(unreadable.event().await.event, "reset");
     // An empty one is none: the stream starts now.
     let mut fresh = Stream::open(&server, &id, Some("")).await;
     fresh.sees_observed(&server, &id, 0.6).await;
@@ -345,7 +362,7 @@ async fn at_the_connection_cap_the_idle_connection_goes_not_the_stream() {
     let mut idle = tokio::net::TcpStream::connect(server.base.trim_start_matches("http://"))
         .await
         .unwrap();
-    idle.write_all(b"GET /healthz HTTP/1.1\r\nhost: t\r\n\r\n")
+    idle.write_all(b"GET /healthz HTTP/1.1\r\nhost: 127.0.0.1\r\n\r\n")
         .await
         .unwrap();
     let mut buf = [0u8; 1024];
@@ -368,17 +385,11 @@ async fn the_servers_shutdown_ends_open_streams() {
     let config = twinpath::config::ServeConfig::for_tests();
     let listener = tokio::net::TcpListener::bind(config.bind).await.unwrap();
     let base = format!("http://{}", listener.local_addr().unwrap());
-    let limits = config.connection_limits(twinpath::server::nofile::current());
     let state = twinpath::api::AppState::new(config);
     let (stop, stopped) = tokio::sync::oneshot::channel::<()>();
-    let served = tokio::spawn(twinpath::server::serve_on(
-        listener,
-        state,
-        limits,
-        async move {
-            let _ = stopped.await;
-        },
-    ));
+    let served = tokio::spawn(twinpath::server::serve_on(listener, state, async move {
+        let _ = stopped.await;
+    }));
     let s = Server::at(&base);
     let id = s.create(json!({})).await;
     // Raw: the stream is read chunk by chunk as it comes.
@@ -433,4 +444,54 @@ async fn a_dashboard_on_another_origin_may_resume_with_last_event_id() {
         .unwrap()
         .to_lowercase();
     assert!(allowed.contains("last-event-id"), "{allowed}");
+}
+
+#[tokio::test]
+async fn event_streams_past_the_servers_cap_are_refused_and_health_still_answers() {
+    let s = Server::with(|c| {
+        c.max_connections = Some(32);
+        c.events_max_streams = Some(3);
+    })
+    .await;
+    let (a, b) = (s.create(json!({})).await, s.create(json!({})).await);
+    let mut open = Vec::new();
+    for id in [&a, &b, &a] {
+        open.push(Stream::open(&s, id, None).await);
+    }
+    // A fourth, on either session: the server's cap, not the session's.
+    let res = s
+        .client
+        .get(format!("{}{}", s.base, route(&b, "/events")))
+        .send()
+        .await
+        .unwrap();
+    let (status, headers, problem) = s.judge(reqwest::Method::GET, EVENTS, res).await;
+    common::assert_problem(status, &problem, 503, "overloaded");
+    common::assert_detail(&problem, "limit of 3 event streams");
+    assert!(headers.contains_key("retry-after"));
+    let health = reqwest::Client::new()
+        .get(format!("{}/healthz", s.base))
+        .send()
+        .await
+        .unwrap();
+    assert_eq!(health.status(), StatusCode::OK);
+    // A stream closed frees its place.
+    drop(open.pop());
+    let deadline = tokio::time::Instant::now() + Duration::from_secs(10);
+    loop {
+        let res = s
+            .client
+            .get(format!("{}{}", s.base, route(&b, "/events")))
+            .send()
+            .await
+            .unwrap();
+        if res.status() == StatusCode::OK {
+            break;
+        }
+        assert!(
+            tokio::time::Instant::now() < deadline,
+            "the place came back"
+        );
+        tokio::time::sleep(Duration::from_millis(100)).await;
+    }
 }

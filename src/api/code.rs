@@ -43,6 +43,8 @@ codes! {
     MalformedMultipart = "malformed_multipart", BAD_REQUEST, "The multipart upload cannot be read";
     InvalidIdempotencyKey = "invalid_idempotency_key", BAD_REQUEST, "The Idempotency-Key is not valid";
     Unauthorized = "unauthorized", UNAUTHORIZED, "A valid API key is needed";
+    HostNotAllowed = "host_not_allowed", FORBIDDEN, "The server does not answer to that Host";
+    OriginNotAllowed = "origin_not_allowed", FORBIDDEN, "A page of another origin may not change this server";
     UnknownSession = "unknown_session", NOT_FOUND, "No such session";
     UnknownObservation = "unknown_observation", NOT_FOUND, "No such observation";
     NotFound = "not_found", NOT_FOUND, "No such route";
@@ -52,7 +54,7 @@ codes! {
     NotCaughtUp = "not_caught_up", CONFLICT, "This replica has not applied the change asked for yet";
     PayloadTooLarge = "payload_too_large", PAYLOAD_TOO_LARGE, "The body is over the limit";
     PromptTooLong = "prompt_too_long", PAYLOAD_TOO_LARGE, "The prompt is over the limit";
-    UnsupportedMediaType = "unsupported_media_type", UNSUPPORTED_MEDIA_TYPE, "Not a site format";
+    UnsupportedMediaType = "unsupported_media_type", UNSUPPORTED_MEDIA_TYPE, "The body's media type is not one this endpoint reads";
     InvalidIfc = "invalid_ifc", UNPROCESSABLE_ENTITY, "The IFC file cannot be read";
     InvalidMap = "invalid_map", UNPROCESSABLE_ENTITY, "The Nav2 map cannot be read";
     InvalidValue = "invalid_value", UNPROCESSABLE_ENTITY, "A value is out of range";

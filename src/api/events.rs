@@ -60,22 +60,38 @@ pub async fn stream(
     SessionPath(slot): SessionPath,
     headers: HeaderMap,
 ) -> Result<Response, ApiError> {
-    // An empty id is no id (as `EventSource` sends none before its first).
+    // An empty id is no id (as `EventSource` sends none before its first);
+    // one that is not ASCII is no id of ours, so it is read (lossily) as a
+    // foreign one and gets the `reset`, never a silent resume at the newest.
     let last = headers
         .get("last-event-id")
-        .and_then(|v| v.to_str().ok())
+        .map(|v| String::from_utf8_lossy(v.as_bytes()).into_owned())
         .filter(|v| !v.trim().is_empty());
+    let last = last.as_deref();
     let heartbeat = state.config.heartbeat();
+    // A client gone without closing is noticed at its next heartbeat.
+    let retry = heartbeat.as_secs_f64().ceil().max(1.0) as u64;
+    let place = state.streams.take().ok_or_else(|| {
+        ApiError::new(
+            Code::Overloaded,
+            format!(
+                "the server has its limit of {} event streams open (over every session); \
+                 a place frees when a stream closes",
+                state.streams.max()
+            ),
+        )
+        .retry_after(retry)
+    })?;
     let subscription = slot.events().subscribe(last).map_err(|e| match e {
         SubscribeError::Full(_) => ApiError::new(
             Code::TooManySubscribers,
             format!("{e}; a place frees when a stream closes"),
         )
-        // A client gone without closing is noticed at its next heartbeat.
-        .retry_after(heartbeat.as_secs_f64().ceil().max(1.0) as u64),
+        .retry_after(retry),
         SubscribeError::Gone => ApiError::unknown_session(slot.id()),
     })?;
     let open = Open {
+        _place: place,
         subscription,
         closing: state.closing.0.subscribe(),
         greeted: false,
@@ -92,6 +108,8 @@ pub async fn stream(
 
 /// One open stream.
 struct Open {
+    /// Its place under `--events-max-streams`, given back when it ends.
+    _place: crate::server::connections::Slot,
     subscription: Subscription,
     closing: watch::Receiver<bool>,
     greeted: bool,

@@ -17,7 +17,8 @@ use crate::store::{SessionEntry, Settings, TwinNow};
 use crate::twin::Twin;
 
 /// A JSON body parsed into `T`; a type or syntax fault is a 400 naming the JSON
-/// path, a body over the limit a 413.
+/// path, a body over the limit a 413, one without a JSON media type a 415
+/// ([`json_bytes`]).
 #[derive(Debug)]
 pub struct JsonBody<T>(pub T);
 
@@ -48,6 +49,50 @@ pub async fn body_bytes<S: Send + Sync>(req: Request, state: &S) -> Result<Bytes
         })
 }
 
+/// Whether `media` (a `Content-Type`) is JSON: `application/json` or a
+/// structured type `application/*+json` (RFC 6839), parameters aside.
+fn is_json(media: &str) -> bool {
+    let essence = media
+        .split(';')
+        .next()
+        .unwrap_or("")
+        .trim()
+        .to_ascii_lowercase();
+    essence == "application/json"
+        || essence
+            .strip_prefix("application/")
+            .is_some_and(|sub| sub.ends_with("+json"))
+}
+
+/// The bytes of a JSON body: 415 `unsupported_media_type` when a body
+/// comes without a JSON media type, refused before it is read when the type
+/// names another. A browser sends a cross-site request without asking first
+/// only as `text/plain`, a form or no type at all, so none of those reads
+/// as JSON. An empty body needs no type.
+pub async fn json_bytes<S: Send + Sync>(req: Request, state: &S) -> Result<Bytes, ApiError> {
+    let media = req
+        .headers()
+        .get(axum::http::header::CONTENT_TYPE)
+        .map(|v| v.to_str().unwrap_or("?").to_string());
+    let not_json = |sent: &str| {
+        ApiError::new(
+            Code::UnsupportedMediaType,
+            format!(
+                "the body is sent as {sent}; this endpoint reads JSON: send \
+                 `Content-Type: application/json` (`curl --json`)"
+            ),
+        )
+    };
+    if let Some(m) = media.as_deref().filter(|m| !is_json(m)) {
+        return Err(not_json(&format!("`{m}`")));
+    }
+    let bytes = body_bytes(req, state).await?;
+    if media.is_none() && !bytes.iter().all(u8::is_ascii_whitespace) {
+        return Err(not_json("no `Content-Type`"));
+    }
+    Ok(bytes)
+}
+
 /// Parses a request body as `T`; an empty body means "all defaults" where
 /// every field is optional.
 pub fn parse_body<T: DeserializeOwned>(bytes: &[u8]) -> Result<T, ApiError> {
@@ -62,7 +107,7 @@ impl<S: Send + Sync, T: DeserializeOwned> FromRequest<S> for JsonBody<T> {
     type Rejection = ApiError;
 
     async fn from_request(req: Request, state: &S) -> Result<Self, ApiError> {
-        let bytes = body_bytes(req, state).await?;
+        let bytes = json_bytes(req, state).await?;
         parse_body(&bytes).map(JsonBody)
     }
 }
@@ -146,5 +191,31 @@ impl FromRequestParts<Arc<AppState>> for SessionNow {
     ) -> Result<Self, ApiError> {
         let SessionPath(slot) = SessionPath::from_request_parts(parts, state).await?;
         Ok(SessionNow(state.store.twin_now(&slot).await?))
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::is_json;
+
+    #[test]
+    fn json_media_types_are_json_and_what_browsers_send_unasked_is_not() {
+        for json in [
+            "application/json",
+            "Application/JSON; charset=utf-8",
+            "application/merge-patch+json",
+        ] {
+            assert!(is_json(json), "{json}");
+        }
+        for other in [
+            "text/plain",
+            "text/plain;charset=UTF-8",
+            "application/x-www-form-urlencoded",
+            "multipart/form-data; boundary=x",
+            "application/jsonx",
+            "",
+        ] {
+            assert!(!is_json(other), "{other}");
+        }
     }
 }

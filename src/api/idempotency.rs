@@ -13,7 +13,7 @@ use serde::de::DeserializeOwned;
 use sha2::{Digest, Sha256};
 
 use super::error::{ApiError, Code};
-use super::extract::{body_bytes, parse_body};
+use super::extract::{json_bytes, parse_body};
 use crate::store::{Begin, Claim, Remembered, StoreError, WriteError};
 
 /// The request header.
@@ -54,7 +54,7 @@ impl<S: Send + Sync, T: DeserializeOwned> FromRequest<S> for Keyed<T> {
         let head = key
             .is_some()
             .then(|| format!("{} {}\n", req.method(), req.uri()));
-        let bytes: Bytes = body_bytes(req, state).await?;
+        let bytes: Bytes = json_bytes(req, state).await?;
         let key = key.zip(head).map(|(key, head)| KeyedRequest {
             key,
             fingerprint: hex(&Sha256::new()

@@ -15,9 +15,11 @@ use tower_http::catch_panic::CatchPanicLayer;
 use tower_http::compression::CompressionLayer;
 use tower_http::cors::{AllowOrigin, CorsLayer};
 use tower_http::request_id::{MakeRequestUuid, PropagateRequestIdLayer, SetRequestIdLayer};
+use tower_http::set_header::SetResponseHeaderLayer;
 use tower_http::trace::TraceLayer;
 
 use super::AppState;
+use super::browser;
 use super::error::{ApiError, Code, PROBLEM_JSON};
 use super::etag;
 use super::idempotency;
@@ -26,21 +28,29 @@ use crate::metric;
 
 /// `router` inside the whole stack, innermost first: session sequence
 /// (`?min_seq=`, `X-Twinpath-Seq`) → body limit → timeout of reads → panics
-/// → problem bodies (outside panics, so a panic's answer names its
+/// → `Host` and `Origin` ([`browser::guard`]) → problem bodies (outside panics, so a panic's answer names its
 /// `instance` too) → metrics (outside the three, so timeouts and panics are
 /// counted) → gzip → entity tags (outside gzip, which makes a tag weak; a
-/// 304 drops the body before it is compressed) → CORS → trace → request id.
+/// 304 drops the body before it is compressed) → CORS → `nosniff` → trace →
+/// request id.
 pub fn apply(router: Router<Arc<AppState>>, state: &Arc<AppState>) -> Router<Arc<AppState>> {
     router
         .layer(middleware::from_fn_with_state(state.clone(), session_sequence))
         .layer(axum::extract::DefaultBodyLimit::max(state.config.max_body_bytes))
         .layer(middleware::from_fn_with_state(state.clone(), timeout_reads))
         .layer(CatchPanicLayer::custom(|_| ApiError::internal("a handler panicked").into_response()))
+        .layer(middleware::from_fn_with_state(state.clone(), browser::guard))
         .layer(middleware::from_fn(problem_bodies))
         .layer(middleware::from_fn(record_metrics))
         .layer(CompressionLayer::new())
         .layer(middleware::from_fn(etag::revalidate))
         .layer(tower::util::option_layer(cors(&state.config)))
+        // No answer is ever read as another type than it says: a JSON
+        // answer echoing a client's text must not run as a page.
+        .layer(SetResponseHeaderLayer::overriding(
+            header::X_CONTENT_TYPE_OPTIONS,
+            HeaderValue::from_static("nosniff"),
+        ))
         .layer(TraceLayer::new_for_http().make_span_with(|req: &Request| {
             let id = req.headers().get("x-request-id").and_then(|v| v.to_str().ok()).unwrap_or("-");
             tracing::info_span!("request", method = %req.method(), uri = %req.uri().path(), request_id = %id)

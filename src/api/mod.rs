@@ -8,6 +8,7 @@
 //! journal writes on tokio's blocking pool ([`crate::work::blocking::run`]);
 //! every change of state is one call into [`crate::store::Store`].
 
+pub mod browser;
 pub mod bundle;
 pub mod code;
 pub mod costmap;
@@ -60,6 +61,12 @@ pub struct AppState {
     pub budget: Budget,
     /// Ends open event streams at shutdown.
     pub closing: events::Closing,
+    /// The `Host` names it answers to.
+    pub hosts: browser::Hosts,
+    /// The connection limits it is served under.
+    pub limits: crate::server::connections::Limits,
+    /// Event streams open over every session, under `--events-max-streams`.
+    pub streams: Arc<crate::server::connections::Slots>,
 }
 
 impl AppState {
@@ -78,7 +85,12 @@ impl AppState {
 
     /// State for `config` around `store`, opened by [`crate::store::open`].
     pub fn with_store(config: ServeConfig, store: Store) -> Arc<AppState> {
+        let limits = config.connection_limits(crate::server::nofile::current());
         Arc::new(AppState {
+            streams: crate::server::connections::Slots::new(
+                config.max_streams(limits.max_connections),
+            ),
+            limits,
             store,
             lexicon: Box::new(Lexicon),
             llm: crate::sensor::llm::sensor(config.llm()),
@@ -86,6 +98,7 @@ impl AppState {
             pool: Pool::new(config.pool_limits()),
             budget: Budget::new(config.render_memory_bytes),
             closing: events::Closing::new(),
+            hosts: browser::Hosts::new(&config.allowed_hosts, config.bind.ip()),
             config,
         })
     }

@@ -15,16 +15,18 @@ use super::extract::{QueryParams, SessionPath};
 use super::idempotency::{Keyed, committed, once};
 use super::page::{self, PageLimit};
 use crate::belief::{HalfLife, Score, Trust};
+use crate::param::Text;
+use crate::site::TextLimits;
 use crate::store::{Observation, Reading};
 
 /// Body of `POST .../observations`.
 #[derive(Debug, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct DirectScores {
-    scores: BTreeMap<String, Score>,
+    scores: BTreeMap<Text<{ TextLimits::ID }>, Score>,
     trust: Option<Trust>,
     half_life_s: Option<HalfLife>,
-    source: Option<String>,
+    source: Option<Text<{ TextLimits::SOURCE }>>,
 }
 
 /// `POST .../observations` → 201 with the observation.
@@ -39,7 +41,14 @@ pub async fn create(
     }
     let reading = Reading {
         half_life: body.half_life_s,
-        ..Reading::direct(body.scores, body.trust, body.source)
+        ..Reading::direct(
+            body.scores
+                .into_iter()
+                .map(|(id, s)| (id.into_inner(), s))
+                .collect(),
+            body.trust,
+            body.source.map(Text::into_inner),
+        )
     };
     let store = &state.store;
     let begin = |key: &str, fingerprint: &str| slot.begin(key, fingerprint, store.now_ms());

@@ -14,7 +14,9 @@ use super::extract::SessionPath;
 use super::idempotency::{Keyed, committed, once};
 use crate::belief::{HalfLife, Trust};
 use crate::metric;
+use crate::param::Text;
 use crate::sensor::{Language, ObstacleBrief, SensorKind};
+use crate::site::TextLimits;
 use crate::store::Reading;
 
 /// Most repeated reads one prompt may ask for.
@@ -29,7 +31,7 @@ pub struct Prompt {
     sensor: Option<SensorKind>,
     samples: Option<u32>,
     half_life_s: Option<HalfLife>,
-    source: Option<String>,
+    source: Option<Text<{ TextLimits::SOURCE }>>,
     /// The prompt's language (`en`, `es`, `de`), when the lexicon should not
     /// detect it.
     language: Option<Language>,
@@ -80,7 +82,14 @@ pub async fn create(
             })?;
         let reading = Reading {
             half_life,
-            ..Reading::prompt(text, sensor.kind(), read, &briefs, trust, body.source)
+            ..Reading::prompt(
+                text,
+                sensor.kind(),
+                read,
+                &briefs,
+                trust,
+                body.source.map(Text::into_inner),
+            )
         };
         committed(store.observe(&slot, reading, claim).await)
     })

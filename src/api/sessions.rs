@@ -14,6 +14,8 @@ use super::extract::{QueryParams, SessionPath};
 use super::idempotency::{Keyed, created, once};
 use super::page::{self, PageLimit};
 use crate::formats::native;
+use crate::param::Text;
+use crate::site::TextLimits;
 use crate::store::{Session, SessionView, Settings, SettingsPatch};
 use crate::work::blocking;
 
@@ -21,7 +23,7 @@ use crate::work::blocking;
 #[derive(Debug, Default, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct CreateSession {
-    name: Option<String>,
+    name: Option<Text<{ TextLimits::NAME }>>,
     #[serde(default)]
     settings: SettingsPatch,
     site: Option<serde_json::Value>,
@@ -35,7 +37,7 @@ pub async fn create(
 ) -> Result<Response, ApiError> {
     let body = keyed.body;
     let settings = body.settings.apply(Settings::default())?;
-    let mut session = Session::new(body.name, settings);
+    let mut session = Session::new(body.name.map(Text::into_inner), settings);
     // Checked again on create; this spares a site build that cannot be kept.
     state.store.check_room()?;
     if let Some(site) = body.site {

@@ -55,7 +55,16 @@ pub struct Timeouts {
     pub body: Duration,
     /// How long a kept-alive connection may wait for its next request.
     pub idle: Duration,
+    /// Slowest a request's body may arrive, bytes a second on average
+    /// after the first [`BODY_GRACE`]; 0 for no minimum. A body below it
+    /// is cut off (as Apache's `mod_reqtimeout` `MinRate` does), so a
+    /// trickle cannot hold a place for the whole body timeout.
+    pub min_body_rate: f64,
 }
+
+/// How long a body may take before its rate is judged: a client's first
+/// bytes may wait on a slow start (TCP, TLS at a proxy, a tablet waking).
+pub const BODY_GRACE: Duration = Duration::from_secs(2);
 
 /// Everything that bounds the connections of one server.
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -64,6 +73,21 @@ pub struct Limits {
     pub timeouts: Timeouts,
     /// Most connections open at once (at least 1).
     pub max_connections: usize,
+    /// Most requests whose bodies are arriving at once (at least 1): one
+    /// more is answered 503 `overloaded` before its body is read. Well
+    /// below the connection cap, so uploads (and event streams, capped in
+    /// the same way by the API) can never take every place and short
+    /// requests such as `/healthz` always get in.
+    pub max_uploads: usize,
+}
+
+impl Limits {
+    /// The default [`Limits::max_uploads`] and event-stream cap under a
+    /// connection cap of `max_connections`: a quarter each, so half the
+    /// places are always left to short requests.
+    pub fn quarter(max_connections: usize) -> usize {
+        (max_connections / 4).max(1)
+    }
 }
 
 /// Where a connection is in its request cycle; each phase has its own clock.
@@ -97,6 +121,8 @@ impl Phase {
 struct Clock {
     phase: Phase,
     since: Instant,
+    /// Bytes of the request body received since the phase began.
+    received: u64,
 }
 
 /// One connection as its watchdog and the cap see it.
@@ -114,6 +140,7 @@ impl Watch {
             clock: Mutex::new(Clock {
                 phase: Phase::Head,
                 since: Instant::now(),
+                received: 0,
             }),
             changed: Notify::new(),
             evicted: AtomicBool::new(false),
@@ -130,6 +157,7 @@ impl Watch {
         if from.is_none_or(|f| f == clock.phase) && clock.phase != to {
             clock.phase = to;
             clock.since = Instant::now();
+            clock.received = 0;
             drop(clock);
             self.changed.notify_one();
         }
@@ -148,12 +176,27 @@ impl Watch {
         }
     }
 
+    /// `n` bytes of the request body arrived: each byte buys the body
+    /// `1 / min_body_rate` seconds more.
+    fn received(&self, n: usize) {
+        let mut clock = self.clock();
+        if clock.phase == Phase::Body {
+            clock.received += n as u64;
+            drop(clock);
+            // The deadline moved later: nothing to wake.
+        }
+    }
+
     /// When the current phase runs out, and which phase it is.
     fn deadline(&self, t: &Timeouts) -> Option<(Instant, Phase)> {
         let clock = self.clock();
         let limit = match clock.phase {
             Phase::Idle | Phase::Answering => t.idle,
             Phase::Head => t.header,
+            Phase::Body if t.min_body_rate > 0.0 => {
+                let earned = Duration::from_secs_f64(clock.received as f64 / t.min_body_rate);
+                t.body.min(BODY_GRACE + earned)
+            }
             Phase::Body => t.body,
             Phase::Handling => return None,
         };
@@ -177,6 +220,53 @@ struct Open {
     watches: Mutex<HashMap<u64, Arc<Watch>>>,
     next: AtomicU64,
     max: usize,
+    /// Requests whose bodies are arriving, under [`Limits::max_uploads`].
+    uploads: Arc<Slots>,
+}
+
+/// A count of places, taken and given back.
+pub struct Slots {
+    taken: std::sync::atomic::AtomicUsize,
+    max: usize,
+}
+
+impl Slots {
+    /// `max` places (at least 1).
+    pub fn new(max: usize) -> Arc<Slots> {
+        Arc::new(Slots {
+            taken: std::sync::atomic::AtomicUsize::new(0),
+            max: max.max(1),
+        })
+    }
+
+    /// A place, when one is free; given back when the [`Slot`] drops.
+    pub fn take(self: &Arc<Self>) -> Option<Slot> {
+        self.taken
+            .fetch_update(Ordering::SeqCst, Ordering::SeqCst, |n| {
+                (n < self.max).then_some(n + 1)
+            })
+            .ok()?;
+        Some(Slot(self.clone()))
+    }
+
+    /// Places taken now.
+    pub fn taken(&self) -> usize {
+        self.taken.load(Ordering::SeqCst)
+    }
+
+    /// Places in all.
+    pub fn max(&self) -> usize {
+        self.max
+    }
+}
+
+/// One place of [`Slots`], held until dropped.
+pub struct Slot(Arc<Slots>);
+
+impl Drop for Slot {
+    fn drop(&mut self) {
+        self.0.taken.fetch_sub(1, Ordering::SeqCst);
+    }
 }
 
 impl Open {
@@ -223,6 +313,7 @@ pub async fn serve(
         watches: Mutex::new(HashMap::new()),
         next: AtomicU64::new(0),
         max: limits.max_connections,
+        uploads: Slots::new(limits.max_uploads),
     });
     let (stop, stopped) = watch::channel(false);
     let mut tasks = tokio::task::JoinSet::new();
@@ -249,8 +340,9 @@ pub async fn serve(
         tasks.spawn(async move {
             // Leaves the count however the task ends, a panic included, so
             // no connection holds a place under the cap for good.
+            let uploads = open.uploads.clone();
             let _leave = Leave(open, id);
-            connection(stream, app, watch, limits.timeouts, stopped).await;
+            connection(stream, app, watch, limits.timeouts, uploads, stopped).await;
         });
     }
     drop(listener);
@@ -288,6 +380,7 @@ async fn connection(
     app: Router,
     watch: Arc<Watch>,
     timeouts: Timeouts,
+    uploads: Arc<Slots>,
     mut stopped: watch::Receiver<bool>,
 ) {
     let io = TokioIo::new(Watched {
@@ -296,19 +389,30 @@ async fn connection(
     });
     let reporter = watch.clone();
     let service = hyper::service::service_fn(move |req: hyper::Request<Incoming>| {
-        let (app, watch) = (app.clone(), reporter.clone());
+        let (app, watch, uploads) = (app.clone(), reporter.clone(), uploads.clone());
         async move {
-            let phase = if req.body().is_end_stream() {
-                Phase::Handling
+            let (phase, slot) = if req.body().is_end_stream() {
+                (Phase::Handling, None)
             } else {
-                Phase::Body
+                match uploads.take() {
+                    Some(slot) => (Phase::Body, Some(slot)),
+                    None => {
+                        metric::UPLOADS_REFUSED.get().increment(1);
+                        watch.enter(None, Phase::Answering);
+                        let refused = too_many_uploads(uploads.max());
+                        return Ok(refused.map(|inner| {
+                            Reported::body(inner, &watch, Phase::Answering, Phase::Idle, None)
+                        }));
+                    }
+                }
             };
             watch.enter(None, phase);
-            let req = req.map(|inner| Reported::body(inner, &watch, Phase::Body, Phase::Handling));
+            let req =
+                req.map(|inner| Reported::body(inner, &watch, Phase::Body, Phase::Handling, slot));
             let response = app.oneshot(req).await;
             watch.enter(None, Phase::Answering);
             response.map(|r| {
-                r.map(|inner| Reported::body(inner, &watch, Phase::Answering, Phase::Idle))
+                r.map(|inner| Reported::body(inner, &watch, Phase::Answering, Phase::Idle, None))
             })
         }
     });
@@ -338,6 +442,24 @@ async fn connection(
             }
         }
     }
+}
+
+/// The answer to a request with a body while [`Limits::max_uploads`] bodies
+/// are arriving: 503 `overloaded`, `Retry-After: 1`, and the connection
+/// closed after it (its body is never read).
+fn too_many_uploads(max: usize) -> axum::response::Response {
+    use axum::response::IntoResponse;
+    let mut refused = crate::api::error::ApiError::new(
+        crate::api::code::Code::Overloaded,
+        format!("the server is receiving its limit of {max} request bodies at once"),
+    )
+    .retry_after(1)
+    .into_response();
+    refused.headers_mut().insert(
+        axum::http::header::CONNECTION,
+        axum::http::HeaderValue::from_static("close"),
+    );
+    refused
 }
 
 async fn sleep_until(at: Option<Instant>) {
@@ -412,17 +534,18 @@ impl Watched {
 
 /// A body that moves its connection's [`Watch`] from phase `from` to `to`
 /// once it has been read to the end (or put down unread): the end of a
-/// request's body stops the body clock, the end of an answer's makes the
-/// connection idle.
+/// request's body stops the body clock and gives back its upload [`Slot`],
+/// the end of an answer's makes the connection idle.
 struct Reported<B> {
     inner: B,
     watch: Arc<Watch>,
     from: Phase,
     to: Phase,
+    slot: Option<Slot>,
 }
 
 impl<B> Reported<B> {
-    fn body(inner: B, watch: &Arc<Watch>, from: Phase, to: Phase) -> Body
+    fn body(inner: B, watch: &Arc<Watch>, from: Phase, to: Phase, slot: Option<Slot>) -> Body
     where
         B: HttpBody<Data = Bytes> + Send + Unpin + 'static,
         B::Error: Into<axum::BoxError>,
@@ -432,10 +555,12 @@ impl<B> Reported<B> {
             watch: watch.clone(),
             from,
             to,
+            slot,
         })
     }
 
-    fn done(&self) {
+    fn done(&mut self) {
+        self.slot = None;
         self.watch.enter(Some(self.from), self.to);
     }
 }
@@ -449,6 +574,12 @@ impl<B: HttpBody<Data = Bytes> + Unpin> HttpBody for Reported<B> {
         cx: &mut Context<'_>,
     ) -> Poll<Option<Result<Frame<Bytes>, B::Error>>> {
         let polled = Pin::new(&mut self.inner).poll_frame(cx);
+        if let Poll::Ready(Some(Ok(frame))) = &polled
+            && let Some(data) = frame.data_ref()
+            && self.from == Phase::Body
+        {
+            self.watch.received(data.len());
+        }
         let ended = match &polled {
             Poll::Ready(None | Some(Err(_))) => true,
             Poll::Ready(Some(Ok(_))) => self.inner.is_end_stream(),
@@ -488,6 +619,7 @@ mod tests {
             header: second,
             body: second,
             idle: second,
+            min_body_rate: 0.0,
         };
         // A new phase fails to compile here until it is listed.
         let every = |p: Phase| match p {

@@ -12,10 +12,13 @@ pub mod nofile;
 use crate::config::ServeConfig;
 use crate::store::nats::NatsOptions;
 use crate::store::{BackendOptions, Recovery};
-use connections::Limits;
 
 /// Serves until SIGINT or SIGTERM, then finishes the requests in flight.
 pub async fn serve(config: ServeConfig) -> anyhow::Result<()> {
+    config.check().map_err(anyhow::Error::msg)?;
+    // Raised first: the connection cap, and the upload and event-stream caps
+    // derived from it, are read from the limit in force.
+    let nofile = nofile::raise();
     let listener = tokio::net::TcpListener::bind(config.bind).await?;
     let addr = listener.local_addr()?;
     tracing::info!(%addr, sensor = ?config.sensor, "twinpath listening");
@@ -41,19 +44,22 @@ pub async fn serve(config: ServeConfig) -> anyhow::Result<()> {
     }
     spawn_expiry(state.clone());
     spawn_flusher(state.clone());
-    let nofile = nofile::raise();
-    let limits = state.config.connection_limits(nofile);
+    let limits = state.limits;
     tracing::info!(
         open_files = nofile,
         max_connections = limits.max_connections,
+        max_uploads = limits.max_uploads,
+        max_event_streams = state.streams.max(),
+        min_upload_rate = limits.timeouts.min_body_rate,
         header_timeout_s = limits.timeouts.header.as_secs_f64(),
         body_timeout_s = limits.timeouts.body.as_secs_f64(),
         keep_alive_s = limits.timeouts.idle.as_secs_f64(),
         "connection limits"
     );
+    tracing::info!(hosts = %state.hosts.describe(), "answering to these Host names (--allowed-hosts)");
     let base = base_url(addr);
     tracing::info!(viewer = %format!("{base}/"), docs = %format!("{base}/docs"), "ready: open the viewer, or the API reference");
-    serve_on(listener, state.clone(), limits, shutdown_signal()).await;
+    serve_on(listener, state.clone(), shutdown_signal()).await;
     // What the `interval` policy has not flushed yet reaches the disk now.
     state.store.flush();
     tracing::info!("shut down");
@@ -94,14 +100,15 @@ async fn follow(
     );
 }
 
-/// Serves `state` on `listener` under `limits` until `shutdown` resolves,
-/// then finishes the requests in flight (the journal flush is the caller's).
+/// Serves `state` on `listener` under its connection limits
+/// ([`AppState::limits`]) until `shutdown` resolves, then finishes the
+/// requests in flight (the journal flush is the caller's).
 pub async fn serve_on(
     listener: tokio::net::TcpListener,
     state: Arc<AppState>,
-    limits: Limits,
     shutdown: impl std::future::Future<Output = ()>,
 ) {
+    let limits = state.limits;
     let closing = state.clone();
     let shutdown = async move {
         shutdown.await;

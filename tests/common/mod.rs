@@ -46,7 +46,6 @@ impl Server {
         let key = config.keys().first().cloned();
         let listener = tokio::net::TcpListener::bind(config.bind).await.unwrap();
         let base = format!("http://{}", listener.local_addr().unwrap());
-        let limits = config.connection_limits(twinpath::server::nofile::current());
         let (store, _) = twinpath::store::open(config.store_options(), clock)
             .await
             .unwrap();
@@ -54,7 +53,6 @@ impl Server {
         tokio::spawn(twinpath::server::serve_on(
             listener,
             state,
-            limits,
             std::future::pending(),
         ));
         Server {

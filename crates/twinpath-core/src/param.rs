@@ -31,7 +31,9 @@ where
     D: Deserializer<'de>,
     E: Display,
 {
-    let value = f64::deserialize(d)?;
+    // `-0` is zero: adding +0 turns −0.0 into +0.0 (IEEE 754) and changes
+    // no other value, so a `-0` sent never comes back as `-0.0`.
+    let value = f64::deserialize(d)? + 0.0;
     new(value).map_err(|e| {
         let message = e.to_string();
         FIRST.with(|f| {
@@ -65,6 +67,79 @@ macro_rules! range_checked {
 }
 pub use range_checked;
 
+/// A string of at most `MAX` characters (Unicode scalar values, as JSON
+/// Schema's `maxLength` counts them, so at most `4·MAX` bytes): free text a client sends
+/// (a session's name, a source, an obstacle id) is bounded where it is
+/// parsed, so one field cannot fill the server's memory. A longer one fails
+/// the parse, recorded for [`capture`] as out of range (422, naming the
+/// field), like any range-checked value.
+#[derive(Debug, Clone, PartialEq, Eq, PartialOrd, Ord, Hash, serde::Serialize)]
+#[serde(transparent)]
+pub struct Text<const MAX: usize>(String);
+
+impl<const MAX: usize> Text<MAX> {
+    /// `text`, when it is at most `MAX` characters.
+    pub fn new(text: String) -> Result<Text<MAX>, OutOfRange> {
+        match chars_over(&text, MAX) {
+            None => Ok(Text(text)),
+            Some(len) => Err(too_long(len, MAX)),
+        }
+    }
+
+    /// The string.
+    pub fn into_inner(self) -> String {
+        self.0
+    }
+
+    /// The string, borrowed.
+    pub fn as_str(&self) -> &str {
+        &self.0
+    }
+}
+
+/// The length in characters of `text` when it is over `max` (counted
+/// without reading further than needed when the bytes alone settle it).
+pub fn chars_over(text: &str, max: usize) -> Option<usize> {
+    if text.len() <= max {
+        return None;
+    }
+    let len = text.chars().count();
+    (len > max).then_some(len)
+}
+
+/// The refusal of a text of `len` characters where `max` are allowed.
+pub fn too_long(len: usize, max: usize) -> OutOfRange {
+    OutOfRange(format!(
+        "{len} characters of text where at most {max} are allowed"
+    ))
+}
+
+impl<const MAX: usize> std::borrow::Borrow<str> for Text<MAX> {
+    fn borrow(&self) -> &str {
+        &self.0
+    }
+}
+
+impl<const MAX: usize> std::ops::Deref for Text<MAX> {
+    type Target = str;
+    fn deref(&self) -> &str {
+        &self.0
+    }
+}
+
+impl<'de, const MAX: usize> Deserialize<'de> for Text<MAX> {
+    fn deserialize<D: Deserializer<'de>>(d: D) -> Result<Self, D::Error> {
+        let text = String::deserialize(d)?;
+        Text::new(text).map_err(|e| {
+            let message = e.0.clone();
+            FIRST.with(|f| {
+                f.borrow_mut().get_or_insert(e);
+            });
+            serde::de::Error::custom(message)
+        })
+    }
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -92,5 +167,26 @@ mod tests {
         let (r, range) = capture(|| serde_json::from_str::<Unit>("0.25"));
         assert_eq!(r.unwrap().0, 0.25);
         assert!(range.is_none(), "a good parse leaves nothing behind");
+    }
+
+    #[test]
+    fn minus_zero_reads_as_zero() {
+        let (r, _) = capture(|| serde_json::from_str::<Unit>("-0"));
+        let v = r.unwrap().0;
+        assert!(v == 0.0 && v.is_sign_positive(), "{v}");
+    }
+
+    #[test]
+    fn a_text_over_its_limit_is_out_of_range_and_one_at_it_is_kept() {
+        let (r, range) = capture(|| serde_json::from_str::<Text<4>>("\"abcd\""));
+        assert_eq!(r.unwrap().as_str(), "abcd");
+        assert!(range.is_none());
+        // Characters are counted, as JSON Schema's `maxLength` counts them:
+        // four in eight bytes fit, five do not.
+        let (r, _) = capture(|| serde_json::from_str::<Text<4>>("\"éééé\""));
+        assert_eq!(r.unwrap().as_str(), "éééé");
+        let (r, range) = capture(|| serde_json::from_str::<Text<4>>("\"aéééé\""));
+        assert!(r.is_err());
+        assert_eq!(range, Some(too_long(5, 4)));
     }
 }

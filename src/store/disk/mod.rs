@@ -278,14 +278,25 @@ impl Disk {
     /// Prepares `data_dir`: creates it, and finishes deletions a crash cut short.
     pub fn open(data_dir: &Path, policy: FsyncPolicy, snapshot_every: u64) -> io::Result<Disk> {
         let root = data_dir.join("sessions");
-        journal::create_private_dir_all(data_dir)?;
-        journal::create_private_dir_all(&root)?;
-        for entry in std::fs::read_dir(&root)? {
-            let path = entry?.path();
+        // Every fault names the path it is about: "Read-only file system"
+        // alone does not say which directory to fix.
+        let at = |path: &Path| {
+            let path = path.display().to_string();
+            move |e: io::Error| io::Error::new(e.kind(), format!("{path}: {e}"))
+        };
+        journal::create_private_dir_all(data_dir).map_err(at(data_dir))?;
+        journal::create_private_dir_all(&root).map_err(at(&root))?;
+        for entry in std::fs::read_dir(&root).map_err(at(&root))? {
+            let path = entry.map_err(at(&root))?.path();
             if path.extension().is_some_and(|e| e == "deleted") {
-                std::fs::remove_dir_all(&path)?;
+                std::fs::remove_dir_all(&path).map_err(at(&path))?;
             }
         }
+        // A directory that can be read but not written is found now, not at
+        // the first session's creation.
+        let probe = root.join(".writable");
+        std::fs::write(&probe, b"").map_err(at(&root))?;
+        std::fs::remove_file(&probe).map_err(at(&probe))?;
         Ok(Disk {
             root,
             policy,

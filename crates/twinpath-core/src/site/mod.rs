@@ -279,6 +279,16 @@ pub enum SiteError {
     /// Two obstacles share an id.
     #[error("obstacle id `{0}` is used twice")]
     DuplicateId(String),
+    /// A text field is longer than its limit ([`TextLimits`]).
+    #[error("{field} is {len} characters long; at most {max} are allowed")]
+    TextTooLong {
+        /// The field: `name`, or `obstacle #3 (`w-1…`) description`.
+        field: String,
+        /// Its length, characters.
+        len: usize,
+        /// The limit.
+        max: usize,
+    },
     /// An obstacle's footprint is invalid.
     #[error("obstacle `{obstacle}`: {source}")]
     Footprint {
@@ -381,6 +391,7 @@ impl Site {
         if robot_radius < 0.0 {
             return Err(SiteError::RobotRadius(robot_radius));
         }
+        bounded(|| "name".into(), draft.name.as_deref(), TextLimits::NAME)?;
         if draft.obstacles.len() > limits.max_obstacles {
             return Err(SiteError::TooManyObstacles {
                 count: draft.obstacles.len(),
@@ -515,6 +526,58 @@ fn finite(field: &str, v: f64) -> Result<(), SiteError> {
     }
 }
 
+/// Most characters of each text a site (and a session) holds: enough for any name a BIM tool
+/// writes (an IFC GlobalId is 22 characters, a Revit family and type name
+/// rarely 100), small enough that 10,000 obstacles of text stay a few
+/// megabytes.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub struct TextLimits;
+
+impl TextLimits {
+    /// An obstacle id.
+    pub const ID: usize = 256;
+    /// A name: the site's, an obstacle's, its family, IFC class, material
+    /// and room.
+    pub const NAME: usize = 1024;
+    /// An obstacle's description.
+    pub const DESCRIPTION: usize = 4096;
+    /// Who or what a reading came from (`source`).
+    pub const SOURCE: usize = 256;
+}
+
+/// `text` (the field `field`) when it is at most `max` characters.
+fn bounded(
+    field: impl FnOnce() -> String,
+    text: Option<&str>,
+    max: usize,
+) -> Result<(), SiteError> {
+    match text.and_then(|t| crate::param::chars_over(t, max)) {
+        Some(len) => Err(SiteError::TextTooLong {
+            field: field(),
+            len,
+            max,
+        }),
+        None => Ok(()),
+    }
+}
+
+/// Checks every text of obstacle `d`, #`index`, against [`TextLimits`].
+fn bounded_texts(index: usize, d: &ObstacleDraft) -> Result<(), SiteError> {
+    let id: String = d.id.chars().take(40).collect();
+    let at = |what: &str| format!("obstacle #{index} (`{id}`) {what}");
+    bounded(|| at("id"), Some(&d.id), TextLimits::ID)?;
+    bounded(|| at("family"), Some(&d.family), TextLimits::NAME)?;
+    bounded(|| at("name"), d.name.as_deref(), TextLimits::NAME)?;
+    bounded(|| at("ifc_class"), d.ifc_class.as_deref(), TextLimits::NAME)?;
+    bounded(|| at("material"), d.material.as_deref(), TextLimits::NAME)?;
+    bounded(|| at("room"), d.room.as_deref(), TextLimits::NAME)?;
+    bounded(
+        || at("description"),
+        d.description.as_deref(),
+        TextLimits::DESCRIPTION,
+    )
+}
+
 fn build_obstacles(drafts: Vec<ObstacleDraft>) -> Result<Vec<Obstacle>, SiteError> {
     let mut seen = std::collections::HashSet::new();
     let mut out = Vec::with_capacity(drafts.len());
@@ -522,6 +585,7 @@ fn build_obstacles(drafts: Vec<ObstacleDraft>) -> Result<Vec<Obstacle>, SiteErro
         if d.id.trim().is_empty() {
             return Err(SiteError::EmptyId { index });
         }
+        bounded_texts(index, &d)?;
         if !seen.insert(d.id.clone()) {
             return Err(SiteError::DuplicateId(d.id));
         }
