@@ -498,3 +498,32 @@ fn a_geojson_file_named_json_is_read_by_its_content() {
     assert!((plan_on(named.to_str().unwrap()) - plan_on(SITE)).abs() < 1e-9);
     std::fs::remove_dir_all(&dir).unwrap();
 }
+
+/// `serve` refuses to start, saying why, when its settings cannot mean what
+/// they say: keys that name no key, CORS for every origin without keys, a
+/// data directory it cannot write (named in the message).
+#[test]
+fn serve_refuses_settings_it_cannot_keep_and_says_which() {
+    let serve = |args: &[&str], envs: &[(&str, &str)]| {
+        let out = Command::new(env!("CARGO_BIN_EXE_twinpath"))
+            .args(["serve", "--bind", "127.0.0.1:0"])
+            .args(args)
+            .envs(envs.iter().copied())
+            .output()
+            .expect("the binary runs");
+        (
+            out.status.success(),
+            String::from_utf8_lossy(&out.stderr).into_owned(),
+        )
+    };
+    let (ok, err) = serve(&[], &[("TWINPATH_API_KEYS", ",")]);
+    assert!(!ok && err.contains("names no key"), "{err}");
+    let (ok, err) = serve(&["--cors-origins", "*"], &[]);
+    assert!(!ok && err.contains("without --api-keys"), "{err}");
+    // A file where the directory should be: the message names the path.
+    let file = std::env::temp_dir().join(format!("twinpath-not-a-dir-{}", std::process::id()));
+    std::fs::write(&file, b"").unwrap();
+    let (ok, err) = serve(&["--data-dir", file.to_str().unwrap()], &[]);
+    std::fs::remove_file(&file).unwrap();
+    assert!(!ok && err.contains(file.to_str().unwrap()), "{err}");
+}
