@@ -361,6 +361,9 @@ pub struct Site {
     robot_radius: f64,
     bounds: Bounds,
     obstacles: Vec<Obstacle>,
+    /// Obstacle indices in the order of their ids: [`Site::index_of`] by
+    /// bisection, so resolving every id of a reading is `n log n`, not `n²`.
+    by_id: Vec<u32>,
     base: Option<std::sync::Arc<basemap::BaseMap>>,
     georeference: Option<georef::Georeference>,
 }
@@ -419,12 +422,15 @@ impl Site {
         {
             return Err(SiteError::OutsideBounds(o.id.clone()));
         }
+        let mut by_id: Vec<u32> = (0..obstacles.len() as u32).collect();
+        by_id.sort_unstable_by(|&a, &b| obstacles[a as usize].id.cmp(&obstacles[b as usize].id));
         let mut site = Site {
             name: draft.name.unwrap_or_else(|| "site".into()),
             resolution,
             robot_radius,
             bounds,
             obstacles,
+            by_id,
             base: None,
             georeference: draft.georeference,
         };
@@ -484,9 +490,18 @@ impl Site {
         self.georeference.as_ref()
     }
 
-    /// Index of the obstacle with this id.
+    /// Index of the obstacle with this id, by bisection (`O(log n)`).
     pub fn index_of(&self, id: &str) -> Option<usize> {
-        self.obstacles.iter().position(|o| o.id == id)
+        self.by_id
+            .binary_search_by(|&i| self.obstacles[i as usize].id.as_str().cmp(id))
+            .ok()
+            .map(|k| self.by_id[k] as usize)
+    }
+
+    /// Obstacle indices in the order of their ids (byte-wise, as a
+    /// `BTreeMap<String, _>` orders them).
+    pub fn by_id(&self) -> &[u32] {
+        &self.by_id
     }
 
     /// Cells across and up that cover the bounds.
