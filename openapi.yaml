@@ -1036,7 +1036,12 @@ paths:
         of the page after it, also sent as `Link: <next>; rel="next"`; follow it
         until there is no `next`. Observations retracted meanwhile are simply
         not there, new ones come at the end: each observation held is seen
-        once. A page is copied alone, never the whole history.
+        once. A page is copied alone, never the whole history. A page is also
+        bounded in bytes: once its observations come to about
+        `TWINPATH_MAX_PAGE_BYTES` of JSON (default 8 MiB: five readings that
+        score every obstacle of a 10,000-obstacle site) it stops early, with
+        its `next`, whatever `limit` asked (its first observation always
+        counts, however large).
       parameters:
         - name: limit
           in: query
@@ -1618,9 +1623,11 @@ components:
         and changes nothing, waiting if the first is still running; the same key
         with another request is 422 `idempotency_key_reused`. Answers that changed
         state are remembered per session (per server for session creation) for
-        `TWINPATH_IDEMPOTENCY_TTL_SECS` (24 h), at most
-        `TWINPATH_IDEMPOTENCY_MAX_KEYS`, and survive a restart with a data
-        directory. A request that fails changed nothing; its key is released.
+        `TWINPATH_IDEMPOTENCY_TTL_SECS` (24 h) whatever the answer's size (a
+        key keeps what rebuilds its answer, not its bytes; a key whose
+        observation was retracted still answers it), at most
+        `TWINPATH_IDEMPOTENCY_MAX_KEYS` (100,000), and survive a restart with a
+        data directory or on NATS. A request that fails changed nothing; its key is released.
         A key that is empty, longer than 255 or not visible ASCII is 400
         `invalid_idempotency_key`.
     MinSeq:
@@ -1740,8 +1747,9 @@ components:
         the risk budget: with `risk`, `max_risk`, `obstacles`, `path` and, when readings
         age and the route clears, `clears_at`), `empty_prompt`, `image_too_large`,
         `sensor_not_configured`, `idempotency_key_reused`, `history_full` (the
-        session holds `TWINPATH_MAX_OBSERVATIONS` observations: retract some or
-        start a new session).
+        session holds `TWINPATH_MAX_OBSERVATIONS` observations, or its history
+        would pass `TWINPATH_MAX_HISTORY_BYTES`: retract some or start a new
+        session).
       content:
         application/problem+json:
           schema: {$ref: "#/components/schemas/Problem"}

@@ -77,6 +77,9 @@ fn reading(n: usize, k: usize) -> Reading {
 /// the caller's) is consumed.
 fn bytes_per_score(n: usize, count: usize) -> f64 {
     let mut s = session(n);
+    // The first fusion also makes the field keep each obstacle's kernel:
+    // the twin's, once, not the history's.
+    s.observe(reading(n, count), 0).expect("fused");
     let mut held = 0isize;
     for k in 0..count {
         let before = LIVE.load(Ordering::Relaxed) as isize;
@@ -94,6 +97,7 @@ fn fuse(c: &mut Criterion) {
         .measurement_time(Duration::from_secs(3));
     for n in [100, 1_000, 10_000] {
         let mut s = session(n);
+        s.observe(reading(n, 0), 0).expect("fused");
         let mut k = 0;
         g.bench_with_input(BenchmarkId::from_parameter(n), &n, |b, &n| {
             b.iter_custom(|iters| {
@@ -103,7 +107,7 @@ fn fuse(c: &mut Criterion) {
                     k += 1;
                     let t = Instant::now();
                     let o = s.observe(r, k as u64).expect("fused");
-                    let body = serde_json::to_string(o).expect("serialises");
+                    let body = serde_json::to_string(&**o).expect("serialises");
                     spent += t.elapsed();
                     let id = o.id;
                     drop(body);

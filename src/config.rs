@@ -167,7 +167,7 @@ pub struct ServeConfig {
     #[arg(long, env = "TWINPATH_IDEMPOTENCY_TTL_SECS", default_value_t = 86_400)]
     pub idempotency_ttl_secs: u64,
     /// Most `Idempotency-Key`s remembered per session (the oldest go first).
-    #[arg(long, env = "TWINPATH_IDEMPOTENCY_MAX_KEYS", default_value_t = 10_000)]
+    #[arg(long, env = "TWINPATH_IDEMPOTENCY_MAX_KEYS", default_value_t = crate::store::idempotency::DEFAULT_MAX_KEYS)]
     pub idempotency_max_keys: usize,
     /// Worker threads for CPU-heavy work (site builds and imports, plans,
     /// cost maps, exports); default the core count.
@@ -186,14 +186,26 @@ pub struct ServeConfig {
     /// half the request timeout for room (then 503 `overloaded`).
     #[arg(long, env = "TWINPATH_RENDER_MEMORY_BYTES", default_value_t = 256 * 1024 * 1024)]
     pub render_memory_bytes: u64,
-    /// Most bytes of remembered answers per session (the oldest go first; the
-    /// newest is kept even when it alone is larger).
+    /// Most bytes of remembered keys per session: their keys, fingerprints
+    /// and locations, not the observations they answer with (the oldest go
+    /// first; the newest is kept even when it alone is larger).
     #[arg(long, env = "TWINPATH_IDEMPOTENCY_MAX_BYTES", default_value_t = crate::store::KeyPolicy::default().max_bytes)]
     pub idempotency_max_bytes: usize,
     /// Most observations one session's history holds; past it an observation
     /// is 422 `history_full` until a retraction frees room.
     #[arg(long, env = "TWINPATH_MAX_OBSERVATIONS", default_value_t = crate::store::DEFAULT_MAX_OBSERVATIONS)]
     pub max_observations: usize,
+    /// Most bytes one session's history holds, resident (each observation's
+    /// compact form, and those retracted that an idempotency key still
+    /// answers with); past it an observation is 422 `history_full` until a
+    /// retraction frees room.
+    #[arg(long, env = "TWINPATH_MAX_HISTORY_BYTES", default_value_t = crate::store::DEFAULT_MAX_HISTORY_BYTES)]
+    pub max_history_bytes: usize,
+    /// Most bytes of JSON (about) one page of `GET .../observations` holds:
+    /// a page stops early, with its `next`, once it reaches them (the first
+    /// observation always counts).
+    #[arg(long, env = "TWINPATH_MAX_PAGE_BYTES", default_value_t = DEFAULT_MAX_PAGE_BYTES)]
+    pub max_page_bytes: usize,
     /// Most observations one page of `GET .../observations` holds (`limit`).
     #[arg(long, env = "TWINPATH_MAX_PAGE_SIZE", default_value_t = 1_000)]
     pub max_page_size: usize,
@@ -214,6 +226,11 @@ pub struct ServeConfig {
     #[arg(long, env = "TWINPATH_LOG_FORMAT", value_enum, default_value = "text")]
     pub log_format: LogFormat,
 }
+
+/// The default `--max-page-bytes`: 8 MiB of JSON, a default page of
+/// readings of a few hundred obstacles each, five readings of a
+/// 10,000-obstacle site.
+pub const DEFAULT_MAX_PAGE_BYTES: usize = 8 * 1024 * 1024;
 
 /// The default sampling temperature of the language model: near the
 /// model's most likely answer, which one read should be, without the
@@ -361,7 +378,7 @@ impl ServeConfig {
         crate::store::StoreOptions {
             max_sessions: self.max_sessions,
             key_policy: self.key_policy(),
-            max_observations: self.max_observations,
+            history: self.history_limits(),
             event_limits: self.event_limits(),
             backend,
         }
@@ -375,6 +392,14 @@ impl ServeConfig {
     /// The idle time after which a session is dropped.
     pub fn session_idle(&self) -> Duration {
         Duration::from_secs(self.session_idle_secs.max(1))
+    }
+
+    /// How much history one session holds.
+    pub fn history_limits(&self) -> crate::store::HistoryLimits {
+        crate::store::HistoryLimits {
+            max_observations: self.max_observations,
+            max_bytes: self.max_history_bytes,
+        }
     }
 
     /// How idempotency keys are kept.

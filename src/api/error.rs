@@ -283,7 +283,7 @@ impl From<SessionError> for ApiError {
             SessionError::NoSite => Code::NoSite,
             SessionError::UnknownObstacle(_) => Code::UnknownObstacle,
             SessionError::UnknownObservation(_) => Code::UnknownObservation,
-            SessionError::HistoryFull(_) => Code::HistoryFull,
+            SessionError::HistoryFull(_) | SessionError::HistoryBytes { .. } => Code::HistoryFull,
         };
         ApiError::new(code, e.to_string())
     }

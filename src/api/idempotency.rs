@@ -1,7 +1,8 @@
 //! The `Idempotency-Key` header on the POSTs that change state: the request
 //! is fingerprinted (method, path, body), claimed in its table
 //! ([`crate::store::idempotency`]) and run once; repeats answer the first
-//! answer again, byte for byte, with `Idempotent-Replayed: true`.
+//! answer again, byte for byte (rebuilt from what the store remembers),
+//! with `Idempotent-Replayed: true`.
 
 use std::future::Future;
 
@@ -144,7 +145,7 @@ where
 /// A committed answer, as first sent or replayed.
 pub fn answer(r: &Remembered, replayed: bool) -> Response {
     let status = StatusCode::from_u16(r.status).unwrap_or(StatusCode::OK);
-    let mut response = (status, r.body.clone()).into_response();
+    let mut response = (status, r.body()).into_response();
     let headers = response.headers_mut();
     headers.insert(
         header::CONTENT_TYPE,

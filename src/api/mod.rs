@@ -71,7 +71,7 @@ impl AppState {
             Arc::new(crate::store::clock::SystemClock),
             config.key_policy(),
         )
-        .with_max_observations(config.max_observations)
+        .with_history_limits(config.history_limits())
         .with_event_limits(config.event_limits());
         AppState::with_store(config, store)
     }

@@ -63,23 +63,32 @@ pub struct HistoryQuery {
 /// A page of the history.
 #[derive(Debug, Serialize)]
 pub struct History {
-    observations: Vec<Observation>,
+    #[serde(serialize_with = "shared")]
+    observations: Vec<Arc<Observation>>,
     /// The next page, while there is one.
     #[serde(skip_serializing_if = "Option::is_none")]
     next: Option<String>,
 }
 
+fn shared<S: serde::Serializer>(v: &[Arc<Observation>], s: S) -> Result<S::Ok, S::Error> {
+    s.collect_seq(v.iter().map(|o| &**o))
+}
+
 /// `GET .../observations?limit=&after=`: oldest first, at most `limit`
 /// (default [`page::DEFAULT_PAGE_SIZE`], at most `--max-page-size`) after id
-/// `after`. Unless it is the last page, the answer's `next` (and its `Link`
-/// header, `rel="next"`) is the path of the page after it.
+/// `after`, and about `--max-page-bytes` of JSON: a page that reaches them
+/// stops early (its first observation always counts). Unless it is the last
+/// page, the answer's `next` (and its `Link` header, `rel="next"`) is the
+/// path of the page after it.
 pub async fn list(
     State(state): State<Arc<AppState>>,
     SessionPath(slot): SessionPath,
     QueryParams(q): QueryParams<HistoryQuery>,
 ) -> Result<Response, ApiError> {
     let limit = PageLimit::within(q.limit, state.config.max_page_size)?;
-    let (observations, more) = slot.page(q.after, limit).await;
+    let (observations, more) = slot
+        .page(q.after, limit, state.config.max_page_bytes)
+        .await;
     let next = match observations.last() {
         Some(last) if more => Some(format!(
             "/v1/sessions/{}/observations?after={}&limit={limit}",

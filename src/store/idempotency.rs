@@ -7,17 +7,29 @@
 //! they are journaled in the same record as the change, so a retry after a
 //! restart still answers the first response. A request that fails changed
 //! nothing: its claim is released and a retry runs afresh.
+//!
+//! What is remembered is what rebuilds the answer, not its bytes: the
+//! status, the location and the observation the request created, shared with
+//! the history ([`Answer::Observation`]). A key costs a few hundred bytes
+//! whatever the site's size, so keys are bounded by count and age, and a key
+//! lives its whole lifetime. A key whose observation was retracted keeps it
+//! (counted in the session's bytes, [`Session::bytes`]) and still replays.
+//! Journals and the replicated log carry the reference; reading them back
+//! finds the observation again ([`resolve`]).
 
 use std::collections::{HashMap, VecDeque};
 use std::sync::{Arc, Mutex};
 use std::time::Duration;
 
-use serde::{Deserialize, Serialize};
+use serde::{Deserialize, Serialize, Serializer};
 use sha2::{Digest, Sha256};
 use tokio::sync::watch;
 
-/// A remembered answer.
-#[derive(Debug, Clone, PartialEq, Eq, Serialize, Deserialize)]
+use super::observation::{Observation, StoredDoc};
+use super::session::Session;
+
+/// A remembered answer: what rebuilds it, not its bytes.
+#[derive(Debug, Clone, PartialEq)]
 pub struct Remembered {
     /// The key the client sent.
     pub key: String,
@@ -26,73 +38,238 @@ pub struct Remembered {
     /// Status code.
     pub status: u16,
     /// `Location` header, if any.
-    #[serde(default, skip_serializing_if = "Option::is_none")]
     pub location: Option<String>,
-    /// JSON body, as sent.
-    pub body: String,
+    /// What the body is made from.
+    pub answer: Answer,
     /// When it was first answered, ms since the epoch.
     pub at_ms: u64,
 }
 
+/// What a remembered answer's body is made from.
+#[derive(Debug, Clone)]
+pub enum Answer {
+    /// The JSON body itself: a created session's view, a few hundred bytes.
+    Body(String),
+    /// The observation it created, shared with the history (and kept after a
+    /// retraction while the key lives): the body is its JSON, rebuilt
+    /// byte for byte on each replay.
+    Observation(Arc<Observation>),
+    /// Read back from a journal, a snapshot or the replicated log: the id of
+    /// the observation it created, and the observation itself when it was
+    /// retracted before the snapshot; [`resolve`] finds it in the session.
+    Pending {
+        /// The observation's id.
+        id: u64,
+        /// The observation, when the history no longer holds it.
+        kept: Option<Box<StoredDoc>>,
+    },
+}
+
+/// Equal when they make the same body.
+impl PartialEq for Answer {
+    fn eq(&self, other: &Answer) -> bool {
+        match (self, other) {
+            (Answer::Body(a), Answer::Body(b)) => a == b,
+            (Answer::Observation(a), Answer::Observation(b)) => Arc::ptr_eq(a, b) || a == b,
+            (
+                Answer::Pending { id: a, kept: ka },
+                Answer::Pending { id: b, kept: kb },
+            ) => a == b && ka == kb,
+            _ => false,
+        }
+    }
+}
+
+/// A remembered answer as journaled and replicated: the body for a
+/// session's creation, a reference to its observation otherwise (and, in
+/// a snapshot, the observation too when the history no longer holds it).
+#[derive(Serialize, Deserialize)]
+struct Doc {
+    key: String,
+    fingerprint: String,
+    status: u16,
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    location: Option<String>,
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    body: Option<String>,
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    observation: Option<u64>,
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    kept: Option<Box<StoredDoc>>,
+    at_ms: u64,
+}
+
+impl Serialize for Remembered {
+    fn serialize<S: Serializer>(&self, s: S) -> Result<S::Ok, S::Error> {
+        let (body, observation, kept) = match &self.answer {
+            Answer::Body(b) => (Some(b.clone()), None, None),
+            Answer::Observation(o) => (None, Some(o.id), None),
+            Answer::Pending { id, kept } => (None, Some(*id), kept.clone()),
+        };
+        Doc {
+            key: self.key.clone(),
+            fingerprint: self.fingerprint.clone(),
+            status: self.status,
+            location: self.location.clone(),
+            body,
+            observation,
+            kept,
+            at_ms: self.at_ms,
+        }
+        .serialize(s)
+    }
+}
+
+impl<'de> Deserialize<'de> for Remembered {
+    fn deserialize<D: serde::Deserializer<'de>>(d: D) -> Result<Self, D::Error> {
+        let doc = Doc::deserialize(d)?;
+        let answer = match (doc.body, doc.observation) {
+            (_, Some(id)) => Answer::Pending { id, kept: doc.kept },
+            (Some(body), None) => Answer::Body(body),
+            (None, None) => {
+                return Err(serde::de::Error::custom(
+                    "a remembered answer has a body or an observation",
+                ));
+            }
+        };
+        Ok(Remembered {
+            key: doc.key,
+            fingerprint: doc.fingerprint,
+            status: doc.status,
+            location: doc.location,
+            answer,
+            at_ms: doc.at_ms,
+        })
+    }
+}
+
 impl Remembered {
-    /// The 201 answer of a commit, at `location` with JSON `body`, for the
+    /// The 201 answer of a commit, at `location`, made of `answer`, for the
     /// request holding `claim` (a request without a key gets the same answer,
     /// just not remembered).
     pub fn created(
         claim: Option<&Claim>,
         location: String,
-        body: String,
+        answer: Answer,
         at_ms: u64,
     ) -> Remembered {
         let status = 201;
         match claim {
-            Some(c) => c.answer(status, Some(location), body, at_ms),
+            Some(c) => c.answer(status, Some(location), answer, at_ms),
             None => Remembered {
                 key: String::new(),
                 fingerprint: String::new(),
                 status,
                 location: Some(location),
-                body,
+                answer,
                 at_ms,
             },
         }
     }
+
+    /// The JSON body, as first sent: built again from the observation.
+    /// Empty for an answer read back and not yet resolved ([`resolve`]).
+    pub fn body(&self) -> String {
+        match &self.answer {
+            Answer::Body(b) => b.clone(),
+            Answer::Observation(o) => {
+                serde_json::to_string(&**o).expect("an observation serialises")
+            }
+            Answer::Pending { .. } => String::new(),
+        }
+    }
+
+    /// In a snapshot of `session`: the observation written beside the key
+    /// when the history no longer holds it (it was retracted), so the key
+    /// still replays after a restart.
+    pub(super) fn for_snapshot(self, session: &Session) -> Remembered {
+        match &self.answer {
+            Answer::Observation(o)
+                if session
+                    .observations()
+                    .binary_search_by_key(&o.id, |h| h.id)
+                    .is_err() =>
+            {
+                let kept = serde_json::to_value(super::observation::Stored::of(o))
+                    .and_then(serde_json::from_value::<StoredDoc>)
+                    .ok()
+                    .map(Box::new);
+                Remembered {
+                    answer: Answer::Pending { id: o.id, kept },
+                    ..self
+                }
+            }
+            _ => self,
+        }
+    }
 }
 
-/// How long, how many and how many bytes of answers are kept.
+/// `r` with its observation found in `session` (the history, or an
+/// observation retracted and still held), or built from the copy a snapshot
+/// kept beside it; `None` when neither has it (the key is forgotten).
+pub fn resolve(r: Remembered, session: &mut Session) -> Option<Remembered> {
+    let Answer::Pending { id, kept } = &r.answer else {
+        return Some(r);
+    };
+    let o = match (session.held(*id), kept) {
+        (Some(o), _) => o.clone(),
+        (None, Some(doc)) => {
+            let stored = super::observation::Stored::Read(doc.clone());
+            session.retain(stored.into_observation(None).ok()?)
+        }
+        (None, None) => return None,
+    };
+    Some(Remembered {
+        answer: Answer::Observation(o),
+        ..r
+    })
+}
+
+/// How long, how many and how many bytes of keys are kept.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub struct KeyPolicy {
     /// A key is forgotten this long after its first answer.
     pub ttl: Duration,
     /// Most keys held per table; the oldest answers go first.
     pub max: usize,
-    /// Most bytes of answers held per table ([`Remembered::size`]); the
-    /// oldest go first, and the newest stays even when it alone is larger
-    /// (forgetting the answer just given would let its retry run twice).
+    /// Most bytes of keys held per table ([`Remembered::size`]: the key, its
+    /// fingerprint and location, not the observation it shares with the
+    /// history); the oldest go first, and the newest stays even when it alone
+    /// is larger (forgetting the answer just given would let its retry run
+    /// twice).
     pub max_bytes: usize,
 }
 
-/// The default [`KeyPolicy::max_bytes`]: 16 MiB per table, a few answers to
-/// prompts about a 10,000-obstacle site (each megabytes), thousands of small ones.
-pub const DEFAULT_KEY_BYTES: usize = 16 * 1024 * 1024;
+/// The default [`KeyPolicy::max`]: 100,000 keys per table, more than one
+/// keyed write a second for the whole of the default 24 h lifetime.
+pub const DEFAULT_MAX_KEYS: usize = 100_000;
+
+/// The default [`KeyPolicy::max_bytes`]: 64 MiB per table, room for the
+/// default count of keys of up to about 400 characters each.
+pub const DEFAULT_KEY_BYTES: usize = 64 * 1024 * 1024;
 
 impl Default for KeyPolicy {
     fn default() -> Self {
         KeyPolicy {
             ttl: Duration::from_secs(24 * 3600),
-            max: 10_000,
+            max: DEFAULT_MAX_KEYS,
             max_bytes: DEFAULT_KEY_BYTES,
         }
     }
 }
 
 impl Remembered {
-    /// What holding this answer costs, bytes: its strings, twice its key
-    /// (the table's map and its order each hold one) and a fixed overhead.
+    /// What holding this key costs, bytes: its strings, twice its key
+    /// (the table's map and its order each hold one), a body when it holds
+    /// one (a created session's), and a fixed overhead. The observation an
+    /// answer is made from is the history's, and counted there.
     pub fn size(&self) -> usize {
-        const OVERHEAD: usize = 128;
-        self.body.len()
-            + 2 * self.key.len()
+        const OVERHEAD: usize = 160;
+        let body = match &self.answer {
+            Answer::Body(b) => b.len(),
+            _ => 0,
+        };
+        body + 2 * self.key.len()
             + self.fingerprint.len()
             + self.location.as_ref().map_or(0, String::len)
             + OVERHEAD
@@ -139,7 +316,7 @@ impl std::fmt::Debug for Keys {
     }
 }
 
-/// Bytes of the answers `t` holds ([`Remembered::size`] summed).
+/// Bytes of the keys `t` holds ([`Remembered::size`] summed).
 pub fn bytes(t: &KeyTable) -> usize {
     lock(t).bytes
 }
@@ -206,13 +383,14 @@ pub(super) fn restore(t: &KeyTable, mut answers: Vec<Remembered>) {
     }
 }
 
-/// Every answer held, oldest first (for a snapshot).
-pub(super) fn answers(t: &KeyTable) -> Vec<Remembered> {
+/// Every answer held, oldest first, for a snapshot of `session`: those
+/// whose observation was retracted carry it beside them.
+pub(super) fn answers(t: &KeyTable, session: &Session) -> Vec<Remembered> {
     let keys = lock(t);
     keys.order
         .iter()
         .filter_map(|(_, k)| match keys.entries.get(k) {
-            Some(Entry::Answered(r)) => Some((**r).clone()),
+            Some(Entry::Answered(r)) => Some((**r).clone().for_snapshot(session)),
             _ => None,
         })
         .collect()
@@ -283,7 +461,7 @@ impl Claim {
         &self,
         status: u16,
         location: Option<String>,
-        body: String,
+        answer: Answer,
         at_ms: u64,
     ) -> Remembered {
         Remembered {
@@ -291,7 +469,7 @@ impl Claim {
             fingerprint: self.fingerprint.clone(),
             status,
             location,
-            body,
+            answer,
             at_ms,
         }
     }
@@ -363,13 +541,17 @@ mod tests {
         let Begin::Run(c) = begin(t, key, "f", at) else {
             panic!("{key} is new")
         };
-        let a = c.answer(201, None, "x".repeat(body), at);
+        let a = c.answer(201, None, Answer::Body("x".repeat(body)), at);
         c.complete(a.clone());
         a
     }
 
     fn held(t: &KeyTable) -> Vec<String> {
-        answers(t).into_iter().map(|r| r.key).collect()
+        answers(t, &empty()).into_iter().map(|r| r.key).collect()
+    }
+
+    fn empty() -> Session {
+        Session::new(None, crate::store::Settings::default())
     }
 
     #[test]
@@ -410,7 +592,7 @@ mod tests {
             panic!("a repeat while it runs waits")
         };
         assert!(matches!(begin(&t, "k", "f2", 1), Begin::Reused));
-        let answer = claim.answer(201, None, "{}".into(), 2);
+        let answer = claim.answer(201, None, Answer::Body("{}".into()), 2);
         claim.complete(answer.clone());
         assert!(*rx.borrow_and_update());
         let Begin::Replay(r) = begin(&t, "k", "f1", 3) else {
@@ -441,11 +623,11 @@ mod tests {
             let Begin::Run(c) = begin(&t, k, "f", i as u64) else {
                 panic!()
             };
-            let a = c.answer(201, None, String::new(), i as u64);
+            let a = c.answer(201, None, Answer::Body(String::new()), i as u64);
             c.complete(a);
         }
         assert_eq!(
-            answers(&t)
+            answers(&t, &empty())
                 .iter()
                 .map(|r| r.key.as_str())
                 .collect::<Vec<_>>(),

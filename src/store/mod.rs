@@ -17,6 +17,7 @@ pub mod disk;
 pub mod events;
 pub mod idempotency;
 pub mod nats;
+pub mod observation;
 mod replicated;
 pub mod session;
 pub mod settings;
@@ -31,11 +32,12 @@ use std::time::Duration;
 
 pub use disk::{Change, Disk, SiteDoc};
 pub use events::{EventKind, EventLimits, Events, Item, SubscribeError, Subscription};
-pub use idempotency::{Begin, Claim, KeyPolicy, KeyTable, Remembered};
+pub use idempotency::{Answer, Begin, Claim, KeyPolicy, KeyTable, Remembered};
+pub use observation::{Observation, Report, SiteIds, Stored};
 pub use replicated::Replica;
 pub use session::{
-    Applied, Checked, Observation, ObservationKind, ObstacleUpdate, Posterior, Reading, Session,
-    SessionError, Stored, Write,
+    Applied, Checked, DEFAULT_MAX_HISTORY_BYTES, HistoryLimits, ObservationKind, ObstacleUpdate,
+    Posterior, Reading, Session, SessionError, Write,
 };
 pub use settings::{SettingError, Settings, SettingsPatch};
 pub use view::{SessionView, SiteSummary};
@@ -162,11 +164,16 @@ impl SessionEntry {
     }
 
     /// A page of the history, oldest first: at most `limit` observations
-    /// after id `after` (0: from the start), copied alone, and whether more
-    /// follow ([`Session::page`]).
-    pub async fn page(&self, after: u64, limit: usize) -> (Vec<Observation>, bool) {
+    /// after id `after` (0: from the start) and about `max_bytes` of JSON,
+    /// shared with the history, and whether more follow ([`Session::page`]).
+    pub async fn page(
+        &self,
+        after: u64,
+        limit: usize,
+        max_bytes: usize,
+    ) -> (Vec<Arc<Observation>>, bool) {
         let session = self.state.read().await;
-        let (page, more) = session.page(after, limit);
+        let (page, more) = session.page(after, limit, max_bytes);
         (page.to_vec(), more)
     }
 
@@ -271,8 +278,8 @@ pub struct Store {
     max_sessions: usize,
     clock: Arc<dyn Clock>,
     key_policy: KeyPolicy,
-    /// Most observations one session's history holds.
-    max_observations: usize,
+    /// How much history one session holds.
+    history: HistoryLimits,
     /// Keys of `POST /v1/sessions`, which has no session yet to hold them.
     create_keys: KeyTable,
     backend: Backend,
@@ -327,8 +334,8 @@ pub struct StoreOptions {
     pub max_sessions: usize,
     /// How idempotency keys are kept.
     pub key_policy: KeyPolicy,
-    /// Most observations one session's history holds.
-    pub max_observations: usize,
+    /// How much history one session holds.
+    pub history: HistoryLimits,
     /// The bounds of each session's events.
     pub event_limits: EventLimits,
     /// Where sessions are kept.
@@ -342,7 +349,7 @@ impl StoreOptions {
         StoreOptions {
             max_sessions: usize::MAX,
             key_policy: KeyPolicy::default(),
-            max_observations: DEFAULT_MAX_OBSERVATIONS,
+            history: HistoryLimits::default(),
             event_limits: EventLimits::default(),
             backend,
         }
@@ -370,7 +377,7 @@ pub async fn open(
     clock: Arc<dyn Clock>,
 ) -> Result<(Store, Recovery), OpenError> {
     let store = Store::with_clock(options.max_sessions, clock, options.key_policy)
-        .with_max_observations(options.max_observations)
+        .with_history_limits(options.history)
         .with_event_limits(options.event_limits);
     match options.backend {
         BackendOptions::Memory => Ok((store, Recovery::default())),
@@ -406,7 +413,7 @@ impl Store {
             max_sessions,
             clock,
             key_policy,
-            max_observations: DEFAULT_MAX_OBSERVATIONS,
+            history: HistoryLimits::default(),
             create_keys: idempotency::table(key_policy),
             backend: Backend::Memory,
             event_limits: EventLimits::default(),
@@ -427,7 +434,16 @@ impl Store {
     /// [`SessionError::HistoryFull`], until a retraction frees room. A
     /// history already longer (a restart with a lower limit) is kept.
     pub fn with_max_observations(mut self, max: usize) -> Store {
-        self.max_observations = max;
+        self.history.max_observations = max;
+        self
+    }
+
+    /// This store with each session's history bounded by `limits` (default
+    /// [`HistoryLimits::default`]): past either bound an observation is
+    /// refused ([`SessionError::HistoryFull`], [`SessionError::HistoryBytes`])
+    /// until a retraction frees room, as [`Store::with_max_observations`].
+    pub fn with_history_limits(mut self, limits: HistoryLimits) -> Store {
+        self.history = limits;
         self
     }
 
@@ -587,7 +603,12 @@ impl Store {
         let created_at = crate::store::clock::rfc3339(now);
         let body = serde_json::to_string(&SessionView::of(&id, &created_at, &session))
             .map_err(io::Error::other)?;
-        let answer = Remembered::created(claim.as_ref(), format!("/v1/sessions/{id}"), body, now);
+        let answer = Remembered::created(
+            claim.as_ref(),
+            format!("/v1/sessions/{id}"),
+            Answer::Body(body),
+            now,
+        );
         let disk = self.disk().cloned();
         let (session, files) = {
             let (id, created_at, answer) = (id.clone(), created_at.clone(), answer.clone());
@@ -698,10 +719,10 @@ impl Store {
         }
         let mut session = slot.state.clone().write_owned().await;
         let (slot, disk, clock) = (slot.clone(), self.disk().cloned(), self.clock.clone());
-        let max_observations = self.max_observations;
+        let limits = self.history;
         let done = blocking::run(move || {
             let now = clock.now_ms();
-            let checked = session.check(write, now, max_observations)?;
+            let checked = session.check(write, now, limits)?;
             let answer = answer_of(&slot, &checked, claim.as_ref(), now)?;
             let remember = claim.is_some().then(|| answer.clone()).flatten();
             persist(disk.as_ref(), &slot, Change::of(&checked), remember)?;
@@ -937,7 +958,7 @@ fn event_of(
     Ok(match applied {
         Applied::Observed(_) => (
             EventKind::Observation,
-            answer.map_or_else(String::new, |a| a.body.clone()),
+            answer.map_or_else(String::new, Remembered::body),
         ),
         Applied::Retracted(id) => (
             EventKind::Retraction,
@@ -965,8 +986,12 @@ fn answer_of(
         return Ok(None);
     };
     let location = format!("/v1/sessions/{}/observations/{}", slot.id, o.id);
-    let body = serde_json::to_string(o)?;
-    Ok(Some(Remembered::created(claim, location, body, now)))
+    Ok(Some(Remembered::created(
+        claim,
+        location,
+        Answer::Observation(o.clone()),
+        now,
+    )))
 }
 
 /// Applies a change that was checked and kept (as number `seq`) to
@@ -1018,7 +1043,7 @@ fn compact_if_due(disk: Option<&Disk>, slot: &SessionEntry, session: &Session) {
     };
     let mut files = lock(files);
     if files.snapshot_due(disk.snapshot_every)
-        && let Err(e) = files.snapshot(session, idempotency::answers(&slot.keys))
+        && let Err(e) = files.snapshot(session, idempotency::answers(&slot.keys, session))
     {
         tracing::error!(session = %slot.id, error = %e, "snapshot failed; the journal keeps growing");
     }

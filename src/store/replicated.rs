@@ -23,7 +23,7 @@ use futures_util::StreamExt;
 use super::disk::{self, Change, Restored, Snapshot};
 use super::nats::{AppendError, Delivered, Event, Nats, NatsOptions, Unread};
 use super::{
-    Applied, Backend, Checked, Claim, PersistError, Recovery, Remembered, Session, SessionEntry,
+    Answer, Applied, Backend, Checked, Claim, PersistError, Recovery, Remembered, Session, SessionEntry,
     SessionView, Store, StoreError, Write, WriteError, answer_of, commit, event_of, idempotency,
 };
 use crate::twin::Twin;
@@ -578,7 +578,12 @@ impl Replica<'_> {
         let created_at = crate::store::clock::rfc3339(now);
         let body = serde_json::to_string(&SessionView::of(&id, &created_at, &session))
             .map_err(io::Error::other)?;
-        let answer = Remembered::created(claim.as_ref(), format!("/v1/sessions/{id}"), body, now);
+        let answer = Remembered::created(
+            claim.as_ref(),
+            format!("/v1/sessions/{id}"),
+            Answer::Body(body),
+            now,
+        );
         let remember = claim.is_some().then(|| answer.clone());
         let event = Event {
             change: Change::created(&session, &created_at),
@@ -660,7 +665,7 @@ impl Replica<'_> {
             let now = self.store.now_ms();
             let checked = match (site.take(), &write) {
                 (Some(twin), _) => Checked::Site(twin),
-                (None, Some(w)) => session.check(again(w), now, self.store.max_observations)?,
+                (None, Some(w)) => session.check(again(w), now, self.store.history)?,
                 (None, None) => unreachable!("a write is a site or another change"),
             };
             let answer = answer_of(slot, &checked, claim.as_ref(), now)?;
@@ -752,7 +757,7 @@ impl Replica<'_> {
         tokio::spawn(async move {
             let session = slot.state.clone().read_owned().await;
             let seq = slot.seq();
-            let remembered = idempotency::answers(&slot.keys);
+            let remembered = idempotency::answers(&slot.keys, &session);
             let of = slot.clone();
             let snapshot = blocking::run(move || {
                 Snapshot::of(
@@ -820,6 +825,8 @@ fn apply_to(
         (change, _) => disk::apply(session, change, now).map_err(Fault::Bad)?,
     };
     slot.seq.store(d.seq, Ordering::SeqCst);
+    // The key names the observation just applied: found in the history now.
+    let remember = remember.and_then(|r| idempotency::resolve(r, session));
     if live {
         // An observation's event is its answer's body: the observation as JSON.
         let body = match applied {
@@ -828,7 +835,7 @@ fn apply_to(
                 Some(Remembered::created(
                     None,
                     String::new(),
-                    serde_json::to_string(o).ok()?,
+                    Answer::Observation(o.clone()),
                     now,
                 ))
             }),

@@ -13,6 +13,7 @@ use std::sync::Arc;
 
 use serde::{Deserialize, Serialize};
 
+use super::observation::{Fused, Meta, Observation, SiteIds, Stored};
 use super::settings::Settings;
 use crate::belief::ageing::{self, Ageing};
 use crate::belief::{Evidence, HalfLife, Score, Trust};
@@ -54,95 +55,6 @@ pub struct ObstacleUpdate {
     pub before: Posterior,
     /// Belief after.
     pub after: Posterior,
-}
-
-/// One fused reading, as the history keeps and reports it.
-#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
-pub struct Observation {
-    /// Id within the session, from 1.
-    pub id: u64,
-    /// Direct scores or a prompt.
-    pub kind: ObservationKind,
-    /// The prompt, for prompts.
-    pub text: Option<String>,
-    /// `direct` for posted scores, else the sensor's name.
-    pub sensor: ReadBy,
-    /// Free-text origin the client gave (a user, a dashboard).
-    pub source: Option<String>,
-    /// Trust N it was fused with.
-    pub trust: f64,
-    /// Its half-life, seconds, if it ages: it then weighs `N·2^(−age/h)`.
-    #[serde(default, skip_serializing_if = "Option::is_none")]
-    pub half_life_s: Option<HalfLife>,
-    /// Score per obstacle id.
-    pub scores: BTreeMap<String, f64>,
-    /// Standard deviation per obstacle over repeated samples, when sampled.
-    #[serde(default, skip_serializing_if = "Option::is_none")]
-    pub score_sd: Option<BTreeMap<String, f64>>,
-    /// Per-obstacle effect.
-    pub updates: Vec<ObstacleUpdate>,
-    /// Ids the sensor named that the site does not have.
-    pub ignored: Vec<String>,
-    /// Obstacles it gave no score; left as they were.
-    pub missing: Vec<String>,
-    /// What the sensor said about its reading, if anything.
-    #[serde(default, skip_serializing_if = "Option::is_none")]
-    pub note: Option<String>,
-    /// Why the sensor gave each score, per obstacle id.
-    #[serde(default, skip_serializing_if = "BTreeMap::is_empty")]
-    pub reasons: BTreeMap<String, String>,
-    /// The language-model call behind it: model, latency, attempts, raw answers.
-    #[serde(default, skip_serializing_if = "Option::is_none")]
-    pub audit: Option<crate::sensor::Audit>,
-    /// Scores the sensor gave outside [0, 1], raw; fused clamped.
-    #[serde(default, skip_serializing_if = "Vec::is_empty")]
-    pub clamped: Vec<Clamped>,
-    /// Where the model and the lexicon disagreed, and what was fused there.
-    #[serde(default, skip_serializing_if = "Option::is_none")]
-    pub disagreements: Option<Disagreements>,
-    /// Samples that failed while a majority answered.
-    #[serde(default, skip_serializing_if = "Vec::is_empty")]
-    pub failed_samples: Vec<FailedSample>,
-    /// When it was fused (RFC 3339, UTC).
-    pub created_at: String,
-    /// The same, milliseconds since the Unix epoch: what its age is measured from.
-    #[serde(skip)]
-    pub at_ms: u64,
-    /// Counts added per obstacle id, for exact retraction and replay.
-    #[serde(skip)]
-    pub evidence: Vec<(String, Evidence)>,
-}
-
-/// An observation as the journal keeps it: the view, and what the view does
-/// not show (its counts and its time in milliseconds).
-#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
-pub struct Stored {
-    /// The observation as reported.
-    pub observation: Observation,
-    /// Its [`Observation::at_ms`].
-    pub at_ms: u64,
-    /// Its [`Observation::evidence`].
-    pub evidence: Vec<(String, Evidence)>,
-}
-
-impl Stored {
-    /// The journal's form of `o`.
-    pub fn of(o: &Observation) -> Stored {
-        Stored {
-            observation: o.clone(),
-            at_ms: o.at_ms,
-            evidence: o.evidence.clone(),
-        }
-    }
-
-    /// The observation back, whole.
-    pub fn into_observation(self) -> Observation {
-        Observation {
-            at_ms: self.at_ms,
-            evidence: self.evidence,
-            ..self.observation
-        }
-    }
 }
 
 /// A reading about to be fused: everything but its effect.
@@ -319,6 +231,44 @@ pub enum SessionError {
          (DELETE /v1/sessions/{{id}}/observations/{{oid}}) or start a new session"
     )]
     HistoryFull(usize),
+    /// The history holds its limit of bytes.
+    #[error(
+        "the session's history holds {held} bytes and this observation takes {adds}; \
+         the limit is {limit} bytes (--max-history-bytes): retract some \
+         (DELETE /v1/sessions/{{id}}/observations/{{oid}}) or start a new session"
+    )]
+    HistoryBytes {
+        /// Bytes held.
+        held: usize,
+        /// Bytes the refused observation takes.
+        adds: usize,
+        /// The limit.
+        limit: usize,
+    },
+}
+
+/// How much history a session holds: past either bound an observation is
+/// refused until a retraction frees room.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub struct HistoryLimits {
+    /// Most observations (`--max-observations`).
+    pub max_observations: usize,
+    /// Most bytes of observations, [`Session::bytes`] (`--max-history-bytes`).
+    pub max_bytes: usize,
+}
+
+/// The default [`HistoryLimits::max_bytes`]: 256 MiB per session, some 9,000
+/// readings that score every obstacle of a 1,000-obstacle site, 900 of a
+/// 10,000-obstacle one, a million of a few obstacles.
+pub const DEFAULT_MAX_HISTORY_BYTES: usize = 256 * 1024 * 1024;
+
+impl Default for HistoryLimits {
+    fn default() -> Self {
+        HistoryLimits {
+            max_observations: super::DEFAULT_MAX_OBSERVATIONS,
+            max_bytes: DEFAULT_MAX_HISTORY_BYTES,
+        }
+    }
 }
 
 /// A change asked of a session.
@@ -337,8 +287,9 @@ pub enum Write {
 /// and then to apply, which cannot fail.
 #[derive(Debug)]
 pub enum Checked {
-    /// An observation, with its effect worked out.
-    Observe(Box<Observation>),
+    /// An observation, with its effect worked out: the one the history will
+    /// hold (and an idempotency key may share).
+    Observe(Arc<Observation>),
     /// A retraction of an observation the history holds.
     Retract(u64),
     /// A new site's twin.
@@ -370,8 +321,17 @@ pub struct Session {
     /// Its settings, valid by construction.
     pub settings: Settings,
     twin: Option<Arc<Twin>>,
-    observations: Vec<Observation>,
+    /// The ids of the twin's site (or, while a journal is read back, of the
+    /// site it will have), which the readings fused on it share.
+    site_ids: Option<Arc<SiteIds>>,
+    observations: Vec<Arc<Observation>>,
     next_observation: u64,
+    /// Retracted observations that something else still holds (an
+    /// idempotency key answers with them until it expires): counted in
+    /// [`Session::bytes`] until let go.
+    retained: Vec<Arc<Observation>>,
+    /// [`Observation::bytes`] summed over the history and `retained`.
+    bytes: usize,
     /// The weighed sums of the observations with a half-life, by obstacle of
     /// the twin: while there are any, the twin's aged counts follow the clock.
     /// Shared with the plans that read it; a write copies it only while
@@ -391,8 +351,11 @@ impl Session {
             name,
             settings,
             twin: None,
+            site_ids: None,
             observations: Vec::new(),
             next_observation: 1,
+            retained: Vec::new(),
+            bytes: 0,
             ageing: Arc::default(),
             aged_at: 0,
             ageing_cells: None,
@@ -405,7 +368,7 @@ impl Session {
     }
 
     /// The history, oldest first.
-    pub fn observations(&self) -> &[Observation] {
+    pub fn observations(&self) -> &[Arc<Observation>] {
         &self.observations
     }
 
@@ -414,14 +377,64 @@ impl Session {
         self.next_observation
     }
 
+    /// Bytes its observations hold ([`Observation::bytes`]): the history's
+    /// and those retracted that an idempotency key still answers with.
+    pub fn bytes(&mut self) -> usize {
+        self.let_go();
+        self.bytes
+    }
+
+    /// Forgets the retracted observations nothing else holds any more.
+    fn let_go(&mut self) {
+        let mut freed = 0;
+        self.retained.retain(|o| {
+            let held = Arc::strong_count(o) > 1;
+            if !held {
+                freed += o.bytes();
+            }
+            held
+        });
+        self.bytes -= freed;
+    }
+
     /// The observations held, and at most `limit` of them after id `after`
-    /// (ids ascend with the history), found by bisection: a page of the
-    /// history, and whether more follow it.
-    pub fn page(&self, after: u64, limit: usize) -> (&[Observation], bool) {
+    /// (ids ascend with the history), found by bisection, stopping early
+    /// once their JSON comes to `max_bytes` ([`Observation::json_bytes`];
+    /// the first always counts): a page of the history, and whether more
+    /// follow it.
+    pub fn page(&self, after: u64, limit: usize, max_bytes: usize) -> (&[Arc<Observation>], bool) {
         let from = self.observations.partition_point(|o| o.id <= after);
         let rest = &self.observations[from..];
-        let page = &rest[..rest.len().min(limit)];
-        (page, rest.len() > page.len())
+        let mut end = 0;
+        let mut bytes = 0usize;
+        while end < rest.len().min(limit) {
+            bytes = bytes.saturating_add(rest[end].json_bytes());
+            if end > 0 && bytes > max_bytes {
+                break;
+            }
+            end += 1;
+        }
+        (&rest[..end], rest.len() > end)
+    }
+
+    /// The observation with this id: in the history, or retracted and still
+    /// held ([`Session::bytes`]).
+    pub fn held(&self, id: u64) -> Option<&Arc<Observation>> {
+        self.position(id)
+            .ok()
+            .map(|at| &self.observations[at])
+            .or_else(|| self.retained.iter().find(|o| o.id == id))
+    }
+
+    /// Keeps `o`, an observation retracted before, for what still holds it
+    /// (a key read back from a snapshot); returns the one kept.
+    pub fn retain(&mut self, o: Arc<Observation>) -> Arc<Observation> {
+        if let Some(held) = self.held(o.id) {
+            return held.clone();
+        }
+        self.bytes += o.bytes();
+        self.retained.push(o.clone());
+        o
     }
 
     /// The sums of the readings that age, by obstacle index of the twin.
@@ -465,10 +478,11 @@ impl Session {
             return;
         };
         let n = twin.site().obstacles().len();
+        let site_ids = self.site_ids.as_ref();
         let aged = self
             .ageing
             .at(now_ms, n)
-            .unwrap_or_else(|| recompute(twin, &self.observations, now_ms));
+            .unwrap_or_else(|| recompute_on(twin, site_ids, &self.observations, now_ms));
         Arc::make_mut(twin).set_aged(&aged);
         self.aged_at = now_ms;
     }
@@ -484,12 +498,21 @@ impl Session {
     /// Installs a twin built by [`Settings::twin`], replaying the history
     /// onto it as [`Session::set_site`] does; returns the observations replayed.
     pub fn set_twin(&mut self, mut twin: Twin, now_ms: u64) -> usize {
+        // The same ids (a journal read back names them before the site is
+        // built) stay shared with the readings that name them.
+        if !self
+            .site_ids
+            .as_ref()
+            .is_some_and(|ids| ids.is_of(twin.site()))
+        {
+            self.site_ids = Some(Arc::new(SiteIds::of(twin.site())));
+        }
         let mut replayed = 0;
         let mut lasting = Vec::new();
         // The sums are by obstacle index, which the new site renumbers.
         self.ageing = Arc::default();
         for o in &self.observations {
-            let evidence = indexed(&twin, &o.evidence);
+            let evidence = evidence_on(&twin, self.site_ids.as_ref(), o);
             match o.half_life_s {
                 Some(h) => Arc::make_mut(&mut self.ageing).add(h, o.at_ms, &evidence),
                 None => lasting.extend(evidence.iter().copied()),
@@ -504,6 +527,15 @@ impl Session {
         self.ageing_cells = None;
         self.age(now_ms);
         replayed
+    }
+
+    /// Names the ids of the site a journal read back will end with, before
+    /// its twin is built, so the readings read back share them. A no-op once
+    /// the session has a twin.
+    pub(crate) fn expect_site(&mut self, ids: SiteIds) {
+        if self.twin.is_none() {
+            self.site_ids = Some(Arc::new(ids));
+        }
     }
 
     /// Ids of this session's obstacles that `site` does not have: what
@@ -534,52 +566,43 @@ impl Session {
         reading.admit_unmentioned(self.settings.unmentioned);
         self.age(now_ms);
         let twin = self.twin.as_ref().ok_or(SessionError::NoSite)?;
-        let mut indexed = Vec::with_capacity(reading.scores.len());
-        for (id, score) in &reading.scores {
-            let i = twin
-                .site()
-                .index_of(id)
-                .ok_or_else(|| SessionError::UnknownObstacle(id.clone()))?;
-            indexed.push((i, *score));
-        }
+        let site_ids = self.site_ids.clone().expect("a twin has its site's ids");
         let trust = reading.trust.unwrap_or(self.settings.trust);
-        let updates = twin.preview(&indexed, trust);
         let site = twin.site();
-        let snapshot = |s: crate::twin::BeliefState| Posterior {
-            alpha: s.alpha,
-            beta: s.beta,
-            mean: s.mean,
-        };
-        Ok(Observation {
+        let by_id = site.by_id();
+        let beliefs = twin.beliefs();
+        // The scores and the site's id order are both sorted by id: one
+        // merge resolves them all.
+        let mut fused = Vec::with_capacity(reading.scores.len());
+        let mut at = 0;
+        for (id, &score) in &reading.scores {
+            while at < by_id.len() && site.obstacles()[by_id[at] as usize].id.as_str() < id.as_str() {
+                at += 1;
+            }
+            let i = match by_id.get(at) {
+                Some(&i) if site.obstacles()[i as usize].id == *id => i,
+                _ => return Err(SessionError::UnknownObstacle(id.clone())),
+            };
+            let mut belief = beliefs[i as usize];
+            let before = [belief.alpha(), belief.beta()];
+            belief.add(Evidence::of(score, trust));
+            fused.push(Fused {
+                obstacle: i,
+                score,
+                before,
+                after: [belief.alpha(), belief.beta()],
+            });
+        }
+        let meta = Meta {
             id: self.next_observation,
             kind: reading.kind,
             text: reading.text,
             sensor: reading.sensor,
             source: reading.source,
-            trust: trust.get(),
+            trust,
             half_life_s: reading.half_life.or(self.settings.half_life_s),
-            scores: reading
-                .scores
-                .iter()
-                .map(|(k, v)| (k.clone(), v.get()))
-                .collect(),
             score_sd: reading.score_sd,
-            updates: updates
-                .iter()
-                .map(|u| ObstacleUpdate {
-                    obstacle: site.obstacles()[u.obstacle].id.clone(),
-                    score: u.score,
-                    before: snapshot(u.before),
-                    after: snapshot(u.after),
-                })
-                .collect(),
             ignored: reading.ignored,
-            missing: site
-                .obstacles()
-                .iter()
-                .filter(|o| !reading.scores.contains_key(&o.id))
-                .map(|o| o.id.clone())
-                .collect(),
             note: reading.note,
             reasons: reading.reasons,
             audit: reading.audit,
@@ -588,26 +611,35 @@ impl Session {
             failed_samples: reading.failed_samples,
             created_at: crate::store::clock::rfc3339(now_ms),
             at_ms: now_ms,
-            evidence: updates
-                .iter()
-                .map(|u| (site.obstacles()[u.obstacle].id.clone(), u.evidence))
-                .collect(),
-        })
+        };
+        Ok(Observation::new(meta, site_ids, &fused))
     }
 
     /// Checks `write` at `now_ms`, changing nothing but the twin's ageing. An
-    /// observation is refused while the history holds `max_observations`.
+    /// observation is refused while the history holds `limits`' observations
+    /// or would pass its bytes.
     pub fn check(
         &mut self,
         write: Write,
         now_ms: u64,
-        max_observations: usize,
+        limits: HistoryLimits,
     ) -> Result<Checked, SessionError> {
         match write {
-            Write::Observe(_) if self.observations.len() >= max_observations => {
-                Err(SessionError::HistoryFull(max_observations))
+            Write::Observe(_) if self.observations.len() >= limits.max_observations => {
+                Err(SessionError::HistoryFull(limits.max_observations))
             }
-            Write::Observe(r) => Ok(Checked::Observe(Box::new(self.prepare(*r, now_ms)?))),
+            Write::Observe(r) => {
+                let o = self.prepare(*r, now_ms)?;
+                let held = self.bytes();
+                if held.saturating_add(o.bytes()) > limits.max_bytes {
+                    return Err(SessionError::HistoryBytes {
+                        held,
+                        adds: o.bytes(),
+                        limit: limits.max_bytes,
+                    });
+                }
+                Ok(Checked::Observe(Arc::new(o)))
+            }
             Write::Retract(id) => self.check_retract(id).map(|()| Checked::Retract(id)),
             Write::Site(twin) => Ok(Checked::Site(twin)),
         }
@@ -617,7 +649,7 @@ impl Session {
     pub fn apply(&mut self, checked: Checked, now_ms: u64) -> Applied {
         match checked {
             Checked::Observe(o) => {
-                let id = self.commit(*o).id;
+                let id = self.commit(o).id;
                 self.age(now_ms);
                 Applied::Observed(id)
             }
@@ -639,27 +671,40 @@ impl Session {
     /// Adds an observation from [`Session::prepare`] (or a journal) to the
     /// history and its counts to the twin. Cannot fail. The twin of an ageing
     /// observation is current again after [`Session::age`].
-    pub fn commit(&mut self, observation: Observation) -> &Observation {
+    pub fn commit(&mut self, observation: Arc<Observation>) -> &Arc<Observation> {
         self.next_observation = self.next_observation.max(observation.id + 1);
-        if let Some(h) = observation.half_life_s {
-            // Its counts reach the twin weighed, through `age`.
-            let evidence = self.indexed(&observation.evidence);
-            Arc::make_mut(&mut self.ageing).add(h, observation.at_ms, &evidence);
-            self.aged_at = u64::MAX;
-            self.ageing_cells = None;
-        } else if let Some(twin) = self.twin.as_mut() {
-            let evidence = indexed(twin, &observation.evidence);
-            Arc::make_mut(twin).add_evidence(&evidence);
+        if let Some(twin) = self.twin.as_mut() {
+            let evidence = evidence_on(twin, self.site_ids.as_ref(), &observation);
+            if let Some(h) = observation.half_life_s {
+                // Its counts reach the twin weighed, through `age`.
+                Arc::make_mut(&mut self.ageing).add(h, observation.at_ms, &evidence);
+                self.aged_at = u64::MAX;
+                self.ageing_cells = None;
+            } else {
+                Arc::make_mut(twin).add_evidence(&evidence);
+            }
         }
+        self.bytes += observation.bytes();
         self.observations.push(observation);
         self.observations.last().expect("just pushed")
     }
 
+    /// Commits an observation read back from a journal or the replicated
+    /// log; fails, changing nothing, on one that does not read back.
+    pub fn commit_stored(&mut self, stored: Stored) -> Result<&Arc<Observation>, String> {
+        let o = stored.into_observation(self.site_ids.as_ref())?;
+        Ok(self.commit(o))
+    }
+
     /// Prepares and commits a reading at `now_ms`.
-    pub fn observe(&mut self, reading: Reading, now_ms: u64) -> Result<&Observation, SessionError> {
+    pub fn observe(
+        &mut self,
+        reading: Reading,
+        now_ms: u64,
+    ) -> Result<&Arc<Observation>, SessionError> {
         let observation = self.prepare(reading, now_ms)?;
         let at = self.observations.len();
-        self.commit(observation);
+        self.commit(Arc::new(observation));
         self.age(now_ms);
         Ok(&self.observations[at])
     }
@@ -667,14 +712,6 @@ impl Session {
     /// Fails, changing nothing, unless observation `id` is in the history.
     pub fn check_retract(&self, id: u64) -> Result<(), SessionError> {
         self.position(id).map(drop)
-    }
-
-    /// `evidence` by obstacle index of the twin (none before a site is set).
-    fn indexed(&self, evidence: &[(String, Evidence)]) -> Vec<(usize, Evidence)> {
-        self.twin
-            .as_ref()
-            .map(|t| indexed(t, evidence))
-            .unwrap_or_default()
     }
 
     /// Where observation `id` is in the history (ids ascend with it).
@@ -685,25 +722,32 @@ impl Session {
     }
 
     /// Retracts observation `id` exactly: its counts leave every obstacle of the
-    /// current site it touched, and it leaves the history.
-    pub fn retract(&mut self, id: u64, now_ms: u64) -> Result<Observation, SessionError> {
+    /// current site it touched, and it leaves the history (kept, and counted,
+    /// while an idempotency key still answers with it).
+    pub fn retract(&mut self, id: u64, now_ms: u64) -> Result<Arc<Observation>, SessionError> {
         let at = self.position(id)?;
         let o = self.observations.remove(at);
-        if let Some(h) = o.half_life_s {
-            let evidence = self.indexed(&o.evidence);
-            Arc::make_mut(&mut self.ageing).remove(h, o.at_ms, &evidence);
-            self.aged_at = u64::MAX;
-            self.ageing_cells = None;
-            if let Some(twin) = self.twin.as_mut().filter(|_| self.ageing.is_empty()) {
-                // Nothing ages any more: the aged counts go back to zero.
-                let n = twin.site().obstacles().len();
-                Arc::make_mut(twin).set_aged(&vec![[0.0, 0.0]; n]);
+        if let Some(twin) = self.twin.as_mut() {
+            let evidence = evidence_on(twin, self.site_ids.as_ref(), &o);
+            if let Some(h) = o.half_life_s {
+                Arc::make_mut(&mut self.ageing).remove(h, o.at_ms, &evidence);
+                self.aged_at = u64::MAX;
+                self.ageing_cells = None;
+                if self.ageing.is_empty() {
+                    // Nothing ages any more: the aged counts go back to zero.
+                    let n = twin.site().obstacles().len();
+                    Arc::make_mut(twin).set_aged(&vec![[0.0, 0.0]; n]);
+                }
+            } else {
+                Arc::make_mut(twin)
+                    .retract(&evidence)
+                    .expect("a recorded observation's counts are held");
             }
-        } else if let Some(twin) = self.twin.as_mut() {
-            let evidence = indexed(twin, &o.evidence);
-            Arc::make_mut(twin)
-                .retract(&evidence)
-                .expect("a recorded observation's counts are held");
+        }
+        if Arc::strong_count(&o) > 1 {
+            self.retained.push(o.clone());
+        } else {
+            self.bytes -= o.bytes();
         }
         self.age(now_ms);
         Ok(o)
@@ -719,10 +763,19 @@ impl Session {
 /// The aged counts of `twin`'s obstacles at `now_ms`, summed reading by reading
 /// over `history` ([`ageing::recompute`]): what the incremental sums are
 /// checked against, and what they fall back to when the clock went back.
-pub fn recompute(twin: &Twin, history: &[Observation], now_ms: u64) -> Vec<[f64; 2]> {
+pub fn recompute(twin: &Twin, history: &[Arc<Observation>], now_ms: u64) -> Vec<[f64; 2]> {
+    recompute_on(twin, None, history, now_ms)
+}
+
+fn recompute_on(
+    twin: &Twin,
+    site_ids: Option<&Arc<SiteIds>>,
+    history: &[Arc<Observation>],
+    now_ms: u64,
+) -> Vec<[f64; 2]> {
     let readings: Vec<_> = history
         .iter()
-        .filter_map(|o| Some((o.half_life_s?, o.at_ms, indexed(twin, &o.evidence))))
+        .filter_map(|o| Some((o.half_life_s?, o.at_ms, evidence_on(twin, site_ids, o))))
         .collect();
     ageing::recompute(
         readings.iter().map(|(h, t, e)| (*h, *t, e.as_slice())),
@@ -731,10 +784,17 @@ pub fn recompute(twin: &Twin, history: &[Observation], now_ms: u64) -> Vec<[f64;
     )
 }
 
-/// Evidence by obstacle index, for the ids `twin`'s site has.
-fn indexed(twin: &Twin, evidence: &[(String, Evidence)]) -> Vec<(usize, Evidence)> {
-    evidence
-        .iter()
-        .filter_map(|(id, e)| twin.site().index_of(id).map(|i| (i, *e)))
+/// `o`'s counts by obstacle index of `twin`, for the ids its site has: read
+/// off directly when `o` was fused on `site_ids`, the ids of `twin`'s site.
+fn evidence_on(
+    twin: &Twin,
+    site_ids: Option<&Arc<SiteIds>>,
+    o: &Observation,
+) -> Vec<(usize, Evidence)> {
+    if site_ids.is_some_and(|ids| Arc::ptr_eq(ids, o.site())) {
+        return o.evidence().map(|(p, e)| (p as usize, e)).collect();
+    }
+    o.evidence()
+        .filter_map(|(p, e)| twin.site().index_of(o.site().id(p)).map(|i| (i, e)))
         .collect()
 }

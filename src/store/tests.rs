@@ -112,13 +112,13 @@ fn prepare_changes_nothing_and_commit_matches_its_preview() {
         .unwrap();
     assert_eq!(alpha_beta(&s), before, "prepare changes nothing");
     let after: Vec<_> = o
-        .updates
+        .updates()
         .iter()
         .map(|u| (u.after.alpha, u.after.beta))
         .collect();
-    s.commit(o);
+    s.commit(Arc::new(o));
     let site = s.twin().unwrap().site().clone();
-    for (u, ab) in s.observations()[0].updates.iter().zip(after) {
+    for (u, ab) in s.observations()[0].updates().iter().zip(after) {
         let i = site.index_of(&u.obstacle).unwrap();
         assert_eq!(alpha_beta(&s)[i], ab);
     }
@@ -261,7 +261,7 @@ fn insert(store: &Store, session: Session) -> Result<(Arc<SessionEntry>, Remembe
 /// Observes through the store as the service does; the observation's id.
 fn observe(store: &Store, slot: &Arc<SessionEntry>, r: Reading) -> u64 {
     let answer = run(store.observe(slot, r, None)).unwrap();
-    let body: serde_json::Value = serde_json::from_str(&answer.body).unwrap();
+    let body: serde_json::Value = serde_json::from_str(&answer.body()).unwrap();
     body["id"].as_u64().unwrap()
 }
 
@@ -273,7 +273,7 @@ fn state(slot: &SessionEntry) -> (Vec<(f64, f64)>, Vec<Observation>, u64) {
     let s = slot.state.try_read().unwrap();
     (
         alpha_beta(&s),
-        s.observations().to_vec(),
+        s.observations().iter().map(|o| (**o).clone()).collect(),
         s.next_observation(),
     )
 }
@@ -303,7 +303,7 @@ fn a_durable_store_serves_every_session_as_it_was() {
             fingerprint: "f".into(),
             status: 201,
             location: None,
-            body: "{}".into(),
+            answer: Answer::Body("{}".into()),
             at_ms: store.now_ms(),
         };
         persist(
@@ -414,10 +414,10 @@ fn the_session_settles_disagreements_and_the_disk_keeps_them_whole() {
         );
         s.set_site(fixture_site(), T0);
         let o = s.observe(llm_reading(), T0).unwrap().clone();
-        assert_eq!(o.scores.get("welding-1").copied(), welding, "{action:?}");
-        assert_eq!(o.scores["storage-1"], 1.0, "what both agree on is fused");
+        assert_eq!(o.score("welding-1"), welding, "{action:?}");
+        assert_eq!(o.score("storage-1"), Some(1.0), "what both agree on is fused");
         assert_eq!(o.disagreements.as_ref().unwrap().action, action);
-        assert_eq!(o.missing.contains(&"welding-1".to_string()), action == Skip);
+        assert_eq!(o.missing().any(|m| m == "welding-1"), action == Skip);
         assert_eq!(
             o.score_sd.as_ref().unwrap().contains_key("welding-1"),
             sd,
@@ -531,7 +531,7 @@ fn a_failed_journal_write_changes_nothing_and_answers_storage_unavailable() {
         let e = persist(
             store.disk(),
             &a,
-            Change::Observed(Box::new(Stored::of(&o))),
+            Change::Observed(Box::new(Stored::of(&Arc::new(o)))),
             None,
         )
         .unwrap_err();
@@ -723,23 +723,23 @@ fn a_page_is_the_observations_after_its_cursor() {
             .unwrap();
     }
     s.retract(3, T0).unwrap();
-    let ids = |(page, more): (&[Observation], bool)| {
+    let ids = |(page, more): (&[Arc<Observation>], bool)| {
         (page.iter().map(|o| o.id).collect::<Vec<_>>(), more)
     };
-    assert_eq!(ids(s.page(0, 2)), (vec![1, 2], true));
-    assert_eq!(ids(s.page(2, 2)), (vec![4, 5], true));
+    assert_eq!(ids(s.page(0, 2, usize::MAX)), (vec![1, 2], true));
+    assert_eq!(ids(s.page(2, 2, usize::MAX)), (vec![4, 5], true));
     assert_eq!(
-        ids(s.page(3, 2)),
+        ids(s.page(3, 2, usize::MAX)),
         (vec![4, 5], true),
         "a retracted cursor still works"
     );
-    assert_eq!(ids(s.page(5, 2)), (vec![6], false));
+    assert_eq!(ids(s.page(5, 2, usize::MAX)), (vec![6], false));
     assert_eq!(
-        ids(s.page(4, 2)),
+        ids(s.page(4, 2, usize::MAX)),
         (vec![5, 6], false),
         "exactly full: no more"
     );
-    assert_eq!(ids(s.page(6, 2)), (vec![], false));
+    assert_eq!(ids(s.page(6, 2, usize::MAX)), (vec![], false));
 }
 
 #[test]
@@ -815,4 +815,129 @@ fn a_replayed_journal_publishes_nothing() {
     let first = run(watcher.next()).unwrap();
     assert!(matches!(first, Item::Event(e) if e.seq == 1 && e.kind == EventKind::Deleted));
     let _ = std::fs::remove_dir_all(&dir);
+}
+
+/// The updates the representation before compact readings reported: the
+/// twin's own preview of the reading, before it is fused.
+fn previewed(s: &Session, r: &Reading) -> Vec<ObstacleUpdate> {
+    let twin = s.twin().unwrap();
+    let trust = r.trust.unwrap_or(s.settings.trust);
+    let indexed: Vec<_> = r
+        .scores
+        .iter()
+        .map(|(id, v)| (twin.site().index_of(id).unwrap(), *v))
+        .collect();
+    let post = |b: crate::twin::BeliefState| Posterior {
+        alpha: b.alpha,
+        beta: b.beta,
+        mean: b.mean,
+    };
+    twin.preview(&indexed, trust)
+        .into_iter()
+        .map(|u| ObstacleUpdate {
+            obstacle: twin.site().obstacles()[u.obstacle].id.clone(),
+            score: u.score,
+            before: post(u.before),
+            after: post(u.after),
+        })
+        .collect()
+}
+
+proptest! {
+    #![proptest_config(ProptestConfig::with_cases(48))]
+
+    /// A compact reading answers what fusion computed: its updates (before
+    /// and after, derived) equal the twin's own preview bit for bit, its JSON
+    /// is the reported form's byte for byte, and it reads back from that
+    /// form equal (on its site's shared ids). Retracting any one reading
+    /// restores, bit for bit, the beliefs of the history without it.
+    #[test]
+    fn compact_readings_answer_what_fusion_computed(
+        readings in proptest::collection::vec(
+            (proptest::collection::vec((0usize..6, 0.0..=1.0f64), 1..6), 0.01..1e3f64), 1..20),
+        pick in any::<proptest::sample::Index>(),
+    ) {
+        let ids = ["storage-1", "cement-1", "welding-1", "wall-s", "wall-n", "wall-e"];
+        let (mut all, mut without) = (with_site(), with_site());
+        let known: Vec<&str> = ids
+            .iter()
+            .copied()
+            .filter(|id| all.twin().unwrap().site().index_of(id).is_some())
+            .collect();
+        let k = pick.index(readings.len());
+        let mut retract_id = 0;
+        for (j, (scores, trust)) in readings.iter().enumerate() {
+            let r = Reading {
+                trust: Some(crate::belief::Trust::new(*trust).unwrap()),
+                ..reading(&scores.iter().map(|&(o, v)| (known[o % known.len()], v)).collect::<Vec<_>>())
+            };
+            let expected = previewed(&all, &r);
+            let o = all.observe(r.clone(), T0 + j as u64).unwrap().clone();
+            prop_assert_eq!(o.updates(), expected);
+            let report = o.report();
+            prop_assert_eq!(
+                serde_json::to_string(&*o).unwrap(),
+                serde_json::to_string(&report).unwrap()
+            );
+            let back = Observation::from_report(report, o.at_ms, Some(o.site())).unwrap();
+            prop_assert!(Arc::ptr_eq(back.site(), o.site()), "the site's ids are shared");
+            prop_assert_eq!(&back, &*o);
+            let alone = Observation::from_report(o.report(), o.at_ms, None).unwrap();
+            prop_assert_eq!(&alone, &*o);
+            if j == k {
+                retract_id = o.id;
+            } else {
+                without.observe(r, T0 + j as u64).unwrap();
+            }
+        }
+        all.retract(retract_id, T0 + 100).unwrap();
+        prop_assert_eq!(alpha_beta(&all), alpha_beta(&without));
+    }
+}
+
+#[test]
+fn a_history_is_bounded_in_bytes_and_a_retraction_frees_room() {
+    let mut s = with_site();
+    let one = s.prepare(reading(&[("storage-1", 0.5)]), T0).unwrap().bytes();
+    let limits = HistoryLimits {
+        max_observations: 100,
+        max_bytes: 3 * one,
+    };
+    for _ in 0..3 {
+        let c = s.check(Write::Observe(Box::new(reading(&[("storage-1", 0.5)]))), T0, limits);
+        s.apply(c.unwrap(), T0);
+    }
+    assert_eq!(s.bytes(), 3 * one, "at the limit: all kept");
+    let refused = s.check(Write::Observe(Box::new(reading(&[("storage-1", 0.5)]))), T0, limits);
+    assert!(
+        matches!(refused, Err(SessionError::HistoryBytes { held, adds, limit }) if held == 3 * one && adds == one && limit == 3 * one),
+        "one past it: refused"
+    );
+    // A retracted observation that a key still holds still counts, until let go.
+    let kept = s.observations()[0].clone();
+    s.retract(kept.id, T0).unwrap();
+    assert_eq!(s.bytes(), 3 * one);
+    assert!(s.held(kept.id).is_some());
+    drop(kept);
+    assert_eq!(s.bytes(), 2 * one);
+    let c = s.check(Write::Observe(Box::new(reading(&[("storage-1", 0.5)]))), T0, limits);
+    assert!(c.is_ok(), "room again");
+}
+
+#[test]
+fn pages_stop_at_their_bytes() {
+    let mut s = with_site();
+    for k in 0..5 {
+        s.observe(reading(&[("storage-1", k as f64 / 5.0)]), T0).unwrap();
+    }
+    let one = s.observations()[0].json_bytes();
+    let ids = |(page, more): (&[Arc<Observation>], bool)| {
+        (page.iter().map(|o| o.id).collect::<Vec<_>>(), more)
+    };
+    assert_eq!(ids(s.page(0, 10, 2 * one + one / 2)), (vec![1, 2], true));
+    assert_eq!(ids(s.page(2, 10, 1)), (vec![3], true), "the first always counts");
+    assert_eq!(ids(s.page(3, 10, usize::MAX)), (vec![4, 5], false));
+    // The estimate is near the JSON.
+    let json = serde_json::to_string(&*s.observations()[0]).unwrap().len();
+    assert!(one >= json && one < 4 * json, "{one} against {json}");
 }

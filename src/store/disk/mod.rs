@@ -16,8 +16,9 @@ use std::path::{Path, PathBuf};
 
 use serde::{Deserialize, Serialize};
 
-use super::idempotency::Remembered;
-use super::session::{Checked, Session, Stored};
+use super::idempotency::{self, Remembered};
+use super::observation::{SiteIds, Stored};
+use super::session::{Checked, Session};
 use super::settings::{Settings, SettingsPatch};
 use crate::formats::native;
 use crate::site::basemap::{BaseMap, BaseMapDoc};
@@ -214,7 +215,7 @@ pub fn apply(session: &mut Session, change: Change, now_ms: u64) -> Result<super
     use super::Applied;
     Ok(match change {
         Change::Observed(o) => {
-            let id = session.commit(o.into_observation()).id;
+            let id = session.commit_stored(*o)?.id;
             session.age(now_ms);
             Applied::Observed(id)
         }
@@ -234,6 +235,20 @@ pub fn apply(session: &mut Session, change: Change, now_ms: u64) -> Result<super
             return Err("a creation or removal is not applied to a live session".into());
         }
     })
+}
+
+/// The obstacle ids of a journaled site, in its order, read off its document
+/// without building it.
+fn site_ids(doc: &SiteDoc) -> SiteIds {
+    let ids = doc.native["obstacles"]
+        .as_array()
+        .map(|os| {
+            os.iter()
+                .filter_map(|o| o["id"].as_str().map(str::to_string))
+                .collect()
+        })
+        .unwrap_or_default();
+    SiteIds::new(ids)
 }
 
 /// Where sessions live and how they are flushed.
@@ -530,16 +545,25 @@ impl Replay {
             .apply(Settings::default())
             .map_err(|e| e.to_string())?;
         let mut session = Session::new(s.name, settings);
-        for o in s.observations {
-            session.commit(o.into_observation());
+        if let Some(doc) = &s.site {
+            session.expect_site(site_ids(doc));
         }
+        for o in s.observations {
+            session.commit_stored(o)?;
+        }
+        // After the history: a key finds its observation there, or beside it.
+        let remembered = s
+            .remembered
+            .into_iter()
+            .filter_map(|r| idempotency::resolve(r, &mut session))
+            .collect();
         Ok(Replay {
             session: Some(session),
             created_at: s.created_at,
             site: s.site,
             seq: s.seq,
             next_observation: s.next_observation,
-            remembered: s.remembered,
+            remembered,
             create_answer: s.create_answer,
         })
     }
@@ -561,16 +585,25 @@ impl Replay {
                 let settings = settings
                     .apply(Settings::default())
                     .map_err(|e| format!("record {}: {e}", record.seq))?;
-                self.session = Some(Session::new(name, settings));
+                let mut session = Session::new(name, settings);
+                if let Some(doc) = &site {
+                    session.expect_site(site_ids(doc));
+                }
+                self.session = Some(session);
                 self.created_at = created_at;
                 self.site = site.map(|s| *s);
                 self.create_answer = remember;
                 return Ok(());
             }
-            Change::Site { site } => self.site = Some(*site),
+            Change::Site { site } => {
+                self.session(record.seq)?.expect_site(site_ids(&site));
+                self.site = Some(*site);
+            }
             Change::Observed(o) => {
                 let session = self.session(record.seq)?;
-                session.commit(o.into_observation());
+                session
+                    .commit_stored(*o)
+                    .map_err(|e| format!("record {}: {e}", record.seq))?;
             }
             Change::Retracted { id } => {
                 let session = self.session(record.seq)?;
@@ -585,7 +618,12 @@ impl Replay {
                 ));
             }
         }
-        self.remembered.extend(remember);
+        // Right after its change: the observation it answered is in the
+        // history now, and a retraction later keeps it for the key.
+        if let Some(r) = remember {
+            let resolved = idempotency::resolve(r, self.session(record.seq)?);
+            self.remembered.extend(resolved);
+        }
         Ok(())
     }
 

@@ -149,7 +149,7 @@ mod tests {
                 fingerprint: "f".into(),
                 status: 201,
                 location: Some("/v1/sessions/x".into()),
-                body: "{}".into(),
+                answer: crate::store::Answer::Body("{}".into()),
                 at_ms: 7,
             }),
         }

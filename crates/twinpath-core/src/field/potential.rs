@@ -85,8 +85,18 @@ pub const KEPT_KERNEL_CELLS: usize = 1 << 23;
 /// [`KEPT_KERNEL_CELLS`] cells; shared between clones of a field.
 #[derive(Clone, Default)]
 struct Kernels {
-    by_obstacle: HashMap<usize, Arc<[f64]>>,
+    by_obstacle: HashMap<usize, Kept>,
     cells: usize,
+}
+
+/// One obstacle's kept kernel: `τ` along its spans, the spans themselves
+/// (flat start, length), so a change walks them without working out the
+/// rows again, and how many of its cells `τ` reaches (what a change touches).
+#[derive(Clone)]
+struct Kept {
+    taus: Arc<[f64]>,
+    spans: Arc<[(usize, usize)]>,
+    touched: usize,
 }
 
 impl std::fmt::Debug for Kernels {
@@ -277,23 +287,22 @@ impl PotentialField {
         if delta == 0.0 {
             return 0;
         }
-        let footprint = &site.obstacles()[i].footprint;
-        let taus = match self.kernels.by_obstacle.get(&i) {
-            Some(taus) => Arc::clone(taus),
+        let kept = match self.kernels.by_obstacle.get(&i) {
+            Some(kept) => kept.clone(),
             None => self.keep_kernel(grid, site, i),
         };
         let mut at = 0;
-        for span in grid.spans_near(footprint, self.radius, 0..grid.height()) {
-            let cells = &mut self.potential[span.cells()];
-            add_scaled(cells, &taus[at..at + span.len], delta);
-            at += span.len;
+        for &(start, len) in kept.spans.iter() {
+            let cells = &mut self.potential[start..start + len];
+            add_scaled(cells, &kept.taus[at..at + len], delta);
+            at += len;
         }
-        taus.iter().filter(|&&t| t > 0.0).count()
+        kept.touched
     }
 
     /// `τ_R(D_i)` along obstacle `i`'s spans (0 at and beyond the radius),
     /// kept for the next change while [`KEPT_KERNEL_CELLS`] allows.
-    fn keep_kernel(&mut self, grid: &Grid, site: &Site, i: usize) -> Arc<[f64]> {
+    fn keep_kernel(&mut self, grid: &Grid, site: &Site, i: usize) -> Kept {
         let footprint = &site.obstacles()[i].footprint;
         let kernel = Kernel {
             footprint,
@@ -301,18 +310,23 @@ impl PotentialField {
             cutoff: self.cutoff,
             gain: 1.0,
         };
-        let (mut taus, mut buf) = (Vec::new(), Vec::new());
+        let (mut taus, mut buf, mut spans) = (Vec::new(), Vec::new(), Vec::new());
         for span in grid.spans_near(footprint, self.radius, 0..grid.height()) {
             let at = taus.len();
             taus.resize(at + span.len, 0.0);
             deposit(&kernel, &span, &mut taus[at..], None, &mut buf);
+            spans.push((span.start, span.len));
         }
-        let taus: Arc<[f64]> = taus.into();
-        if self.kernels.cells + taus.len() <= KEPT_KERNEL_CELLS {
-            self.kernels.cells += taus.len();
-            self.kernels.by_obstacle.insert(i, Arc::clone(&taus));
+        let kept = Kept {
+            touched: taus.iter().filter(|&&t| t > 0.0).count(),
+            taus: taus.into(),
+            spans: spans.into(),
+        };
+        if self.kernels.cells + kept.taus.len() <= KEPT_KERNEL_CELLS {
+            self.kernels.cells += kept.taus.len();
+            self.kernels.by_obstacle.insert(i, kept.clone());
         }
-        taus
+        kept
     }
 
     /// The cells [`PotentialField::set_gain`] visits for obstacle `i`: what
