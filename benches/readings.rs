@@ -1,10 +1,13 @@
 //! What a fused reading costs a session: resident bytes per score held by the
 //! history, counted by a tracking global allocator, and the time to fuse a
-//! reading that scores every obstacle (check, commit and the answer's JSON),
-//! for sites of 100, 1,000 and 10,000 obstacles.
+//! reading that scores every obstacle, for sites of 100, 1,000 and 10,000
+//! obstacles: its check (`check/N`: beliefs before and after worked out, the
+//! compact form built), check and commit (`fuse/N`: the beliefs and the
+//! field's gains updated), and those with the answer's JSON
+//! (`fuse_and_answer/N`).
 //!
 //! `cargo bench --bench readings` (criterion for the times; `-- fuse/10000`
-//! for one size). The byte counts are exact and printed before the timings.
+//! for one row). The byte counts are exact and printed before the timings.
 
 use std::alloc::{GlobalAlloc, Layout, System};
 use std::collections::BTreeMap;
@@ -90,32 +93,67 @@ fn bytes_per_score(n: usize, count: usize) -> f64 {
     held as f64 / (count * n) as f64
 }
 
-fn fuse(c: &mut Criterion) {
-    let mut g = c.benchmark_group("fuse");
-    g.sample_size(10)
-        .warm_up_time(Duration::from_millis(500))
-        .measurement_time(Duration::from_secs(3));
-    for n in [100, 1_000, 10_000] {
-        let mut s = session(n);
-        s.observe(reading(n, 0), 0).expect("fused");
-        let mut k = 0;
-        g.bench_with_input(BenchmarkId::from_parameter(n), &n, |b, &n| {
-            b.iter_custom(|iters| {
-                let mut spent = Duration::ZERO;
-                for _ in 0..iters {
-                    let r = reading(n, k);
-                    k += 1;
-                    let t = Instant::now();
-                    let o = s.observe(r, k as u64).expect("fused");
-                    let body = serde_json::to_string(&**o).expect("serialises");
-                    spent += t.elapsed();
-                    let id = o.id;
-                    drop(body);
-                    // Kept short, so the history's length is not measured.
+/// Times `run` on a session of `n` crates, a fresh reading each time
+/// (made untimed), retracting what it fused untimed so the history stays short.
+fn timed(
+    g: &mut criterion::BenchmarkGroup<'_, criterion::measurement::WallTime>,
+    n: usize,
+    run: impl Fn(&mut Session, Reading, u64) -> Option<u64>,
+) {
+    let mut s = session(n);
+    // The first fusion makes the field keep each obstacle's kernel.
+    s.observe(reading(n, 0), 0).expect("fused");
+    let mut k = 0;
+    g.bench_with_input(BenchmarkId::from_parameter(n), &n, |b, &n| {
+        b.iter_custom(|iters| {
+            let mut spent = Duration::ZERO;
+            for _ in 0..iters {
+                let r = reading(n, k);
+                k += 1;
+                let t = Instant::now();
+                let fused = run(&mut s, r, k as u64);
+                spent += t.elapsed();
+                if let Some(id) = fused {
                     s.retract(id, k as u64).expect("held");
                 }
-                spent
-            })
+            }
+            spent
+        })
+    });
+}
+
+fn fuse(c: &mut Criterion) {
+    let configure = |g: &mut criterion::BenchmarkGroup<'_, _>| {
+        g.sample_size(10)
+            .warm_up_time(Duration::from_millis(500))
+            .measurement_time(Duration::from_secs(3));
+    };
+    // The reading checked and its effect worked out (beliefs before and
+    // after, the compact form), nothing changed.
+    let mut g = c.benchmark_group("check");
+    configure(&mut g);
+    for n in [100, 1_000, 10_000] {
+        timed(&mut g, n, |s, r, now| {
+            std::hint::black_box(s.prepare(r, now).expect("checked"));
+            None
+        });
+    }
+    g.finish();
+    // Checked and committed: the beliefs and the field's gains updated.
+    let mut g = c.benchmark_group("fuse");
+    configure(&mut g);
+    for n in [100, 1_000, 10_000] {
+        timed(&mut g, n, |s, r, now| Some(s.observe(r, now).expect("fused").id));
+    }
+    g.finish();
+    // Fused and answered: the observation's JSON as the 201 sends it.
+    let mut g = c.benchmark_group("fuse_and_answer");
+    configure(&mut g);
+    for n in [100, 1_000, 10_000] {
+        timed(&mut g, n, |s, r, now| {
+            let o = s.observe(r, now).expect("fused");
+            std::hint::black_box(serde_json::to_string(&**o).expect("serialises"));
+            Some(o.id)
         });
     }
     g.finish();

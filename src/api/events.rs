@@ -119,7 +119,7 @@ fn sse_event(subscription: &Subscription, item: Item) -> Event {
         Item::Event(e) => Event::default()
             .id(subscription.id_of(e.seq))
             .event(e.kind.as_str())
-            .data(&e.data),
+            .data(e.data.text()),
         Item::Reset { seq } => Event::default()
             .id(subscription.id_of(seq))
             .event("reset")

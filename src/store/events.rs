@@ -65,8 +65,44 @@ pub struct Event {
     pub seq: u64,
     /// What changed.
     pub kind: EventKind,
-    /// JSON text of the change.
-    pub data: String,
+    /// The change, as JSON text when sent.
+    pub data: EventData,
+}
+
+/// What an event says: its JSON text, or the observation it is the JSON of,
+/// shared with the history and written out when sent (the ring would
+/// otherwise hold megabytes of text per reading of a large site).
+#[derive(Debug, Clone)]
+pub enum EventData {
+    /// The JSON text itself.
+    Text(String),
+    /// An observation fused: its JSON.
+    Observation(Arc<super::Observation>),
+}
+
+impl EventData {
+    /// The JSON text.
+    pub fn text(&self) -> std::borrow::Cow<'_, str> {
+        match self {
+            EventData::Text(t) => t.as_str().into(),
+            EventData::Observation(o) => serde_json::to_string(&**o)
+                .expect("an observation serialises")
+                .into(),
+        }
+    }
+}
+
+impl From<String> for EventData {
+    fn from(text: String) -> EventData {
+        EventData::Text(text)
+    }
+}
+
+/// Equal as sent.
+impl PartialEq for EventData {
+    fn eq(&self, other: &EventData) -> bool {
+        self.text() == other.text()
+    }
 }
 
 /// The bounds of a session's events.
@@ -171,7 +207,7 @@ impl Events {
 
     /// Publishes a change; nothing after the session is gone. Called by the
     /// store under the session's write lock, once the change is committed.
-    pub(super) fn publish(&self, kind: EventKind, data: String) {
+    pub(super) fn publish(&self, kind: EventKind, data: EventData) {
         let mut ring = self.ring();
         if ring.closed {
             return;
@@ -346,10 +382,10 @@ mod tests {
     #[tokio::test]
     async fn a_subscriber_sees_what_follows_it_in_order() {
         let e = events(8, 4);
-        e.publish(EventKind::Observation, "{}".into());
+        e.publish(EventKind::Observation, EventData::Text("{}".into()));
         let mut s = e.subscribe(None).unwrap();
         for _ in 0..3 {
-            e.publish(EventKind::Observation, "{}".into());
+            e.publish(EventKind::Observation, EventData::Text("{}".into()));
         }
         assert_eq!(seqs(&take(&mut s, 3).await), [Some(2), Some(3), Some(4)]);
     }
@@ -358,7 +394,7 @@ mod tests {
     async fn a_resume_inside_the_ring_has_no_gap_and_one_past_it_resets() {
         let e = events(3, 4);
         for _ in 0..5 {
-            e.publish(EventKind::Observation, "{}".into());
+            e.publish(EventKind::Observation, EventData::Text("{}".into()));
         }
         // The ring holds 3, 4, 5: a client that saw 2 misses nothing.
         let mut s = e.subscribe(Some(&e.id_of(2))).unwrap();
@@ -366,14 +402,14 @@ mod tests {
         // One that saw 1 missed event 2, which is gone.
         let mut s = e.subscribe(Some(&e.id_of(1))).unwrap();
         assert_eq!(s.next().await, Some(Item::Reset { seq: 5 }));
-        e.publish(EventKind::Site, "{}".into());
+        e.publish(EventKind::Site, EventData::Text("{}".into()));
         assert_eq!(seqs(&take(&mut s, 1).await), [Some(6)]);
     }
 
     #[tokio::test]
     async fn a_foreign_or_future_id_resets() {
         let e = events(8, 4);
-        e.publish(EventKind::Observation, "{}".into());
+        e.publish(EventKind::Observation, EventData::Text("{}".into()));
         let other = events(8, 4);
         for id in [other.id_of(1), e.id_of(9), "nonsense".into()] {
             let mut s = e.subscribe(Some(&id)).unwrap();
@@ -385,8 +421,8 @@ mod tests {
     async fn the_deleted_event_ends_every_stream_and_refuses_new_ones() {
         let e = events(8, 4);
         let mut s = e.subscribe(None).unwrap();
-        e.publish(EventKind::Deleted, "{}".into());
-        e.publish(EventKind::Observation, "{}".into());
+        e.publish(EventKind::Deleted, EventData::Text("{}".into()));
+        e.publish(EventKind::Observation, EventData::Text("{}".into()));
         let items = take(&mut s, 1).await;
         assert!(matches!(&items[0], Item::Event(ev) if ev.kind == EventKind::Deleted));
         assert_eq!(s.next().await, None);

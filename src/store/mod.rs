@@ -31,7 +31,7 @@ use std::sync::{Arc, Mutex, RwLock};
 use std::time::Duration;
 
 pub use disk::{Change, Disk, SiteDoc};
-pub use events::{EventKind, EventLimits, Events, Item, SubscribeError, Subscription};
+pub use events::{EventData, EventKind, EventLimits, Events, Item, SubscribeError, Subscription};
 pub use idempotency::{Answer, Begin, Claim, KeyPolicy, KeyTable, Remembered};
 pub use observation::{Observation, Report, SiteIds, Stored};
 pub use replicated::Replica;
@@ -900,7 +900,7 @@ impl Store {
     fn forget(&self, slot: &SessionEntry) {
         slot.removed.store(true, Ordering::SeqCst);
         let gone = serde_json::json!({ "id": slot.id }).to_string();
-        slot.events.publish(EventKind::Deleted, gone);
+        slot.events.publish(EventKind::Deleted, gone.into());
         self.sessions
             .write()
             .unwrap_or_else(|e| e.into_inner())
@@ -954,15 +954,18 @@ fn event_of(
     applied: &Applied,
     answer: Option<&Remembered>,
     session: &Session,
-) -> Result<(EventKind, String), serde_json::Error> {
+) -> Result<(EventKind, EventData), serde_json::Error> {
     Ok(match applied {
         Applied::Observed(_) => (
             EventKind::Observation,
-            answer.map_or_else(String::new, Remembered::body),
+            match answer.map(|a| &a.answer) {
+                Some(Answer::Observation(o)) => EventData::Observation(o.clone()),
+                _ => answer.map_or_else(String::new, Remembered::body).into(),
+            },
         ),
         Applied::Retracted(id) => (
             EventKind::Retraction,
-            serde_json::json!({ "id": id }).to_string(),
+            serde_json::json!({ "id": id }).to_string().into(),
         ),
         Applied::Site { replayed, dropped } => (
             EventKind::Site,
@@ -970,7 +973,8 @@ fn event_of(
                 "site": session.twin().map(|t| SiteSummary::of(t)),
                 "replayed": replayed,
                 "dropped": dropped,
-            }))?,
+            }))?
+            .into(),
         ),
     })
 }
