@@ -7,7 +7,8 @@
 //!    measured on that binary too, in the same run.
 //! 2. Resident memory of a server after 200 `Idempotency-Key`ed observations
 //!    scoring every obstacle of a 10,000-obstacle site, with the default
-//!    byte budget of remembered answers and with none.
+//!    byte budget of keys and with none (keys hold references now: the two
+//!    rows should match).
 //!
 //! `cargo bench --bench history` (`-- --seconds N` for the plan rows;
 //! `-- --observations N` for the history length; `-- --no-memory` for the
@@ -196,8 +197,8 @@ async fn main() {
     );
     println!(
         "{:<28} {:>10} {:>10} {:>10}",
-        "remembered answers", "site RSS", "after RSS", "peak"
+        "limits", "site RSS", "after RSS", "peak"
     );
-    memory_row("16 MiB per session (default)", &[]).await;
-    memory_row("unbounded", &["--idempotency-max-bytes", "1000000000000"]).await;
+    memory_row("defaults", &[]).await;
+    memory_row("key bytes unbounded", &["--idempotency-max-bytes", "1000000000000"]).await;
 }

@@ -33,17 +33,14 @@ fn every(k: usize) -> Value {
     json!({"scores": scores, "trust": 0.01})
 }
 
-/// A keyed POST of `body` to `path`: status, whether it was replayed, and
-/// the body's bytes as sent.
+/// A POST of `body` to `path` with `key` (none when empty): status, whether
+/// it was replayed, and the body's bytes as sent.
 async fn post(s: &Server, path: &str, key: &str, body: &Value) -> (StatusCode, bool, Vec<u8>) {
-    let r = s
-        .client
-        .post(format!("{}{path}", s.base))
-        .header("idempotency-key", key)
-        .json(body)
-        .send()
-        .await
-        .unwrap();
+    let mut r = s.client.post(format!("{}{path}", s.base)).json(body);
+    if !key.is_empty() {
+        r = r.header("idempotency-key", key);
+    }
+    let r = r.send().await.unwrap();
     let status = r.status();
     let replayed = r.headers().get("idempotent-replayed").is_some();
     (status, replayed, r.bytes().await.unwrap().to_vec())
@@ -193,7 +190,9 @@ async fn the_history_is_bounded_in_bytes_and_pages_stop_at_theirs() {
     let path = format!("/v1/sessions/{id}/observations");
     let mut held = 0;
     let refused = loop {
-        let (status, _, body) = post(&s, &path, &format!("k{held}"), &every(held)).await;
+        // The first with a key, the rest without.
+        let key = if held == 0 { "k0" } else { "" };
+        let (status, _, body) = post(&s, &path, key, &every(held)).await;
         if status != StatusCode::CREATED {
             break (status, serde_json::from_slice::<Value>(&body).unwrap());
         }
@@ -203,17 +202,24 @@ async fn the_history_is_bounded_in_bytes_and_pages_stop_at_theirs() {
     assert!((5..=11).contains(&held), "{held} readings held");
     assert_eq!(refused.0, StatusCode::UNPROCESSABLE_ENTITY);
     assert_eq!(refused.1["code"], "history_full", "{}", refused.1);
-    // Refused, nothing changed; a retraction frees room.
+    // Refused, nothing changed. Retracting the keyed one frees nothing: its
+    // key still answers with it, and it is counted until the key expires.
     assert_eq!(state(&s, &id).await.2, held);
-    let deleted = s
-        .client
-        .delete(format!("{}{path}/1", s.base))
-        .send()
-        .await
-        .unwrap();
-    assert_eq!(deleted.status(), StatusCode::NO_CONTENT);
-    let (status, _, _) = post(&s, &path, "after", &every(99)).await;
-    assert_eq!(status, StatusCode::CREATED);
+    for oid in [1, 2] {
+        let deleted = s
+            .client
+            .delete(format!("{}{path}/{oid}", s.base))
+            .send()
+            .await
+            .unwrap();
+        assert_eq!(deleted.status(), StatusCode::NO_CONTENT);
+        let (status, _, _) = post(&s, &path, "", &every(99)).await;
+        let want = [StatusCode::UNPROCESSABLE_ENTITY, StatusCode::CREATED][oid - 1];
+        assert_eq!(status, want, "after retracting {oid}");
+    }
+    let (_, replayed, _) = post(&s, &path, "k0", &every(0)).await;
+    assert!(replayed, "the retracted keyed one still replays");
+    held -= 1;
 
     // A page of 100 stops at its bytes (each about 1.5 MB of JSON) and
     // says where the next one starts; following them reads the whole history.

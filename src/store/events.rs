@@ -223,6 +223,25 @@ impl Events {
         self.newest.send_replace(seq);
     }
 
+    /// Writes out, as text, the events that hold observation `id`, so that
+    /// once it is retracted only what still needs it (an idempotency key)
+    /// holds it, and the session counts it while that lasts. Called by the
+    /// store under the session's write lock, before the retraction.
+    pub(super) fn let_go(&self, id: u64) {
+        let mut ring = self.ring();
+        for e in ring.events.iter_mut() {
+            if let EventData::Observation(o) = &e.data
+                && o.id == id
+            {
+                *e = Arc::new(Event {
+                    seq: e.seq,
+                    kind: e.kind,
+                    data: EventData::Text(e.data.text().into_owned()),
+                });
+            }
+        }
+    }
+
     /// A subscription that starts after the event named `last_event_id`,
     /// or at the newest event when none is given. Refused when the session
     /// has its limit of subscribers, or is gone.

@@ -1009,6 +1009,9 @@ fn commit(
     seq: u64,
     now: u64,
 ) -> Result<Applied, serde_json::Error> {
+    if let Checked::Retract(id) = checked {
+        slot.events.let_go(id);
+    }
     let applied = session.apply(checked, now);
     slot.seq.store(seq, Ordering::SeqCst);
     let (kind, data) = event_of(&applied, answer, session)?;

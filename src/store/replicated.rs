@@ -822,7 +822,12 @@ fn apply_to(
                 dropped,
             }
         }
-        (change, _) => disk::apply(session, change, now).map_err(Fault::Bad)?,
+        (change, _) => {
+            if let Change::Retracted { id } = change {
+                slot.events.let_go(id);
+            }
+            disk::apply(session, change, now).map_err(Fault::Bad)?
+        }
     };
     slot.seq.store(d.seq, Ordering::SeqCst);
     // The key names the observation just applied: found in the history now.
