@@ -200,5 +200,9 @@ async fn main() {
         "limits", "site RSS", "after RSS", "peak"
     );
     memory_row("defaults", &[]).await;
-    memory_row("key bytes unbounded", &["--idempotency-max-bytes", "1000000000000"]).await;
+    memory_row(
+        "key bytes unbounded",
+        &["--idempotency-max-bytes", "1000000000000"],
+    )
+    .await;
 }

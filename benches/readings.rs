@@ -143,7 +143,9 @@ fn fuse(c: &mut Criterion) {
     let mut g = c.benchmark_group("fuse");
     configure(&mut g);
     for n in [100, 1_000, 10_000] {
-        timed(&mut g, n, |s, r, now| Some(s.observe(r, now).expect("fused").id));
+        timed(&mut g, n, |s, r, now| {
+            Some(s.observe(r, now).expect("fused").id)
+        });
     }
     g.finish();
     // Fused and answered: the observation's JSON as the 201 sends it.

@@ -86,9 +86,7 @@ pub async fn list(
     QueryParams(q): QueryParams<HistoryQuery>,
 ) -> Result<Response, ApiError> {
     let limit = PageLimit::within(q.limit, state.config.max_page_size)?;
-    let (observations, more) = slot
-        .page(q.after, limit, state.config.max_page_bytes)
-        .await;
+    let (observations, more) = slot.page(q.after, limit, state.config.max_page_bytes).await;
     let next = match observations.last() {
         Some(last) if more => Some(format!(
             "/v1/sessions/{}/observations?after={}&limit={limit}",

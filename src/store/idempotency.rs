@@ -71,10 +71,9 @@ impl PartialEq for Answer {
         match (self, other) {
             (Answer::Body(a), Answer::Body(b)) => a == b,
             (Answer::Observation(a), Answer::Observation(b)) => Arc::ptr_eq(a, b) || a == b,
-            (
-                Answer::Pending { id: a, kept: ka },
-                Answer::Pending { id: b, kept: kb },
-            ) => a == b && ka == kb,
+            (Answer::Pending { id: a, kept: ka }, Answer::Pending { id: b, kept: kb }) => {
+                a == b && ka == kb
+            }
             _ => false,
         }
     }

@@ -41,15 +41,22 @@ pub struct SiteIds {
     ids: Box<[Box<str>]>,
     /// Positions in the order of the ids (byte-wise), for lookups.
     by_id: Box<[u32]>,
+    /// The ids again in that order, end to end, and where each ends: a
+    /// reading's scores (sorted by id too) are resolved by one walk through
+    /// contiguous memory ([`SiteIds::resolve`]), not a cache miss per id.
+    sorted: Box<str>,
+    ends: Box<[u32]>,
 }
 
 impl SiteIds {
     /// The ids of `site`.
     pub fn of(site: &Site) -> SiteIds {
-        SiteIds {
-            ids: site.obstacles().iter().map(|o| o.id.as_str().into()).collect(),
-            by_id: site.by_id().into(),
-        }
+        let ids = site
+            .obstacles()
+            .iter()
+            .map(|o| o.id.as_str().into())
+            .collect();
+        SiteIds::with_order(ids, site.by_id().into())
     }
 
     /// Ids in this order (the first position of a repeated id wins).
@@ -58,10 +65,50 @@ impl SiteIds {
         let mut by_id: Vec<u32> = (0..ids.len() as u32).collect();
         by_id.sort_by(|&a, &b| ids[a as usize].cmp(&ids[b as usize]));
         by_id.dedup_by(|a, b| ids[*a as usize] == ids[*b as usize]);
+        SiteIds::with_order(ids, by_id.into())
+    }
+
+    fn with_order(ids: Box<[Box<str>]>, by_id: Box<[u32]>) -> SiteIds {
+        let mut sorted = String::new();
+        let ends = by_id
+            .iter()
+            .map(|&p| {
+                sorted.push_str(&ids[p as usize]);
+                sorted.len() as u32
+            })
+            .collect();
         SiteIds {
             ids,
-            by_id: by_id.into(),
+            by_id,
+            sorted: sorted.into(),
+            ends,
         }
+    }
+
+    /// The positions of `ids` (sorted, each once, as a `BTreeMap`'s keys),
+    /// in their order, by one merge with the site's ids; the first id the
+    /// site lacks is the error.
+    pub fn resolve<'a>(&self, ids: impl Iterator<Item = &'a str>) -> Result<Vec<u32>, &'a str> {
+        let mut out = Vec::with_capacity(ids.size_hint().0);
+        let (mut k, mut start) = (0, 0);
+        for id in ids {
+            loop {
+                let Some(&end) = self.ends.get(k) else {
+                    return Err(id);
+                };
+                match self.sorted[start..end as usize].cmp(id) {
+                    std::cmp::Ordering::Less => {
+                        (k, start) = (k + 1, end as usize);
+                    }
+                    std::cmp::Ordering::Equal => {
+                        out.push(self.by_id[k]);
+                        break;
+                    }
+                    std::cmp::Ordering::Greater => return Err(id),
+                }
+            }
+        }
+        Ok(out)
     }
 
     /// Number of ids.
@@ -448,7 +495,9 @@ impl Observation {
         let scored: usize = s.obstacle.iter().map(|&p| 2 * s.site.id(p).len()).sum();
         let missing = s.site.len() - self.len();
         let missing_ids: usize = self.missing().map(str::len).sum();
-        400 + self.bytes.saturating_sub(std::mem::size_of::<Observation>() + self.len() * 29)
+        400 + self
+            .bytes
+            .saturating_sub(std::mem::size_of::<Observation>() + self.len() * 29)
             + scored
             + self.len() * 200
             + missing_ids
@@ -764,10 +813,7 @@ impl Stored {
     }
 
     /// The observation back, its obstacles on `hint` when it was fused there.
-    pub fn into_observation(
-        self,
-        hint: Option<&Arc<SiteIds>>,
-    ) -> Result<Arc<Observation>, String> {
+    pub fn into_observation(self, hint: Option<&Arc<SiteIds>>) -> Result<Arc<Observation>, String> {
         match self {
             Stored::Live(o) => Ok(o),
             Stored::Read(doc) => {

@@ -23,8 +23,9 @@ use futures_util::StreamExt;
 use super::disk::{self, Change, Restored, Snapshot};
 use super::nats::{AppendError, Delivered, Event, Nats, NatsOptions, Unread};
 use super::{
-    Answer, Applied, Backend, Checked, Claim, PersistError, Recovery, Remembered, Session, SessionEntry,
-    SessionView, Store, StoreError, Write, WriteError, answer_of, commit, event_of, idempotency,
+    Answer, Applied, Backend, Checked, Claim, PersistError, Recovery, Remembered, Session,
+    SessionEntry, SessionView, Store, StoreError, Write, WriteError, answer_of, commit, event_of,
+    idempotency,
 };
 use crate::twin::Twin;
 use crate::work::blocking;

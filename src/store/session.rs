@@ -568,21 +568,14 @@ impl Session {
         let twin = self.twin.as_ref().ok_or(SessionError::NoSite)?;
         let site_ids = self.site_ids.clone().expect("a twin has its site's ids");
         let trust = reading.trust.unwrap_or(self.settings.trust);
-        let site = twin.site();
-        let by_id = site.by_id();
         let beliefs = twin.beliefs();
-        // The scores and the site's id order are both sorted by id: one
-        // merge resolves them all.
+        // The scores and the site's ids are both sorted by id: one merge
+        // resolves them all.
+        let positions = site_ids
+            .resolve(reading.scores.keys().map(String::as_str))
+            .map_err(|id| SessionError::UnknownObstacle(id.to_string()))?;
         let mut fused = Vec::with_capacity(reading.scores.len());
-        let mut at = 0;
-        for (id, &score) in &reading.scores {
-            while at < by_id.len() && site.obstacles()[by_id[at] as usize].id.as_str() < id.as_str() {
-                at += 1;
-            }
-            let i = match by_id.get(at) {
-                Some(&i) if site.obstacles()[i as usize].id == *id => i,
-                _ => return Err(SessionError::UnknownObstacle(id.clone())),
-            };
+        for (&i, &score) in positions.iter().zip(reading.scores.values()) {
             let mut belief = beliefs[i as usize];
             let before = [belief.alpha(), belief.beta()];
             belief.add(Evidence::of(score, trust));

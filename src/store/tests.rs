@@ -415,7 +415,11 @@ fn the_session_settles_disagreements_and_the_disk_keeps_them_whole() {
         s.set_site(fixture_site(), T0);
         let o = s.observe(llm_reading(), T0).unwrap().clone();
         assert_eq!(o.score("welding-1"), welding, "{action:?}");
-        assert_eq!(o.score("storage-1"), Some(1.0), "what both agree on is fused");
+        assert_eq!(
+            o.score("storage-1"),
+            Some(1.0),
+            "what both agree on is fused"
+        );
         assert_eq!(o.disagreements.as_ref().unwrap().action, action);
         assert_eq!(o.missing().any(|m| m == "welding-1"), action == Skip);
         assert_eq!(
@@ -898,17 +902,28 @@ proptest! {
 #[test]
 fn a_history_is_bounded_in_bytes_and_a_retraction_frees_room() {
     let mut s = with_site();
-    let one = s.prepare(reading(&[("storage-1", 0.5)]), T0).unwrap().bytes();
+    let one = s
+        .prepare(reading(&[("storage-1", 0.5)]), T0)
+        .unwrap()
+        .bytes();
     let limits = HistoryLimits {
         max_observations: 100,
         max_bytes: 3 * one,
     };
     for _ in 0..3 {
-        let c = s.check(Write::Observe(Box::new(reading(&[("storage-1", 0.5)]))), T0, limits);
+        let c = s.check(
+            Write::Observe(Box::new(reading(&[("storage-1", 0.5)]))),
+            T0,
+            limits,
+        );
         s.apply(c.unwrap(), T0);
     }
     assert_eq!(s.bytes(), 3 * one, "at the limit: all kept");
-    let refused = s.check(Write::Observe(Box::new(reading(&[("storage-1", 0.5)]))), T0, limits);
+    let refused = s.check(
+        Write::Observe(Box::new(reading(&[("storage-1", 0.5)]))),
+        T0,
+        limits,
+    );
     assert!(
         matches!(refused, Err(SessionError::HistoryBytes { held, adds, limit }) if held == 3 * one && adds == one && limit == 3 * one),
         "one past it: refused"
@@ -920,7 +935,11 @@ fn a_history_is_bounded_in_bytes_and_a_retraction_frees_room() {
     assert!(s.held(kept.id).is_some());
     drop(kept);
     assert_eq!(s.bytes(), 2 * one);
-    let c = s.check(Write::Observe(Box::new(reading(&[("storage-1", 0.5)]))), T0, limits);
+    let c = s.check(
+        Write::Observe(Box::new(reading(&[("storage-1", 0.5)]))),
+        T0,
+        limits,
+    );
     assert!(c.is_ok(), "room again");
 }
 
@@ -928,14 +947,19 @@ fn a_history_is_bounded_in_bytes_and_a_retraction_frees_room() {
 fn pages_stop_at_their_bytes() {
     let mut s = with_site();
     for k in 0..5 {
-        s.observe(reading(&[("storage-1", k as f64 / 5.0)]), T0).unwrap();
+        s.observe(reading(&[("storage-1", k as f64 / 5.0)]), T0)
+            .unwrap();
     }
     let one = s.observations()[0].json_bytes();
     let ids = |(page, more): (&[Arc<Observation>], bool)| {
         (page.iter().map(|o| o.id).collect::<Vec<_>>(), more)
     };
     assert_eq!(ids(s.page(0, 10, 2 * one + one / 2)), (vec![1, 2], true));
-    assert_eq!(ids(s.page(2, 10, 1)), (vec![3], true), "the first always counts");
+    assert_eq!(
+        ids(s.page(2, 10, 1)),
+        (vec![3], true),
+        "the first always counts"
+    );
     assert_eq!(ids(s.page(3, 10, usize::MAX)), (vec![4, 5], false));
     // The estimate is near the JSON.
     let json = serde_json::to_string(&*s.observations()[0]).unwrap().len();
