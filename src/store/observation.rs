@@ -510,7 +510,7 @@ impl Observation {
             id: self.id,
             kind: self.kind,
             text: self.text.clone(),
-            sensor: self.sensor.clone(),
+            sensor: self.sensor,
             source: self.source.clone(),
             trust: self.trust,
             half_life_s: self.half_life_s,
