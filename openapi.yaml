@@ -217,7 +217,9 @@ paths:
         settings, site summary (or null) and observation count. Newest first, by
         creation time then id. Cursor pagination: unless it is the last page,
         the answer's `next` is the path of the page after it, also sent as
-        `Link: <next>; rel="next"`; follow it until there is no `next`.
+        `Link: <next>; rel="next"`; follow it until there is no `next`. A page
+        also stops early once it holds about `TWINPATH_MAX_PAGE_BYTES` of JSON
+        (default 8 MiB; its first session always counts).
         Sessions created meanwhile are not on later pages (they are newer than
         the cursor); deleted ones are simply not there. Listing does not count
         as using a session: no idle time is reset.

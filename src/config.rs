@@ -217,9 +217,9 @@ pub struct ServeConfig {
     /// retraction frees room.
     #[arg(long, env = "TWINPATH_MAX_HISTORY_BYTES", default_value_t = crate::store::DEFAULT_MAX_HISTORY_BYTES)]
     pub max_history_bytes: usize,
-    /// Most bytes of JSON (about) one page of `GET .../observations` holds:
-    /// a page stops early, with its `next`, once it reaches them (the first
-    /// observation always counts).
+    /// Most bytes of JSON (about) one page of `GET .../observations` or
+    /// `GET /v1/sessions` holds: a page stops early, with its `next`, once it
+    /// reaches them (the first item always counts).
     #[arg(long, env = "TWINPATH_MAX_PAGE_BYTES", default_value_t = DEFAULT_MAX_PAGE_BYTES)]
     pub max_page_bytes: usize,
     /// Most observations one page of `GET .../observations` holds (`limit`).

@@ -129,3 +129,20 @@ async fn the_list_needs_a_key() {
         (StatusCode::OK, 0)
     );
 }
+
+#[tokio::test]
+async fn a_page_is_bounded_in_bytes_as_in_items() {
+    // About two sessions' worth of JSON a page (a bare session is ~600 bytes).
+    let server = Server::with(|c| c.max_page_bytes = 1_500).await;
+    let ids = create(&server, 7).await;
+    let (sessions, sizes) = walk(&server, "/v1/sessions?limit=100").await;
+    assert!(sizes.iter().all(|&n| (1..=3).contains(&n)), "{sizes:?}");
+    assert!(sizes.len() >= 3, "{sizes:?}");
+    // Every session once across the shorter pages (sessions created in the
+    // same millisecond are ordered by id, so compare as sets).
+    let mut seen: Vec<&str> = sessions.iter().map(|s| s["id"].as_str().unwrap()).collect();
+    let mut all: Vec<&str> = ids.iter().map(String::as_str).collect();
+    seen.sort_unstable();
+    all.sort_unstable();
+    assert_eq!(seen, all);
+}

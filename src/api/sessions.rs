@@ -105,7 +105,8 @@ pub struct Sessions {
 }
 
 /// `GET /v1/sessions?limit=&after=`: newest first, at most `limit` (default
-/// [`page::DEFAULT_PAGE_SIZE`], at most `--max-page-size`); unless it is the
+/// [`page::DEFAULT_PAGE_SIZE`], at most `--max-page-size`) and about
+/// `--max-page-bytes` of JSON; unless it is the
 /// last page, `next` (and a `Link` header, `rel="next"`) is the path of the
 /// page after it.
 pub async fn list(
@@ -117,12 +118,20 @@ pub async fn list(
         .after
         .as_ref()
         .map(|c| (c.created_at.as_str(), c.id.as_str()));
-    let (slots, more) = state.store.page(after, limit);
-    let mut sessions = Vec::with_capacity(slots.len());
+    let (slots, mut more) = state.store.page(after, limit);
+    let (mut sessions, mut bytes) = (Vec::with_capacity(slots.len()), 0usize);
     for slot in &slots {
-        sessions.push(slot.view().await);
+        let view = slot.view().await;
+        // Bounded in bytes as in items, as the history's pages are: the
+        // first always counts, and the page stops before the one past it.
+        bytes = bytes.saturating_add(serde_json::to_vec(&view).map_or(0, |v| v.len()));
+        if !sessions.is_empty() && bytes > state.config.max_page_bytes {
+            more = true;
+            break;
+        }
+        sessions.push(view);
     }
-    let next = match slots.last() {
+    let next = match slots.get(sessions.len().wrapping_sub(1)) {
         Some(last) if more => Some(format!(
             "/v1/sessions?after={},{}&limit={limit}",
             last.created_at(),
