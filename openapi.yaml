@@ -111,6 +111,11 @@ paths:
       tags: [operations]
       operationId: healthz
       summary: Liveness.
+      description: >-
+        `ok`, or `degraded` while the replicated log (`--store nats://`) is
+        out of reach or a session is behind it: the service is up and serves
+        reads (marked `X-Twinpath-Stale-Seconds`), and writes answer 503
+        `storage_unavailable` until NATS answers again.
       security: [{}]
       parameters:
         - $ref: "#/components/parameters/XRequestId"
@@ -125,7 +130,8 @@ paths:
                 type: object
                 required: [status]
                 properties:
-                  status: {const: ok}
+                  status: {enum: [ok, degraded]}
+                  detail: {type: string, description: What is degraded.}
               example: {"status": "ok"}
   /openapi.yaml:
     get:

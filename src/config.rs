@@ -242,7 +242,8 @@ fn positive_secs(s: &str) -> Result<f64, String> {
     }
 }
 
-/// A NATS server list: `nats://` or `tls://` URLs, comma-separated.
+/// A NATS server list: `nats://` or `tls://` URLs, comma-separated, each
+/// one the client can reach ([`crate::store::nats::servers`]).
 fn nats_url(s: &str) -> Result<String, String> {
     let ok = !s.is_empty()
         && s.split(',').all(|u| {
@@ -253,7 +254,7 @@ fn nats_url(s: &str) -> Result<String, String> {
             rest.is_some_and(|r| !r.is_empty())
         });
     match ok {
-        true => Ok(s.to_string()),
+        true => crate::store::nats::servers(s).map(|_| s.to_string()),
         false => Err(
             "the store must be `nats://host:port` (or `tls://`; several comma-separated)".into(),
         ),
@@ -536,7 +537,7 @@ mod tests {
         let c = parse(&["--store", "nats://a:4222,tls://b:4222"]).unwrap();
         assert_eq!(c.nats().unwrap().url, "nats://a:4222,tls://b:4222");
         assert!(parse(&[]).unwrap().nats().is_none());
-        for bad in ["http://a:4222", "nats://", "a:4222", ""] {
+        for bad in ["http://a:4222", "nats://", "a:4222", "", "nats://a:x"] {
             assert!(parse(&["--store", bad]).is_err(), "{bad}");
         }
         let both = parse(&["--store", "nats://a:4222", "--data-dir", "/tmp/x"]).unwrap_err();

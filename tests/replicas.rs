@@ -2,7 +2,10 @@
 //! with JetStream, replicas of the real binary, a real HTTP client. Any
 //! replica serves any session, fusion stays exact whichever replica took
 //! each write, nothing acknowledged is lost to a killed replica or a NATS
-//! restart, a key retried elsewhere replays, and a new replica catches up.
+//! restart, a key retried elsewhere replays, and a new replica catches up;
+//! a stalled NATS is seen within two seconds, a session created elsewhere
+//! a moment ago is found, and a three-node cluster that loses a node
+//! mid-burst leaves every replica holding every acknowledged write.
 //!
 //! Scores are in eighths and trust is 4, so every count is a multiple of 0.5
 //! and every sum exact in floating point: α, β are compared with `==`.
@@ -11,9 +14,9 @@ mod common;
 
 use std::collections::BTreeMap;
 use std::sync::{Arc, Mutex};
-use std::time::Duration;
+use std::time::{Duration, Instant};
 
-use common::cluster::{NatsServer, Replica, site};
+use common::cluster::{NatsCluster, NatsServer, Replica, site};
 use common::{
     OBSERVATION, OBSERVATIONS, OBSTACLES, SESSION, SESSIONS, Server, route, try_post_keyed,
 };
@@ -669,4 +672,296 @@ async fn idle_expiry_counts_a_use_on_any_replica_and_is_decided_once() {
             .await;
         assert_eq!(status, StatusCode::NOT_FOUND, "replica {}", r.port);
     }
+}
+
+/// Whether a read of session `id` on `base` is marked stale (and answered).
+async fn read_is_stale(client: &reqwest::Client, base: &str, id: &str) -> bool {
+    let (status, headers, _) = judged(client, base)
+        .send(Method::GET, OBSTACLES, &route(id, "/obstacles"), None)
+        .await;
+    assert_eq!(status, StatusCode::OK, "reads are served");
+    headers.contains_key("x-twinpath-stale-seconds")
+}
+
+/// `/healthz`'s `status` on `base`.
+async fn health(client: &reqwest::Client, base: &str) -> String {
+    let v = judged(client, base)
+        .expect(StatusCode::OK, Method::GET, "/healthz", "/healthz", None)
+        .await;
+    v["status"].as_str().unwrap().to_string()
+}
+
+#[tokio::test(flavor = "multi_thread", worker_threads = 4)]
+async fn a_stalled_nats_is_seen_within_two_seconds_and_reads_never_wait_for_writes() {
+    const WRITERS: usize = 8;
+    let nats = NatsServer::start("stalled");
+    let rs = replicas(&nats, 1, &[]).await;
+    let client = client();
+    let base = rs[0].base.clone();
+    let (id, _) = create(&client, &rs[0]).await;
+    let (status, _, _) = post(&client, &base, &id, "before", &body(0, 0))
+        .await
+        .unwrap();
+    assert_eq!(status, StatusCode::CREATED);
+    assert!(!read_is_stale(&client, &base, &id).await);
+
+    // Stopped, not closed: no reset reaches the replica, only silence.
+    nats.pause();
+    let stopped = Instant::now();
+    let writes: Vec<_> = (0..WRITERS)
+        .map(|c| {
+            let (client, base, id) = (client.clone(), base.clone(), id.clone());
+            tokio::spawn(async move {
+                let answer = post(&client, &base, &id, &format!("w{c}"), &body(c, 1)).await;
+                (answer, stopped.elapsed())
+            })
+        })
+        .collect();
+    // A read meanwhile is answered from the replica's own state, not after
+    // the writes queued on the session.
+    tokio::time::sleep(Duration::from_millis(50)).await;
+    let (status, _, _) = judged(&client, &base)
+        .send(Method::GET, OBSTACLES, &route(&id, "/obstacles"), None)
+        .await;
+    let read_at = stopped.elapsed();
+    assert_eq!(status, StatusCode::OK);
+    let mut first_refusal = Duration::MAX;
+    for w in writes {
+        let (answer, at) = w.await.unwrap();
+        let (status, _, o) = answer.expect("an answer");
+        assert_eq!(status, StatusCode::SERVICE_UNAVAILABLE, "{o}");
+        assert_eq!(o["code"], "storage_unavailable", "{o}");
+        assert!(at < Duration::from_secs(2), "a write answered after {at:?}");
+        assert!(
+            read_at < at,
+            "the read ({read_at:?}) waited for a write ({at:?})"
+        );
+        first_refusal = first_refusal.min(at);
+    }
+    let mut stale_at = None;
+    while stale_at.is_none() && stopped.elapsed() < Duration::from_secs(2) {
+        if read_is_stale(&client, &base, &id).await {
+            stale_at = Some(stopped.elapsed());
+        }
+        tokio::time::sleep(Duration::from_millis(10)).await;
+    }
+    let stale_at = stale_at.expect("reads say they are stale within 2 s");
+    println!(
+        "partition seen: first 503 after {} ms, first stale read after {} ms",
+        first_refusal.as_millis(),
+        stale_at.as_millis()
+    );
+    // While it lasts, a new write is refused at once and health says so.
+    let (status, _, o) = post(&client, &base, &id, "during", &body(9, 9))
+        .await
+        .unwrap();
+    assert_eq!(status, StatusCode::SERVICE_UNAVAILABLE, "{o}");
+    assert_eq!(health(&client, &base).await, "degraded");
+
+    // Continued, it comes back by itself.
+    nats.unpause();
+    let back = Instant::now();
+    loop {
+        let (status, _, o) = post(&client, &base, &id, "after", &body(1, 2))
+            .await
+            .unwrap();
+        if status == StatusCode::CREATED {
+            break;
+        }
+        assert_eq!(o["code"], "storage_unavailable", "{o}");
+        assert!(back.elapsed() < Duration::from_secs(10), "never recovered");
+        tokio::time::sleep(Duration::from_millis(50)).await;
+    }
+    while read_is_stale(&client, &base, &id).await || health(&client, &base).await != "ok" {
+        assert!(back.elapsed() < Duration::from_secs(10), "still stale");
+        tokio::time::sleep(Duration::from_millis(50)).await;
+    }
+}
+
+#[tokio::test(flavor = "multi_thread", worker_threads = 4)]
+async fn a_session_created_on_one_replica_is_found_at_once_on_another() {
+    const TRIES: usize = 100;
+    let nats = NatsServer::start("found");
+    let rs = replicas(&nats, 2, &[]).await;
+    let client = client();
+    for i in 0..TRIES {
+        let (made, other) = (&rs[i % 2], &rs[(i + 1) % 2].base);
+        let (id, _) = create(&client, made).await;
+        let read = || async {
+            let (status, v) = judged(&client, other).get(SESSION, &route(&id, "")).await;
+            assert_eq!(status, StatusCode::OK, "try {i}, read: {v}");
+        };
+        // Half the time the read comes first, half the write.
+        if i % 4 < 2 {
+            read().await;
+        }
+        let (status, _, o) = post(&client, other, &id, "k", &body(i, 0)).await.unwrap();
+        assert_eq!(status, StatusCode::CREATED, "try {i}, write: {o}");
+        read().await;
+    }
+}
+
+/// Every obstacle's α, β on `replica` now, unless it answers otherwise
+/// (then `None`).
+async fn every_belief(
+    client: &reqwest::Client,
+    replica: &Replica,
+    id: &str,
+) -> Option<BTreeMap<String, (f64, f64)>> {
+    let res = client
+        .get(format!("{}{}", replica.base, route(id, "/obstacles")))
+        .send()
+        .await
+        .ok()?;
+    if res.status() != StatusCode::OK {
+        return None;
+    }
+    let v: Value = res.json().await.ok()?;
+    Some(
+        v["obstacles"]
+            .as_array()?
+            .iter()
+            .map(|o| {
+                let id = o["id"].as_str().unwrap().to_string();
+                (
+                    id,
+                    (o["alpha"].as_f64().unwrap(), o["beta"].as_f64().unwrap()),
+                )
+            })
+            .collect(),
+    )
+}
+
+#[tokio::test(flavor = "multi_thread", worker_threads = 4)]
+async fn a_three_node_cluster_loses_a_node_mid_burst_and_every_replica_agrees() {
+    const CLIENTS: usize = 8;
+    const PER_CLIENT: usize = 60;
+    const KILL_AFTER: usize = 120;
+    let mut cluster = NatsCluster::start("lose-one");
+    // The documented form of a cluster: every server, comma-separated.
+    let urls = cluster.urls();
+    let rs: Vec<Replica> = (0..2)
+        .map(|_| Replica::spawn(&urls, &["--nats-replicas", "3"]))
+        .collect();
+    let client = client();
+    for r in &rs {
+        r.healthy(&client, Duration::from_secs(40)).await;
+    }
+    let (id, created) = create(&client, &rs[0]).await;
+    let at = format!("{id}?min_seq={created}");
+    let bases: Arc<Vec<String>> = Arc::new(rs.iter().map(|r| r.base.clone()).collect());
+
+    // Each client writes to its replica, retrying the same key on any
+    // refusal or lost answer until it is acknowledged.
+    let acked = Arc::new(Mutex::new(0usize));
+    let retried = Arc::new(Mutex::new(0usize));
+    let mut tasks = Vec::new();
+    for c in 0..CLIENTS {
+        let (client, bases, at) = (client.clone(), bases.clone(), at.clone());
+        let (acked, retried) = (acked.clone(), retried.clone());
+        tasks.push(tokio::spawn(async move {
+            let started = Instant::now();
+            for k in 0..PER_CLIENT {
+                let (key, b) = (format!("c{c}-{k}"), body(c, k));
+                loop {
+                    match post(&client, &bases[c % 2], &at, &key, &b).await {
+                        Some((StatusCode::CREATED, _, _)) => {
+                            *acked.lock().unwrap() += 1;
+                            break;
+                        }
+                        Some((StatusCode::SERVICE_UNAVAILABLE | StatusCode::CONFLICT, _, _))
+                        | None => *retried.lock().unwrap() += 1,
+                        Some((status, _, o)) => panic!("{status}: {o}"),
+                    }
+                    assert!(
+                        started.elapsed() < Duration::from_secs(120),
+                        "client {c} never got write {k} acknowledged"
+                    );
+                    tokio::time::sleep(Duration::from_millis(20)).await;
+                }
+            }
+        }));
+    }
+    while *acked.lock().unwrap() < KILL_AFTER {
+        tokio::time::sleep(Duration::from_millis(5)).await;
+    }
+    // The node a replica is connected to goes, mid-burst, and comes back.
+    let mut victim = None;
+    for i in 0..3 {
+        if cluster.clients_named(&client, i, "twinpath").await > 0 {
+            victim = Some(i);
+            break;
+        }
+    }
+    let victim = victim.expect("a replica is connected to some node");
+    cluster.kill(victim);
+    let killed_at = *acked.lock().unwrap();
+    assert!(killed_at < CLIENTS * PER_CLIENT, "killed mid-burst");
+    tokio::time::sleep(Duration::from_secs(2)).await;
+    cluster.restart(victim);
+    for t in tasks {
+        t.await.unwrap();
+    }
+    println!(
+        "node {victim} killed after {killed_at} acknowledged writes; {} refusals retried",
+        retried.lock().unwrap()
+    );
+    // Every write was acknowledged once: within 10 s every replica holds
+    // exactly their sum, on every obstacle, and says nothing is stale.
+    let all: Vec<Value> = (0..CLIENTS)
+        .flat_map(|c| (0..PER_CLIENT).map(move |k| body(c, k)))
+        .collect();
+    let scored = sums(&all);
+    let settled = Instant::now();
+    for r in &rs {
+        loop {
+            let got = every_belief(&client, r, &id).await;
+            let agrees = got.as_ref().is_some_and(|got| {
+                got.iter().all(|(oid, ab)| match scored.get(oid) {
+                    Some(want) => ab == want,
+                    None => *ab == (1.0, 1.0),
+                })
+            });
+            if agrees && !read_is_stale(&client, &r.base, &id).await {
+                break;
+            }
+            assert!(
+                settled.elapsed() < Duration::from_secs(10),
+                "replica {} holds {got:?}, not {scored:?}:\n{}",
+                r.port,
+                r.log()
+            );
+            tokio::time::sleep(Duration::from_millis(100)).await;
+        }
+        let v = judged(&client, &r.base)
+            .expect(StatusCode::OK, Method::GET, SESSION, &route(&id, ""), None)
+            .await;
+        assert_eq!(v["observations"].as_u64().unwrap() as usize, all.len());
+    }
+    println!("{} void changes in the log", void_changes(&urls, &id).await);
+}
+
+/// How many of session `id`'s messages in the log at `urls` were appended
+/// on a state another message was appended on first (a fork a clustered
+/// server let through; every replica skips them).
+async fn void_changes(urls: &str, id: &str) -> usize {
+    let servers: Vec<&str> = urls.split(',').collect();
+    let js = async_nats::jetstream::new(async_nats::connect(servers).await.unwrap());
+    let stream = js.get_stream("TWINPATH").await.unwrap();
+    let subject = format!("twinpath.sessions.{id}");
+    let (mut from, mut seen, mut void) = (1, std::collections::HashSet::new(), 0);
+    while let Ok(m) = stream
+        .get_first_raw_message_by_subject(&subject, from)
+        .await
+    {
+        let prev = m
+            .headers
+            .get("Twinpath-Prev")
+            .map(|v| v.as_str().to_string());
+        if !seen.insert(prev) {
+            void += 1;
+        }
+        from = m.sequence + 1;
+    }
+    void
 }

@@ -87,7 +87,10 @@ impl<S: Send + Sync, T: DeserializeOwned> FromRequestParts<S> for QueryParams<T>
 
 /// The session a `/v1/sessions/{id}/…` path names, resolved: a handler that
 /// takes it receives a session that exists (and is marked as used), or the
-/// request is answered 404 `unknown_session` before its body is read.
+/// request is answered 404 `unknown_session` before its body is read. On
+/// the replicated log a session this replica has not met yet is looked up
+/// in the log first ([`crate::store::Store::find`]): a miss is checked
+/// before it is told.
 #[derive(Debug, Clone)]
 pub struct SessionPath(pub Arc<SessionEntry>);
 
@@ -107,7 +110,8 @@ impl FromRequestParts<Arc<AppState>> for SessionPath {
             .ok_or_else(|| ApiError::internal("a session route without `{id}`"))?;
         state
             .store
-            .get(id)
+            .find(id)
+            .await
             .map(SessionPath)
             .ok_or_else(|| ApiError::unknown_session(id))
     }

@@ -213,8 +213,9 @@ fn take_min_seq(req: &mut Request) -> Result<Option<u64>, ApiError> {
 /// `--min-seq-wait-ms`) until this replica has applied the session's change
 /// `N`, else 409 `not_caught_up`; every answer names the session's
 /// sequence in `X-Twinpath-Seq` (at least that of the change it made or
-/// the state it read), and while the replicated log is out of reach reads
-/// say for how long in `X-Twinpath-Stale-Seconds`.
+/// the state it read), and while the replicated log is out of reach (or
+/// the session is behind it, a gap not filled yet) reads say for how long
+/// in `X-Twinpath-Stale-Seconds`.
 async fn session_sequence(
     State(state): State<Arc<AppState>>,
     mut req: Request,
@@ -255,11 +256,16 @@ async fn session_sequence(
     let read = req.method() == axum::http::Method::GET;
     let mut response = next.run(req).await;
     let headers = response.headers_mut();
-    if let Some(slot) = state.store.get(&id) {
+    let slot = state.store.get(&id);
+    if let Some(slot) = &slot {
         headers.insert(SEQ, HeaderValue::from(slot.seq()));
     }
-    if let Some(down) = state.store.stale_for().filter(|_| read) {
-        headers.insert(STALE, HeaderValue::from(down.as_secs()));
+    let stale = match &slot {
+        Some(slot) => state.store.stale_for_session(slot),
+        None => state.store.stale_for(),
+    };
+    if let Some(stale) = stale.filter(|_| read) {
+        headers.insert(STALE, HeaderValue::from(stale.as_secs()));
     }
     Ok(response)
 }

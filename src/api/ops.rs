@@ -14,9 +14,26 @@ use crate::metric;
 /// The contract, served as written.
 pub const OPENAPI: &str = include_str!("../../openapi.yaml");
 
-/// `GET /healthz` → `{"status": "ok"}`.
-pub async fn healthz() -> Json<serde_json::Value> {
-    Json(serde_json::json!({"status": "ok"}))
+/// `GET /healthz` → `{"status": "ok"}`, or `{"status": "degraded",
+/// "detail"}` while the replicated log is out of reach or a session is
+/// behind it (still 200: the process serves reads, and a restart would not
+/// bring NATS back).
+pub async fn healthz(State(state): State<Arc<AppState>>) -> Json<serde_json::Value> {
+    let store = &state.store;
+    let detail = match (store.stale_for(), store.behind()) {
+        (Some(down), _) => Some(format!(
+            "the replicated log (NATS) has been out of reach for {:.1} s: writes answer 503, reads may be stale",
+            down.as_secs_f64()
+        )),
+        (None, 0) => None,
+        (None, n) => Some(format!(
+            "{n} session(s) behind the replicated log, waiting for changes it has not filled yet: their reads may be stale"
+        )),
+    };
+    Json(match detail {
+        None => serde_json::json!({"status": "ok"}),
+        Some(detail) => serde_json::json!({"status": "degraded", "detail": detail}),
+    })
 }
 
 /// `GET /openapi.yaml`.

@@ -97,6 +97,18 @@ pub struct SessionEntry {
     /// Until when this replica holds back its appends to the session: another
     /// lost a race for it (the replicated log's fairness, ms since the epoch).
     give_way_until_ms: AtomicU64,
+    /// On the replicated log, the one who may change the session (a write,
+    /// the follower, a catch-up) from its check to its commit; the state's
+    /// own lock is then taken only to check and to apply, never across a
+    /// round trip to NATS, so a read never waits behind a queued write.
+    writer: Arc<tokio::sync::Mutex<()>>,
+    /// The replicated log's last message of the session read here: `seq`,
+    /// or a void change after it (what an append expects).
+    tip: AtomicU64,
+    /// Since when (ms since the epoch) the session has a change from the
+    /// replicated log it cannot apply yet for want of the ones before it;
+    /// 0 when it has none. Its reads are stale meanwhile.
+    behind_since_ms: AtomicU64,
 }
 
 impl SessionEntry {
@@ -126,6 +138,9 @@ impl SessionEntry {
             inbox: Mutex::default(),
             settings,
             give_way_until_ms: AtomicU64::new(0),
+            writer: Arc::default(),
+            tip: AtomicU64::new(0),
+            behind_since_ms: AtomicU64::new(0),
         }
     }
 
@@ -260,6 +275,10 @@ pub struct SiteReplaced {
 #[derive(Debug, Clone, PartialEq, thiserror::Error)]
 #[error("the server holds its limit of {0} sessions")]
 pub struct SessionLimit(pub usize);
+
+/// How long `?min_seq=` waits for the follower before it reads the session
+/// from the replicated log itself.
+const ASK_THE_LOG_AFTER: Duration = Duration::from_millis(100);
 
 /// Most observations a session holds unless told otherwise (`--max-observations`).
 pub const DEFAULT_MAX_OBSERVATIONS: usize = 100_000;
@@ -524,6 +543,38 @@ impl Store {
         }
     }
 
+    /// How stale a read of `slot` may be: the log out of reach, or the
+    /// session behind it (a change it cannot apply yet), whichever is longer.
+    pub fn stale_for_session(&self, slot: &SessionEntry) -> Option<Duration> {
+        let behind = match slot.behind_since_ms.load(Ordering::Relaxed) {
+            0 => None,
+            since => Some(Duration::from_millis(self.now_ms().saturating_sub(since))),
+        };
+        self.stale_for().max(behind)
+    }
+
+    /// Sessions behind the replicated log now (see [`Store::stale_for_session`]).
+    pub fn behind(&self) -> usize {
+        self.read_map()
+            .values()
+            .filter(|s| s.behind_since_ms.load(Ordering::Relaxed) != 0)
+            .count()
+    }
+
+    /// The session with this id, marked as used now; on the replicated log,
+    /// one this replica does not know yet is looked up in the log (created
+    /// on another replica a moment ago) and caught up before it is called
+    /// missing.
+    pub async fn find(&self, id: &str) -> Option<Arc<SessionEntry>> {
+        if let Some(slot) = self.get(id) {
+            return Some(slot);
+        }
+        if let Backend::Nats(nats) = &self.backend {
+            self.replica().discover(nats, id).await;
+        }
+        self.get(id)
+    }
+
     /// Waits up to `within` until session `id` has applied change `min_seq`;
     /// whether it has. Only a replica of the replicated log waits: alone, a
     /// store has every change it will ever have.
@@ -541,7 +592,28 @@ impl Store {
             }
             false
         };
-        tokio::time::timeout(within, wait).await.unwrap_or(false)
+        // The sequence was answered by some replica, so the log holds it:
+        // the follower is given a moment, then the session is read from
+        // the log (a change the follower missed, or a session it has not
+        // met yet, is not waited for in vain).
+        let soon = within.min(ASK_THE_LOG_AFTER);
+        if tokio::time::timeout(soon, wait).await.unwrap_or(false) {
+            return true;
+        }
+        if let Backend::Nats(nats) = &self.backend {
+            self.replica().refresh(nats, id).await;
+        }
+        let wait = async {
+            while !reached() {
+                if applied.changed().await.is_err() {
+                    return false;
+                }
+            }
+            true
+        };
+        tokio::time::timeout(within.saturating_sub(soon), wait)
+            .await
+            .unwrap_or(false)
     }
 
     /// Whether other replicas share these sessions (the replicated log).

@@ -3,14 +3,23 @@
 //! the key → snapshot when due; and the follower that applies every change
 //! any replica appended, so that any replica serves any session.
 //!
-//! The session's write lock is held from the check to the apply, and a
-//! change is applied only once (a change whose stream sequence is not above
-//! the session's is skipped): the follower meeting this replica's own
-//! change later finds it applied. A conflict (another replica appended
-//! first) is caught up from the session's subject under the same lock, and
-//! the request checked again: a retraction that lost the race to another
-//! retraction of the same observation is 404, and a retry whose key was
-//! answered elsewhere replays that answer.
+//! The session's writer lock is held from the check to the apply (the
+//! state's own lock only to check and to apply, never across a round trip
+//! to NATS: reads never wait for the log), and a change is applied only
+//! once (a change whose stream sequence is not above the session's is
+//! skipped): the follower meeting this replica's own change later finds it
+//! applied. A conflict (another replica appended first) is caught up from
+//! the session's subject under the same lock, and the request checked
+//! again: a retraction that lost the race to another retraction of the
+//! same observation is 404, and a retry whose key was answered elsewhere
+//! replays that answer.
+//!
+//! A change whose predecessor this replica has not applied (purged below a
+//! snapshot, or missed) is never skipped: the session's subject is read
+//! again from the last change applied, or its snapshot loaded; until then
+//! it waits, and the session's reads say they are stale. A session this
+//! replica does not know is looked up in the log before it is called
+//! missing ([`Replica::discover`]).
 
 use std::collections::{HashMap, HashSet, VecDeque};
 use std::io;
@@ -54,6 +63,49 @@ async fn backoff(attempt: usize) {
 /// Snapshots fetched and rebuilt at once when a replica starts.
 const LOAD_CONCURRENCY: usize = 16;
 
+/// Follower ticks (5 ms each) between two tries to fill a session's gap.
+const GAP_RETRY_TICKS: u64 = 50;
+
+/// Where a change from the log stands against what `slot` has applied.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+enum Order {
+    /// Applied already (this replica's own, or caught up).
+    Applied,
+    /// Appended on an older state than the one applied: it lost a race the
+    /// server let through ([`Delivered::prev`]); nobody applies it.
+    Void,
+    /// Appended on a change this replica has not applied yet.
+    Missing,
+    /// The next change.
+    Next,
+}
+
+fn order_of(slot: &SessionEntry, d: &Delivered) -> Order {
+    let seq = slot.seq();
+    match (d.seq <= seq, d.prev.cmp(&seq)) {
+        (true, _) => Order::Applied,
+        (false, std::cmp::Ordering::Equal) => Order::Next,
+        (false, std::cmp::Ordering::Less) => Order::Void,
+        (false, std::cmp::Ordering::Greater) => Order::Missing,
+    }
+}
+
+/// Records that `slot`'s session has applied change `seq` of the log.
+fn applied_at(slot: &SessionEntry, seq: u64) {
+    slot.seq.store(seq, Ordering::SeqCst);
+    slot.tip.fetch_max(seq, Ordering::SeqCst);
+}
+
+/// Whether `id` can name a session's subject: no wildcard, no token
+/// separator, as the ids this service draws (a miss is looked up in the
+/// log only for those).
+fn plausible_id(id: &str) -> bool {
+    (1..=64).contains(&id.len())
+        && id
+            .bytes()
+            .all(|b| b.is_ascii_alphanumeric() || b == b'-' || b == b'_')
+}
+
 /// A change from the log waiting in a session's inbox, with the twin of
 /// its site built beforehand when it sets one.
 #[derive(Debug)]
@@ -72,7 +124,7 @@ impl SessionEntry {
 /// What applying a delivered change did.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 enum Outcome {
-    /// It was applied before (this replica's own, or caught up).
+    /// It was applied before (this replica's own, or caught up), or it is void.
     Skipped,
     /// It is applied now.
     Applied,
@@ -157,7 +209,7 @@ fn entry_of(store: &Store, id: String, r: Restored, now: u64) -> SessionEntry {
         None,
         store.event_limits,
     );
-    slot.seq.store(r.seq, Ordering::SeqCst);
+    applied_at(&slot, r.seq);
     slot.create_answer = r.create_answer;
     slot
 }
@@ -281,6 +333,7 @@ impl Replica<'_> {
         // Sessions whose changes wait in their inbox for a writer's lock.
         let mut pending = HashSet::new();
         let mut retry = tokio::time::interval(Duration::from_millis(5));
+        let mut ticks = 0u64;
         // Caught up once the change that had none after it is applied (or
         // at once, when the log was empty).
         let tell = |followed: u64, ready: &mut Option<tokio::sync::oneshot::Sender<u64>>| {
@@ -303,7 +356,8 @@ impl Replica<'_> {
                             change = changes.next() => change,
                             () = &mut reconnected => break,
                             _ = retry.tick(), if !pending.is_empty() => {
-                                self.retry_pending(nats, &mut pending, ready.is_none()).await;
+                                ticks += 1;
+                                self.retry_pending(nats, &mut pending, ready.is_none(), ticks).await;
                                 continue;
                             }
                         };
@@ -352,14 +406,18 @@ impl Replica<'_> {
             (Some(slot), _) => slot,
             (None, Change::Created { .. }) => return self.adopt_created(d, now).await,
             (None, Change::Deleted | Change::Expired) => return,
-            // Its creation was folded into a snapshot and purged.
-            (None, _) => match self.adopt_snapshot(nats, &d.id, now).await {
-                Some(slot) => slot,
-                None => {
-                    tracing::error!(session = %d.id, seq = d.seq, "a change of a session with neither a creation nor a snapshot; skipped");
-                    return;
+            // Its creation was folded into a snapshot and purged, or this
+            // replica missed it: the log has the rest.
+            (None, _) => {
+                self.discover(nats, &d.id).await;
+                match self.store.read_map().get(&d.id).cloned() {
+                    Some(slot) => slot,
+                    None => {
+                        tracing::error!(session = %d.id, seq = d.seq, "a change of a session the log has neither a creation nor a snapshot of; not applied");
+                        return;
+                    }
                 }
-            },
+            }
         };
         slot.last_used_ms.store(now, Ordering::Relaxed);
         // A site is built before it waits for the lock: it is the slow part.
@@ -378,74 +436,138 @@ impl Replica<'_> {
         }
     }
 
-    /// Applies what waits in `slot`'s inbox if its lock is free now; whether
-    /// it was (else the writer holding it applies them, or a later try).
+    /// Applies what waits in `slot`'s inbox if no writer holds the session
+    /// now; whether all of it is applied (else the writer holding it
+    /// applies them, or a later try).
     async fn drain_now(&self, nats: &Nats, slot: &SessionEntry, live: bool) -> bool {
-        let Ok(mut session) = slot.state.clone().try_write_owned() else {
+        let Ok(_writer) = slot.writer.clone().try_lock_owned() else {
             return false;
         };
-        if let Err(e) = self.drain(nats, slot, &mut session, live).await {
-            tracing::warn!(session = %slot.id, error = %e, "changes from the log wait for the next try");
+        match self.drain(nats, slot, live).await {
+            Ok(()) => true,
+            Err(e) => {
+                tracing::debug!(session = %slot.id, error = %e, "changes from the log wait for the next try");
+                false
+            }
         }
-        true
     }
 
-    /// Applies, in order, the changes waiting in `slot`'s inbox to its
-    /// `session` (whose write lock the caller holds): the follower's, and
-    /// the first step of every write (a write checks the newest state it has).
+    /// Waits for the turn to change `slot`'s session: refused at once, and
+    /// given up while waiting, when the log is out of reach (a write then
+    /// cannot be stored, and waiting would only hold its caller).
+    async fn turn(
+        &self,
+        nats: &Nats,
+        slot: &SessionEntry,
+    ) -> Result<tokio::sync::OwnedMutexGuard<()>, PersistError> {
+        if nats.down_for().is_some() {
+            return Err(log_error(nats.refusal()));
+        }
+        tokio::select! {
+            writer = slot.writer.clone().lock_owned() => Ok(writer),
+            () = nats.until_down() => Err(log_error(nats.refusal())),
+        }
+    }
+
+    /// Applies, in order, the changes waiting in `slot`'s inbox (the caller
+    /// holds the session's writer lock): the follower's, and the first step
+    /// of every write (a write checks the newest state it has). A change
+    /// whose predecessors are not applied here waits at the front of the
+    /// inbox until the log fills the gap ([`Replica::fill`]): the session is
+    /// then marked behind, and this fails.
     async fn drain(
         &self,
         nats: &Nats,
         slot: &SessionEntry,
-        session: &mut Session,
         live: bool,
     ) -> Result<(), PersistError> {
         let mut applied = false;
-        loop {
+        let mut filled = false;
+        let result = loop {
+            if slot.removed.load(Ordering::SeqCst) {
+                slot.waiting().clear();
+                break Ok(());
+            }
             let Some(Inbound { d, twin }) = slot.waiting().pop_front() else {
-                break;
+                break Ok(());
             };
-            let now = self.store.now_ms();
-            let outcome = match apply_to(slot, session, d.clone(), twin, live, now) {
-                Err(Fault::Gap) => {
-                    slot.waiting().push_front(Inbound {
-                        d: d.clone(),
-                        twin: None,
-                    });
-                    self.reload(nats, slot, session).await.map_err(log_error)?;
-                    slot.waiting().pop_front();
-                    apply_to(slot, session, d, None, live, now)
+            if order_of(slot, &d) == Order::Missing {
+                let seq = d.seq;
+                slot.waiting().push_front(Inbound { d, twin });
+                // Once per drain: what the log did not fill now, a later try will.
+                let done = !filled && self.fill(nats, slot).await.unwrap_or(false);
+                filled = true;
+                applied |= done;
+                if !done {
+                    break Err(self.behind(slot, seq));
                 }
-                other => other,
+                continue;
+            }
+            let now = self.store.now_ms();
+            let outcome = {
+                let mut session = slot.state.write().await;
+                apply_to(slot, &mut session, d, twin, live, now)
             };
             applied = true;
             match outcome {
                 Ok(Outcome::Removed) => {
                     self.store.forget(slot);
                     slot.waiting().clear();
-                    break;
+                    break Ok(());
                 }
                 Ok(_) => {}
-                Err(Fault::Gap) => {
-                    tracing::error!(session = %slot.id, "a change after a gap no snapshot fills; skipped")
-                }
+                Err(Fault::Gap) => unreachable!("a missing predecessor is filled first"),
                 Err(Fault::Bad(e)) => {
                     tracing::error!(session = %slot.id, error = %e, "a change from the log not applied")
                 }
             }
+        };
+        if result.is_ok() && slot.behind_since_ms.swap(0, Ordering::Relaxed) != 0 {
+            tracing::info!(session = %slot.id, seq = slot.seq(), "the session caught up with the replicated log");
         }
         if applied {
             self.store.applied.send_modify(|n| *n += 1);
         }
-        Ok(())
+        result
     }
 
-    /// Tries again the sessions whose changes wait for their lock.
-    async fn retry_pending(&self, nats: &Nats, pending: &mut HashSet<String>, live: bool) {
+    /// Marks `slot` behind the log (change `seq` cannot be applied yet);
+    /// the error a write to it answers meanwhile.
+    fn behind(&self, slot: &SessionEntry, seq: u64) -> PersistError {
+        let now = self.store.now_ms();
+        if slot
+            .behind_since_ms
+            .compare_exchange(0, now, Ordering::Relaxed, Ordering::Relaxed)
+            == Ok(0)
+        {
+            tracing::warn!(session = %slot.id, applied = slot.seq(), seq, "the session has a change from the log whose predecessors are not here yet; its reads are stale until the log fills the gap");
+        }
+        PersistError::Log(format!(
+            "session `{}` is behind the replicated log (at {}, change {seq} waits for the ones before it)",
+            slot.id,
+            slot.seq()
+        ))
+    }
+
+    /// Tries again the sessions whose changes wait for their lock (and,
+    /// every [`GAP_RETRY_TICKS`], those waiting for a gap to be filled).
+    async fn retry_pending(
+        &self,
+        nats: &Nats,
+        pending: &mut HashSet<String>,
+        live: bool,
+        ticks: u64,
+    ) {
         let ids: Vec<String> = pending.iter().cloned().collect();
         for id in ids {
             let slot = self.store.read_map().get(&id).cloned();
             let done = match slot {
+                Some(slot)
+                    if slot.behind_since_ms.load(Ordering::Relaxed) != 0
+                        && ticks % GAP_RETRY_TICKS != 0 =>
+                {
+                    false
+                }
                 Some(slot) => slot.waiting().is_empty() || self.drain_now(nats, &slot, live).await,
                 None => true,
             };
@@ -497,68 +619,157 @@ impl Replica<'_> {
         Some(map.entry(id.to_string()).or_insert(slot).clone())
     }
 
-    /// Replaces `session` by its snapshot when the snapshot is newer.
-    async fn reload(
-        &self,
-        nats: &Nats,
-        slot: &SessionEntry,
-        session: &mut Session,
-    ) -> Result<(), AppendError> {
+    /// Looks session `id`, which this replica does not know, up in the log
+    /// (its last change, as the stream's leader has it): one that exists
+    /// and is not removed is loaded (its snapshot, else its creation) and
+    /// caught up, so a write or a read right after a creation on another
+    /// replica finds it. A no-op for an id no session could have.
+    pub async fn discover(&self, nats: &Nats, id: &str) {
+        if !plausible_id(id) {
+            return;
+        }
+        let last = match nats.latest(id).await {
+            Ok(Some(last)) => last,
+            Ok(None) => return,
+            Err(e) => {
+                tracing::debug!(session = %id, error = %e, "a session not known here could not be looked up");
+                return;
+            }
+        };
+        if matches!(last.event.change, Change::Deleted | Change::Expired) {
+            return;
+        }
+        let now = self.store.now_ms();
+        if !self.store.read_map().contains_key(id)
+            && self.adopt_snapshot(nats, id, now).await.is_none()
+        {
+            match nats.after(id, 0).await.map(|all| all.into_iter().next()) {
+                Ok(Some(first)) if matches!(first.event.change, Change::Created { .. }) => {
+                    self.adopt_created(first, now).await
+                }
+                Ok(_) => return,
+                Err(e) => {
+                    tracing::debug!(session = %id, error = %e, "a session in the log could not be loaded");
+                    return;
+                }
+            }
+        }
+        let found = self.store.read_map().get(id).cloned();
+        if let Some(slot) = found {
+            self.bring_up(nats, &slot).await;
+        }
+    }
+
+    /// Brings session `id` up to what the log holds now (the follower may
+    /// be behind, or have missed a change); one not known here is looked up
+    /// ([`Replica::discover`]).
+    pub async fn refresh(&self, nats: &Nats, id: &str) {
+        let found = self.store.read_map().get(id).cloned();
+        match found {
+            Some(slot) => self.bring_up(nats, &slot).await,
+            None => self.discover(nats, id).await,
+        }
+    }
+
+    /// Applies, under its writer lock, what the log holds of `slot`'s
+    /// session that this replica has not applied yet.
+    async fn bring_up(&self, nats: &Nats, slot: &SessionEntry) {
+        let Ok(_writer) = self.turn(nats, slot).await else {
+            return;
+        };
+        if let Err(e) = self.catch_up(nats, slot).await {
+            tracing::debug!(session = %slot.id, error = %e, "the session could not be caught up with the log");
+        }
+    }
+
+    /// Replaces `slot`'s session by its snapshot when the snapshot is newer
+    /// (the caller holds the session's writer lock); whether it was.
+    async fn reload(&self, nats: &Nats, slot: &SessionEntry) -> Result<bool, AppendError> {
         let Some(snapshot) = nats.snapshot(&slot.id).await? else {
-            return Ok(());
+            return Ok(false);
         };
         if snapshot.seq <= slot.seq() {
-            return Ok(());
+            return Ok(false);
         }
         let now = self.store.now_ms();
         let restored = blocking::run(move || disk::restore(Some(snapshot), [], now))
             .await
             .map_err(AppendError::Unavailable)?;
+        let mut session = slot.state.write().await;
         *session = restored.session;
         idempotency::restore(&slot.keys, restored.remembered);
-        slot.seq.store(restored.seq, Ordering::SeqCst);
-        Ok(())
+        applied_at(slot, restored.seq);
+        Ok(true)
     }
 
-    /// Applies the session's changes this replica has not applied yet,
-    /// read from its subject: what a conflict calls for.
-    async fn catch_up(
-        &self,
-        nats: &Nats,
-        slot: &SessionEntry,
-        session: &mut Session,
-    ) -> Result<(), PersistError> {
-        // What the follower brought first: no round trip.
-        self.drain(nats, slot, session, true).await?;
-        if slot.removed.load(Ordering::SeqCst) {
-            return Ok(());
-        }
+    /// Applies the session's changes after the last one applied here, read
+    /// from its subject (the caller holds the session's writer lock), and
+    /// its snapshot when the subject was purged below what is missing;
+    /// whether nothing the log holds is missing now.
+    async fn fill(&self, nats: &Nats, slot: &SessionEntry) -> Result<bool, PersistError> {
         for _ in 0..MAX_ATTEMPTS {
-            let now = self.store.now_ms();
             let mut gap = false;
+            let mut applied = false;
             for d in nats.after(&slot.id, slot.seq()).await.map_err(log_error)? {
-                match apply_to(slot, session, d, None, true, now) {
+                if order_of(slot, &d) == Order::Missing {
+                    gap = true;
+                    break;
+                }
+                let now = self.store.now_ms();
+                let outcome = {
+                    let mut session = slot.state.write().await;
+                    apply_to(slot, &mut session, d, None, true, now)
+                };
+                applied = true;
+                match outcome {
                     Ok(Outcome::Removed) => {
                         self.store.forget(slot);
-                        return Ok(());
+                        return Ok(true);
                     }
                     Ok(_) => {}
-                    Err(Fault::Gap) => {
-                        gap = true;
-                        break;
-                    }
+                    Err(Fault::Gap) => unreachable!("a missing predecessor stops the fold first"),
                     Err(Fault::Bad(e)) => return Err(PersistError::Log(e)),
                 }
             }
-            self.store.applied.send_modify(|n| *n += 1);
-            if !gap {
-                return Ok(());
+            if applied {
+                self.store.applied.send_modify(|n| *n += 1);
             }
-            self.reload(nats, slot, session).await.map_err(log_error)?;
+            if !gap {
+                return Ok(true);
+            }
+            if !self.reload(nats, slot).await.map_err(log_error)? {
+                // The subject lacks what is missing and no snapshot covers
+                // it yet: a snapshot being written, or a copy that lags.
+                return Ok(false);
+            }
         }
-        Err(PersistError::Log(
-            "the session's changes keep moving under a snapshot".into(),
-        ))
+        Ok(false)
+    }
+
+    /// Applies the session's changes this replica has not applied yet:
+    /// what waits in its inbox, then what its subject holds (the caller
+    /// holds the session's writer lock). What a conflict, or an append
+    /// that lost, calls for.
+    async fn catch_up(&self, nats: &Nats, slot: &SessionEntry) -> Result<(), PersistError> {
+        // What the follower brought first: no round trip.
+        match self.drain(nats, slot, true).await {
+            Ok(()) => {}
+            // The subject is read below all the same.
+            Err(_) if !slot.removed.load(Ordering::SeqCst) => {}
+            Err(e) => return Err(e),
+        }
+        if slot.removed.load(Ordering::SeqCst) {
+            return Ok(());
+        }
+        if self.fill(nats, slot).await? {
+            // What waited for the gap follows it now.
+            return self.drain(nats, slot, true).await;
+        }
+        let seq = slot
+            .waiting()
+            .front()
+            .map_or(slot.tip.load(Ordering::SeqCst), |i| i.d.seq);
+        Err(self.behind(slot, seq))
     }
 
     /// [`Store::create`] on the log: the creation is the session's first
@@ -584,7 +795,9 @@ impl Replica<'_> {
             change: Change::created(&session, &created_at),
             remember: remember.clone(),
         };
-        let seq = match nats.append(&id, 0, &event).await {
+        // A creation expects an empty subject: a check every server makes
+        // as it stores, clustered or not, so it needs no check after.
+        let seq = match nats.append(&id, 0, 0, &event).await {
             Ok(seq) => seq,
             Err(AppendError::Conflict) => {
                 let first = nats
@@ -609,7 +822,7 @@ impl Replica<'_> {
             None,
             self.store.event_limits,
         );
-        slot.seq.store(seq, Ordering::SeqCst);
+        applied_at(&slot, seq);
         slot.create_answer = remember;
         // The follower may have met the creation first.
         let slot = self
@@ -627,7 +840,9 @@ impl Replica<'_> {
         Ok((slot, answer))
     }
 
-    /// [`Store::write`] on the log.
+    /// [`Store::write`] on the log: refused at once while the log is out of
+    /// reach; under the session's writer lock, with its state locked only
+    /// to check and to commit.
     pub(super) async fn write(
         &self,
         nats: &Arc<Nats>,
@@ -635,8 +850,8 @@ impl Replica<'_> {
         write: Write,
         claim: Option<Claim>,
     ) -> Result<(Applied, Option<Remembered>), WriteError> {
-        let mut session = slot.state.clone().write_owned().await;
-        self.drain(nats, slot, &mut session, true).await?;
+        let _writer = self.turn(nats, slot).await?;
+        self.drain(nats, slot, true).await?;
         // A site's check reads no state: it is made once and kept.
         let (mut site, write) = match write {
             Write::Site(twin) => (Some(twin), None),
@@ -658,19 +873,38 @@ impl Replica<'_> {
             }
             self.give_way(slot).await;
             let now = self.store.now_ms();
-            let checked = match (site.take(), &write) {
-                (Some(twin), _) => Checked::Site(twin),
-                (None, Some(w)) => session.check(again(w), now, self.store.max_observations)?,
-                (None, None) => unreachable!("a write is a site or another change"),
+            let (checked, answer) = {
+                let mut session = slot.state.write().await;
+                let checked = match (site.take(), &write) {
+                    (Some(twin), _) => Checked::Site(twin),
+                    (None, Some(w)) => session.check(again(w), now, self.store.max_observations)?,
+                    (None, None) => unreachable!("a write is a site or another change"),
+                };
+                let answer = answer_of(slot, &checked, claim.as_ref(), now)?;
+                (checked, answer)
             };
-            let answer = answer_of(slot, &checked, claim.as_ref(), now)?;
             let event = Event {
                 change: Change::of(&checked),
                 remember: claim.is_some().then(|| answer.clone()).flatten(),
             };
-            match nats.append(&slot.id, slot.seq(), &event).await {
+            let (prev, tip) = (slot.seq(), slot.tip.load(Ordering::SeqCst));
+            let stored = match nats.append(&slot.id, prev, tip, &event).await {
+                Ok(seq) => match nats.won(&slot.id, prev, tip, seq).await {
+                    Ok(true) => Ok(seq),
+                    Ok(false) => Err(AppendError::Conflict),
+                    // Stored, but whether it won is not known: the follower
+                    // will tell, and a retry with its key replays it if so.
+                    Err(e) => Err(e),
+                },
+                Err(e) => Err(e),
+            };
+            match stored {
                 Ok(seq) => {
-                    let applied = commit(slot, &mut session, checked, answer.as_ref(), seq, now)?;
+                    let applied = {
+                        let mut session = slot.state.write().await;
+                        commit(slot, &mut session, checked, answer.as_ref(), seq, now)?
+                    };
+                    slot.tip.fetch_max(seq, Ordering::SeqCst);
                     if let (Some(c), Some(a)) = (claim, &answer) {
                         c.complete(a.clone());
                     }
@@ -683,7 +917,7 @@ impl Replica<'_> {
                         site = Some(twin);
                     }
                     nats.contend(&slot.id).await;
-                    self.catch_up(nats, slot, &mut session).await?;
+                    self.catch_up(nats, slot).await?;
                 }
                 Err(AppendError::Unavailable(e)) => return Err(PersistError::Log(e).into()),
             }
@@ -705,9 +939,11 @@ impl Replica<'_> {
         still: impl Fn(&SessionEntry) -> bool,
     ) -> io::Result<bool> {
         let runtime = tokio::runtime::Handle::current();
-        let mut session = slot.state.blocking_write();
+        let _writer = runtime
+            .block_on(self.turn(nats, slot))
+            .map_err(io::Error::other)?;
         runtime
-            .block_on(self.drain(nats, slot, &mut session, true))
+            .block_on(self.drain(nats, slot, true))
             .map_err(io::Error::other)?;
         for _ in 0..MAX_ATTEMPTS {
             if slot.removed.load(Ordering::SeqCst) || !still(slot) {
@@ -717,10 +953,21 @@ impl Replica<'_> {
                 change: why.clone(),
                 remember: None,
             };
-            match runtime.block_on(nats.append(&slot.id, slot.seq(), &event)) {
+            let (prev, tip) = (slot.seq(), slot.tip.load(Ordering::SeqCst));
+            let stored = runtime.block_on(async {
+                let seq = nats.append(&slot.id, prev, tip, &event).await?;
+                match nats.won(&slot.id, prev, tip, seq).await? {
+                    true => Ok(seq),
+                    false => Err(AppendError::Conflict),
+                }
+            });
+            match stored {
                 Ok(seq) => {
-                    slot.seq.store(seq, Ordering::SeqCst);
-                    self.store.forget(slot);
+                    {
+                        let _session = runtime.block_on(slot.state.write());
+                        applied_at(slot, seq);
+                        self.store.forget(slot);
+                    }
                     let (nats, id) = (nats.clone(), slot.id.clone());
                     runtime.spawn(async move {
                         if let Err(e) = nats.forget(&id).await {
@@ -730,7 +977,7 @@ impl Replica<'_> {
                     return Ok(true);
                 }
                 Err(AppendError::Conflict) => runtime
-                    .block_on(self.catch_up(nats, slot, &mut session))
+                    .block_on(self.catch_up(nats, slot))
                     .map_err(io::Error::other)?,
                 Err(AppendError::Unavailable(e)) => return Err(io::Error::other(e)),
             }
@@ -787,7 +1034,8 @@ fn again(write: &Write) -> Write {
 
 /// Applies a change from the log to `slot`'s `session` (under its write
 /// lock) at `now`, with `twin` built beforehand for a site; publishes it
-/// to the session's events when `live`.
+/// to the session's events when `live`. One applied before, or void
+/// ([`Order`]), is skipped; one whose predecessor is not applied is a gap.
 fn apply_to(
     slot: &SessionEntry,
     session: &mut Session,
@@ -796,17 +1044,20 @@ fn apply_to(
     live: bool,
     now: u64,
 ) -> Result<Outcome, Fault> {
-    let seq = slot.seq();
-    if d.seq <= seq {
-        return Ok(Outcome::Skipped);
-    }
-    if d.prev != seq {
-        return Err(Fault::Gap);
+    match order_of(slot, &d) {
+        Order::Applied => return Ok(Outcome::Skipped),
+        Order::Void => {
+            tracing::debug!(session = %slot.id, seq = d.seq, prev = d.prev, "a change that lost a race in the log; void");
+            slot.tip.fetch_max(d.seq, Ordering::SeqCst);
+            return Ok(Outcome::Skipped);
+        }
+        Order::Missing => return Err(Fault::Gap),
+        Order::Next => {}
     }
     let Event { change, remember } = d.event;
     let applied = match (change, twin) {
         (Change::Deleted | Change::Expired, _) => {
-            slot.seq.store(d.seq, Ordering::SeqCst);
+            applied_at(slot, d.seq);
             return Ok(Outcome::Removed);
         }
         (Change::Created { .. }, _) => return Err(Fault::Bad("a second creation".into())),
@@ -819,7 +1070,7 @@ fn apply_to(
         }
         (change, _) => disk::apply(session, change, now).map_err(Fault::Bad)?,
     };
-    slot.seq.store(d.seq, Ordering::SeqCst);
+    applied_at(slot, d.seq);
     if live {
         // An observation's event is its answer's body: the observation as JSON.
         let body = match applied {

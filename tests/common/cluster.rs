@@ -79,8 +79,30 @@ impl NatsServer {
     pub fn stop(&mut self) {
         if let Some(mut c) = self.child.take() {
             // SAFETY: `kill` on a child's pid we still own (not yet waited on).
-            unsafe { libc::kill(c.id() as i32, libc::SIGTERM) };
+            // A paused server handles the SIGTERM once continued.
+            unsafe {
+                libc::kill(c.id() as i32, libc::SIGCONT);
+                libc::kill(c.id() as i32, libc::SIGTERM);
+            }
             let _ = c.wait();
+        }
+    }
+
+    /// SIGSTOP: the server stops answering but its sockets stay open, as a
+    /// network partition or a frozen machine looks to its clients.
+    pub fn pause(&self) {
+        self.signal(libc::SIGSTOP);
+    }
+
+    /// SIGCONT after [`NatsServer::pause`].
+    pub fn unpause(&self) {
+        self.signal(libc::SIGCONT);
+    }
+
+    fn signal(&self, signal: i32) {
+        if let Some(c) = &self.child {
+            // SAFETY: `kill` on a child's pid we still own (not yet waited on).
+            unsafe { libc::kill(c.id() as i32, signal) };
         }
     }
 
@@ -109,6 +131,122 @@ impl NatsServer {
 impl Drop for NatsServer {
     fn drop(&mut self) {
         self.stop();
+        let _ = std::fs::remove_dir_all(&self.dir);
+    }
+}
+
+/// Three `nats-server -js` clustered on loopback (routes between them,
+/// each with its own store directory and a monitoring port); stopped and
+/// their directories removed when dropped.
+pub struct NatsCluster {
+    nodes: Vec<ClusterNode>,
+    dir: PathBuf,
+}
+
+struct ClusterNode {
+    port: u16,
+    cluster_port: u16,
+    monitor_port: u16,
+    child: Option<Child>,
+}
+
+impl NatsCluster {
+    /// Starts three nodes, waiting until each takes connections (JetStream
+    /// elects its leaders after: a replica keeps trying until it has).
+    pub fn start(name: &str) -> NatsCluster {
+        let dir = std::env::temp_dir().join(format!(
+            "twinpath-nats-cluster-{name}-{}",
+            std::process::id()
+        ));
+        let _ = std::fs::remove_dir_all(&dir);
+        std::fs::create_dir_all(&dir).unwrap();
+        let nodes = (0..3)
+            .map(|_| ClusterNode {
+                port: free_port(),
+                cluster_port: free_port(),
+                monitor_port: free_port(),
+                child: None,
+            })
+            .collect();
+        let mut cluster = NatsCluster { nodes, dir };
+        for i in 0..3 {
+            cluster.restart(i);
+        }
+        cluster
+    }
+
+    /// The list `--store` takes: `nats://127.0.0.1:<port>,…`, every node.
+    pub fn urls(&self) -> String {
+        self.nodes
+            .iter()
+            .map(|n| format!("nats://127.0.0.1:{}", n.port))
+            .collect::<Vec<_>>()
+            .join(",")
+    }
+
+    /// Starts node `i` (again) on its ports and store directory.
+    pub fn restart(&mut self, i: usize) {
+        let routes = self
+            .nodes
+            .iter()
+            .enumerate()
+            .filter(|(j, _)| *j != i)
+            .map(|(_, n)| format!("nats://127.0.0.1:{}", n.cluster_port))
+            .collect::<Vec<_>>()
+            .join(",");
+        let node = &self.nodes[i];
+        let log = std::fs::OpenOptions::new()
+            .create(true)
+            .append(true)
+            .open(self.dir.join(format!("n{i}.log")))
+            .unwrap();
+        let child = Command::new(nats_server_binary())
+            .args(["-js", "-a", "127.0.0.1", "--name", &format!("n{i}")])
+            .args(["-p", &node.port.to_string()])
+            .args(["-m", &node.monitor_port.to_string()])
+            .args(["--cluster_name", "twinpath"])
+            .args([
+                "--cluster",
+                &format!("nats://127.0.0.1:{}", node.cluster_port),
+            ])
+            .args(["--routes", &routes])
+            .arg("-sd")
+            .arg(self.dir.join(format!("n{i}")))
+            .stdout(Stdio::null())
+            .stderr(log)
+            .spawn()
+            .expect("nats-server starts");
+        self.nodes[i].child = Some(child);
+        wait_for_port(self.nodes[i].port, Duration::from_secs(10));
+    }
+
+    /// SIGKILL node `i`, and waits for it to go.
+    pub fn kill(&mut self, i: usize) {
+        if let Some(mut c) = self.nodes[i].child.take() {
+            c.kill().unwrap();
+            c.wait().unwrap();
+        }
+    }
+
+    /// How many clients named `name` node `i` holds, from its monitoring
+    /// endpoint (`/connz`); 0 when it does not answer.
+    pub async fn clients_named(&self, client: &reqwest::Client, i: usize, name: &str) -> usize {
+        let url = format!("http://127.0.0.1:{}/connz", self.nodes[i].monitor_port);
+        let Ok(res) = client.get(url).send().await else {
+            return 0;
+        };
+        let v: Value = res.json().await.unwrap_or_default();
+        v["connections"]
+            .as_array()
+            .map_or(0, |cs| cs.iter().filter(|c| c["name"] == name).count())
+    }
+}
+
+impl Drop for NatsCluster {
+    fn drop(&mut self) {
+        for i in 0..self.nodes.len() {
+            self.kill(i);
+        }
         let _ = std::fs::remove_dir_all(&self.dir);
     }
 }

@@ -12,6 +12,20 @@
 //! (or, when larger than a message, an object in [`OBJECTS`] that the value
 //! names), and the session's subject is purged below it. The store drives
 //! these calls ([`crate::store::Store`]); this module only speaks NATS.
+//!
+//! In a cluster, a 2.9 server checks that expected sequence against its
+//! applied messages only, before the write goes through its Raft group
+//! (nats-server issue 4320, fixed in 2.9.21): two appends on the same state
+//! can both be stored. The log then holds a fork, which every replica reads
+//! the same way ([`Delivered::prev`]: the first change on a state wins, a
+//! later one on the same state is void), and a writer in a cluster checks
+//! that its change won before it answers ([`Nats::won`]).
+//!
+//! The connection is watched ([`Nats::down_for`]): a lost connection, or a
+//! stream that does not answer a probe within [`PROBE_TIMEOUT`] (a server
+//! stopped without closing its sockets, a cluster without a stream leader),
+//! marks the log unavailable at once, and writes are refused until a probe
+//! answers again.
 
 pub mod event;
 
@@ -48,6 +62,24 @@ pub const CONTENDED: &str = "twinpath.contended";
 pub const ACK_TIMEOUT: Duration = Duration::from_secs(5);
 /// How long `serve` keeps trying to reach NATS at start.
 pub const CONNECT_FOR: Duration = Duration::from_secs(30);
+/// How often the stream is probed (a request its leader answers).
+pub const PROBE_EVERY: Duration = Duration::from_millis(250);
+/// How long a probe waits for its answer before the log is called
+/// unavailable: with [`PROBE_EVERY`], a partition is seen within 1.25 s.
+pub const PROBE_TIMEOUT: Duration = Duration::from_secs(1);
+
+/// The servers of a `--store` value: comma-separated URLs, each
+/// `nats://host:port` (or `tls://`), as the client's server list.
+pub fn servers(url: &str) -> Result<Vec<async_nats::ServerAddr>, String> {
+    url.split(',')
+        .map(str::trim)
+        .map(|u| match u.parse::<async_nats::ServerAddr>() {
+            Ok(addr) if !addr.host().is_empty() => Ok(addr),
+            Ok(_) => Err(format!("`{}` names no host", redacted(u))),
+            Err(e) => Err(format!("`{}` is not a NATS server URL: {e}", redacted(u))),
+        })
+        .collect()
+}
 
 /// The subject of session `id`.
 pub fn subject(id: &str) -> String {
@@ -133,7 +165,12 @@ impl From<Unread> for AppendError {
 pub struct Delivered {
     /// Its stream sequence.
     pub seq: u64,
-    /// The stream sequence of the session's change before it (0: none).
+    /// The stream sequence of the session's change it was appended on (0:
+    /// none, a creation). Every replica folds a session's messages in
+    /// stream order with one rule: a change on the last change applied is
+    /// applied; one on an older change is void (it lost a race the server
+    /// did not catch, and its writer was told so); one on a newer change
+    /// means changes are missing here, to be read again, never skipped.
     pub prev: u64,
     /// The session.
     pub id: String,
@@ -161,7 +198,10 @@ pub struct Nats {
     snapshots: kv::Store,
     objects: object_store::ObjectStore,
     max_payload: usize,
-    down_since: Arc<Mutex<Option<Instant>>>,
+    /// Whether the server is one of a cluster: its expected-sequence
+    /// check can let a fork through, so each append is checked after.
+    clustered: bool,
+    health: Arc<Health>,
     /// Counts reconnections: a consumer made before one is made again.
     reconnected: tokio::sync::watch::Receiver<u64>,
     /// This replica's name on [`CONTENDED`], drawn at start.
@@ -180,18 +220,107 @@ fn unavailable(e: impl std::fmt::Display) -> AppendError {
     AppendError::Unavailable(e.to_string())
 }
 
+/// Since when the log has been out of reach, as the connection's events
+/// and the probe see it: the one place writes and reads ask.
+#[derive(Debug, Default)]
+struct Health {
+    /// The connection is lost (its events).
+    disconnected: Mutex<Option<Instant>>,
+    /// The stream did not answer the last probe in time.
+    unanswered: Mutex<Option<Instant>>,
+    /// Told `true` whenever the log becomes unavailable: what a write
+    /// waiting for its acknowledgement or its turn gives up on.
+    down: tokio::sync::watch::Sender<bool>,
+}
+
+impl Health {
+    fn since(&self, connected: bool) -> Option<Instant> {
+        let get = |m: &Mutex<Option<Instant>>| *m.lock().unwrap_or_else(|e| e.into_inner());
+        let lost = if connected {
+            None
+        } else {
+            Some(get(&self.disconnected).unwrap_or_else(Instant::now))
+        };
+        match (lost, get(&self.unanswered)) {
+            (Some(a), Some(b)) => Some(a.min(b)),
+            (a, b) => a.or(b),
+        }
+    }
+
+    fn mark(&self, m: &Mutex<Option<Instant>>, down: bool) {
+        let mut since = m.lock().unwrap_or_else(|e| e.into_inner());
+        match (down, since.is_some()) {
+            (true, false) => *since = Some(Instant::now()),
+            (false, true) => *since = None,
+            _ => {}
+        }
+        drop(since);
+        self.down.send_if_modified(|d| {
+            let now = down
+                || self
+                    .disconnected
+                    .lock()
+                    .unwrap_or_else(|e| e.into_inner())
+                    .is_some()
+                || self
+                    .unanswered
+                    .lock()
+                    .unwrap_or_else(|e| e.into_inner())
+                    .is_some();
+            std::mem::replace(d, now) != now
+        });
+    }
+}
+
+/// Probes `stream` every [`PROBE_EVERY`] for as long as `health` is held
+/// elsewhere: an answer within [`PROBE_TIMEOUT`] clears the mark, none
+/// sets it. A stream-info request, not a ping: its answer comes from the
+/// stream's leader, the server every append needs.
+async fn probe(stream: stream::Stream, health: std::sync::Weak<Health>) {
+    let mut tick = tokio::time::interval(PROBE_EVERY);
+    tick.set_missed_tick_behavior(tokio::time::MissedTickBehavior::Delay);
+    loop {
+        tick.tick().await;
+        let answered = matches!(
+            tokio::time::timeout(PROBE_TIMEOUT, stream.get_info()).await,
+            Ok(Ok(_))
+        );
+        let Some(health) = health.upgrade() else {
+            return;
+        };
+        let was = health
+            .unanswered
+            .lock()
+            .unwrap_or_else(|e| e.into_inner())
+            .is_some();
+        if was == answered {
+            match answered {
+                true => tracing::info!("the replicated log (NATS) answers again"),
+                false => tracing::warn!(
+                    "the replicated log (NATS) did not answer within {PROBE_TIMEOUT:?}: \
+                     writes answer 503 until it does"
+                ),
+            }
+        }
+        health.mark(&health.unanswered, !answered);
+    }
+}
+
 impl Nats {
-    /// Connects (trying for [`CONNECT_FOR`]) and opens the stream, the bucket
-    /// and the object store, creating them when they are missing.
+    /// Connects to any server of `options.url` (trying for [`CONNECT_FOR`])
+    /// and opens the stream, the bucket and the object store, creating them
+    /// when they are missing (trying again while a new cluster elects its
+    /// leaders); then probes the stream in the background.
     pub async fn connect(options: &NatsOptions) -> Result<Nats, String> {
-        let down_since = Arc::new(Mutex::new(None));
+        let servers = servers(&options.url)?;
+        let health = Arc::new(Health::default());
         let (reconnects, reconnected) = tokio::sync::watch::channel(0);
         let reconnects = Arc::new(reconnects);
         let started = Instant::now();
         let client = loop {
-            match connect_options(options, down_since.clone(), reconnects.clone())
+            match connect_options(options, health.clone(), reconnects.clone())
                 .await?
-                .connect(options.url.as_str())
+                .connect(servers.clone())
                 .await
             {
                 Ok(c) => break c,
@@ -208,54 +337,21 @@ impl Nats {
             }
         };
         let max_payload = client.server_info().max_payload;
+        let clustered = client.server_info().cluster.is_some();
         let js = jetstream::ContextBuilder::new()
             .timeout(ACK_TIMEOUT)
             .build(client.clone());
-        let replicas = options.replicas.clamp(1, 5);
-        let stream = js
-            .get_or_create_stream(stream::Config {
-                name: STREAM.into(),
-                subjects: vec![SUBJECTS.into()],
-                storage: stream::StorageType::File,
-                num_replicas: replicas,
-                allow_direct: true,
-                ..Default::default()
-            })
-            .await
-            .map_err(|e| format!("the stream {STREAM} cannot be opened: {e}"))?;
-        // The bucket's stream, made as the key-value store makes it
-        // (ADR-8): `create_key_value` first reads the account's limits, in a
-        // form a 2.9 server does not answer in.
-        js.get_or_create_stream(stream::Config {
-            name: format!("KV_{SNAPSHOTS}"),
-            subjects: vec![format!("$KV.{SNAPSHOTS}.>")],
-            max_messages_per_subject: 1,
-            allow_rollup: true,
-            deny_delete: true,
-            allow_direct: true,
-            discard: stream::DiscardPolicy::New,
-            storage: stream::StorageType::File,
-            num_replicas: replicas,
-            ..Default::default()
-        })
-        .await
-        .map_err(|e| format!("the bucket {SNAPSHOTS} cannot be made: {e}"))?;
-        let snapshots = js
-            .get_key_value(SNAPSHOTS)
-            .await
-            .map_err(|e| format!("the bucket {SNAPSHOTS} cannot be opened: {e}"))?;
-        let objects = match js.get_object_store(OBJECTS).await {
-            Ok(o) => o,
-            Err(_) => js
-                .create_object_store(object_store::Config {
-                    bucket: OBJECTS.into(),
-                    storage: stream::StorageType::File,
-                    num_replicas: replicas,
-                    ..Default::default()
-                })
-                .await
-                .map_err(|e| format!("the object store {OBJECTS} cannot be opened: {e}"))?,
+        let (stream, snapshots, objects) = loop {
+            match open_streams(&js, options.replicas.clamp(1, 5)).await {
+                Ok(opened) => break opened,
+                Err(e) if started.elapsed() < CONNECT_FOR => {
+                    tracing::warn!(error = %e, "the replicated log cannot be opened yet; trying again");
+                    tokio::time::sleep(Duration::from_millis(500)).await;
+                }
+                Err(e) => return Err(e),
+            }
         };
+        tokio::spawn(probe(stream.clone(), Arc::downgrade(&health)));
         Ok(Nats {
             client,
             js,
@@ -263,7 +359,8 @@ impl Nats {
             snapshots,
             objects,
             max_payload,
-            down_since,
+            clustered,
+            health,
             reconnected,
             replica: uuid::Uuid::new_v4().simple().to_string(),
         })
@@ -321,53 +418,143 @@ impl Nats {
         let _ = r.changed().await;
     }
 
-    /// How long the connection has been down, if it is.
+    /// How long the log has been out of reach, if it is: the connection
+    /// lost, or the stream's last probe unanswered ([`PROBE_TIMEOUT`]).
     pub fn down_for(&self) -> Option<Duration> {
-        let since = *self.down_since.lock().unwrap_or_else(|e| e.into_inner());
-        match self.client.connection_state() {
-            State::Connected => None,
-            _ => Some(since.map_or(Duration::ZERO, |s| s.elapsed())),
+        let connected = self.client.connection_state() == State::Connected;
+        self.health.since(connected).map(|s| s.elapsed())
+    }
+
+    /// Resolves once the log is out of reach (at once if it is now): what
+    /// a write waiting for its turn or its acknowledgement gives up on.
+    pub async fn until_down(&self) {
+        let mut marks = self.health.down.subscribe();
+        loop {
+            if self.down_for().is_some() {
+                return;
+            }
+            if marks.changed().await.is_err() {
+                return std::future::pending().await;
+            }
         }
     }
 
-    /// Appends `event` to session `id`'s subject, expecting `prev` to be its
-    /// last change (0: the session must have none); its stream sequence
-    /// once stored (and, in a cluster, replicated).
-    pub async fn append(&self, id: &str, prev: u64, event: &Event) -> Result<u64, AppendError> {
-        if self.client.connection_state() != State::Connected {
-            return Err(unavailable("not connected"));
+    /// The answer of a write refused because the log is out of reach.
+    pub fn refusal(&self) -> AppendError {
+        let for_ = self.down_for().unwrap_or_default().as_secs_f64();
+        unavailable(format!("NATS has been out of reach for {for_:.1} s"))
+    }
+
+    /// Appends `event` to session `id`'s subject on the state of its change
+    /// `prev` (0: the session must have none), expecting `tip` to be the
+    /// subject's last message (`prev` or a void change after it); its
+    /// stream sequence once stored (and, in a cluster, replicated). Refused
+    /// at once while the log is out of reach; an acknowledgement that has
+    /// not come when the log goes out of reach is not waited for (the
+    /// change may be stored all the same: the follower then applies it).
+    pub async fn append(
+        &self,
+        id: &str,
+        prev: u64,
+        tip: u64,
+        event: &Event,
+    ) -> Result<u64, AppendError> {
+        if self.down_for().is_some() {
+            return Err(self.refusal());
         }
         let encoded = event.encode(self.max_payload).map_err(unavailable)?;
         let mut headers = HeaderMap::new();
         headers.insert(
             "Nats-Expected-Last-Subject-Sequence",
-            prev.to_string().as_str(),
+            tip.max(prev).to_string().as_str(),
         );
         headers.insert(event::PREV, prev.to_string().as_str());
-        if let Some((name, bytes)) = &encoded.object {
-            self.objects
-                .put(name.as_str(), &mut bytes.as_ref())
+        let stored = async {
+            if let Some((name, bytes)) = &encoded.object {
+                self.objects
+                    .put(name.as_str(), &mut bytes.as_ref())
+                    .await
+                    .map_err(unavailable)?;
+                headers.insert(event::OBJECT, name.as_str());
+            }
+            let ack = self
+                .js
+                .publish_with_headers(subject(id), headers, encoded.body)
+                .await
+                .map_err(unavailable)?
+                .await
+                .map_err(|e| match e.kind() {
+                    jetstream::context::PublishErrorKind::WrongLastSequence => {
+                        AppendError::Conflict
+                    }
+                    _ => unavailable(e),
+                })?;
+            Ok(ack.sequence)
+        };
+        tokio::select! {
+            stored = stored => stored,
+            () = self.until_down() => Err(self.refusal()),
+        }
+    }
+
+    /// Whether session `id`'s change `seq`, appended on the state of
+    /// change `prev` when the subject's last message was `tip`, won: no
+    /// change between `tip` and it was appended on the same state. Always
+    /// on a single server (it checks the expected sequence as it stores);
+    /// in a cluster, read from the stream's leader, whose messages are the
+    /// ones its Raft group applied in order.
+    pub async fn won(&self, id: &str, prev: u64, tip: u64, seq: u64) -> Result<bool, AppendError> {
+        if !self.clustered {
+            return Ok(true);
+        }
+        let mut from = tip.max(prev) + 1;
+        while from < seq {
+            let m = self
+                .stream
+                .get_first_raw_message_by_subject(subject(id), from)
                 .await
                 .map_err(unavailable)?;
-            headers.insert(event::OBJECT, name.as_str());
+            if m.sequence >= seq {
+                break;
+            }
+            let between = event::prev(m.headers.get(event::PREV).map(|v| v.as_str()));
+            if between == Ok(prev) {
+                return Ok(false);
+            }
+            from = m.sequence + 1;
         }
-        let ack = self
-            .js
-            .publish_with_headers(subject(id), headers, encoded.body)
+        Ok(true)
+    }
+
+    /// Session `id`'s last change as the stream's leader has it (not a
+    /// replica that may lag): `None` when the subject holds none.
+    pub async fn latest(&self, id: &str) -> Result<Option<Delivered>, AppendError> {
+        if self.down_for().is_some() {
+            return Err(self.refusal());
+        }
+        match self
+            .stream
+            .get_last_raw_message_by_subject(&subject(id))
             .await
-            .map_err(unavailable)?
-            .await
-            .map_err(|e| match e.kind() {
-                jetstream::context::PublishErrorKind::WrongLastSequence => AppendError::Conflict,
-                _ => unavailable(e),
-            })?;
-        Ok(ack.sequence)
+        {
+            Ok(m) => Ok(Some(
+                self.decode(&m.subject, m.sequence, &m.headers, &m.payload)
+                    .await?,
+            )),
+            Err(e) if e.kind() == stream::LastRawMessageErrorKind::NoMessageFound => Ok(None),
+            Err(e) => Err(unavailable(e)),
+        }
     }
 
     /// Session `id`'s changes after stream sequence `after`, oldest first:
     /// its last change first (one request, and the whole answer when only
-    /// one is new, as after most conflicts), then the ones between.
+    /// one is new, as after most conflicts), then the ones between. Read
+    /// from any copy of the stream (direct gets): one that lags answers
+    /// with fewer, never with others.
     pub async fn after(&self, id: &str, after: u64) -> Result<Vec<Delivered>, AppendError> {
+        if self.down_for().is_some() {
+            return Err(self.refusal());
+        }
         let last = match self.stream.direct_get_last_for_subject(subject(id)).await {
             Ok(m) => {
                 self.decode(&m.subject, m.sequence, &m.headers, &m.payload)
@@ -381,7 +568,7 @@ impl Nats {
         }
         let mut out = Vec::new();
         let mut from = after + 1;
-        while last.prev >= from {
+        while from < last.seq {
             let m = self
                 .stream
                 .direct_get_next_for_subject(subject(id), Some(from))
@@ -558,11 +745,64 @@ impl Nats {
     }
 }
 
+/// Opens the stream, the bucket and the object store with `replicas`
+/// copies each, creating them when they are missing.
+async fn open_streams(
+    js: &jetstream::Context,
+    replicas: usize,
+) -> Result<(stream::Stream, kv::Store, object_store::ObjectStore), String> {
+    let stream = js
+        .get_or_create_stream(stream::Config {
+            name: STREAM.into(),
+            subjects: vec![SUBJECTS.into()],
+            storage: stream::StorageType::File,
+            num_replicas: replicas,
+            allow_direct: true,
+            ..Default::default()
+        })
+        .await
+        .map_err(|e| format!("the stream {STREAM} cannot be opened: {e}"))?;
+    // The bucket's stream, made as the key-value store makes it
+    // (ADR-8): `create_key_value` first reads the account's limits, in a
+    // form a 2.9 server does not answer in.
+    js.get_or_create_stream(stream::Config {
+        name: format!("KV_{SNAPSHOTS}"),
+        subjects: vec![format!("$KV.{SNAPSHOTS}.>")],
+        max_messages_per_subject: 1,
+        allow_rollup: true,
+        deny_delete: true,
+        allow_direct: true,
+        discard: stream::DiscardPolicy::New,
+        storage: stream::StorageType::File,
+        num_replicas: replicas,
+        ..Default::default()
+    })
+    .await
+    .map_err(|e| format!("the bucket {SNAPSHOTS} cannot be made: {e}"))?;
+    let snapshots = js
+        .get_key_value(SNAPSHOTS)
+        .await
+        .map_err(|e| format!("the bucket {SNAPSHOTS} cannot be opened: {e}"))?;
+    let objects = match js.get_object_store(OBJECTS).await {
+        Ok(o) => o,
+        Err(_) => js
+            .create_object_store(object_store::Config {
+                bucket: OBJECTS.into(),
+                storage: stream::StorageType::File,
+                num_replicas: replicas,
+                ..Default::default()
+            })
+            .await
+            .map_err(|e| format!("the object store {OBJECTS} cannot be opened: {e}"))?,
+    };
+    Ok((stream, snapshots, objects))
+}
+
 /// The client options: credentials, unlimited reconnects at most a second
 /// apart, and the connection's state kept for [`Nats::down_for`].
 async fn connect_options(
     options: &NatsOptions,
-    down_since: Arc<Mutex<Option<Instant>>>,
+    health: Arc<Health>,
     reconnects: Arc<tokio::sync::watch::Sender<u64>>,
 ) -> Result<async_nats::ConnectOptions, String> {
     let mut o = async_nats::ConnectOptions::new();
@@ -587,16 +827,21 @@ async fn connect_options(
             Duration::from_millis((attempts as u64 * 100).min(1000))
         })
         .event_callback(move |event| {
-            let (down_since, reconnects) = (down_since.clone(), reconnects.clone());
+            let (health, reconnects) = (health.clone(), reconnects.clone());
             async move {
-                let mut since = down_since.lock().unwrap_or_else(|e| e.into_inner());
+                let lost = health
+                    .disconnected
+                    .lock()
+                    .unwrap_or_else(|e| e.into_inner())
+                    .is_some();
                 match event {
                     async_nats::Event::Disconnected => {
                         tracing::warn!("NATS connection lost: writes answer 503 until it is back");
-                        *since = Some(Instant::now());
+                        health.mark(&health.disconnected, true);
                     }
                     async_nats::Event::Connected => {
-                        if since.take().is_some() {
+                        health.mark(&health.disconnected, false);
+                        if lost {
                             tracing::info!("NATS connection back");
                             reconnects.send_modify(|n| *n += 1);
                         }
@@ -610,6 +855,27 @@ async fn connect_options(
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn a_cluster_is_a_comma_separated_list_of_urls() {
+        let list = servers("nats://a:4222,nats://b:4223, tls://c:4224").unwrap();
+        let shown: Vec<String> = list
+            .iter()
+            .map(|s| format!("{}:{}", s.host(), s.port()))
+            .collect();
+        assert_eq!(shown, ["a:4222", "b:4223", "c:4224"]);
+        assert_eq!(servers("nats://127.0.0.1:4222").unwrap().len(), 1);
+        for bad in [
+            "nats://a:4222,http://b:1",
+            "nats://a:port",
+            "nats://a:4222,",
+        ] {
+            assert!(servers(bad).is_err(), "{bad}");
+        }
+        // A password in a refused URL is not repeated in the error.
+        let e = servers("nats://u:secret@a:x").unwrap_err();
+        assert!(!e.contains("secret"), "{e}");
+    }
 
     #[test]
     fn credentials_in_a_url_never_reach_the_log() {
