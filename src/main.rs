@@ -336,6 +336,11 @@ fn healthcheck(url: Option<String>, bind: std::net::SocketAddr) -> Result<()> {
             r.status()
         );
         let body: serde_json::Value = r.json().await?;
+        // Degraded is alive: NATS out of reach is not mended by a restart.
+        if body["status"] == "degraded" {
+            eprintln!("twinpath: degraded: {}", body["detail"]);
+            return Ok(());
+        }
         anyhow::ensure!(body["status"] == "ok", "{url}/healthz said {body}");
         Ok(())
     };

@@ -729,7 +729,7 @@ async fn a_stalled_nats_is_seen_within_two_seconds_and_reads_never_wait_for_writ
     for w in writes {
         let (answer, at) = w.await.unwrap();
         let (status, _, o) = answer.expect("an answer");
-        assert_eq!(status, StatusCode::SERVICE_UNAVAILABLE, "{o}");
+        assert_eq!(status, StatusCode::SERVICE_UNAVAILABLE, "after {at:?}: {o}");
         assert_eq!(o["code"], "storage_unavailable", "{o}");
         assert!(at < Duration::from_secs(2), "a write answered after {at:?}");
         assert!(
@@ -757,6 +757,13 @@ async fn a_stalled_nats_is_seen_within_two_seconds_and_reads_never_wait_for_writ
         .unwrap();
     assert_eq!(status, StatusCode::SERVICE_UNAVAILABLE, "{o}");
     assert_eq!(health(&client, &base).await, "degraded");
+    // Degraded is alive: the container's health check does not fail on it.
+    let check = std::process::Command::new(env!("CARGO_BIN_EXE_twinpath"))
+        .args(["healthcheck", "--url", &base])
+        .output()
+        .unwrap();
+    assert!(check.status.success(), "{check:?}");
+    assert!(String::from_utf8_lossy(&check.stderr).contains("degraded"));
 
     // Continued, it comes back by itself.
     nats.unpause();

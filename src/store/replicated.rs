@@ -564,7 +564,7 @@ impl Replica<'_> {
             let done = match slot {
                 Some(slot)
                     if slot.behind_since_ms.load(Ordering::Relaxed) != 0
-                        && ticks % GAP_RETRY_TICKS != 0 =>
+                        && !ticks.is_multiple_of(GAP_RETRY_TICKS) =>
                 {
                     false
                 }

@@ -89,9 +89,37 @@ impl NatsServer {
     }
 
     /// SIGSTOP: the server stops answering but its sockets stay open, as a
-    /// network partition or a frozen machine looks to its clients.
+    /// network partition or a frozen machine looks to its clients. Returns
+    /// once every thread of it is stopped (the signal is only queued when
+    /// `kill` returns: a thread busy on another core runs on a moment).
     pub fn pause(&self) {
         self.signal(libc::SIGSTOP);
+        let Some(pid) = self.child.as_ref().map(Child::id) else {
+            return;
+        };
+        let stopped = || {
+            std::fs::read_dir(format!("/proc/{pid}/task"))
+                .into_iter()
+                .flatten()
+                .flatten()
+                .all(|task| {
+                    std::fs::read_to_string(task.path().join("stat"))
+                        .ok()
+                        .and_then(|stat| {
+                            let state = stat.rsplit_once(')')?.1.trim_start().chars().next()?;
+                            Some(state == 'T' || state == 't')
+                        })
+                        .unwrap_or(true)
+                })
+        };
+        let started = Instant::now();
+        while !stopped() {
+            assert!(
+                started.elapsed() < Duration::from_secs(5),
+                "nats-server never stopped"
+            );
+            std::thread::sleep(Duration::from_millis(1));
+        }
     }
 
     /// SIGCONT after [`NatsServer::pause`].
