@@ -1641,8 +1641,12 @@ components:
         sees its write. Waits at most `TWINPATH_MIN_SEQ_WAIT_MS` (2 s), then
         409 `not_caught_up`. Every answer about a session carries
         `X-Twinpath-Seq`, the session's sequence when it was sent; with
-        `--store nats://...`, while NATS is out of reach, reads also carry
-        `X-Twinpath-Stale-Seconds`.
+        `--store nats://...`, while NATS is out of reach (or the session has
+        a change from the log it cannot apply yet for want of the ones
+        before it), reads also carry `X-Twinpath-Stale-Seconds`. A replica
+        that does not know the session reads it from the log before it
+        answers 404 `unknown_session`, and a `min_seq` the follower has not
+        brought within 100 ms is read from the log.
 
   responses:
     NotModified:

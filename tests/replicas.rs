@@ -861,7 +861,7 @@ async fn a_three_node_cluster_loses_a_node_mid_burst_and_every_replica_agrees() 
     // Each client writes to its replica, retrying the same key on any
     // refusal or lost answer until it is acknowledged.
     let acked = Arc::new(Mutex::new(0usize));
-    let retried = Arc::new(Mutex::new(0usize));
+    let retried = Arc::new(Mutex::new(Vec::<String>::new()));
     let mut tasks = Vec::new();
     for c in 0..CLIENTS {
         let (client, bases, at) = (client.clone(), bases.clone(), at.clone());
@@ -876,8 +876,16 @@ async fn a_three_node_cluster_loses_a_node_mid_burst_and_every_replica_agrees() 
                             *acked.lock().unwrap() += 1;
                             break;
                         }
-                        Some((StatusCode::SERVICE_UNAVAILABLE | StatusCode::CONFLICT, _, _))
-                        | None => *retried.lock().unwrap() += 1,
+                        Some((StatusCode::SERVICE_UNAVAILABLE | StatusCode::CONFLICT, _, o)) => {
+                            let why = o["detail"]
+                                .as_str()
+                                .unwrap_or("")
+                                .chars()
+                                .take(60)
+                                .collect();
+                            retried.lock().unwrap().push(why);
+                        }
+                        None => retried.lock().unwrap().push("no answer".into()),
                         Some((status, _, o)) => panic!("{status}: {o}"),
                     }
                     assert!(
@@ -909,9 +917,12 @@ async fn a_three_node_cluster_loses_a_node_mid_burst_and_every_replica_agrees() 
     for t in tasks {
         t.await.unwrap();
     }
+    let mut why: BTreeMap<String, usize> = BTreeMap::new();
+    for w in retried.lock().unwrap().iter() {
+        *why.entry(w.clone()).or_default() += 1;
+    }
     println!(
-        "node {victim} killed after {killed_at} acknowledged writes; {} refusals retried",
-        retried.lock().unwrap()
+        "node {victim} killed after {killed_at} acknowledged writes; refusals retried: {why:#?}"
     );
     // Every write was acknowledged once: within 10 s every replica holds
     // exactly their sum, on every obstacle, and says nothing is stale.
@@ -946,6 +957,16 @@ async fn a_three_node_cluster_loses_a_node_mid_burst_and_every_replica_agrees() 
         assert_eq!(v["observations"].as_u64().unwrap() as usize, all.len());
     }
     println!("{} void changes in the log", void_changes(&urls, &id).await);
+    for r in &rs {
+        let stuck = r
+            .log()
+            .matches("following the log delivers nothing")
+            .count();
+        println!(
+            "replica {}: follower made again {stuck} times for want of progress",
+            r.port
+        );
+    }
 }
 
 /// How many of session `id`'s messages in the log at `urls` were appended

@@ -63,6 +63,13 @@ async fn backoff(attempt: usize) {
 /// Snapshots fetched and rebuilt at once when a replica starts.
 const LOAD_CONCURRENCY: usize = 16;
 
+/// How long making the follower's consumer may take before it is tried again.
+const FOLLOW_WITHIN: Duration = Duration::from_secs(10);
+
+/// Seconds the follower may stay behind the stream's last message with no
+/// change delivered before its consumer is made again.
+const STUCK_TICKS: u32 = 2;
+
 /// Follower ticks (5 ms each) between two tries to fill a session's gap.
 const GAP_RETRY_TICKS: u64 = 50;
 
@@ -345,16 +352,36 @@ impl Replica<'_> {
             tell(followed, &mut ready);
         }
         loop {
-            match nats.follow(followed + 1).await {
+            // A consumer a cluster cannot make now (no stream leader) is
+            // asked for again, not waited on.
+            let made = tokio::time::timeout(FOLLOW_WITHIN, nats.follow(followed + 1)).await;
+            match made.unwrap_or_else(|_| Err("the consumer was not made in time".into())) {
                 Ok(changes) => {
                     let mut changes = std::pin::pin!(changes);
                     // A consumer may not outlive a server restart: it is made
                     // again at each reconnection.
                     let mut reconnected = std::pin::pin!(nats.reconnected());
+                    // Nor a server of a cluster that hosted it: killed, it
+                    // leaves a consumer that delivers nothing and reports no
+                    // error until its heartbeats are missed. One that stays
+                    // behind the stream's last message with no progress
+                    // for [`STUCK_TICKS`] seconds is made again.
+                    let mut watchdog = tokio::time::interval(Duration::from_secs(1));
+                    let (mut seen, mut stuck) = (followed, 0);
                     loop {
                         let change = tokio::select! {
                             change = changes.next() => change,
                             () = &mut reconnected => break,
+                            _ = watchdog.tick() => {
+                                let behind = nats.last_seq() > followed;
+                                stuck = if behind && followed == seen { stuck + 1 } else { 0 };
+                                seen = followed;
+                                if stuck >= STUCK_TICKS {
+                                    tracing::warn!(after = followed, last = nats.last_seq(), "following the log delivers nothing while the stream has more; following again");
+                                    break;
+                                }
+                                continue;
+                            }
                             _ = retry.tick(), if !pending.is_empty() => {
                                 ticks += 1;
                                 self.retry_pending(nats, &mut pending, ready.is_none(), ticks).await;
@@ -656,25 +683,31 @@ impl Replica<'_> {
         }
         let found = self.store.read_map().get(id).cloned();
         if let Some(slot) = found {
-            self.bring_up(nats, &slot).await;
+            self.bring_up(nats, &slot, true).await;
         }
     }
 
     /// Brings session `id` up to what the log holds now (the follower may
-    /// be behind, or have missed a change); one not known here is looked up
-    /// ([`Replica::discover`]).
+    /// be behind, or have missed a change), unless a writer holds it (it
+    /// catches up itself, and a read must not queue behind it); one not
+    /// known here is looked up ([`Replica::discover`]).
     pub async fn refresh(&self, nats: &Nats, id: &str) {
         let found = self.store.read_map().get(id).cloned();
         match found {
-            Some(slot) => self.bring_up(nats, &slot).await,
+            Some(slot) => self.bring_up(nats, &slot, false).await,
             None => self.discover(nats, id).await,
         }
     }
 
-    /// Applies, under its writer lock, what the log holds of `slot`'s
-    /// session that this replica has not applied yet.
-    async fn bring_up(&self, nats: &Nats, slot: &SessionEntry) {
-        let Ok(_writer) = self.turn(nats, slot).await else {
+    /// Applies, under its writer lock (waited for when `wait`, else only
+    /// if free), what the log holds of `slot`'s session that this replica
+    /// has not applied yet.
+    async fn bring_up(&self, nats: &Nats, slot: &SessionEntry, wait: bool) {
+        let writer = match wait {
+            true => self.turn(nats, slot).await.ok(),
+            false => slot.writer.clone().try_lock_owned().ok(),
+        };
+        let Some(_writer) = writer else {
             return;
         };
         if let Err(e) = self.catch_up(nats, slot).await {

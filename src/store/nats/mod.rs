@@ -231,6 +231,8 @@ struct Health {
     /// Told `true` whenever the log becomes unavailable: what a write
     /// waiting for its acknowledgement or its turn gives up on.
     down: tokio::sync::watch::Sender<bool>,
+    /// The stream's last sequence, as the last probe answered it.
+    last_seq: std::sync::atomic::AtomicU64,
 }
 
 impl Health {
@@ -281,12 +283,19 @@ async fn probe(stream: stream::Stream, health: std::sync::Weak<Health>) {
     tick.set_missed_tick_behavior(tokio::time::MissedTickBehavior::Delay);
     loop {
         tick.tick().await;
-        let answered = matches!(
-            tokio::time::timeout(PROBE_TIMEOUT, stream.get_info()).await,
-            Ok(Ok(_))
-        );
+        let answer = tokio::time::timeout(PROBE_TIMEOUT, stream.get_info()).await;
         let Some(health) = health.upgrade() else {
             return;
+        };
+        let answered = match answer {
+            Ok(Ok(info)) => {
+                health.last_seq.fetch_max(
+                    info.state.last_sequence,
+                    std::sync::atomic::Ordering::Relaxed,
+                );
+                true
+            }
+            _ => false,
         };
         let was = health
             .unanswered
@@ -423,6 +432,14 @@ impl Nats {
     pub fn down_for(&self) -> Option<Duration> {
         let connected = self.client.connection_state() == State::Connected;
         self.health.since(connected).map(|s| s.elapsed())
+    }
+
+    /// The stream's last sequence as the probe last saw it (at most
+    /// [`PROBE_EVERY`] old): what the follower checks it is not stuck behind.
+    pub fn last_seq(&self) -> u64 {
+        self.health
+            .last_seq
+            .load(std::sync::atomic::Ordering::Relaxed)
     }
 
     /// Resolves once the log is out of reach (at once if it is now): what
