@@ -113,6 +113,11 @@ paths:
       tags: [operations]
       operationId: healthz
       summary: Liveness.
+      description: >-
+        `ok`, or `degraded` while the replicated log (`--store nats://`) is
+        out of reach or a session is behind it: the service is up and serves
+        reads (marked `X-Twinpath-Stale-Seconds`), and writes answer 503
+        `storage_unavailable` until NATS answers again.
       security: [{}]
       parameters:
         - $ref: "#/components/parameters/XRequestId"
@@ -127,7 +132,8 @@ paths:
                 type: object
                 required: [status]
                 properties:
-                  status: {const: ok}
+                  status: {enum: [ok, degraded]}
+                  detail: {type: string, description: What is degraded.}
               example: {"status": "ok"}
   /openapi.yaml:
     get:
@@ -1670,8 +1676,12 @@ components:
         sees its write. Waits at most `TWINPATH_MIN_SEQ_WAIT_MS` (2 s), then
         409 `not_caught_up`. Every answer about a session carries
         `X-Twinpath-Seq`, the session's sequence when it was sent; with
-        `--store nats://...`, while NATS is out of reach, reads also carry
-        `X-Twinpath-Stale-Seconds`.
+        `--store nats://...`, while NATS is out of reach (or the session has
+        a change from the log it cannot apply yet for want of the ones
+        before it), reads also carry `X-Twinpath-Stale-Seconds`. A replica
+        that does not know the session reads it from the log before it
+        answers 404 `unknown_session`, and a `min_seq` the follower has not
+        brought within 100 ms is read from the log.
 
   responses:
     NotModified:
