@@ -670,3 +670,87 @@ async fn idle_expiry_counts_a_use_on_any_replica_and_is_decided_once() {
         assert_eq!(status, StatusCode::NOT_FOUND, "replica {}", r.port);
     }
 }
+
+/// Keys of a large site live their lifetime on the log too: they travel as
+/// references to the observations they created, and every replica, one
+/// started afterwards from a snapshot included, replays the first answer
+/// byte for byte (a retracted one too).
+#[tokio::test(flavor = "multi_thread", worker_threads = 2)]
+async fn keys_of_a_large_site_replay_on_every_replica() {
+    let nats = NatsServer::start("large-keys");
+    let rs = replicas(&nats, 2, &["--snapshot-every", "5"]).await;
+    let client = client();
+    let (a, b) = (&rs[0].base, &rs[1].base);
+    let obstacles: Vec<Value> = (0..10_000)
+        .map(|k| {
+            let (x, y) = ((k % 100) as f64, (k / 100) as f64);
+            json!({"id": format!("c{k}"), "family": "Crates", "kind": "solid",
+                   "footprint": {"type": "Rectangle", "center": [1.0 + x * 0.8, 1.0 + y * 0.8], "size": [0.2, 0.2]}})
+        })
+        .collect();
+    let crates = json!({"name": "crates", "resolution": 0.1, "robot_radius": 0.1, "obstacles": obstacles});
+    let (status, _, v) = judged(&client, a)
+        .send(Method::POST, SESSIONS, SESSIONS, Some(json!({"site": crates})))
+        .await;
+    assert_eq!(status, StatusCode::CREATED);
+    let id = v["id"].as_str().unwrap().to_string();
+    let every = |k: usize| {
+        let scores: serde_json::Map<String, Value> = (0..10_000)
+            .map(|j| (format!("c{j}"), json!(((j + k) % 11) as f64 / 10.0)))
+            .collect();
+        json!({"scores": scores, "trust": 0.01})
+    };
+    // Status, whether replayed, sequence and the body's bytes.
+    let raw = |base: String, path: String, key: &'static str, body: Value| {
+        let client = client.clone();
+        async move {
+            let r = client
+                .post(format!("{base}{path}"))
+                .header("idempotency-key", key)
+                .json(&body)
+                .send()
+                .await
+                .unwrap();
+            let replayed = r.headers().contains_key("idempotent-replayed");
+            let seq = seq_of(r.headers());
+            (r.status(), replayed, seq, r.bytes().await.unwrap().to_vec())
+        }
+    };
+    let path = route(&id, "/observations");
+    let small = json!({"scores": {"c0": 1.0}, "trust": 2.0});
+    let (_, _, _, kept) = raw(a.clone(), path.clone(), "kept", small.clone()).await;
+    let gone_body = json!({"scores": {"c1": 1.0}});
+    let (_, _, _, gone) = raw(a.clone(), path.clone(), "gone", gone_body.clone()).await;
+    let gone_id = serde_json::from_slice::<Value>(&gone).unwrap()["id"].clone();
+    let deleted = client
+        .delete(format!("{a}{path}/{gone_id}"))
+        .send()
+        .await
+        .unwrap();
+    assert_eq!(deleted.status(), StatusCode::NO_CONTENT);
+    const KEYS: [&str; 12] = [
+        "big-0", "big-1", "big-2", "big-3", "big-4", "big-5", "big-6", "big-7", "big-8",
+        "big-9", "big-10", "big-11",
+    ];
+    let mut seq = 0;
+    for (k, key) in KEYS.iter().enumerate() {
+        let (status, _, s, _) = raw(a.clone(), path.clone(), key, every(k)).await;
+        assert_eq!(status, StatusCode::CREATED);
+        seq = s;
+    }
+    // A replica started now catches up from the snapshot bucket and the log.
+    let late = replicas(&nats, 1, &[]).await;
+    let caught_up = format!("{path}?min_seq={seq}");
+    for base in [b, &late[0].base] {
+        for (key, body, first) in [("kept", &small, &kept), ("gone", &gone_body, &gone)] {
+            let (status, replayed, _, again) =
+                raw(base.clone(), caught_up.clone(), key, body.clone()).await;
+            assert_eq!((status, replayed), (StatusCode::CREATED, true), "{key} on {base}");
+            assert!(again == *first, "{key} on {base}: the same body, byte for byte");
+        }
+    }
+    let (_, v) = judged(&client, b)
+        .get(SESSION, &format!("{}?min_seq={seq}", route(&id, "")))
+        .await;
+    assert_eq!(v["observations"], 13, "nothing fused twice");
+}
