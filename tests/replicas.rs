@@ -688,9 +688,15 @@ async fn keys_of_a_large_site_replay_on_every_replica() {
                    "footprint": {"type": "Rectangle", "center": [1.0 + x * 0.8, 1.0 + y * 0.8], "size": [0.2, 0.2]}})
         })
         .collect();
-    let crates = json!({"name": "crates", "resolution": 0.1, "robot_radius": 0.1, "obstacles": obstacles});
+    let crates =
+        json!({"name": "crates", "resolution": 0.1, "robot_radius": 0.1, "obstacles": obstacles});
     let (status, _, v) = judged(&client, a)
-        .send(Method::POST, SESSIONS, SESSIONS, Some(json!({"site": crates})))
+        .send(
+            Method::POST,
+            SESSIONS,
+            SESSIONS,
+            Some(json!({"site": crates})),
+        )
         .await;
     assert_eq!(status, StatusCode::CREATED);
     let id = v["id"].as_str().unwrap().to_string();
@@ -729,8 +735,8 @@ async fn keys_of_a_large_site_replay_on_every_replica() {
         .unwrap();
     assert_eq!(deleted.status(), StatusCode::NO_CONTENT);
     const KEYS: [&str; 12] = [
-        "big-0", "big-1", "big-2", "big-3", "big-4", "big-5", "big-6", "big-7", "big-8",
-        "big-9", "big-10", "big-11",
+        "big-0", "big-1", "big-2", "big-3", "big-4", "big-5", "big-6", "big-7", "big-8", "big-9",
+        "big-10", "big-11",
     ];
     let mut seq = 0;
     for (k, key) in KEYS.iter().enumerate() {
@@ -745,8 +751,15 @@ async fn keys_of_a_large_site_replay_on_every_replica() {
         for (key, body, first) in [("kept", &small, &kept), ("gone", &gone_body, &gone)] {
             let (status, replayed, _, again) =
                 raw(base.clone(), caught_up.clone(), key, body.clone()).await;
-            assert_eq!((status, replayed), (StatusCode::CREATED, true), "{key} on {base}");
-            assert!(again == *first, "{key} on {base}: the same body, byte for byte");
+            assert_eq!(
+                (status, replayed),
+                (StatusCode::CREATED, true),
+                "{key} on {base}"
+            );
+            assert!(
+                again == *first,
+                "{key} on {base}: the same body, byte for byte"
+            );
         }
     }
     let (_, v) = judged(&client, b)
