@@ -15,8 +15,9 @@
 //!
 //! In a cluster, a 2.9 server checks that expected sequence against its
 //! applied messages only, before the write goes through its Raft group
-//! (nats-server issue 4320, fixed in 2.9.21): two appends on the same state
-//! can both be stored. The log then holds a fork, which every replica reads
+//! (nats-server 2.9.21's release notes: "fix serializability guarantee for
+//! concurrent publish when using expected-last-subject-sequence"): two
+//! appends on the same state can both be stored. The log then holds a fork, which every replica reads
 //! the same way ([`Delivered::prev`]: the first change on a state wins, a
 //! later one on the same state is void), and a writer in a cluster checks
 //! that its change won before it answers ([`Nats::won`]).
