@@ -146,46 +146,23 @@ impl SiteIds {
 }
 
 /// One fused reading: what it scored, compactly, and everything else as
-/// reported. Serialises as the contract's `Observation`.
+/// reported ([`Meta`], whose fields it reads as its own). Serialises as the
+/// contract's `Observation`.
 #[derive(Debug, Clone)]
 pub struct Observation {
-    /// Id within the session, from 1.
-    pub id: u64,
-    /// Direct scores or a prompt.
-    pub kind: ObservationKind,
-    /// The prompt, for prompts.
-    pub text: Option<String>,
-    /// `direct` for posted scores, else the sensor's name.
-    pub sensor: ReadBy,
-    /// Free-text origin the client gave (a user, a dashboard).
-    pub source: Option<String>,
-    /// Trust N it was fused with.
-    pub trust: f64,
-    /// Its half-life, seconds, if it ages: it then weighs `N·2^(−age/h)`.
-    pub half_life_s: Option<HalfLife>,
-    /// Standard deviation per obstacle over repeated samples, when sampled.
-    pub score_sd: Option<BTreeMap<String, f64>>,
-    /// Ids the sensor named that the site does not have.
-    pub ignored: Vec<String>,
-    /// What the sensor said about its reading, if anything.
-    pub note: Option<String>,
-    /// Why the sensor gave each score, per obstacle id.
-    pub reasons: BTreeMap<String, String>,
-    /// The language-model call behind it: model, latency, attempts, raw answers.
-    pub audit: Option<crate::sensor::Audit>,
-    /// Scores the sensor gave outside [0, 1], raw; fused clamped.
-    pub clamped: Vec<Clamped>,
-    /// Where the model and the lexicon disagreed, and what was fused there.
-    pub disagreements: Option<Disagreements>,
-    /// Samples that failed while a majority answered.
-    pub failed_samples: Vec<FailedSample>,
-    /// When it was fused (RFC 3339, UTC).
-    pub created_at: String,
-    /// The same, milliseconds since the Unix epoch: what its age is measured from.
-    pub at_ms: u64,
+    meta: Meta,
     scored: Scored,
     /// [`Observation::bytes`], worked out once.
     bytes: usize,
+}
+
+impl std::ops::Deref for Observation {
+    type Target = Meta;
+
+    /// Its id, text, sensor and every other field but its scores.
+    fn deref(&self) -> &Meta {
+        &self.meta
+    }
 }
 
 /// The scores of one reading, one entry per obstacle scored, in the order
@@ -246,39 +223,39 @@ pub struct Fused {
 /// takes beside them.
 #[derive(Debug, Clone)]
 pub struct Meta {
-    /// See [`Observation::id`].
+    /// Id within the session, from 1.
     pub id: u64,
-    /// See [`Observation::kind`].
+    /// Direct scores or a prompt.
     pub kind: ObservationKind,
-    /// See [`Observation::text`].
+    /// The prompt, for prompts.
     pub text: Option<String>,
-    /// See [`Observation::sensor`].
+    /// `direct` for posted scores, else the sensor's name.
     pub sensor: ReadBy,
-    /// See [`Observation::source`].
+    /// Free-text origin the client gave (a user, a dashboard).
     pub source: Option<String>,
-    /// See [`Observation::trust`].
+    /// Trust N it was fused with.
     pub trust: Trust,
-    /// See [`Observation::half_life_s`].
+    /// Its half-life, seconds, if it ages: it then weighs `N·2^(−age/h)`.
     pub half_life_s: Option<HalfLife>,
-    /// See [`Observation::score_sd`].
+    /// Standard deviation per obstacle over repeated samples, when sampled.
     pub score_sd: Option<BTreeMap<String, f64>>,
-    /// See [`Observation::ignored`].
+    /// Ids the sensor named that the site does not have.
     pub ignored: Vec<String>,
-    /// See [`Observation::note`].
+    /// What the sensor said about its reading, if anything.
     pub note: Option<String>,
-    /// See [`Observation::reasons`].
+    /// Why the sensor gave each score, per obstacle id.
     pub reasons: BTreeMap<String, String>,
-    /// See [`Observation::audit`].
+    /// The language-model call behind it: model, latency, attempts, raw answers.
     pub audit: Option<crate::sensor::Audit>,
-    /// See [`Observation::clamped`].
+    /// Scores the sensor gave outside [0, 1], raw; fused clamped.
     pub clamped: Vec<Clamped>,
-    /// See [`Observation::disagreements`].
+    /// Where the model and the lexicon disagreed, and what was fused there.
     pub disagreements: Option<Disagreements>,
-    /// See [`Observation::failed_samples`].
+    /// Samples that failed while a majority answered.
     pub failed_samples: Vec<FailedSample>,
-    /// See [`Observation::created_at`].
+    /// When it was fused (RFC 3339, UTC).
     pub created_at: String,
-    /// See [`Observation::at_ms`].
+    /// The same, milliseconds since the Unix epoch: what its age is measured from.
     pub at_ms: u64,
 }
 
@@ -322,23 +299,7 @@ impl Observation {
             far: far.into(),
         };
         let mut o = Observation {
-            id: meta.id,
-            kind: meta.kind,
-            text: meta.text,
-            sensor: meta.sensor,
-            source: meta.source,
-            trust: trust.get(),
-            half_life_s: meta.half_life_s,
-            score_sd: meta.score_sd,
-            ignored: meta.ignored,
-            note: meta.note,
-            reasons: meta.reasons,
-            audit: meta.audit,
-            clamped: meta.clamped,
-            disagreements: meta.disagreements,
-            failed_samples: meta.failed_samples,
-            created_at: meta.created_at,
-            at_ms: meta.at_ms,
+            meta,
             scored,
             bytes: 0,
         };
@@ -362,7 +323,7 @@ impl Observation {
     }
 
     fn trust(&self) -> Trust {
-        Trust::new(self.trust).expect("an observation's trust was checked when it was made")
+        self.meta.trust
     }
 
     fn evidence_at(&self, k: usize, trust: Trust) -> Evidence {
@@ -512,7 +473,7 @@ impl Observation {
             text: self.text.clone(),
             sensor: self.sensor,
             source: self.source.clone(),
-            trust: self.trust,
+            trust: self.meta.trust.get(),
             half_life_s: self.half_life_s,
             scores: self.scores().map(|(k, v)| (k.to_string(), v)).collect(),
             score_sd: self.score_sd.clone(),
@@ -759,7 +720,7 @@ impl Serialize for Observation {
             text: &self.text,
             sensor: &self.sensor,
             source: &self.source,
-            trust: self.trust,
+            trust: self.meta.trust.get(),
             half_life_s: self.half_life_s,
             scores: ScoresView(self),
             score_sd: &self.score_sd,
@@ -796,7 +757,7 @@ pub enum Stored {
 pub struct StoredDoc {
     /// The observation as reported.
     pub observation: Report,
-    /// Its [`Observation::at_ms`].
+    /// Its [`Meta::at_ms`].
     pub at_ms: u64,
 }
 
