@@ -13,18 +13,6 @@ use common::Server;
 use reqwest::StatusCode;
 use serde_json::{Value, json};
 
-/// A square of 100 × 100 small crates, 10,000 obstacles.
-fn crates() -> Value {
-    let obstacles: Vec<Value> = (0..10_000)
-        .map(|k| {
-            let (x, y) = ((k % 100) as f64, (k / 100) as f64);
-            json!({"id": format!("c{k}"), "family": "Crates", "kind": "solid",
-                   "footprint": {"type": "Rectangle", "center": [1.0 + x * 0.8, 1.0 + y * 0.8], "size": [0.2, 0.2]}})
-        })
-        .collect();
-    json!({"name": "crates", "resolution": 0.1, "robot_radius": 0.1, "obstacles": obstacles})
-}
-
 /// Scores for every crate, varied by `k`.
 fn every(k: usize) -> Value {
     let scores: serde_json::Map<String, Value> = (0..10_000)
@@ -52,7 +40,7 @@ async fn session(s: &Server) -> String {
             reqwest::Method::POST,
             "/v1/sessions",
             "/v1/sessions",
-            Some(json!({"site": crates()})),
+            Some(json!({"site": common::crates()})),
         )
         .await;
     assert_eq!(status, StatusCode::CREATED, "{body}");

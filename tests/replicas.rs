@@ -1004,15 +1004,7 @@ async fn keys_of_a_large_site_replay_on_every_replica() {
     let rs = replicas(&nats, 2, &["--snapshot-every", "5"]).await;
     let client = client();
     let (a, b) = (&rs[0].base, &rs[1].base);
-    let obstacles: Vec<Value> = (0..10_000)
-        .map(|k| {
-            let (x, y) = ((k % 100) as f64, (k / 100) as f64);
-            json!({"id": format!("c{k}"), "family": "Crates", "kind": "solid",
-                   "footprint": {"type": "Rectangle", "center": [1.0 + x * 0.8, 1.0 + y * 0.8], "size": [0.2, 0.2]}})
-        })
-        .collect();
-    let crates =
-        json!({"name": "crates", "resolution": 0.1, "robot_radius": 0.1, "obstacles": obstacles});
+    let crates = common::crates();
     let (status, _, v) = judged(&client, a)
         .send(
             Method::POST,

@@ -318,6 +318,19 @@ pub const PROMPTS: &str = "/v1/sessions/{id}/prompts";
 pub const PLANS: &str = "/v1/sessions/{id}/plans";
 pub const COSTMAP: &str = "/v1/sessions/{id}/costmap.png";
 
+/// A square of 100 × 100 small crates, 10,000 obstacles (ids `c0` …
+/// `c9999`): a big site, as site JSON.
+pub fn crates() -> Value {
+    let obstacles: Vec<Value> = (0..10_000)
+        .map(|k| {
+            let (x, y) = ((k % 100) as f64, (k / 100) as f64);
+            serde_json::json!({"id": format!("c{k}"), "family": "Crates", "kind": "solid",
+                   "footprint": {"type": "Rectangle", "center": [1.0 + x * 0.8, 1.0 + y * 0.8], "size": [0.2, 0.2]}})
+        })
+        .collect();
+    serde_json::json!({"name": "crates", "resolution": 0.1, "robot_radius": 0.1, "obstacles": obstacles})
+}
+
 /// The path of session `id`, then `tail`.
 pub fn route(id: &str, tail: &str) -> String {
     format!("/v1/sessions/{id}{tail}")
